@@ -1,0 +1,62 @@
+"""Helpers shared by the CLI modules: error handling, consoles, pose parsing."""
+
+from __future__ import annotations
+
+import functools
+from collections.abc import Callable
+from typing import Any, TypeVar
+
+import typer
+from rich.console import Console
+
+from subsymbolic.errors import InputError
+
+console = Console()
+err_console = Console(stderr=True)
+
+F = TypeVar("F", bound=Callable[..., Any])
+
+
+def print_error(error: BaseException) -> None:
+    """Print one clear line for the user, no traceback."""
+    err_console.print(f"[bold red]error:[/] {error}", highlight=False, markup=True, soft_wrap=True)
+
+
+def handle_input_errors(fn: F) -> F:
+    """Decorate a command so that :class:`InputError` ends it with one line and exit code 2."""
+
+    @functools.wraps(fn)
+    def wrapper(*args: Any, **kwargs: Any) -> Any:
+        try:
+            return fn(*args, **kwargs)
+        except InputError as e:
+            print_error(e)
+            raise typer.Exit(2) from None
+
+    return wrapper  # type: ignore[return-value]
+
+
+def command(app: typer.Typer, name: str | None = None, **kwargs: Any) -> Callable[[F], F]:
+    """Register ``fn`` as a command of ``app`` with :func:`handle_input_errors` applied."""
+
+    def deco(fn: F) -> F:
+        app.command(name, **kwargs)(handle_input_errors(fn))
+        return fn
+
+    return deco
+
+
+def parse_pose(text: str, what: str = "pose") -> tuple[float, float, float]:
+    """Parse ``x,y,deg`` (metres, metres, degrees) into ``(x, y, heading_rad)``."""
+    import math
+
+    parts = [p.strip() for p in text.split(",")]
+    if len(parts) != 3:
+        raise InputError(f"{what} {text!r} must be x,y,deg (metres, metres, degrees)", f"--{what}")
+    try:
+        x, y, deg = (float(p) for p in parts)
+    except ValueError:
+        raise InputError(f"{what} {text!r} has a part that is not a number", f"--{what}") from None
+    if not all(math.isfinite(v) for v in (x, y, deg)):
+        raise InputError(f"{what} {text!r} must be finite numbers", f"--{what}")
+    return x, y, math.radians(deg)

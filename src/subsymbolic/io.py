@@ -1,0 +1,233 @@
+"""Atomic writes and safe loading of ``.npz`` / JSON files.
+
+Writes go to a temporary file in the destination folder, are flushed to disk, then renamed over the
+target, so a reader (or a process killed mid-write) sees either the old file or the new one, never a
+half-written one. ``.npz`` files are read with ``allow_pickle=False`` and every array header is
+checked against a size limit *before* its data is allocated.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import io
+import json
+import os
+import shutil
+import tempfile
+import zipfile
+from collections.abc import Iterator, Mapping
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from subsymbolic.errors import InputError
+
+#: Largest total size of the arrays in one ``.npz`` file we agree to load (bytes).
+MAX_NPZ_BYTES = 1 << 30
+#: Largest JSON file we agree to read (bytes).
+MAX_JSON_BYTES = 64 << 20
+
+
+def _fsync_dir(path: Path) -> None:
+    with contextlib.suppress(OSError):
+        fd = os.open(path, os.O_RDONLY)
+        try:
+            os.fsync(fd)
+        finally:
+            os.close(fd)
+
+
+def atomic_write_bytes(path: str | os.PathLike[str], data: bytes) -> Path:
+    """Write ``data`` to ``path`` atomically (temporary file, fsync, rename)."""
+    target = Path(path)
+    target.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=target.parent)
+    try:
+        with os.fdopen(fd, "wb") as fh:
+            fh.write(data)
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.replace(tmp, target)
+    except BaseException:
+        with contextlib.suppress(FileNotFoundError):
+            os.unlink(tmp)
+        raise
+    _fsync_dir(target.parent)
+    return target
+
+
+def atomic_write_text(path: str | os.PathLike[str], text: str) -> Path:
+    """Write UTF-8 ``text`` to ``path`` atomically."""
+    return atomic_write_bytes(path, text.encode("utf-8"))
+
+
+def atomic_write_json(path: str | os.PathLike[str], obj: Any) -> Path:
+    """Write ``obj`` as indented JSON to ``path`` atomically."""
+    return atomic_write_text(path, json.dumps(obj, indent=2, sort_keys=True, default=_json_default))
+
+
+def _json_default(obj: Any) -> Any:
+    if isinstance(obj, np.generic):
+        return obj.item()
+    if isinstance(obj, np.ndarray):
+        return obj.tolist()
+    if isinstance(obj, Path):
+        return str(obj)
+    raise TypeError(f"not JSON serialisable: {type(obj).__name__}")
+
+
+def atomic_save_npz(
+    path: str | os.PathLike[str], arrays: Mapping[str, np.ndarray], compressed: bool = True
+) -> Path:
+    """Save ``arrays`` as an ``.npz`` file atomically; object arrays are refused."""
+    for name, arr in arrays.items():
+        if np.asarray(arr).dtype.hasobject:
+            raise ValueError(f"array {name!r} has dtype object; refusing to write a pickle")
+    buf = io.BytesIO()
+    saver = np.savez_compressed if compressed else np.savez
+    saver(buf, **{k: np.asarray(v) for k, v in arrays.items()})
+    return atomic_write_bytes(path, buf.getvalue())
+
+
+def save_npz_with_metadata(
+    path: str | os.PathLike[str], arrays: Mapping[str, np.ndarray], metadata: Mapping[str, Any]
+) -> Path:
+    """Save arrays plus a JSON metadata document (stored as a uint8 array ``metadata_json``)."""
+    payload = dict(arrays)
+    text = json.dumps(metadata, sort_keys=True, default=_json_default)
+    payload["metadata_json"] = np.frombuffer(text.encode("utf-8"), dtype=np.uint8)
+    return atomic_save_npz(path, payload)
+
+
+@contextlib.contextmanager
+def atomic_directory(path: str | os.PathLike[str]) -> Iterator[Path]:
+    """Build a directory in a temporary sibling, then swap it in place of ``path``.
+
+    Yields the temporary directory to write into. On success the old directory (if any) is moved
+    aside and removed, and the new one renamed in; killed at any point, ``path`` holds either the
+    complete old directory, the complete new one, or nothing, never a half-written one.
+    """
+    target = Path(path)
+    target.parent.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(prefix=f".{target.name}.", suffix=".tmp", dir=target.parent))
+    try:
+        yield tmp
+        old: Path | None = None
+        if target.exists():
+            old = target.parent / f".{target.name}.old-{os.getpid()}"
+            if old.exists():
+                shutil.rmtree(old)
+            os.replace(target, old)
+        os.replace(tmp, target)
+        _fsync_dir(target.parent)
+        if old is not None:
+            shutil.rmtree(old, ignore_errors=True)
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+
+
+def _read_npy_header(zf: zipfile.ZipFile, info: zipfile.ZipInfo) -> tuple[tuple[int, ...], np.dtype]:
+    with zf.open(info) as fh:
+        version = np.lib.format.read_magic(fh)
+        if version == (1, 0):
+            shape, _, dtype = np.lib.format.read_array_header_1_0(fh)
+        elif version in ((2, 0), (3, 0)):
+            shape, _, dtype = np.lib.format.read_array_header_2_0(fh)
+        else:  # pragma: no cover - numpy raises before this for unknown versions
+            raise ValueError(f"unsupported .npy version {version}")
+    return tuple(int(s) for s in shape), np.dtype(dtype)
+
+
+def load_npz(
+    path: str | os.PathLike[str], max_bytes: int = MAX_NPZ_BYTES
+) -> dict[str, np.ndarray]:
+    """Load every array of an ``.npz`` file safely.
+
+    Object arrays (pickles) are refused without being unpickled, and the declared sizes of all
+    arrays are checked against ``max_bytes`` before any data is read. Any failure raises
+    :class:`~subsymbolic.errors.InputError` naming the file.
+    """
+    p = Path(path)
+    if not p.exists():
+        raise InputError("file not found", p)
+    if not p.is_file():
+        raise InputError("not a regular file", p)
+    try:
+        with zipfile.ZipFile(p) as zf:
+            infos = [i for i in zf.infolist() if i.filename.endswith(".npy")]
+            if not infos:
+                raise InputError("not an .npz archive (no arrays in it)", p)
+            total = 0
+            for info in infos:
+                shape, dtype = _read_npy_header(zf, info)
+                if dtype.hasobject:
+                    raise InputError(
+                        f"array {info.filename[:-4]!r} holds Python objects (a pickle); refused", p
+                    )
+                if any(s < 0 for s in shape):
+                    raise InputError(f"array {info.filename[:-4]!r} has a negative size", p)
+                total += int(np.prod(shape, dtype=object)) * dtype.itemsize
+                if total > max_bytes:
+                    raise InputError(
+                        f"arrays declare {total} bytes, over the limit of {max_bytes} bytes", p
+                    )
+        with np.load(p, allow_pickle=False) as npz:
+            return {name: npz[name] for name in npz.files}
+    except InputError:
+        raise
+    except (zipfile.BadZipFile, zipfile.LargeZipFile, EOFError, OSError, ValueError, KeyError) as e:
+        raise InputError(f"corrupt or truncated .npz file ({type(e).__name__}: {e})", p) from None
+    except Exception as e:  # zlib.error and friends from corrupted members
+        raise InputError(f"cannot read .npz file ({type(e).__name__}: {e})", p) from None
+
+
+def split_metadata(arrays: dict[str, np.ndarray], path: str | os.PathLike[str]) -> dict[str, Any]:
+    """Pop and decode the ``metadata_json`` array written by :func:`save_npz_with_metadata`."""
+    raw = arrays.pop("metadata_json", None)
+    if raw is None:
+        raise InputError("missing metadata (array 'metadata_json')", path)
+    if raw.dtype != np.uint8 or raw.ndim != 1:
+        raise InputError("metadata array 'metadata_json' must be 1-D uint8", path)
+    try:
+        meta = json.loads(raw.tobytes().decode("utf-8"))
+    except (UnicodeDecodeError, json.JSONDecodeError) as e:
+        raise InputError(f"metadata is not valid UTF-8 JSON ({e})", path) from None
+    if not isinstance(meta, dict):
+        raise InputError("metadata must be a JSON object", path)
+    return meta
+
+
+def load_json(path: str | os.PathLike[str], max_bytes: int = MAX_JSON_BYTES) -> Any:
+    """Read a JSON file, with a size limit and errors as :class:`InputError`."""
+    p = Path(path)
+    if not p.is_file():
+        raise InputError("file not found", p)
+    if p.stat().st_size > max_bytes:
+        raise InputError(f"file is larger than the limit of {max_bytes} bytes", p)
+    try:
+        return json.loads(p.read_bytes().decode("utf-8"))
+    except UnicodeDecodeError as e:
+        raise InputError(f"not UTF-8 text ({e})", p) from None
+    except json.JSONDecodeError as e:
+        raise InputError(f"invalid JSON at line {e.lineno}, column {e.colno}: {e.msg}", p) from None
+
+
+def read_toml(path: str | os.PathLike[str], max_bytes: int = MAX_JSON_BYTES) -> dict[str, Any]:
+    """Read a TOML file, with errors as :class:`InputError` naming the file."""
+    import tomllib
+
+    p = Path(path)
+    if not p.exists():
+        raise InputError("file not found", p)
+    if not p.is_file():
+        raise InputError("not a regular file", p)
+    if p.stat().st_size > max_bytes:
+        raise InputError(f"file is larger than the limit of {max_bytes} bytes", p)
+    try:
+        return tomllib.loads(p.read_bytes().decode("utf-8"))
+    except UnicodeDecodeError as e:
+        raise InputError(f"not UTF-8 text ({e})", p) from None
+    except tomllib.TOMLDecodeError as e:
+        raise InputError(f"invalid TOML: {e}", p) from None
