@@ -182,6 +182,13 @@ class ExperimentConfig(_Section):
     far_from_goal_m: float = Field(
         0.5, gt=0, description="chosen: a complete run ending farther than this is aliased"
     )
+    task_poses: tuple[tuple[tuple[float, float, float], tuple[float, float, float]], ...] | None = (
+        Field(
+            None,
+            description="optional explicit tasks: [[start x_m, y_m, deg], [goal x_m, y_m, deg]] "
+            "each; None draws `tasks` tasks at random inside the arena's task area",
+        )
+    )
 
 
 class Config(_Section):

@@ -84,10 +84,27 @@ def atomic_save_npz(
     for name, arr in arrays.items():
         if np.asarray(arr).dtype.hasobject:
             raise ValueError(f"array {name!r} has dtype object; refusing to write a pickle")
+    return atomic_write_bytes(path, npz_bytes(arrays, compressed=compressed))
+
+
+def npz_bytes(arrays: Mapping[str, np.ndarray], compressed: bool = True) -> bytes:
+    """The ``.npz`` archive of ``arrays`` as bytes, identical for identical arrays.
+
+    ``np.savez`` stamps each member with the current time; here every member gets a fixed date
+    (1980-01-01) and fixed attributes, so the same arrays always give byte-identical files.
+    Object arrays are refused.
+    """
     buf = io.BytesIO()
-    saver = np.savez_compressed if compressed else np.savez
-    saver(buf, **{k: np.asarray(v) for k, v in arrays.items()})
-    return atomic_write_bytes(path, buf.getvalue())
+    method = zipfile.ZIP_DEFLATED if compressed else zipfile.ZIP_STORED
+    with zipfile.ZipFile(buf, mode="w", compression=method) as zf:
+        for name, value in arrays.items():
+            info = zipfile.ZipInfo(f"{name}.npy", date_time=(1980, 1, 1, 0, 0, 0))
+            info.compress_type = method
+            info.create_system = 3
+            info.external_attr = 0o644 << 16
+            with zf.open(info, "w", force_zip64=True) as fh:
+                np.lib.format.write_array(fh, np.asarray(value), allow_pickle=False)
+    return buf.getvalue()
 
 
 def save_npz_with_metadata(

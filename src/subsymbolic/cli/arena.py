@@ -1,9 +1,58 @@
-"""CLI commands for arena (filled in by the issue that owns it)."""
+"""CLI commands for arenas: ``subsymbolic arena list`` and ``subsymbolic arena show``."""
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import typer
+
+from subsymbolic.cli._common import command, console
+
+arena_app = typer.Typer(
+    name="arena",
+    help="List the shipped arenas and draw an arena (optionally with an exploration trajectory).",
+    no_args_is_help=True,
+)
+
+
+@command(arena_app, "list")
+def list_command() -> None:
+    """List the arenas shipped with the package (name and description)."""
+    from rich.table import Table
+
+    from subsymbolic.world.arena import list_arenas, load_arena
+
+    table = Table("name", "description", box=None, header_style="bold")
+    for name in list_arenas():
+        table.add_row(name, load_arena(name).description)
+    console.print(table)
+
+
+@command(arena_app, "show")
+def show_command(
+    arena: str = typer.Argument(..., help="A shipped arena name (see 'arena list') or a .toml file."),
+    out: Path = typer.Option(..., "--out", "-o", help="Output PNG; a PDF is written beside it."),
+    dataset: Path | None = typer.Option(
+        None, "--dataset", help="An exploration dataset (.npz) whose trajectory is drawn."
+    ),
+) -> None:
+    """Draw an arena: walls, objects, task area (grey), exploration region (dashed)."""
+    from subsymbolic.report.arena_plot import arena_figure, save_figure
+    from subsymbolic.world.arena import load_arena
+
+    world_arena = load_arena(arena)
+    trajectory = None
+    if dataset is not None:
+        from subsymbolic.exploration import Experience
+
+        trajectory = Experience.load(dataset).pose_before
+    from subsymbolic.config import RobotConfig
+
+    fig = arena_figure(world_arena, trajectory=trajectory, robot_radius_m=RobotConfig().radius_m)
+    png, pdf = save_figure(fig, out)
+    console.print(f"wrote {png} and {pdf}", highlight=False)
 
 
 def register(app: typer.Typer) -> None:
     """Add this module's commands to ``app``."""
+    app.add_typer(arena_app, name="arena")

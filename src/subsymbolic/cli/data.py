@@ -1,9 +1,168 @@
-"""CLI commands for data (filled in by the issue that owns it)."""
+"""CLI commands for datasets: ``explore``, ``import-log`` and ``dataset info``.
+
+Every command writes its output atomically: on any error the output file is neither created nor
+changed.
+"""
 
 from __future__ import annotations
 
+import json
+from pathlib import Path
+from typing import Annotated, Any
+
+import numpy as np
 import typer
+from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
+
+from subsymbolic.actions import ACTION_NAMES
+from subsymbolic.cli._common import command, console, err_console
+from subsymbolic.errors import InputError
+from subsymbolic.exploration import Experience, explore_arena
+
+
+def _check_out(out: Path) -> None:
+    if out.exists() and not out.is_file():
+        raise InputError("output exists and is not a regular file", out)
+
+
+def _save(exp: Experience, out: Path) -> None:
+    try:
+        exp.save(out)
+    except OSError as e:
+        raise InputError(f"cannot write the dataset ({e.strerror or e})", out) from None
+
+
+def _counts_text(exp: Experience) -> str:
+    counts = exp.action_counts()
+    n = max(exp.n_samples, 1)
+    return ", ".join(
+        f"{name} {int(c)} ({100.0 * int(c) / n:.1f} %)"
+        for name, c in zip(ACTION_NAMES, counts, strict=True)
+    )
+
+
+def _say(text: str) -> None:
+    console.print(text, highlight=False, markup=False, soft_wrap=True)
+
+
+def _summary_lines(exp: Experience) -> list[str]:
+    return [
+        f"triples: {exp.n_samples} ({exp.n_sensors} sensors each)",
+        f"actions: {_counts_text(exp)}",
+        f"resets: {exp.n_resets}",
+    ]
 
 
 def register(app: typer.Typer) -> None:
-    """Add this module's commands to ``app``."""
+    """Add ``explore``, ``import-log`` and the ``dataset`` group to ``app``."""
+    dataset_app = typer.Typer(
+        name="dataset",
+        help="Inspect experience datasets (.npz).",
+        no_args_is_help=True,
+        add_completion=False,
+    )
+
+    @command(app, "explore")
+    def explore_cmd(
+        out: Annotated[Path, typer.Option("--out", "-o", help="Dataset file to write (.npz).")],
+        arena: Annotated[
+            str | None,
+            typer.Option(help="Arena name or TOML file (default: the config's, 'lab')."),
+        ] = None,
+        steps: Annotated[
+            int | None,
+            typer.Option(help="Number of random actions (default: the config's, 2823)."),
+        ] = None,
+        seed: Annotated[
+            int | None, typer.Option(help="Root seed, non-negative (default: the config's).")
+        ] = None,
+        config: Annotated[
+            Path | None,
+            typer.Option("--config", "-c", help="A TOML configuration (defaults: the paper's)."),
+        ] = None,
+        set_: Annotated[
+            list[str] | None,
+            typer.Option("--set", help="Override a configuration value: section.key=value."),
+        ] = None,
+    ) -> None:
+        """Explore an arena with random actions and save the triples as a dataset."""
+        from subsymbolic.config import load_config
+
+        if steps is not None and steps < 1:
+            raise InputError(f"must be at least 1 (got {steps})", "--steps")
+        if seed is not None and seed < 0:
+            raise InputError(f"must be a non-negative integer (got {seed})", "--seed")
+        _check_out(out)
+        cfg = load_config(config, set_)
+        n_steps = steps if steps is not None else cfg.exploration.steps
+        with Progress(
+            TextColumn("exploring"),
+            BarColumn(),
+            MofNCompleteColumn(),
+            TimeRemainingColumn(),
+            console=err_console,
+            transient=True,
+        ) as bar:
+            task = bar.add_task("explore", total=n_steps)
+            exp = explore_arena(
+                arena if arena is not None else cfg.arena,
+                n_steps,
+                seed if seed is not None else cfg.seed,
+                robot=cfg.robot,
+                config=cfg.exploration,
+                progress=lambda n: bar.advance(task, n),
+            )
+        _save(exp, out)
+        _say(f"wrote {out}")
+        for line in _summary_lines(exp):
+            _say(line)
+
+    @command(app, "import-log")
+    def import_log_cmd(
+        log: Annotated[Path, typer.Argument(help="CSV log of a real robot.")],
+        out: Annotated[Path, typer.Option("--out", "-o", help="Dataset file to write (.npz).")],
+        max_range_m: Annotated[
+            float | None, typer.Option("--max-range-m", help="Clip ranges above this (metres).")
+        ] = None,
+    ) -> None:
+        """Convert a real robot's CSV log into a dataset."""
+        if max_range_m is not None and not (np.isfinite(max_range_m) and max_range_m > 0):
+            raise InputError(f"must be a positive number (got {max_range_m})", "--max-range-m")
+        _check_out(out)
+        exp = Experience.from_csv(log, max_range_m=max_range_m)
+        _save(exp, out)
+        _say(f"wrote {out}")
+        for line in _summary_lines(exp):
+            _say(line)
+        meta = exp.metadata
+        _say(
+            f"rows: {meta['rows']}, episodes: {meta['episodes']}, "
+            f"clipped readings: {meta['clipped_readings']}, "
+            f"poses: {'known' if meta['poses_known'] else 'unknown'}"
+        )
+
+    @command(dataset_app, "info")
+    def info_cmd(
+        path: Annotated[Path, typer.Argument(help="Dataset file (.npz).")],
+    ) -> None:
+        """Print a summary of a dataset: size, actions, resets, ranges and metadata."""
+        exp = Experience.load(path)
+        _say(str(path))
+        for line in _summary_lines(exp):
+            _say(line)
+        both = np.concatenate([exp.before, exp.after])
+        _say(
+            f"ranges: min {both.min():.3f} m, max {both.max():.3f} m, mean {both.mean():.3f} m"
+        )
+        if np.isfinite(exp.duration_s).any():
+            _say(
+                f"time: {np.nansum(exp.duration_s):.1f} s "
+                f"({np.nanmean(exp.duration_s):.2f} s per action)"
+            )
+        _say("metadata:")
+        for key in sorted(exp.metadata):
+            value: Any = exp.metadata[key]
+            text = json.dumps(value, sort_keys=True) if isinstance(value, dict | list) else value
+            _say(f"  {key}: {text}")
+
+    app.add_typer(dataset_app, name="dataset")

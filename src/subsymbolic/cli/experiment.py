@@ -1,9 +1,231 @@
-"""CLI commands for experiment (filled in by the issue that owns it)."""
+"""``subsymbolic reproduce``, ``experiment``, ``report``, ``export`` and ``config show``."""
 
 from __future__ import annotations
 
+import time
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
+from pathlib import Path
+from typing import Annotated
+
 import typer
+from rich.progress import (
+    BarColumn,
+    MofNCompleteColumn,
+    Progress,
+    SpinnerColumn,
+    TextColumn,
+    TimeElapsedColumn,
+)
+
+from subsymbolic.cli._common import command, console
+from subsymbolic.config import Config
+from subsymbolic.errors import InputError
+
+config_app = typer.Typer(help="Show the resolved configuration.", no_args_is_help=True)
+
+ConfigOpt = Annotated[
+    Path | None, typer.Option("--config", "-c", help="A TOML configuration (defaults: the paper's).")
+]
+SetOpt = Annotated[
+    list[str] | None,
+    typer.Option("--set", help="Override a configuration value: section.key=value (repeatable)."),
+]
+ExecutorOpt = Annotated[
+    str | None,
+    typer.Option(help="serial | processes | dask (default: processes, or dask with --scheduler)."),
+]
+WorkersOpt = Annotated[
+    int | None, typer.Option(min=1, help="Local worker processes (default: one per core).")
+]
+SchedulerOpt = Annotated[
+    str | None,
+    typer.Option(help="Dask scheduler address (tcp://host:8786), or 'local' for a LocalCluster."),
+]
+
+
+@contextmanager
+def _bars() -> Iterator[Progress]:
+    with Progress(
+        SpinnerColumn(),
+        TextColumn("[bold]{task.description:<12}"),
+        BarColumn(),
+        MofNCompleteColumn(),
+        TimeElapsedColumn(),
+        console=console,
+        transient=False,
+    ) as progress:
+        yield progress
+
+
+def _bar(progress: Progress, name: str, total: int | None = None) -> Callable[[int, int], None]:
+    task = progress.add_task(name, total=total)
+
+    def update(done: int, total_now: int) -> None:
+        progress.update(task, completed=done, total=total_now)
+
+    return update
+
+
+def _resolve(config: Path | None, set_: list[str] | None, quick: bool = False) -> Config:
+    from subsymbolic.config import load_config
+    from subsymbolic.pipeline import QUICK_OVERRIDES
+
+    overrides = (list(QUICK_OVERRIDES) if quick else []) + list(set_ or [])
+    return load_config(config, overrides)
+
+
+def config_show(
+    file: Annotated[Path | None, typer.Argument(help="A TOML configuration.")] = None,
+    set_: SetOpt = None,
+) -> None:
+    """Print the resolved configuration (defaults, the file, then --set overrides) as TOML."""
+    from subsymbolic.config import config_to_toml
+
+    cfg = _resolve(file, set_)
+    typer.echo(config_to_toml(cfg), nl=False)
+    typer.echo(f"# fingerprint {cfg.fingerprint()}")
+
+
+def _run_phases(
+    run_dir: Path,
+    config: Path | None,
+    set_: list[str] | None,
+    *,
+    quick: bool,
+    sweep: bool,
+    executor: str | None,
+    workers: int | None,
+    scheduler: str | None,
+    report: bool,
+) -> None:
+    from subsymbolic.pipeline import QUICK_SWEEP_SIZES, SWEEP_SIZES, RunDirectory
+
+    t0 = time.perf_counter()
+    rd = RunDirectory(run_dir, _resolve(config, set_, quick))
+    cfg = rd.config
+    exp = cfg.experiment
+    console.print(
+        f"run directory [bold]{rd.path}[/]: arena {cfg.arena}, seed {cfg.seed}, "
+        f"{exp.tasks} tasks x {exp.runs} runs x {len(exp.planners)} planners"
+    )
+    with _bars() as progress:
+        experience = rd.explore(_bar(progress, "explore", cfg.exploration.steps))
+        phase = progress.add_task("train", total=3)
+        model = rd.train(lambda name: progress.update(phase, advance=1, description=f"train {name}"))
+        progress.update(phase, completed=3, description="train")
+        if sweep:
+            rd.sweep(QUICK_SWEEP_SIZES if quick else SWEEP_SIZES, _bar(progress, "rbf sweep"))
+        tasks = rd.tasks()
+        total = len(tasks) * exp.runs * len(exp.planners)
+        made = rd.experiment(
+            executor=executor,
+            workers=workers,
+            scheduler=scheduler,
+            progress=_bar(progress, "experiment", total),
+        )
+    summary = model.summary()
+    console.print(
+        f"exploration: {experience.n_samples} triples, {experience.metadata.get('resets', 0)} resets; "
+        f"map {summary['map']}: quantisation error {summary['quantisation_error_m']:.3f} m, "
+        f"{summary['links']} links"
+    )
+    console.print(f"experiment: {made} runs made now, {len(rd.results())} of {total} in the store")
+    if report:
+        md, html = rd.report()
+        console.print(f"report: [bold]{html}[/] (and {md.name})")
+    console.print(f"done in {time.perf_counter() - t0:.1f} s")
+
+
+def reproduce(
+    out: Annotated[Path, typer.Option("--out", "-o", help="Run directory.")] = Path("runs/paper"),
+    quick: Annotated[
+        bool, typer.Option("--quick", help="A small smoke version (seconds, for CI).")
+    ] = False,
+    config: ConfigOpt = None,
+    set_: SetOpt = None,
+    executor: ExecutorOpt = None,
+    workers: WorkersOpt = None,
+    scheduler: SchedulerOpt = None,
+    sweep: Annotated[bool, typer.Option(help="Make Fig. 6 (RBF size sweep).")] = True,
+) -> None:
+    """The paper's whole experiment: explore, train, experiment (5 x 22 x 3 runs), report.
+
+    Started again on the same directory it resumes: finished phases and runs are kept.
+    """
+    _run_phases(
+        out,
+        config,
+        set_,
+        quick=quick,
+        sweep=sweep,
+        executor=executor,
+        workers=workers,
+        scheduler=scheduler,
+        report=True,
+    )
+
+
+def experiment(
+    run_dir: Annotated[Path, typer.Argument(help="Run directory (created if missing).")],
+    config: ConfigOpt = None,
+    set_: SetOpt = None,
+    executor: ExecutorOpt = None,
+    workers: WorkersOpt = None,
+    scheduler: SchedulerOpt = None,
+) -> None:
+    """Explore and train if needed, then run every missing run into results.sqlite (resumable)."""
+    _run_phases(
+        run_dir,
+        config,
+        set_,
+        quick=False,
+        sweep=False,
+        executor=executor,
+        workers=workers,
+        scheduler=scheduler,
+        report=False,
+    )
+
+
+def report(
+    run_dir: Annotated[Path, typer.Argument(help="Run directory of an experiment.")],
+) -> None:
+    """Write report.md and a self-contained report.html for a run directory."""
+    from subsymbolic.pipeline import RunDirectory
+
+    md, html = RunDirectory(run_dir).report()
+    console.print(f"report: {html} (and {md.name})")
+
+
+def export(
+    run_dir: Annotated[Path, typer.Argument(help="Run directory of an experiment.")],
+    format_: Annotated[str, typer.Option("--format", "-f", help="csv | parquet")] = "csv",
+    out: Annotated[Path | None, typer.Option("--out", "-o", help="Output file.")] = None,
+) -> None:
+    """Export the results store as CSV or Parquet."""
+    from subsymbolic.experiment.store import ResultsStore
+
+    if format_ not in ("csv", "parquet"):
+        raise InputError(f"unknown format {format_!r}; choose csv or parquet", "--format")
+    store_path = run_dir / "results.sqlite"
+    if not store_path.exists():
+        raise InputError("no results.sqlite here; run `subsymbolic experiment` first", run_dir)
+    target = out or run_dir / f"results.{format_}"
+    with ResultsStore.open_readonly(store_path) as store:
+        if format_ == "csv":
+            store.to_csv(target)
+        else:
+            store.to_parquet(target)
+        n = store.count()
+    console.print(f"{n} runs written to {target}")
 
 
 def register(app: typer.Typer) -> None:
-    """Add this module's commands to ``app``."""
+    """Add the experiment commands."""
+    command(app, "reproduce")(reproduce)
+    command(app, "experiment")(experiment)
+    command(app, "report")(report)
+    command(app, "export")(export)
+    command(config_app, "show")(config_show)
+    app.add_typer(config_app, name="config")

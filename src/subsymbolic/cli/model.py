@@ -1,9 +1,156 @@
-"""CLI commands for model (filled in by the issue that owns it)."""
+"""``subsymbolic train``, ``plan`` and ``map show``."""
 
 from __future__ import annotations
 
+from pathlib import Path
+from typing import Annotated
+
+import numpy as np
 import typer
+from rich.table import Table
+
+from subsymbolic.cli._common import command, console, parse_pose
+from subsymbolic.errors import InputError
+
+map_app = typer.Typer(help="Inspect a trained map.", no_args_is_help=True)
+
+ConfigOpt = Annotated[
+    Path | None, typer.Option("--config", "-c", help="A TOML configuration (defaults: the paper's).")
+]
+SetOpt = Annotated[
+    list[str] | None,
+    typer.Option("--set", help="Override a configuration value: section.key=value (repeatable)."),
+]
+
+
+def _print_summary(summary: dict[str, object]) -> None:
+    console.print(
+        f"map {summary['map']}: quantisation error {summary['quantisation_error_m']:.4f} m, "
+        f"topographic error {summary['topographic_error']:.4f}"
+    )
+    console.print(
+        f"action-links: {summary['links']} unique non-self links "
+        f"({summary['self_links']} self-links kept out of the search), "
+        f"{summary['units_with_links']} units linked"
+    )
+    rbf = summary.get("rbf")
+    if isinstance(rbf, list):
+        table = Table(title="RBF perception predictors (perception at t -> t-1)")
+        for col in ("action", "hidden", "stop iter", "train RMS (m)", "val RMS (m)", "mean RMS (m)"):
+            table.add_column(col, justify="right")
+        for row in rbf:
+            table.add_row(
+                str(row["action"]),
+                str(row["hidden_units"]),
+                str(row["stop_iteration"]),
+                f"{row['train_rms']:.4f}",
+                f"{row['val_rms']:.4f}",
+                f"{row['mean_val_rms']:.4f}",
+            )
+        console.print(table)
+
+
+def train(
+    dataset: Annotated[Path, typer.Argument(help="Exploration dataset (.npz).")],
+    out: Annotated[Path, typer.Option("--out", "-o", help="Model directory to write.")],
+    config: ConfigOpt = None,
+    set_: SetOpt = None,
+    seed: Annotated[int | None, typer.Option(help="Root seed (default: the config's).")] = None,
+    no_rbf: Annotated[bool, typer.Option("--no-rbf", help="Skip the RBF networks.")] = False,
+) -> None:
+    """Train the map, the action-links and the four RBF networks; save them as a model directory."""
+    from subsymbolic.config import load_config
+    from subsymbolic.exploration import Experience
+    from subsymbolic.model import train_model
+
+    cfg = load_config(config, set_)
+    experience = Experience.load(dataset)
+    with console.status("training") as status:
+        model = train_model(
+            experience,
+            cfg,
+            seed=seed,
+            with_rbf=not no_rbf,
+            progress=lambda phase: status.update(f"training: {phase}"),
+        )
+    model.save(out)
+    _print_summary(model.summary())
+    console.print(f"model written to {out}")
+
+
+def plan(
+    model_dir: Annotated[Path, typer.Argument(help="Model directory from `subsymbolic train`.")],
+    start: Annotated[str, typer.Option(help="Start pose x,y,deg (metres, degrees).")],
+    goal: Annotated[str, typer.Option(help="Goal pose x,y,deg (metres, degrees).")],
+    planner: Annotated[
+        str, typer.Option(help="original | neighbourhood | rbf")
+    ] = "original",
+    seed: Annotated[int, typer.Option(help="Seed of this run's Generator.")] = 0,
+    arena: Annotated[
+        str | None, typer.Option(help="Arena name or file (default: the model's).")
+    ] = None,
+    time_limit_s: Annotated[float | None, typer.Option(help="Simulated time limit.")] = None,
+    plot: Annotated[Path | None, typer.Option(help="Draw the run (PNG, with a PDF beside).")] = None,
+    json_out: Annotated[
+        Path | None, typer.Option("--json", help="Also write the run record as JSON.")
+    ] = None,
+) -> None:
+    """Run one task with one planner and print the run record."""
+    from subsymbolic.agent import run_task
+    from subsymbolic.io import atomic_write_json
+    from subsymbolic.model import Model
+    from subsymbolic.world import World, load_arena
+
+    start_pose = parse_pose(start, "start")
+    goal_pose = parse_pose(goal, "goal")
+    model = Model.load(model_dir)
+    world = World(load_arena(arena or model.config.arena), model.config.robot)
+    for what, pose in (("start", start_pose), ("goal", goal_pose)):
+        if not world.is_free(pose[0], pose[1]):
+            raise InputError(
+                f"{what} ({pose[0]}, {pose[1]}) is outside the arena or the robot does not fit "
+                "there (inside an object or against a wall)",
+                f"--{what}",
+            )
+    the_planner = model.planner(planner)
+    rng = np.random.default_rng(seed)
+    limit = time_limit_s if time_limit_s is not None else model.config.experiment.time_limit_s
+    record = run_task(world, model.som, the_planner, start_pose, goal_pose, rng, time_limit_s=limit)
+    status = "[green]complete[/]" if record.complete else "[red]incomplete[/]"
+    console.print(
+        f"{record.planner}: {status} ({record.reason}) after {record.actions} actions, "
+        f"{record.sim_time_s:.1f} simulated s, {record.plans} plans, {record.guesses} guessed "
+        f"first actions; units {record.start_unit} -> {record.goal_unit}; "
+        f"ended {record.final_distance_m:.2f} m and {record.final_heading_error_deg:.0f} deg "
+        "from the goal pose"
+    )
+    if json_out is not None:
+        atomic_write_json(json_out, record.to_dict())
+    if plot is not None:
+        from subsymbolic.report.figures import plot_run
+
+        plot_run(world.arena, record, start_pose, goal_pose, plot)
+        console.print(f"plot written to {plot}")
+
+
+def map_show(
+    model_dir: Annotated[Path, typer.Argument(help="Model directory from `subsymbolic train`.")],
+    out: Annotated[Path, typer.Option("--out", "-o", help="Figure to write (PNG; PDF beside).")],
+) -> None:
+    """Draw the map's U-matrix with the action-links and per-unit link counts."""
+    from subsymbolic.model import Model
+    from subsymbolic.report.figures import plot_map
+
+    model = Model.load(model_dir)
+    plot_map(model.som, model.links, out)
+    console.print(f"map written to {out}")
 
 
 def register(app: typer.Typer) -> None:
-    """Add this module's commands to ``app``."""
+    """Add ``train``, ``plan`` and ``map show``."""
+    command(app, "train")(train)
+    command(app, "plan")(plan)
+    command(map_app, "show")(map_show)
+    app.add_typer(map_app, name="map")
+
+

@@ -1,9 +1,79 @@
-"""CLI commands for rbf (filled in by the issue that owns it)."""
+"""``subsymbolic rbf sweep`` (Fig. 6) and ``rbf curves`` (Fig. 7)."""
 
 from __future__ import annotations
 
+from pathlib import Path
+from typing import Annotated
+
 import typer
+
+from subsymbolic.cli._common import command, console
+from subsymbolic.errors import InputError
+
+rbf_app = typer.Typer(help="The RBF perception predictors: Figures 6 and 7.", no_args_is_help=True)
+
+DEFAULT_SIZES = "10,25,50,75,100,150,200,250,300"
+
+
+def _parse_sizes(text: str) -> tuple[int, ...]:
+    try:
+        sizes = tuple(int(s) for s in text.split(",") if s.strip())
+    except ValueError:
+        raise InputError(f"sizes {text!r} must be comma-separated integers", "--sizes") from None
+    if not sizes or any(s < 1 for s in sizes):
+        raise InputError(f"sizes {text!r} must be positive integers", "--sizes")
+    return sizes
+
+
+def sweep(
+    model_dir: Annotated[Path, typer.Argument(help="Model directory from `subsymbolic train`.")],
+    out: Annotated[Path, typer.Option("--out", "-o", help="Figure (PNG; PDF and CSV beside).")],
+    sizes: Annotated[str, typer.Option(help="Hidden-unit counts to try.")] = DEFAULT_SIZES,
+    seed: Annotated[int | None, typer.Option(help="Seed (default: the model's).")] = None,
+) -> None:
+    """Fig. 6: validation RMS against the number of hidden units, one panel per action."""
+    from rich.progress import Progress
+
+    from subsymbolic.model import Model
+    from subsymbolic.prediction.rbf import sweep_hidden_units
+    from subsymbolic.report.rbf_figures import plot_sweep
+    from subsymbolic.seeding import phase_rng
+
+    size_list = _parse_sizes(sizes)
+    model = Model.load(model_dir)
+    exp = model.experience
+    with Progress(console=console) as progress:
+        task = progress.add_task("rbf sweep", total=len(size_list) * 4)
+        table = sweep_hidden_units(
+            exp.before,
+            exp.action,
+            exp.after,
+            sizes=size_list,
+            config=model.config.rbf,
+            random_state=phase_rng(model.config.seed if seed is None else seed, "rbf"),
+            progress=lambda done, total, _label: progress.update(task, completed=done, total=total),
+        )
+    plot_sweep(table, out)
+    console.print(f"Fig. 6 written to {out} (PDF and CSV beside it)")
+
+
+def curves(
+    model_dir: Annotated[Path, typer.Argument(help="Model directory from `subsymbolic train`.")],
+    out: Annotated[Path, typer.Option("--out", "-o", help="Figure (PNG; PDF and CSV beside).")],
+) -> None:
+    """Fig. 7: training and validation RMS against iteration, one panel per action."""
+    from subsymbolic.model import Model
+    from subsymbolic.report.rbf_figures import plot_curves
+
+    model = Model.load(model_dir)
+    if model.predictor is None:
+        raise InputError("this model has no RBF networks (trained with --no-rbf)", model_dir)
+    plot_curves(model.predictor.histories(), out)
+    console.print(f"Fig. 7 written to {out} (PDF and CSV beside it)")
 
 
 def register(app: typer.Typer) -> None:
-    """Add this module's commands to ``app``."""
+    """Add the ``rbf`` sub-commands."""
+    command(rbf_app, "sweep")(sweep)
+    command(rbf_app, "curves")(curves)
+    app.add_typer(rbf_app, name="rbf")

@@ -1,1 +1,41 @@
-"""planning layer."""
+"""Planning layer: action-links, scent diffusion and the three planners (paper, sections 2-3).
+
+* :class:`ActionLinks` — the action space layer, deduplicated ``(unit, action, unit)`` links.
+* :mod:`~subsymbolic.planning.diffusion` — :func:`scent` spreading and :func:`climb` plan
+  extraction over plain arrays; :class:`Searcher` for repeated replans.
+* :class:`OriginalPlanner`, :class:`NeighbourhoodPlanner`, :class:`RbfPlanner` and
+  :func:`make_planner`, all returning a :class:`Plan` or ``None``.
+"""
+
+from subsymbolic.planning.diffusion import Searcher, climb, scent, scent_steps
+from subsymbolic.planning.links import ActionLinks
+from subsymbolic.planning.planners import (
+    PLANNER_NAMES,
+    NeighbourhoodPlanner,
+    OriginalPlanner,
+    PerceptionMap,
+    PerceptionPredictorLike,
+    Plan,
+    Planner,
+    PlanStep,
+    RbfPlanner,
+    make_planner,
+)
+
+__all__ = [
+    "PLANNER_NAMES",
+    "ActionLinks",
+    "NeighbourhoodPlanner",
+    "OriginalPlanner",
+    "PerceptionMap",
+    "PerceptionPredictorLike",
+    "Plan",
+    "PlanStep",
+    "Planner",
+    "RbfPlanner",
+    "Searcher",
+    "climb",
+    "make_planner",
+    "scent",
+    "scent_steps",
+]

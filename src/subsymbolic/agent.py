@@ -1,0 +1,183 @@
+"""The closed loop of the application phase: perceive, plan, execute the first action, repeat.
+
+The paper (section 4.1, "Experimental Method"): the robot is first placed at the goal to obtain the
+goal perception, then lifted to the start; it plans from its current perception to the goal
+perception, executes the first motor action of the plan, and plans again, until its perception falls
+in the goal's map unit (complete) or it cannot plan or 5 minutes have passed (incomplete).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Sequence
+from dataclasses import asdict, dataclass, field
+from typing import Any, Protocol
+
+import numpy as np
+
+from subsymbolic.planning.planners import Plan
+
+
+class _World(Protocol):
+    @property
+    def pose(self) -> np.ndarray: ...
+
+    def set_pose(self, pose: Sequence[float]) -> None: ...
+
+    def sense(self, rng: np.random.Generator) -> np.ndarray: ...
+
+    def step(self, action: int, rng: np.random.Generator) -> Any: ...
+
+
+class _Map(Protocol):
+    def bmu(self, x: np.ndarray) -> Any: ...
+
+
+class _Planner(Protocol):
+    name: str
+
+    def plan(
+        self, start_perception: np.ndarray, goal_perception: np.ndarray, rng: np.random.Generator
+    ) -> Plan | None: ...
+
+
+#: Why a run ended.
+REASONS = ("goal", "no-plan", "timeout")
+
+
+@dataclass
+class RunRecord:
+    """What one run of one planner on one task did.
+
+    ``complete`` is true when the robot's perception reached the goal's map unit. ``reason`` is one of
+    :data:`REASONS`. ``guesses`` counts executed actions that came from a guess (a neighbourhood
+    path that did not start at the robot's own unit, or a guessed RBF link). ``final_distance_m`` and
+    ``final_heading_error_deg`` compare the true final pose with the goal pose: a complete run that
+    ends far from the goal pose reached a perceptually aliased place.
+    """
+
+    planner: str
+    complete: bool
+    reason: str
+    actions: int
+    sim_time_s: float
+    final_distance_m: float
+    final_heading_error_deg: float
+    plans: int
+    guesses: int
+    max_radius: int
+    goal_unit: int
+    start_unit: int
+    trajectory: list[list[float]] = field(default_factory=list)
+    actions_taken: list[int] = field(default_factory=list)
+    radii: list[int] = field(default_factory=list)
+    reflexes: int = 0
+    wall_s: float = 0.0
+
+    def to_dict(self) -> dict[str, Any]:
+        """A plain JSON-able dict (the results store's row)."""
+        return asdict(self)
+
+
+def heading_error_deg(a_rad: float, b_rad: float) -> float:
+    """Absolute smallest angle between two headings, in degrees (0..180)."""
+    d = (a_rad - b_rad + math.pi) % (2 * math.pi) - math.pi
+    return abs(math.degrees(d))
+
+
+def run_task(
+    world: _World,
+    som: _Map,
+    planner: _Planner,
+    start_pose: Sequence[float],
+    goal_pose: Sequence[float],
+    rng: np.random.Generator,
+    *,
+    time_limit_s: float = 300.0,
+) -> RunRecord:
+    """Run one task: record the goal perception, then perceive, plan and act until done.
+
+    Parameters
+    ----------
+    world
+        The robot's world (:class:`subsymbolic.world.World`).
+    som
+        The trained map used to tell when the goal unit is reached.
+    planner
+        Any planner with ``plan(start_perception, goal_perception, rng)``.
+    start_pose, goal_pose
+        ``(x_m, y_m, heading_rad)``.
+    rng
+        The run's Generator: sensor and motion noise and the planner's tie-breaking.
+    time_limit_s
+        Simulated seconds after which the run is incomplete (paper: 5 minutes).
+
+    Returns
+    -------
+    RunRecord
+
+    Examples
+    --------
+    >>> # record = run_task(world, model.som, model.planner("rbf"), start, goal, rng)
+    """
+    t0 = time.perf_counter()
+    world.set_pose(goal_pose)
+    goal_perception = world.sense(rng)
+    goal_unit = int(som.bmu(goal_perception))
+    world.set_pose(start_pose)
+
+    sim_time_s = 0.0
+    actions: list[int] = []
+    radii: list[int] = []
+    guesses = plans = reflexes = 0
+    trajectory = [[float(v) for v in world.pose]]
+    start_unit = -1
+    reason = "goal"
+    while True:
+        perception = world.sense(rng)
+        unit = int(som.bmu(perception))
+        if start_unit < 0:
+            start_unit = unit
+        if unit == goal_unit and sim_time_s <= time_limit_s:
+            reason = "goal"
+            break
+        if sim_time_s >= time_limit_s:
+            reason = "timeout"
+            break
+        plan = planner.plan(perception, goal_perception, rng)
+        plans += 1
+        if plan is None or plan.length == 0:
+            reason = "no-plan"
+            break
+        radii.append(int(plan.radius))
+        if plan.first_is_guess:
+            guesses += 1
+        action = int(plan.first_action)
+        outcome = world.step(action, rng)
+        sim_time_s += float(outcome.duration_s)
+        reflexes += int(bool(outcome.reflex))
+        actions.append(action)
+        trajectory.append([float(v) for v in outcome.pose])
+
+    final = world.pose
+    gx, gy, gh = (float(v) for v in goal_pose)
+    return RunRecord(
+        planner=planner.name,
+        complete=reason == "goal",
+        reason=reason,
+        actions=len(actions),
+        sim_time_s=sim_time_s,
+        final_distance_m=float(math.hypot(final[0] - gx, final[1] - gy)),
+        final_heading_error_deg=heading_error_deg(float(final[2]), gh),
+        plans=plans,
+        guesses=guesses,
+        max_radius=max(radii, default=0),
+        goal_unit=goal_unit,
+        start_unit=start_unit,
+        trajectory=trajectory,
+        actions_taken=actions,
+        radii=radii,
+        reflexes=reflexes,
+        wall_s=time.perf_counter() - t0,
+    )

@@ -1,0 +1,433 @@
+"""Run many experimental runs: serially, on local processes, or on a Dask cluster.
+
+:func:`run_all` takes a run function ``fn(payload, spec) -> dict``, a payload (everything the runs
+share: configuration, trained models, tasks) and the :class:`~subsymbolic.experiment.specs.RunSpec`
+of each run, and yields ``(spec, result)`` pairs as runs finish. The payload is sent to every
+worker once, not with every run. What a run computes depends on the payload and its spec only
+(its random numbers come from :meth:`RunSpec.seed_sequence`), so the three executors give identical
+results, in whatever order runs finish.
+
+Start method
+------------
+Local worker processes are started with ``forkserver`` where the platform has it (Linux, macOS) and
+``spawn`` otherwise, never with ``fork``. Forking copies a process with all its threads' locks but
+only the forking thread: Numba's threading layers (workqueue, OpenMP, TBB), BLAS thread pools,
+Dask's and Rich's background threads may hold a lock at that moment and the child then deadlocks.
+``forkserver`` forks each worker from a small single-threaded server process started afresh, which
+is safe and cheaper than ``spawn``; Numba kernels load from their on-disk cache (``cache=True``)
+in each worker.
+
+Failures
+--------
+A run that raises is retried up to ``retries`` times (it is deterministic, so a retry recomputes
+the same result; retries are for transient trouble such as a lost worker). A local worker process
+that dies (segfault, out of memory) breaks the pool: the pool is restarted and every run that was
+in flight counts one attempt. A run that still fails raises :class:`RunFailedError` naming it.
+"""
+
+from __future__ import annotations
+
+import logging
+import multiprocessing
+import os
+import pickle
+import uuid
+from collections import Counter, deque
+from collections.abc import Callable, Iterator, Sequence
+from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
+from concurrent.futures.process import BrokenProcessPool
+from typing import TYPE_CHECKING, Any, Literal
+
+from subsymbolic.errors import InputError, SubsymbolicError
+from subsymbolic.experiment.specs import RunSpec, pending_specs
+
+if TYPE_CHECKING:
+    from subsymbolic.experiment.store import ResultsStore
+
+#: The executors :func:`run_all` knows.
+EXECUTORS: tuple[str, ...] = ("serial", "processes", "dask")
+
+ExecutorName = Literal["serial", "processes", "dask"]
+RunFn = Callable[[Any, RunSpec], dict[str, Any]]
+Progress = Callable[[int, int], None]
+
+_log = logging.getLogger(__name__)
+_INSTALL_DASK = "pip install 'subsymbolic[distributed]'"
+
+
+class RunFailedError(SubsymbolicError, RuntimeError):
+    """A run kept failing after its retries.
+
+    Attributes
+    ----------
+    spec
+        The run that failed.
+    attempts
+        How many times it was tried.
+    """
+
+    def __init__(self, spec: RunSpec, attempts: int, cause: BaseException | str) -> None:
+        self.spec = spec
+        self.attempts = attempts
+        detail = cause if isinstance(cause, str) else f"{type(cause).__name__}: {cause}"
+        super().__init__(f"run {spec.key} failed after {attempts} attempt(s): {detail}")
+
+
+def default_workers() -> int:
+    """Number of CPU cores this process may use (at least 1)."""
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except AttributeError:  # pragma: no cover - not Linux
+        return max(1, os.cpu_count() or 1)
+
+
+def default_start_method() -> str:
+    """``"forkserver"`` where available, else ``"spawn"`` (never ``"fork"``; see module notes)."""
+    methods = multiprocessing.get_all_start_methods()
+    return "forkserver" if "forkserver" in methods else "spawn"
+
+
+# -- worker side of the process pool --------------------------------------------------------------
+
+_PAYLOAD: Any = None
+
+
+def _init_worker(payload_bytes: bytes) -> None:
+    """Process-pool initializer: unpickle the shared payload once per worker."""
+    global _PAYLOAD
+    _PAYLOAD = pickle.loads(payload_bytes)
+
+
+def _call_in_worker(fn: RunFn, spec: RunSpec) -> dict[str, Any]:
+    return _checked(fn(_PAYLOAD, spec), spec)
+
+
+def _checked(result: Any, spec: RunSpec) -> dict[str, Any]:
+    if not isinstance(result, dict):
+        raise TypeError(f"run function returned {type(result).__name__} for {spec.key}, not dict")
+    return result
+
+
+# -- the public entry point -----------------------------------------------------------------------
+
+
+def run_all(
+    fn: RunFn,
+    payload: Any,
+    specs: Sequence[RunSpec],
+    *,
+    executor: ExecutorName | None = None,
+    workers: int | None = None,
+    scheduler: str | None = None,
+    retries: int = 2,
+    progress: Progress | None = None,
+    timeout_s: float = 10.0,
+) -> Iterator[tuple[RunSpec, dict[str, Any]]]:
+    """Run ``fn(payload, spec)`` for every spec and yield ``(spec, result)`` as runs finish.
+
+    Parameters
+    ----------
+    fn
+        The run function, a top-level (picklable) function returning a JSON-able dict. It must
+        not modify ``payload``, and its result must depend on ``payload`` and ``spec`` only.
+    payload
+        What every run needs; pickled once and sent once to each worker.
+    specs
+        The runs, distinct. Results come in completion order (in spec order when serial).
+    executor
+        ``"serial"`` (in this process), ``"processes"`` (local worker processes) or ``"dask"``.
+        Default: ``"dask"`` when ``scheduler`` is given, else ``"processes"``.
+    workers
+        Local worker processes (``"processes"``, and ``"dask"`` with ``scheduler="local"``);
+        default: the usable CPU cores. Ignored for a remote scheduler.
+    scheduler
+        ``"tcp://host:8786"``-style address of a running Dask scheduler, or ``"local"`` for a
+        ``LocalCluster`` of ``workers`` single-threaded processes.
+    retries
+        How many times a failing run is tried again before :class:`RunFailedError`.
+    progress
+        Called as ``progress(done, total)`` after each finished run.
+    timeout_s
+        How long to try to reach a Dask scheduler.
+
+    Yields
+    ------
+    tuple of (RunSpec, dict)
+
+    Raises
+    ------
+    InputError
+        Unknown executor, a scheduler with a non-Dask executor, Dask not installed, or a
+        scheduler that cannot be reached within ``timeout_s`` (raised on first iteration).
+    RunFailedError
+        A run still failed after ``retries`` retries.
+
+    Examples
+    --------
+    >>> from subsymbolic.experiment.specs import experiment_specs
+    >>> def fn(payload, spec):  # in real use a top-level function of a module
+    ...     return {"key": spec.key, "x": payload * spec.run}
+    >>> out = run_all(fn, 10, experiment_specs(1, 2, ("rbf",)), executor="serial")
+    >>> [r["x"] for _, r in out]
+    [10, 20]
+    """
+    specs = list(specs)
+    if len(set(specs)) != len(specs):
+        raise ValueError("specs must be distinct")
+    if isinstance(retries, bool) or not isinstance(retries, int) or retries < 0:
+        raise InputError(f"retries must be a non-negative integer, got {retries!r}", "--retries")
+    if workers is not None and (
+        isinstance(workers, bool) or not isinstance(workers, int) or workers < 1
+    ):
+        raise InputError(f"workers must be a positive integer, got {workers!r}", "--workers")
+    if not timeout_s > 0:
+        raise InputError(f"timeout must be positive, got {timeout_s!r}", "--timeout")
+    if executor is None:
+        executor = "dask" if scheduler is not None else "processes"
+    if executor not in EXECUTORS:
+        raise InputError(f"unknown executor {executor!r}; choose one of {EXECUTORS}", "--executor")
+    if scheduler is not None and executor != "dask":
+        raise InputError(
+            f"a Dask scheduler was given, but the executor is {executor!r}", "--scheduler"
+        )
+    if executor == "dask":
+        address = "local" if scheduler is None else scheduler.strip()
+        if not address:
+            raise InputError("the scheduler address is empty", "--scheduler")
+        return _run_dask(fn, payload, specs, workers, address, retries, progress, timeout_s)
+    if executor == "processes":
+        return _run_processes(fn, payload, specs, workers, retries, progress)
+    return _run_serial(fn, payload, specs, retries, progress)
+
+
+def run_pending(
+    fn: RunFn,
+    payload: Any,
+    specs: Sequence[RunSpec],
+    store: ResultsStore,
+    **kwargs: Any,
+) -> int:
+    """Run the specs not yet in ``store`` and commit each result as it arrives.
+
+    This is the resume loop of an experiment: killed at any point and called again with the same
+    specs, it runs exactly the missing ones, so the store ends with every run exactly once.
+
+    Parameters
+    ----------
+    fn, payload, specs
+        As for :func:`run_all`.
+    store
+        The results store to skip completed runs from and to commit to.
+    **kwargs
+        Passed on to :func:`run_all` (``executor``, ``workers``, ``scheduler``, ...).
+
+    Returns
+    -------
+    int
+        How many runs were made now.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> from subsymbolic.experiment.store import ResultsStore
+    >>> from subsymbolic.experiment.specs import experiment_specs
+    >>> store = ResultsStore(tempfile.mkdtemp(), fingerprint="f")
+    >>> run_pending(lambda p, s: {}, None, [], store, executor="serial")
+    0
+    """
+    todo = pending_specs(specs, store.completed_keys())
+    made = 0
+    for _, result in run_all(fn, payload, todo, **kwargs):
+        store.add(result)
+        made += 1
+    return made
+
+
+# -- serial ---------------------------------------------------------------------------------------
+
+
+def _run_serial(
+    fn: RunFn, payload: Any, specs: list[RunSpec], retries: int, progress: Progress | None
+) -> Iterator[tuple[RunSpec, dict[str, Any]]]:
+    total = len(specs)
+    for done, spec in enumerate(specs, start=1):
+        attempt = 0
+        while True:
+            attempt += 1
+            try:
+                result = _checked(fn(payload, spec), spec)
+                break
+            except Exception as e:
+                if attempt > retries:
+                    raise RunFailedError(spec, attempt, e) from e
+        if progress is not None:
+            progress(done, total)
+        yield spec, result
+
+
+# -- local processes ------------------------------------------------------------------------------
+
+
+def _pickled(obj: Any, what: str) -> bytes:
+    try:
+        return pickle.dumps(obj, protocol=pickle.HIGHEST_PROTOCOL)
+    except Exception as e:
+        raise TypeError(
+            f"the {what} cannot be pickled for worker processes ({type(e).__name__}: {e}); "
+            "use a top-level function and plain data"
+        ) from None
+
+
+def _run_processes(
+    fn: RunFn,
+    payload: Any,
+    specs: list[RunSpec],
+    workers: int | None,
+    retries: int,
+    progress: Progress | None,
+) -> Iterator[tuple[RunSpec, dict[str, Any]]]:
+    if not specs:
+        return
+    _pickled(fn, "run function")
+    payload_bytes = _pickled(payload, "payload")
+    n_workers = min(workers or default_workers(), len(specs))
+    context = multiprocessing.get_context(default_start_method())
+
+    def new_pool() -> ProcessPoolExecutor:
+        return ProcessPoolExecutor(
+            max_workers=n_workers,
+            mp_context=context,
+            initializer=_init_worker,
+            initargs=(payload_bytes,),
+        )
+
+    total = len(specs)
+    done = 0
+    queue: deque[RunSpec] = deque(specs)
+    attempts: Counter[RunSpec] = Counter()
+    inflight: dict[Future[dict[str, Any]], RunSpec] = {}
+    max_inflight = 2 * n_workers
+    pool = new_pool()
+
+    def failed(spec: RunSpec, error: BaseException) -> None:
+        attempts[spec] += 1
+        if attempts[spec] > retries:
+            raise RunFailedError(spec, attempts[spec], error) from error
+        queue.appendleft(spec)
+
+    try:
+        while queue or inflight:
+            while queue and len(inflight) < max_inflight:
+                spec = queue.popleft()
+                inflight[pool.submit(_call_in_worker, fn, spec)] = spec
+            finished, _ = wait(list(inflight), return_when=FIRST_COMPLETED)
+            broken = False
+            for fut in finished:
+                spec = inflight.pop(fut)
+                error = fut.exception()
+                if isinstance(error, BrokenProcessPool):
+                    broken = True
+                    failed(spec, error)
+                elif error is not None:
+                    failed(spec, error)
+                else:
+                    done += 1
+                    if progress is not None:
+                        progress(done, total)
+                    yield spec, fut.result()
+            if broken:
+                # A worker died: every run still in flight is lost with the pool.
+                survivors = list(inflight.items())
+                inflight.clear()
+                pool.shutdown(wait=True, cancel_futures=True)
+                pool = new_pool()
+                for fut, spec in survivors:
+                    if fut.done() and not fut.cancelled() and fut.exception() is None:
+                        done += 1
+                        if progress is not None:
+                            progress(done, total)
+                        yield spec, fut.result()
+                    else:
+                        failed(spec, BrokenProcessPool("a worker process died"))
+    finally:
+        pool.shutdown(wait=True, cancel_futures=True)
+
+
+# -- Dask -----------------------------------------------------------------------------------------
+
+
+def _run_dask(
+    fn: RunFn,
+    payload: Any,
+    specs: list[RunSpec],
+    workers: int | None,
+    address: str,
+    retries: int,
+    progress: Progress | None,
+    timeout_s: float,
+) -> Iterator[tuple[RunSpec, dict[str, Any]]]:
+    try:
+        from distributed import Client, LocalCluster, as_completed
+    except ImportError:
+        raise InputError(
+            f"the Dask executor needs dask.distributed, not installed: {_INSTALL_DASK}"
+        ) from None
+
+    cluster: Any = None
+    client: Any = None
+    futures: dict[Any, RunSpec] = {}
+    try:
+        if address == "local":
+            cluster = LocalCluster(
+                n_workers=workers or default_workers(),
+                threads_per_worker=1,
+                processes=True,
+                dashboard_address=":0",
+            )
+            client = Client(cluster, timeout=timeout_s, set_as_default=False)
+        else:
+            try:
+                client = Client(address, timeout=timeout_s, set_as_default=False)
+            except Exception as e:
+                raise InputError(
+                    f"cannot reach Dask scheduler at {address}: {type(e).__name__}: {e}",
+                    "--scheduler",
+                ) from None
+        _log.info("Dask dashboard: %s", client.dashboard_link)
+        if not specs:
+            return
+        payload_future = client.scatter(payload, broadcast=True)
+        token = uuid.uuid4().hex[:8]
+        for spec in specs:
+            fut = client.submit(
+                fn,
+                payload_future,
+                spec,
+                key=f"{spec.key}-{token}",
+                pure=False,
+                retries=retries,
+            )
+            futures[fut] = spec
+        total = len(specs)
+        done = 0
+        for fut in as_completed(list(futures), loop=client.loop):
+            spec = futures.pop(fut)
+            if fut.status != "finished":
+                error = fut.exception() if fut.status == "error" else fut.status
+                raise RunFailedError(spec, retries + 1, error)
+            try:
+                result = _checked(fut.result(), spec)
+            except TypeError as e:
+                raise RunFailedError(spec, 1, e) from e
+            fut.release()
+            done += 1
+            if progress is not None:
+                progress(done, total)
+            yield spec, result
+    finally:
+        if client is not None:
+            if futures:
+                client.cancel(list(futures))
+            client.close()
+        if cluster is not None:
+            cluster.close()

@@ -1,0 +1,118 @@
+"""The paper's experiment: every (task, planner, run) of a configuration, run by any executor.
+
+:class:`RunContext` is the payload sent once to each worker (configuration, trained model,
+tasks); :func:`run_one` is the run function the executors call. A run's result depends on the
+context and the run's identity only, so serial, process and Dask executions agree exactly.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+from subsymbolic.agent import run_task
+from subsymbolic.config import Config
+from subsymbolic.experiment.executors import run_all
+from subsymbolic.experiment.specs import RunSpec, experiment_specs, pending_specs
+from subsymbolic.experiment.store import ResultsStore
+from subsymbolic.experiment.tasks import Task
+from subsymbolic.model import Model
+from subsymbolic.planning.planners import Planner
+from subsymbolic.world import World, load_arena
+
+
+@dataclass
+class RunContext:
+    """Everything a run needs; built once, sent once to each worker.
+
+    The world and the planners are built lazily, once per process, and not pickled.
+    """
+
+    config: Config
+    model: Model
+    tasks: tuple[Task, ...]
+    _world: World | None = field(default=None, repr=False, compare=False)
+    _planners: dict[str, Planner] = field(default_factory=dict, repr=False, compare=False)
+
+    def __getstate__(self) -> dict[str, Any]:
+        state = self.__dict__.copy()
+        state["_world"] = None
+        state["_planners"] = {}
+        return state
+
+    def world(self) -> World:
+        """This process's world (built on first use)."""
+        if self._world is None:
+            self._world = World(load_arena(self.config.arena), self.config.robot)
+        return self._world
+
+    def planner(self, name: str) -> Planner:
+        """This process's planner ``name`` (built on first use; the RBF planner's guessed links
+        are computed once)."""
+        if name not in self._planners:
+            self._planners[name] = self.model.planner(name, self.config.planner)
+        return self._planners[name]
+
+    def specs(self) -> list[RunSpec]:
+        """All runs of the experiment, in the paper's order."""
+        exp = self.config.experiment
+        return experiment_specs(len(self.tasks), exp.runs, exp.planners)
+
+
+def run_one(context: RunContext, spec: RunSpec) -> dict[str, Any]:
+    """Make one run: the run's Generator comes from the root seed and ``spec`` only.
+
+    Examples
+    --------
+    >>> # result = run_one(context, RunSpec(1, "rbf", 1)); result["complete"]
+    """
+    cfg = context.config
+    rng = spec.rng(cfg.seed, cfg.experiment.planners)
+    task = context.tasks[spec.task - 1]
+    record = run_task(
+        context.world(),
+        context.model.som,
+        context.planner(spec.planner),
+        task.start,
+        task.goal,
+        rng,
+        time_limit_s=cfg.experiment.time_limit_s,
+    )
+    result = record.to_dict()
+    result.update(task=spec.task, planner=spec.planner, run=spec.run)
+    return result
+
+
+def run_experiment(
+    store: ResultsStore,
+    context: RunContext,
+    *,
+    executor: str | None = None,
+    workers: int | None = None,
+    scheduler: str | None = None,
+    retries: int = 2,
+    progress: Callable[[int, int], None] | None = None,
+) -> int:
+    """Run every run of the experiment not yet in ``store``, committing each as it finishes.
+
+    Returns the number of runs made now (0 when the store is already complete).
+    """
+    todo = pending_specs(context.specs(), store.completed_keys())
+    made = 0
+    for _, result in run_all(
+        run_one,
+        context,
+        todo,
+        executor=executor,  # type: ignore[arg-type]
+        workers=workers,
+        scheduler=scheduler,
+        retries=retries,
+        progress=progress,
+    ):
+        store.add(result)
+        made += 1
+    return made
+
+
+__all__ = ["RunContext", "run_experiment", "run_one"]

@@ -1,0 +1,117 @@
+"""Tasks: a start pose and a goal pose inside the arena's task area (paper, section 4.1)."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any, Protocol
+
+import numpy as np
+
+from subsymbolic.config import ExperimentConfig
+from subsymbolic.errors import InputError
+
+
+class _TaskWorld(Protocol):
+    def is_free(self, x: float, y: float) -> bool: ...
+
+    def random_pose_in_task_area(self, rng: np.random.Generator) -> np.ndarray: ...
+
+    def in_task_area(self, x: float, y: float) -> bool: ...
+
+
+@dataclass(frozen=True)
+class Task:
+    """Task ``number`` (1-based, as in the paper's tables): go from ``start`` to ``goal``.
+
+    Poses are ``(x_m, y_m, heading_rad)``.
+    """
+
+    number: int
+    start: tuple[float, float, float]
+    goal: tuple[float, float, float]
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-able form, headings in degrees."""
+        return {
+            "task": self.number,
+            "start": [self.start[0], self.start[1], math.degrees(self.start[2])],
+            "goal": [self.goal[0], self.goal[1], math.degrees(self.goal[2])],
+        }
+
+    @classmethod
+    def from_dict(cls, d: dict[str, Any]) -> Task:
+        """Inverse of :meth:`to_dict`."""
+        s, g = d["start"], d["goal"]
+        return cls(
+            int(d["task"]),
+            (float(s[0]), float(s[1]), math.radians(float(s[2]))),
+            (float(g[0]), float(g[1]), math.radians(float(g[2]))),
+        )
+
+
+def _turn_deg(a: float, b: float) -> float:
+    return abs(math.degrees((a - b + math.pi) % (2 * math.pi) - math.pi))
+
+
+def draw_tasks(
+    world: _TaskWorld,
+    config: ExperimentConfig,
+    rng: np.random.Generator,
+    *,
+    max_tries: int = 10_000,
+) -> list[Task]:
+    """The experiment's tasks: ``config.task_poses`` if given (validated), else drawn at random.
+
+    Random tasks have start and goal inside the task area, in free space, at least
+    ``config.min_task_separation_m`` apart and with headings differing by at least
+    ``config.min_task_turn_deg`` ("different locations and orientations").
+
+    Examples
+    --------
+    >>> # tasks = draw_tasks(world, Config().experiment, phase_rng(seed, "tasks"))
+    """
+    if config.task_poses is not None:
+        tasks = []
+        for i, (start, goal) in enumerate(config.task_poses, start=1):
+            for what, (x, y, _) in (("start", start), ("goal", goal)):
+                if not world.in_task_area(x, y):
+                    raise InputError(
+                        f"task {i}: {what} ({x}, {y}) lies outside the arena's task area",
+                        "experiment.task_poses",
+                    )
+                if not world.is_free(x, y):
+                    raise InputError(
+                        f"task {i}: the robot does not fit at {what} ({x}, {y})",
+                        "experiment.task_poses",
+                    )
+            tasks.append(
+                Task(
+                    i,
+                    (float(start[0]), float(start[1]), math.radians(start[2])),
+                    (float(goal[0]), float(goal[1]), math.radians(goal[2])),
+                )
+            )
+        return tasks
+
+    tasks = []
+    for number in range(1, config.tasks + 1):
+        for _ in range(max_tries):
+            start = world.random_pose_in_task_area(rng)
+            goal = world.random_pose_in_task_area(rng)
+            far = math.hypot(start[0] - goal[0], start[1] - goal[1]) >= config.min_task_separation_m
+            if far and _turn_deg(float(start[2]), float(goal[2])) >= config.min_task_turn_deg:
+                tasks.append(
+                    Task(
+                        number,
+                        (float(start[0]), float(start[1]), float(start[2])),
+                        (float(goal[0]), float(goal[1]), float(goal[2])),
+                    )
+                )
+                break
+        else:
+            raise InputError(
+                f"could not draw task {number}: no start/goal pair in the task area is "
+                f"{config.min_task_separation_m} m apart"
+            )
+    return tasks

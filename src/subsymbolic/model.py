@@ -1,0 +1,196 @@
+"""The trained model: map, action-links and RBF predictors, saved as a directory.
+
+A model directory holds ``model.json`` (format version, configuration, summaries), ``dataset.npz``
+(the exploration data it was trained on, so the directory is self-contained), ``som.npz``,
+``links.npz`` and ``rbf.npz`` (the four networks and their training curves). It is written
+atomically: a reader, or a process killed while saving, sees the previous model or the new one, never
+a mix. Loading validates every file; nothing is unpickled.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from subsymbolic import __version__
+from subsymbolic.config import Config, PlannerConfig, config_from_dict
+from subsymbolic.errors import InputError
+from subsymbolic.exploration import Experience
+from subsymbolic.io import atomic_directory, atomic_save_npz, atomic_write_json, load_json, load_npz
+from subsymbolic.perception.som import SelfOrganisingMap
+from subsymbolic.planning.links import ActionLinks
+from subsymbolic.planning.planners import Planner, make_planner
+from subsymbolic.prediction.rbf import PerceptionPredictor
+from subsymbolic.seeding import phase_rng
+
+MODEL_FORMAT = "subsymbolic-model"
+MODEL_FORMAT_VERSION = 1
+_FILES = ("model.json", "dataset.npz", "som.npz", "links.npz", "rbf.npz")
+
+
+@dataclass
+class Model:
+    """Everything the planners learned from one exploration.
+
+    Attributes
+    ----------
+    config
+        The configuration it was trained with.
+    experience
+        The exploration dataset.
+    som
+        The trained toroidal map (perceptual space layer).
+    links
+        The action-links between map units (action space layer).
+    predictor
+        The four RBF perception predictors (``None`` if not trained).
+    """
+
+    config: Config
+    experience: Experience
+    som: SelfOrganisingMap
+    links: ActionLinks
+    predictor: PerceptionPredictor | None
+
+    def planner(self, name: str, config: PlannerConfig | None = None) -> Planner:
+        """Build the planner ``name`` ("original", "neighbourhood" or "rbf") over this model."""
+        return make_planner(
+            name, self.som, self.links, self.predictor, config=config or self.config.planner
+        )
+
+    def summary(self) -> dict[str, Any]:
+        """Numbers worth printing: map errors, link counts, per-action RBF results."""
+        X = self.experience.before
+        out: dict[str, Any] = {
+            "samples": int(self.experience.n_samples),
+            "map": f"{self.som.rows}x{self.som.cols}",
+            "quantisation_error_m": float(self.som.quantisation_error(X)),
+            "topographic_error": float(self.som.topographic_error(X)),
+            "links": int(self.links.n_links),
+            "self_links": int(self.links.n_self_links),
+            "units_with_links": int(np.count_nonzero(self.links.in_degree + self.links.out_degree)),
+        }
+        if self.predictor is not None:
+            out["rbf"] = self.predictor.report()
+        return out
+
+    def save(self, path: str | os.PathLike[str]) -> Path:
+        """Write the model directory atomically (previous model or new one, never a mix)."""
+        target = Path(path)
+        with atomic_directory(target) as tmp:
+            self.experience.save(tmp / "dataset.npz")
+            atomic_save_npz(tmp / "som.npz", self.som.to_arrays())
+            atomic_save_npz(tmp / "links.npz", self.links.to_arrays())
+            if self.predictor is not None:
+                atomic_save_npz(tmp / "rbf.npz", self.predictor.to_arrays())
+            atomic_write_json(
+                tmp / "model.json",
+                {
+                    "format": MODEL_FORMAT,
+                    "format_version": MODEL_FORMAT_VERSION,
+                    "package_version": __version__,
+                    "has_rbf": self.predictor is not None,
+                    "config": self.config.model_dump(mode="json"),
+                    "summary": self.summary(),
+                },
+            )
+        return target
+
+    @classmethod
+    def load(cls, path: str | os.PathLike[str]) -> Model:
+        """Load and validate a model directory written by :meth:`save`."""
+        root = Path(path)
+        if not root.is_dir():
+            raise InputError("model directory not found", root)
+        meta_path = root / "model.json"
+        meta = load_json(meta_path)
+        if not isinstance(meta, dict) or meta.get("format") != MODEL_FORMAT:
+            raise InputError("not a subsymbolic model description", meta_path)
+        if meta.get("format_version") != MODEL_FORMAT_VERSION:
+            raise InputError(
+                f"unsupported model format version {meta.get('format_version')!r} "
+                f"(this version reads {MODEL_FORMAT_VERSION})",
+                meta_path,
+            )
+        if not isinstance(meta.get("config"), dict):
+            raise InputError("missing 'config' section", meta_path)
+        config = config_from_dict(meta["config"], meta_path)
+        experience = Experience.load(root / "dataset.npz")
+        som = SelfOrganisingMap.from_arrays(load_npz(root / "som.npz"), path=root / "som.npz")
+        n_features = som.weights_.shape[1]
+        if n_features != experience.n_sensors:
+            raise InputError(
+                f"map has {n_features} inputs but the dataset has {experience.n_sensors} sensors",
+                root / "som.npz",
+            )
+        links = ActionLinks.from_arrays(
+            load_npz(root / "links.npz"), n_units=som.n_units, path=root / "links.npz"
+        )
+        predictor = None
+        if meta.get("has_rbf", True):
+            rbf_path = root / "rbf.npz"
+            predictor = PerceptionPredictor.from_arrays(
+                load_npz(rbf_path), path=rbf_path, n_features=n_features
+            )
+        return cls(config, experience, som, links, predictor)
+
+
+def distinct_perceptions(experience: Experience) -> np.ndarray:
+    """Every perception of the exploration once: each ``before`` plus each ``after`` that is not
+    the next triple's ``before`` (the last one, and those followed by a reset)."""
+    before, after = experience.before, experience.after
+    chained = np.zeros(len(before), dtype=bool)
+    chained[:-1] = np.all(after[:-1] == before[1:], axis=1)
+    return np.vstack([before, after[~chained]])
+
+
+def train_model(
+    experience: Experience,
+    config: Config | None = None,
+    *,
+    seed: int | None = None,
+    with_rbf: bool = True,
+    progress: Callable[[str], None] | None = None,
+) -> Model:
+    """Train the map, build the action-links and train the four RBF networks.
+
+    Parameters
+    ----------
+    experience
+        Perception-action-perception triples from :func:`subsymbolic.exploration.explore` or a log.
+    config
+        Map and RBF settings (defaults: the paper's).
+    seed
+        Root seed (default ``config.seed``); the map and the networks draw from their own phases.
+    with_rbf
+        Train the RBF predictors (needed by the RBF planner).
+    progress
+        Optional callback told the name of each phase as it starts.
+
+    Examples
+    --------
+    >>> # model = train_model(explore_arena("lab", 2823, seed=1)); model.save("model/")
+    """
+    cfg = config or Config()
+    root = cfg.seed if seed is None else int(seed)
+    if experience.n_samples < 2:
+        raise InputError(f"the dataset has {experience.n_samples} triple(s); at least 2 are needed")
+    if progress:
+        progress("map")
+    som = SelfOrganisingMap.from_config(cfg.som, random_state=phase_rng(root, "som"))
+    som.fit(distinct_perceptions(experience))
+    if progress:
+        progress("links")
+    links = ActionLinks.from_experience(experience.before, experience.action, experience.after, som)
+    predictor = None
+    if with_rbf:
+        if progress:
+            progress("rbf")
+        predictor = PerceptionPredictor(cfg.rbf, random_state=phase_rng(root, "rbf"))
+        predictor.fit(experience.before, experience.action, experience.after)
+    return Model(cfg, experience, som, links, predictor)

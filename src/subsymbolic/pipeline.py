@@ -1,0 +1,291 @@
+"""A run directory and the phases that fill it: explore, train, sweep, tasks, experiment, report.
+
+A run directory is self-contained::
+
+    config.toml      the resolved configuration (its fingerprint guards the directory)
+    dataset.npz      the exploration triples
+    model/           map, action-links, RBF networks (see subsymbolic.model)
+    rbf_sweep.csv    Fig. 6 data (validation RMS against hidden units)
+    tasks.json       the tasks
+    results.sqlite   one row per finished run, committed run by run
+    timings.json     seconds per phase
+    figures/         PNG + PDF (+ CSV) of every figure
+    report.md, report.html
+
+Each phase skips work whose output is already there, so ``reproduce`` started again on the same
+directory resumes where it stopped; a directory made with another configuration is refused.
+
+Examples
+--------
+>>> # rd = RunDirectory("runs/paper", Config()); rd.explore(); rd.train(); rd.tasks()
+>>> # rd.experiment(); rd.report()
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import time
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+from subsymbolic.config import Config, config_from_dict, config_to_toml
+from subsymbolic.errors import InputError
+from subsymbolic.experiment.store import ResultsStore, acquire_lock
+from subsymbolic.experiment.tasks import Task, draw_tasks
+from subsymbolic.exploration import Experience, explore_arena
+from subsymbolic.io import atomic_write_json, atomic_write_text, load_json, read_toml
+from subsymbolic.model import Model, train_model
+from subsymbolic.seeding import phase_rng
+from subsymbolic.world import World, load_arena
+
+#: Overrides of ``reproduce --quick``: a small smoke version of the whole experiment.
+QUICK_OVERRIDES: tuple[str, ...] = (
+    "exploration.steps=900",
+    "som.rows=12",
+    "som.cols=12",
+    "som.epochs=20",
+    "som.learning_rate_step=0.05",
+    "som.radius_start=6",
+    "rbf.hidden_forward=30",
+    "rbf.hidden_backward=30",
+    "rbf.hidden_left=25",
+    "rbf.hidden_right=25",
+    "rbf.max_iterations=400",
+    "experiment.tasks=2",
+    "experiment.runs=3",
+    "experiment.time_limit_s=120",
+)
+
+#: Hidden-unit counts of the Fig. 6 sweep.
+SWEEP_SIZES: tuple[int, ...] = (10, 25, 50, 100, 150, 200, 250, 300)
+QUICK_SWEEP_SIZES: tuple[int, ...] = (5, 10, 20, 40)
+
+Progress = Callable[[int, int], None]
+
+
+class RunDirectory:
+    """The files of one experiment, and the phases that make them.
+
+    Parameters
+    ----------
+    path
+        The directory (created if missing).
+    config
+        The configuration. For an existing directory it must have the same fingerprint as the
+        directory's ``config.toml`` (else :class:`InputError`, nothing changed); ``None`` reads
+        the directory's own configuration.
+    """
+
+    def __init__(self, path: str | os.PathLike[str], config: Config | None = None) -> None:
+        self.path = Path(path)
+        if self.path.exists() and not self.path.is_dir():
+            raise InputError("run directory is a file, not a directory", self.path)
+        saved = self._saved_config()
+        if config is None:
+            if saved is None:
+                raise InputError(
+                    "not a run directory (no config.toml); run `subsymbolic reproduce --out` first",
+                    self.path,
+                )
+            config = saved
+        elif saved is not None and saved.fingerprint() != config.fingerprint():
+            raise InputError(
+                "run directory belongs to a different configuration (its config.toml differs); "
+                "use a new directory or the same configuration",
+                self.path,
+            )
+        self.config = config
+        self.path.mkdir(parents=True, exist_ok=True)
+        if saved is None:
+            atomic_write_text(self.config_path, config_to_toml(config))
+
+    # -- paths -----------------------------------------------------------------------------------
+    @property
+    def config_path(self) -> Path:
+        return self.path / "config.toml"
+
+    @property
+    def dataset_path(self) -> Path:
+        return self.path / "dataset.npz"
+
+    @property
+    def model_dir(self) -> Path:
+        return self.path / "model"
+
+    @property
+    def tasks_path(self) -> Path:
+        return self.path / "tasks.json"
+
+    @property
+    def store_path(self) -> Path:
+        return self.path / "results.sqlite"
+
+    @property
+    def timings_path(self) -> Path:
+        return self.path / "timings.json"
+
+    @property
+    def sweep_path(self) -> Path:
+        return self.path / "rbf_sweep.csv"
+
+    @property
+    def figures_dir(self) -> Path:
+        return self.path / "figures"
+
+    def _saved_config(self) -> Config | None:
+        if not self.config_path.exists():
+            return None
+        return config_from_dict(read_toml(self.config_path), self.config_path)
+
+    # -- timings ---------------------------------------------------------------------------------
+    def timings(self) -> dict[str, Any]:
+        """Seconds per phase recorded so far (``{}`` if none)."""
+        if not self.timings_path.exists():
+            return {}
+        data = load_json(self.timings_path)
+        if not isinstance(data, dict):
+            raise InputError("timings must be a JSON object", self.timings_path)
+        return data
+
+    def _record(self, **values: Any) -> None:
+        data = self.timings()
+        data.update(values)
+        atomic_write_json(self.timings_path, data)
+
+    # -- phases ----------------------------------------------------------------------------------
+    def world(self) -> World:
+        """The configured arena and robot."""
+        return World(load_arena(self.config.arena), self.config.robot)
+
+    def explore(self, progress: Progress | None = None) -> Experience:
+        """Explore (or load the dataset already explored)."""
+        if self.dataset_path.exists():
+            return Experience.load(self.dataset_path)
+        cfg = self.config
+        t0 = time.perf_counter()
+        done = [0]
+
+        def advance(n: int) -> None:
+            done[0] += n
+            if progress:
+                progress(done[0], cfg.exploration.steps)
+
+        experience = explore_arena(
+            cfg.arena,
+            cfg.exploration.steps,
+            seed=cfg.seed,
+            robot=cfg.robot,
+            config=cfg.exploration,
+            progress=advance,
+        )
+        experience.save(self.dataset_path)
+        self._record(explore_s=time.perf_counter() - t0)
+        return experience
+
+    def train(self, progress: Callable[[str], None] | None = None) -> Model:
+        """Train the map, links and RBF networks (or load the model already trained)."""
+        if (self.model_dir / "model.json").exists():
+            return Model.load(self.model_dir)
+        experience = self.explore()
+        t0 = time.perf_counter()
+        model = train_model(experience, self.config, progress=progress)
+        model.save(self.model_dir)
+        self._record(train_s=time.perf_counter() - t0)
+        return model
+
+    def sweep(
+        self, sizes: tuple[int, ...] = SWEEP_SIZES, progress: Progress | None = None
+    ) -> Path:
+        """Fig. 6's data: validation RMS of networks of several sizes, per action."""
+        if self.sweep_path.exists():
+            return self.sweep_path
+        from subsymbolic.prediction.rbf import sweep_hidden_units
+        from subsymbolic.report.rbf_figures import plot_sweep
+
+        experience = self.explore()
+        t0 = time.perf_counter()
+        table = sweep_hidden_units(
+            experience.before,
+            experience.action,
+            experience.after,
+            sizes=sizes,
+            config=self.config.rbf,
+            random_state=phase_rng(self.config.seed, "rbf"),
+            progress=None if progress is None else (lambda done, total, _label: progress(done, total)),
+        )
+        self.figures_dir.mkdir(parents=True, exist_ok=True)
+        plot_sweep(table, self.figures_dir / "fig6_rbf_sweep.png")
+        csv_beside = self.figures_dir / "fig6_rbf_sweep.csv"
+        atomic_write_text(self.sweep_path, csv_beside.read_text(encoding="utf-8"))
+        self._record(sweep_s=time.perf_counter() - t0)
+        return self.sweep_path
+
+    def tasks(self) -> list[Task]:
+        """The experiment's tasks (drawn once, then read back)."""
+        if self.tasks_path.exists():
+            data = load_json(self.tasks_path)
+            try:
+                return [Task.from_dict(d) for d in data]
+            except (TypeError, KeyError, ValueError, IndexError) as e:
+                raise InputError(f"malformed tasks file ({e})", self.tasks_path) from None
+        tasks = draw_tasks(self.world(), self.config.experiment, phase_rng(self.config.seed, "tasks"))
+        atomic_write_json(self.tasks_path, [t.to_dict() for t in tasks])
+        return tasks
+
+    def experiment(
+        self,
+        *,
+        executor: str | None = None,
+        workers: int | None = None,
+        scheduler: str | None = None,
+        progress: Progress | None = None,
+    ) -> int:
+        """Run every missing run, committing each to ``results.sqlite``; returns runs made now."""
+        from subsymbolic.experiment.runner import RunContext, run_experiment
+
+        model = self.train()
+        tasks = self.tasks()
+        context = RunContext(self.config, model, tuple(tasks))
+        with acquire_lock(self.path):
+            config_json = json.dumps(self.config.model_dump(mode="json"), sort_keys=True)
+            with ResultsStore(self.store_path, self.config.fingerprint(), config_json) as store:
+                t0 = time.perf_counter()
+                made = run_experiment(
+                    store,
+                    context,
+                    executor=executor,
+                    workers=workers,
+                    scheduler=scheduler,
+                    progress=progress,
+                )
+                elapsed = time.perf_counter() - t0
+                results = store.results()
+        if made:
+            sim = sum(float(r["sim_time_s"]) for r in results)
+            prev = self.timings()
+            self._record(
+                experiment_s=float(prev.get("experiment_s", 0.0)) + elapsed,
+                runs=len(results),
+                sim_time_s=sim,
+                executor=executor or ("dask" if scheduler else "processes"),
+                workers=workers,
+            )
+        return made
+
+    def results(self) -> list[dict[str, Any]]:
+        """Every finished run (read only)."""
+        if not self.store_path.exists():
+            return []
+        with ResultsStore.open_readonly(self.store_path) as store:
+            return store.results()
+
+    def report(self) -> tuple[Path, Path]:
+        """Write ``report.md`` and ``report.html`` with every table and figure."""
+        from subsymbolic.report.report import write_report
+
+        t0 = time.perf_counter()
+        paths = write_report(self.path)
+        self._record(report_s=time.perf_counter() - t0)
+        return paths

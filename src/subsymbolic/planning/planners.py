@@ -1,0 +1,494 @@
+"""The three subsymbolic planners (paper, sections 2.2, 3.1, 3.2; Figs. 1-3).
+
+All three map the start and goal perceptions to their best matching units, spread the scent
+backwards from the goal unit over the action-links and climb it from the start unit
+(:mod:`subsymbolic.planning.diffusion`). They differ in what they do where the experience has
+gaps:
+
+* :class:`OriginalPlanner` (Pisokas & Nehmzow 2003): the plain search; no path, no plan.
+* :class:`NeighbourhoodPlanner` (section 3.1, Fig. 2): without a path, search between the
+  radius-``r`` toroidal neighbourhoods of the start and of the goal unit, ``r = 1, 2, ...``, relying
+  on the map's topology preservation. The first link of the path found may leave a neighbour of the
+  start unit rather than the start unit itself: executing its action is an educated guess.
+* :class:`RbfPlanner` (section 3.2, Fig. 3): where the scent reaches a unit no link points to,
+  four RBF networks (one per action) predict the perception *before* each action from the unit's
+  weight vector; the best matching unit of each prediction gets a guessed link to the unit.
+
+The agent executes a plan's first action and replans (section 2.2).
+"""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from dataclasses import dataclass
+from typing import Any, ClassVar, NamedTuple, Protocol
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from subsymbolic.config import PlannerConfig
+from subsymbolic.errors import InputError
+from subsymbolic.planning.diffusion import Searcher
+from subsymbolic.planning.links import ActionLinks
+
+__all__ = [
+    "PLANNER_NAMES",
+    "NeighbourhoodPlanner",
+    "OriginalPlanner",
+    "PerceptionMap",
+    "PerceptionPredictorLike",
+    "Plan",
+    "PlanStep",
+    "Planner",
+    "RbfPlanner",
+    "make_planner",
+]
+
+#: The planner names, in the paper's order.
+PLANNER_NAMES: tuple[str, ...] = ("original", "neighbourhood", "rbf")
+
+
+class PerceptionMap(Protocol):
+    """What a planner needs of the self-organising map (perceptual space layer).
+
+    Units are flat ints ``row * cols + col`` of a toroidal ``rows x cols`` grid.
+    """
+
+    @property
+    def rows(self) -> int: ...
+
+    @property
+    def cols(self) -> int: ...
+
+    @property
+    def weights_(self) -> np.ndarray:
+        """Codebook, shape ``(rows * cols, n_features)``."""
+        ...
+
+    def bmu(self, x: np.ndarray) -> Any:
+        """Best matching unit: an int for a 1-D ``x``, an int64 array for a 2-D one."""
+        ...
+
+    def neighbourhood(self, unit: int, radius: int) -> np.ndarray:
+        """Sorted units within toroidal Chebyshev distance ``radius`` of ``unit``."""
+        ...
+
+    def grid_distance(self, a: Any, b: Any) -> Any:
+        """Toroidal Chebyshev distance between units (vectorised)."""
+        ...
+
+
+class PerceptionPredictorLike(Protocol):
+    """What the RBF planner needs of the perception predictor (backward model, Fig. 3)."""
+
+    def predict(self, action: int, perceptions: np.ndarray) -> np.ndarray:
+        """Predict the perceptions *before* ``action`` from those after it, ``(M, F) -> (M, F)``."""
+        ...
+
+
+class PlanStep(NamedTuple):
+    """One action-link of a plan."""
+
+    source: int
+    action: int
+    target: int
+    guessed: bool
+
+
+@dataclass(frozen=True)
+class Plan:
+    """A chain of action-links from (near) the start unit to (near) the goal unit.
+
+    Attributes
+    ----------
+    steps
+        The links in execution order.
+    start_unit, goal_unit
+        The units of the start and goal perceptions the plan was made for.
+    radius
+        Neighbourhood radius the path was found at (0: between the exact units).
+
+    Examples
+    --------
+    >>> plan = Plan((PlanStep(4, 2, 5, True), PlanStep(5, 0, 7, False)), 3, 7, radius=1)
+    >>> plan.length, plan.first_action, plan.first_is_guess, plan.n_guessed
+    (2, 2, True, 1)
+    """
+
+    steps: tuple[PlanStep, ...]
+    start_unit: int
+    goal_unit: int
+    radius: int = 0
+
+    @property
+    def length(self) -> int:
+        """Number of actions (0: the start unit is the goal unit)."""
+        return len(self.steps)
+
+    @property
+    def first_action(self) -> int | None:
+        """The action to execute now, or ``None`` for an empty plan."""
+        return self.steps[0].action if self.steps else None
+
+    @property
+    def actions(self) -> tuple[int, ...]:
+        """All actions of the plan, in order."""
+        return tuple(step.action for step in self.steps)
+
+    @property
+    def n_guessed(self) -> int:
+        """How many steps are guesses."""
+        return sum(step.guessed for step in self.steps)
+
+    @property
+    def first_is_guess(self) -> bool:
+        """Whether the action to execute now is a guess."""
+        return bool(self.steps) and self.steps[0].guessed
+
+
+class Planner(ABC):
+    """Common interface: perceptions (or units) in, :class:`Plan` or ``None`` out.
+
+    Parameters
+    ----------
+    som
+        The trained self-organising map.
+    links
+        The action-links built from the exploration.
+    """
+
+    name: ClassVar[str]
+
+    def __init__(self, som: PerceptionMap, links: ActionLinks) -> None:
+        n_units = int(som.rows) * int(som.cols)
+        if links.n_units != n_units:
+            raise InputError(
+                f"the links are over {links.n_units} units but the map has {n_units}"
+            )
+        self.som = som
+        self.links = links
+        self.n_units = n_units
+
+    def plan(
+        self,
+        start_perception: ArrayLike,
+        goal_perception: ArrayLike,
+        rng: np.random.Generator,
+    ) -> Plan | None:
+        """Plan from the start perception to the goal perception.
+
+        Parameters
+        ----------
+        start_perception, goal_perception
+            Perceptions, shape ``(n_features,)`` (16 sonar ranges in metres).
+        rng
+            The run's Generator (breaks ties between equally good plans).
+
+        Returns
+        -------
+        Plan or None
+            ``None`` when the planner finds no plan.
+        """
+        start = np.asarray(start_perception, dtype=np.float64)
+        goal = np.asarray(goal_perception, dtype=np.float64)
+        if start.ndim != 1 or goal.shape != start.shape:
+            raise InputError(
+                f"start and goal perceptions must be 1-D of one length, "
+                f"got shapes {start.shape} and {goal.shape}"
+            )
+        units = np.asarray(self.som.bmu(np.stack([start, goal])), dtype=np.int64).reshape(-1)
+        return self.plan_units(int(units[0]), int(units[1]), rng)
+
+    def plan_units(self, start_unit: int, goal_unit: int, rng: np.random.Generator) -> Plan | None:
+        """Plan from the start unit to the goal unit (see :meth:`plan`).
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> class Ring:  # a 1x4 toroidal map
+        ...     rows, cols = 1, 4
+        ...     weights_ = np.zeros((4, 16))
+        >>> links = ActionLinks.from_units([0, 1], [0, 0], [1, 2], n_units=4)
+        >>> plan = OriginalPlanner(Ring(), links).plan_units(0, 2, np.random.default_rng(0))
+        >>> plan.actions, plan.steps[-1].target
+        ((0, 0), 2)
+        """
+        start_unit, goal_unit = int(start_unit), int(goal_unit)
+        for name, unit in (("start unit", start_unit), ("goal unit", goal_unit)):
+            if not 0 <= unit < self.n_units:
+                raise InputError(f"{name} {unit} is outside 0..{self.n_units - 1}")
+        return self._plan_units(start_unit, goal_unit, rng)
+
+    @abstractmethod
+    def _plan_units(self, start: int, goal: int, rng: np.random.Generator) -> Plan | None:
+        """Plan between two valid units."""
+
+    def __repr__(self) -> str:
+        return f"{type(self).__name__}({self.links!r})"
+
+
+def _steps(
+    links: ActionLinks, ids: NDArray[np.int64], start: int
+) -> tuple[PlanStep, ...]:
+    """Plan steps of out-index link ids; a first step not leaving ``start`` is a guess."""
+    src = links.source[ids].tolist()
+    act = links.action[ids].tolist()
+    tgt = links.target[ids].tolist()
+    gss = links.guessed[ids].tolist()
+    steps = [PlanStep(s, a, t, g) for s, a, t, g in zip(src, act, tgt, gss, strict=True)]
+    if steps and steps[0].source != start:
+        steps[0] = steps[0]._replace(guessed=True)
+    return tuple(steps)
+
+
+class OriginalPlanner(Planner):
+    """The plain scent search of Pisokas & Nehmzow (2003): no path, no plan.
+
+    Parameters
+    ----------
+    som
+        The trained self-organising map.
+    links
+        The action-links.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> class Ring:
+    ...     rows, cols = 1, 4
+    ...     weights_ = np.zeros((4, 16))
+    >>> links = ActionLinks.from_units([0, 1], [0, 3], [1, 2], n_units=4)
+    >>> planner = OriginalPlanner(Ring(), links)
+    >>> planner.plan_units(0, 2, np.random.default_rng(0)).actions
+    (0, 3)
+    >>> planner.plan_units(0, 3, np.random.default_rng(0)) is None
+    True
+    """
+
+    name = "original"
+
+    def __init__(self, som: PerceptionMap, links: ActionLinks) -> None:
+        super().__init__(som, links)
+        self._searcher = Searcher.from_links(links)
+
+    def _plan_units(self, start: int, goal: int, rng: np.random.Generator) -> Plan | None:
+        ids = self._searcher.path(start, goal, rng)
+        if ids is None:
+            return None
+        return Plan(_steps(self.links, ids, start), start, goal, 0)
+
+
+class NeighbourhoodPlanner(Planner):
+    """Exploit the topology preservation of the map (paper, section 3.1, Fig. 2).
+
+    If there is no path from the start unit to the goal unit, paths are sought from any unit of
+    the radius-``r`` toroidal neighbourhood of the start unit to any unit of that of the goal
+    unit, for ``r = 1, 2, ...`` until one is found, the neighbourhoods cover the map
+    (``r = max(rows, cols) // 2``) or ``max_radius`` is reached. Of the paths at the first
+    successful radius the planner takes the shortest (at least one link, also where the two
+    neighbourhoods overlap); ties go to the path whose first unit is nearest (grid distance) to
+    the start unit, then to the Generator. The first step is marked ``guessed`` when it leaves a
+    neighbour unit rather than the start unit: executing its action from the start is the
+    paper's educated guess.
+
+    Parameters
+    ----------
+    som
+        The trained self-organising map (``neighbourhood``, ``grid_distance``).
+    links
+        The action-links.
+    max_radius
+        Largest neighbourhood radius to try; ``None`` for up to the whole map.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> class Ring:  # a 1x6 toroidal map
+    ...     rows, cols = 1, 6
+    ...     weights_ = np.zeros((6, 16))
+    ...     def neighbourhood(self, unit, radius):
+    ...         return np.unique((unit + np.arange(-radius, radius + 1)) % 6)
+    ...     def grid_distance(self, a, b):
+    ...         d = np.abs(np.asarray(a) - np.asarray(b)) % 6
+    ...         return np.minimum(d, 6 - d)
+    >>> links = ActionLinks.from_units([1, 2], [0, 0], [2, 3], n_units=6)  # nothing reaches 4
+    >>> plan = NeighbourhoodPlanner(Ring(), links).plan_units(1, 4, np.random.default_rng(0))
+    >>> plan.radius, plan.actions, plan.steps[0].source, plan.first_is_guess
+    (1, (0,), 2, True)
+    """
+
+    name = "neighbourhood"
+
+    def __init__(
+        self, som: PerceptionMap, links: ActionLinks, max_radius: int | None = None
+    ) -> None:
+        super().__init__(som, links)
+        if max_radius is not None and int(max_radius) < 1:
+            raise InputError(f"max_radius must be at least 1 or None, got {max_radius}")
+        self.max_radius = None if max_radius is None else int(max_radius)
+        self._searcher = Searcher.from_links(links)
+
+    @property
+    def radius_limit(self) -> int:
+        """The largest radius tried: the whole map, or ``max_radius`` if smaller."""
+        cover = max(int(self.som.rows), int(self.som.cols)) // 2
+        return cover if self.max_radius is None else min(cover, self.max_radius)
+
+    def _plan_units(self, start: int, goal: int, rng: np.random.Generator) -> Plan | None:
+        ids = self._searcher.path(start, goal, rng)
+        if ids is not None:
+            return Plan(_steps(self.links, ids, start), start, goal, 0)
+        searcher = self._searcher
+        for radius in range(1, self.radius_limit + 1):
+            goals = np.asarray(self.som.neighbourhood(goal, radius))
+            starts = np.asarray(self.som.neighbourhood(start, radius))
+            try:
+                length = searcher.spread(goals, starts)
+                if length < 0:
+                    continue
+                candidates = searcher.best_starts(starts, length)
+                dist = np.asarray(self.som.grid_distance(start, candidates)).reshape(-1)
+                nearest = candidates[dist == dist.min()]
+                first = int(nearest[rng.integers(nearest.size)]) if nearest.size > 1 else int(
+                    nearest[0]
+                )
+                ids = searcher.climb(first, length, rng)
+            finally:
+                searcher.clear()
+            if ids is None:  # pragma: no cover - a spread always has a climbable path
+                raise RuntimeError("scent climb failed on a reached start unit")
+            return Plan(_steps(self.links, ids, start), start, goal, radius)
+        return None
+
+
+class RbfPlanner(Planner):
+    """Complete missing links with RBF perception predictors (paper, section 3.2, Fig. 3).
+
+    During the search, whenever the scent reaches a unit that no link points to, the four
+    networks predict the perception *before* each action from the unit's weight vector; the best
+    matching unit of each prediction gets a guessed link, labelled with that action, to the unit
+    (none where it is the unit itself), and the search goes on.
+
+    The guessed links of a unit depend only on the unit (its weight vector), not on the search
+    that reaches it, and a link into a unit is only ever followed by the scent once that unit is
+    scented. So the links are guessed once, at construction, for every unit without incoming
+    links (one batched prediction per action and one batched best-matching-unit call), and the
+    ordinary search runs over the augmented links (:attr:`links_`): the scent and the plans are
+    exactly those of guessing on demand, without calling the networks during a replan.
+
+    Parameters
+    ----------
+    som
+        The trained self-organising map.
+    links
+        The observed action-links.
+    predictor
+        The backward perception predictor (one network per action).
+
+    Attributes
+    ----------
+    links_ : ActionLinks
+        The observed links plus the guessed ones (``links_.guessed``).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> class Line:  # 1x4 map; unit u has the weight vector (u, u, ..., u)
+    ...     rows, cols = 1, 4
+    ...     weights_ = np.repeat(np.arange(4.0)[:, None], 16, axis=1)
+    ...     def bmu(self, x):
+    ...         return np.clip(np.rint(np.asarray(x)[..., 0]), 0, 3).astype(np.int64)
+    >>> class MinusOne:  # every action was taken at the unit before
+    ...     def predict(self, action, perceptions):
+    ...         return perceptions - 1.0
+    >>> links = ActionLinks.from_units([0, 1], [0, 0], [1, 2], n_units=4)  # nothing reaches 3
+    >>> plan = RbfPlanner(Line(), links, MinusOne()).plan_units(0, 3, np.random.default_rng(0))
+    >>> [(s.source, s.target, s.guessed) for s in plan.steps]
+    [(0, 1, False), (1, 2, False), (2, 3, True)]
+    """
+
+    name = "rbf"
+
+    def __init__(
+        self, som: PerceptionMap, links: ActionLinks, predictor: PerceptionPredictorLike
+    ) -> None:
+        super().__init__(som, links)
+        self.predictor = predictor
+        self.links_ = links.with_extra(self._guess_links())
+        self._searcher = Searcher.from_links(self.links_)
+
+    def _guess_links(self) -> NDArray[np.int64]:
+        """Rows ``(bmu(predicted before), action, unit)`` for every unit without incoming links."""
+        units = self.links.units_without_incoming()
+        if units.size == 0:
+            return np.zeros((0, 3), dtype=np.int64)
+        weights = np.asarray(self.som.weights_, dtype=np.float64)[units]
+        rows = []
+        for action in range(self.links.n_actions):
+            before = np.asarray(self.predictor.predict(action, weights), dtype=np.float64)
+            if before.shape != weights.shape:
+                raise InputError(
+                    f"the predictor returned shape {before.shape} for {weights.shape} perceptions "
+                    f"(action {action})"
+                )
+            sources = np.asarray(self.som.bmu(before), dtype=np.int64).reshape(-1)
+            rows.append(np.column_stack([sources, np.full(units.size, action), units]))
+        guesses = np.concatenate(rows)
+        return guesses[guesses[:, 0] != guesses[:, 2]]
+
+    def _plan_units(self, start: int, goal: int, rng: np.random.Generator) -> Plan | None:
+        ids = self._searcher.path(start, goal, rng)
+        if ids is None:
+            return None
+        return Plan(_steps(self.links_, ids, start), start, goal, 0)
+
+
+def make_planner(
+    name: str,
+    som: PerceptionMap,
+    links: ActionLinks,
+    predictor: PerceptionPredictorLike | None = None,
+    config: PlannerConfig | None = None,
+) -> Planner:
+    """Build a planner by name.
+
+    Parameters
+    ----------
+    name
+        ``"original"``, ``"neighbourhood"`` or ``"rbf"``.
+    som
+        The trained self-organising map.
+    links
+        The observed action-links.
+    predictor
+        The perception predictor (required for ``"rbf"``).
+    config
+        Planner options (``neighbourhood_max_radius``); defaults if ``None``.
+
+    Returns
+    -------
+    Planner
+
+    Raises
+    ------
+    InputError
+        Unknown name, or ``"rbf"`` without a predictor.
+
+    Examples
+    --------
+    >>> class Ring:
+    ...     rows, cols = 1, 4
+    >>> links = ActionLinks.from_units([0], [0], [1], n_units=4)
+    >>> make_planner("original", Ring(), links).name
+    'original'
+    """
+    max_radius = None if config is None else config.neighbourhood_max_radius
+    if name == "original":
+        return OriginalPlanner(som, links)
+    if name == "neighbourhood":
+        return NeighbourhoodPlanner(som, links, max_radius=max_radius)
+    if name == "rbf":
+        if predictor is None:
+            raise InputError("the rbf planner needs a perception predictor")
+        return RbfPlanner(som, links, predictor)
+    raise InputError(f"unknown planner {name!r}; choose one of {', '.join(PLANNER_NAMES)}")

@@ -1,0 +1,244 @@
+"""Numba kernels of the RBF training loops (paper, section 4.2, equations 1 and 2).
+
+The kernels are deterministic: every random choice (the order in which samples are presented) is
+drawn in Python from the caller's :class:`numpy.random.Generator` and passed in as index arrays.
+
+* :func:`competitive_learning` -- equation 1, winner-only updates of the centres.
+* :func:`delta_rule_epochs` -- equation 2, online delta-rule updates of the output weights, with the
+  training / validation RMS evaluated after every epoch and the paper's stopping rule applied.
+* :func:`stop_step` -- one step of the stopping rule, shared by the kernel and by
+  :func:`scan_stopping` (which applies it to a whole validation curve).
+
+RMS is ``sqrt(mean over samples and outputs of the squared error)``.
+"""
+
+from __future__ import annotations
+
+import numba
+import numpy as np
+
+#: Stop codes written by :func:`delta_rule_epochs` (0 means "still training").
+CONTINUE = 0
+STOP_RISING = 1
+STOP_PATIENCE = 2
+STOP_DIVERGED = 3
+STOP_MAX_ITERATIONS = 4
+
+#: LLVM fast-math flags of the delta-rule loops: reassociation (so the dot products vectorise with
+#: several accumulators) and fused multiply-add. No "nnan"/"ninf": divergence must stay detectable.
+_FASTMATH = {"reassoc", "contract"}
+
+#: Indices into the integer state vector of :func:`delta_rule_epochs`.
+I_RISING, I_SINCE_BEST, I_CODE, I_BEST_ITER, I_EPOCH = 0, 1, 2, 3, 4
+#: Indices into the float state vector of :func:`delta_rule_epochs`.
+F_PREV_VAL, F_BEST_VAL = 0, 1
+
+
+@numba.njit(cache=True)
+def competitive_learning(
+    centres: np.ndarray, X: np.ndarray, orders: np.ndarray, etas: np.ndarray
+) -> None:
+    """Update ``centres`` in place by winner-only competitive learning (paper, eq. 1).
+
+    For every iteration ``t`` and every sample index ``i`` in ``orders[t]`` (in that order), the
+    centre nearest to ``X[i]`` in Euclidean distance (ties: the lowest index) moves towards it:
+    ``c_w += etas[t] * (X[i] - c_w)``.
+
+    Parameters
+    ----------
+    centres
+        ``(K, d)`` float64 array, modified in place.
+    X
+        ``(n, d)`` float64 training inputs.
+    orders
+        ``(iterations, n)`` integer array; row ``t`` is the presentation order of iteration ``t``.
+    etas
+        ``(iterations,)`` learning rates.
+    """
+    n_centres, d = centres.shape
+    for t in range(orders.shape[0]):
+        eta = etas[t]
+        for s in range(orders.shape[1]):
+            i = orders[t, s]
+            winner = 0
+            best = np.inf
+            for k in range(n_centres):
+                acc = 0.0
+                for j in range(d):
+                    diff = X[i, j] - centres[k, j]
+                    acc += diff * diff
+                if acc < best:
+                    best = acc
+                    winner = k
+            for j in range(d):
+                centres[winner, j] += eta * (X[i, j] - centres[winner, j])
+
+
+@numba.njit(cache=True, fastmath=_FASTMATH)
+def rms_error(phi: np.ndarray, Y: np.ndarray, WT: np.ndarray) -> float:
+    """RMS of ``phi @ WT.T - Y`` over all samples and outputs.
+
+    ``WT`` is the *transposed* weight matrix ``(n_outputs, n_hidden)``, so every output is a
+    contiguous dot product.
+    """
+    n, n_hidden = phi.shape
+    m = Y.shape[1]
+    total = 0.0
+    for i in range(n):
+        for j in range(m):
+            acc = 0.0
+            for k in range(n_hidden):
+                acc += phi[i, k] * WT[j, k]
+            e = Y[i, j] - acc
+            total += e * e
+    return float(np.sqrt(total / (n * m)))
+
+
+@numba.njit(cache=True)
+def stop_step(
+    val: float,
+    prev_val: float,
+    best_val: float,
+    rising: int,
+    since_best: int,
+    stop_rising: int,
+    stop_patience: int,
+) -> tuple[bool, int, int, int]:
+    """Advance the stopping rule by one epoch whose validation RMS is ``val``.
+
+    Returns ``(improved, rising, since_best, code)``: ``improved`` when ``val`` is strictly
+    below ``best_val``; ``rising`` counts consecutive epochs with a strictly higher validation
+    error than the epoch before; ``since_best`` counts epochs without improvement; ``code`` is
+    :data:`STOP_RISING` once ``rising >= stop_rising``, else :data:`STOP_PATIENCE` once
+    ``since_best >= stop_patience``, :data:`STOP_DIVERGED` for a non-finite ``val``, else
+    :data:`CONTINUE`.
+    """
+    if not np.isfinite(val):
+        return False, rising, since_best, STOP_DIVERGED
+    rising = rising + 1 if val > prev_val else 0
+    improved = val < best_val
+    since_best = 0 if improved else since_best + 1
+    code = CONTINUE
+    if rising >= stop_rising:
+        code = STOP_RISING
+    elif since_best >= stop_patience:
+        code = STOP_PATIENCE
+    return improved, rising, since_best, code
+
+
+@numba.njit(cache=True, fastmath=_FASTMATH)
+def delta_rule_epochs(
+    phi_train: np.ndarray,
+    Y_train: np.ndarray,
+    phi_val: np.ndarray,
+    Y_val: np.ndarray,
+    WT: np.ndarray,
+    WT_best: np.ndarray,
+    orders: np.ndarray,
+    eta_o: float,
+    stop_rising: int,
+    stop_patience: int,
+    max_iterations: int,
+    istate: np.ndarray,
+    fstate: np.ndarray,
+    train_rms: np.ndarray,
+    val_rms: np.ndarray,
+) -> int:
+    """Run up to ``len(orders)`` delta-rule epochs (paper, eq. 2), stopping by the paper's rule.
+
+    ``WT`` is the transposed weight matrix ``(n_outputs, n_hidden)`` (``WT[j, k] = w_kj``),
+    updated in place. One epoch presents every training sample once, in the order ``orders[e]``;
+    for each sample the outputs ``o_j = sum_k w_kj phi_k`` are computed, then every weight moves
+    by ``w_kj += eta_o * (tau_j - o_j) * phi_k``. After the epoch the training and validation RMS
+    are written to ``train_rms[epoch]`` / ``val_rms[epoch]`` (epoch counted from 1; index 0 holds
+    the initial weights' errors, written by the caller) and :func:`stop_step` is applied.
+    ``WT_best`` receives a copy of the weights whenever the validation RMS improves.
+
+    ``istate`` (int64: rising, since_best, code, best_iter, epoch) and ``fstate`` (float64:
+    prev_val, best_val) carry the stopping rule across calls, so a caller can draw the orders in
+    chunks. Returns the number of epochs run in this call.
+    """
+    n_train = phi_train.shape[0]
+    n_hidden = phi_train.shape[1]
+    m = Y_train.shape[1]
+    err = np.empty(m)
+    done = 0
+    for e in range(orders.shape[0]):
+        if istate[I_CODE] != CONTINUE:
+            break
+        if istate[I_EPOCH] >= max_iterations:
+            istate[I_CODE] = STOP_MAX_ITERATIONS
+            break
+        for s in range(n_train):
+            i = orders[e, s]
+            for j in range(m):
+                acc = 0.0
+                for k in range(n_hidden):
+                    acc += phi_train[i, k] * WT[j, k]
+                err[j] = eta_o * (Y_train[i, j] - acc)
+            for j in range(m):
+                ej = err[j]
+                for k in range(n_hidden):
+                    WT[j, k] += ej * phi_train[i, k]
+        done += 1
+        epoch = istate[I_EPOCH] + 1
+        istate[I_EPOCH] = epoch
+        tr = rms_error(phi_train, Y_train, WT)
+        va = rms_error(phi_val, Y_val, WT)
+        train_rms[epoch] = tr
+        val_rms[epoch] = va
+        improved, rising, since_best, code = stop_step(
+            va,
+            fstate[F_PREV_VAL],
+            fstate[F_BEST_VAL],
+            istate[I_RISING],
+            istate[I_SINCE_BEST],
+            stop_rising,
+            stop_patience,
+        )
+        istate[I_RISING] = rising
+        istate[I_SINCE_BEST] = since_best
+        istate[I_CODE] = code
+        fstate[F_PREV_VAL] = va
+        if improved:
+            fstate[F_BEST_VAL] = va
+            istate[I_BEST_ITER] = epoch
+            WT_best[:, :] = WT
+        if code == CONTINUE and epoch >= max_iterations:
+            istate[I_CODE] = STOP_MAX_ITERATIONS
+    return done
+
+
+def scan_stopping(
+    val_rms: np.ndarray, stop_rising: int, stop_patience: int, max_iterations: int | None = None
+) -> tuple[int, int, int]:
+    """Apply the stopping rule to a whole validation curve.
+
+    ``val_rms[0]`` is the error before training, ``val_rms[e]`` the error after epoch ``e``.
+    Returns ``(stop_epoch, best_epoch, code)``: the epoch after which training stops, the epoch
+    with the lowest validation error up to then (first one on ties) and the stop code. A curve
+    that ends without the rule firing stops at its last epoch with :data:`STOP_MAX_ITERATIONS`.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> curve = np.r_[np.linspace(1.0, 0.5, 6), np.linspace(0.51, 0.8, 12)]
+    >>> scan_stopping(curve, stop_rising=10, stop_patience=200)
+    (15, 5, 1)
+    """
+    v = np.asarray(val_rms, dtype=np.float64)
+    last = len(v) - 1 if max_iterations is None else min(len(v) - 1, max_iterations)
+    prev = best = float(v[0])
+    best_epoch = 0
+    rising = since_best = 0
+    for epoch in range(1, last + 1):
+        improved, rising, since_best, code = stop_step(
+            float(v[epoch]), prev, best, rising, since_best, stop_rising, stop_patience
+        )
+        prev = float(v[epoch])
+        if improved:
+            best = prev
+            best_epoch = epoch
+        if code != CONTINUE:
+            return epoch, best_epoch, int(code)
+    return last, best_epoch, STOP_MAX_ITERATIONS

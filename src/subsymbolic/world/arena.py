@@ -1,0 +1,503 @@
+"""Arenas: walls, objects, a task area and an exploration region, read from TOML and validated.
+
+The file format is documented in ``docs/arena-format.md``. In short (metres throughout)::
+
+    name = "lab"
+    description = "after Fig. 5 of the paper"
+
+    [[walls]]                       # a polyline; closed = true joins the last point to the first
+    points = [[0, 0], [4.5, 0], [4.5, 3.5], [0, 3.5]]
+    closed = true
+
+    [[objects]]                     # a solid polygon ...
+    kind = "polygon"
+    name = "cabinet"
+    points = [[0, 0.4], [0.5, 0.4], [0.5, 1.0], [0, 1.0]]
+
+    [[objects]]                     # ... or a solid circle
+    kind = "circle"
+    name = "bin"
+    centre = [0.35, 1.6]
+    radius_m = 0.18
+
+    [task_area]                     # where start and goal poses are drawn (grey area of Fig. 5)
+    points = [[2.5, 0.3], [4.2, 0.3], [4.2, 1.8], [2.5, 1.8]]
+
+    [exploration_region]            # optional; leaving it triggers the exploration reset rule
+    points = [[0, 0], [4.5, 0], [4.5, 3.5], [0, 3.5]]
+
+:func:`load_arena` accepts a shipped name (:func:`list_arenas`) or a path and turns every problem
+into an :class:`~subsymbolic.errors.InputError` naming the file.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from pathlib import Path
+from typing import Annotated, Any, Literal
+
+import numpy as np
+from pydantic import (
+    BaseModel,
+    ConfigDict,
+    Field,
+    PrivateAttr,
+    ValidationError,
+    ValidationInfo,
+    field_validator,
+)
+from pydantic_core import PydanticCustomError
+
+from subsymbolic.config import data_path
+from subsymbolic.errors import InputError, format_validation_error
+
+#: Largest absolute coordinate accepted (metres).
+MAX_COORDINATE_M = 1.0e4
+#: Largest number of vertices in one polyline or polygon.
+MAX_VERTICES = 10_000
+#: Directions tried when checking that the task area is enclosed by walls.
+_ENCLOSURE_RAYS = 32
+
+Coordinate = Annotated[float, Field(allow_inf_nan=False, ge=-MAX_COORDINATE_M, le=MAX_COORDINATE_M)]
+Point = tuple[Coordinate, Coordinate]
+
+
+class _Model(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+
+def _error(kind: str, message: str) -> PydanticCustomError:
+    return PydanticCustomError(kind, message)
+
+
+def _open_ring(points: tuple[Point, ...]) -> np.ndarray:
+    """Vertices as ``(n, 2)`` with a repeated closing vertex removed."""
+    arr = np.asarray(points, dtype=np.float64).reshape(-1, 2)
+    if len(arr) > 1 and np.array_equal(arr[0], arr[-1]):
+        arr = arr[:-1]
+    return arr
+
+
+def _polygon_area(ring: np.ndarray) -> float:
+    x, y = ring[:, 0], ring[:, 1]
+    return 0.5 * float(np.dot(x, np.roll(y, -1)) - np.dot(y, np.roll(x, -1)))
+
+
+def _ring_edges(ring: np.ndarray) -> np.ndarray:
+    return np.hstack([ring, np.roll(ring, -1, axis=0)])
+
+
+def _orient(ax: np.ndarray, ay: np.ndarray, bx: np.ndarray, by: np.ndarray,
+            cx: np.ndarray, cy: np.ndarray) -> np.ndarray:
+    return (bx - ax) * (cy - ay) - (by - ay) * (cx - ax)
+
+
+def _segments_intersect(p: np.ndarray, q: np.ndarray, eps: float = 1e-12) -> np.ndarray:
+    """``(len(p), len(q))`` matrix: do segments ``p[i]`` and ``q[j]`` (rows ``ax, ay, bx, by``)
+    intersect or touch?"""
+    a = p[:, None, :]
+    b = q[None, :, :]
+    o1 = _orient(a[..., 0], a[..., 1], a[..., 2], a[..., 3], b[..., 0], b[..., 1])
+    o2 = _orient(a[..., 0], a[..., 1], a[..., 2], a[..., 3], b[..., 2], b[..., 3])
+    o3 = _orient(b[..., 0], b[..., 1], b[..., 2], b[..., 3], a[..., 0], a[..., 1])
+    o4 = _orient(b[..., 0], b[..., 1], b[..., 2], b[..., 3], a[..., 2], a[..., 3])
+    proper = (o1 * o2 < 0) & (o3 * o4 < 0)
+
+    def on_seg(s: np.ndarray, px: np.ndarray, py: np.ndarray, o: np.ndarray) -> np.ndarray:
+        return (
+            (np.abs(o) <= eps)
+            & (np.minimum(s[..., 0], s[..., 2]) - eps <= px)
+            & (px <= np.maximum(s[..., 0], s[..., 2]) + eps)
+            & (np.minimum(s[..., 1], s[..., 3]) - eps <= py)
+            & (py <= np.maximum(s[..., 1], s[..., 3]) + eps)
+        )
+
+    touch = (
+        on_seg(a, b[..., 0], b[..., 1], o1)
+        | on_seg(a, b[..., 2], b[..., 3], o2)
+        | on_seg(b, a[..., 0], a[..., 1], o3)
+        | on_seg(b, a[..., 2], a[..., 3], o4)
+    )
+    result: np.ndarray = proper | touch
+    return result
+
+
+def _points_in_ring(xy: np.ndarray, ring: np.ndarray) -> np.ndarray:
+    """Even-odd point-in-polygon for many points (plain NumPy; used at validation time)."""
+    x = xy[:, 0][:, None]
+    y = xy[:, 1][:, None]
+    xi, yi = ring[:, 0][None, :], ring[:, 1][None, :]
+    xj, yj = np.roll(ring[:, 0], 1)[None, :], np.roll(ring[:, 1], 1)[None, :]
+    straddle = (yi > y) != (yj > y)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        xc = xi + (y - yi) * (xj - xi) / (yj - yi)
+    crossings = straddle & (x < xc)
+    result: np.ndarray = (np.count_nonzero(crossings, axis=1) % 2) == 1
+    return result
+
+
+def _point_segments_distance(xy: np.ndarray, segs: np.ndarray) -> np.ndarray:
+    """``(len(xy), len(segs))`` distances from points to segments (plain NumPy)."""
+    ax, ay, bx, by = (segs[:, k][None, :] for k in range(4))
+    px, py = xy[:, 0][:, None], xy[:, 1][:, None]
+    ex, ey = bx - ax, by - ay
+    ll = ex * ex + ey * ey
+    with np.errstate(divide="ignore", invalid="ignore"):
+        s = np.where(ll > 0, ((px - ax) * ex + (py - ay) * ey) / ll, 0.0)
+    s = np.clip(s, 0.0, 1.0)
+    result: np.ndarray = np.hypot(px - ax - s * ex, py - ay - s * ey)
+    return result
+
+
+def _check_simple_polygon(points: tuple[Point, ...]) -> tuple[Point, ...]:
+    ring = _open_ring(points)
+    if len(ring) < 3:
+        raise _error("polygon", "a polygon needs at least 3 distinct points")
+    if len(ring) > MAX_VERTICES:
+        raise _error("polygon", f"a polygon may have at most {MAX_VERTICES} points")
+    if np.any(np.all(ring == np.roll(ring, -1, axis=0), axis=1)):
+        raise _error("polygon", "a polygon has two consecutive identical points")
+    if abs(_polygon_area(ring)) < 1e-9:
+        raise _error("polygon", "the polygon has zero area (its points are collinear)")
+    edges = _ring_edges(ring)
+    n = len(edges)
+    if n > 3:
+        hits = _segments_intersect(edges, edges)
+        idx = np.arange(n)
+        adjacent = (
+            (idx[:, None] == idx[None, :])
+            | ((idx[:, None] + 1) % n == idx[None, :])
+            | ((idx[None, :] + 1) % n == idx[:, None])
+        )
+        bad = np.argwhere(hits & ~adjacent)
+        if len(bad):
+            i, j = (int(v) for v in bad[0])
+            raise _error(
+                "polygon",
+                f"the polygon crosses itself (edge {i} meets edge {j}); give its points in order "
+                "around the boundary",
+            )
+    return points
+
+
+class Wall(_Model):
+    """A wall: a polyline of at least two points (a closed one joins its last point to its first)."""
+
+    points: tuple[Point, ...] = Field(min_length=2, max_length=MAX_VERTICES)
+    closed: bool = False
+    name: str = ""
+
+    @field_validator("points")
+    @classmethod
+    def _distinct(cls, points: tuple[Point, ...]) -> tuple[Point, ...]:
+        arr = np.asarray(points, dtype=np.float64)
+        if np.any(np.all(arr[1:] == arr[:-1], axis=1)):
+            raise _error("wall", "a wall has two consecutive identical points")
+        return points
+
+    def segment_array(self) -> np.ndarray:
+        """The wall's segments as ``(n, 4)``: ``ax, ay, bx, by``."""
+        arr = np.asarray(self.points, dtype=np.float64)
+        if self.closed and not np.array_equal(arr[0], arr[-1]):
+            arr = np.vstack([arr, arr[:1]])
+        return np.hstack([arr[:-1], arr[1:]])
+
+
+class PolygonObject(_Model):
+    """A solid object with a polygonal outline (a simple polygon of at least three points)."""
+
+    kind: Literal["polygon"]
+    name: str = ""
+    points: tuple[Point, ...] = Field(min_length=3, max_length=MAX_VERTICES)
+
+    @field_validator("points")
+    @classmethod
+    def _simple(cls, points: tuple[Point, ...]) -> tuple[Point, ...]:
+        return _check_simple_polygon(points)
+
+    def ring(self) -> np.ndarray:
+        """The outline as an open ``(n, 2)`` vertex array."""
+        return _open_ring(self.points)
+
+
+class CircleObject(_Model):
+    """A solid circular object (a bin, a pillar)."""
+
+    kind: Literal["circle"]
+    name: str = ""
+    centre: Point
+    radius_m: float = Field(gt=0, le=MAX_COORDINATE_M, allow_inf_nan=False)
+
+
+ArenaObject = Annotated[PolygonObject | CircleObject, Field(discriminator="kind")]
+
+
+class Region(_Model):
+    """A simple polygon of at least three points."""
+
+    points: tuple[Point, ...] = Field(min_length=3, max_length=MAX_VERTICES)
+
+    @field_validator("points")
+    @classmethod
+    def _simple(cls, points: tuple[Point, ...]) -> tuple[Point, ...]:
+        return _check_simple_polygon(points)
+
+    def ring(self) -> np.ndarray:
+        """The outline as an open ``(n, 2)`` vertex array."""
+        return _open_ring(self.points)
+
+
+def _object_label(i: int, obj: PolygonObject | CircleObject) -> str:
+    return f"object {i}" + (f" ({obj.name!r})" if obj.name else "")
+
+
+class Arena(_Model):
+    """A validated arena (see ``docs/arena-format.md``).
+
+    Walls are polylines, objects are solid polygons or circles; everything has zero-thickness,
+    reflecting surfaces. ``task_area`` must lie in free space enclosed by walls;
+    ``exploration_region`` (default: the bounding box of walls and objects) must contain it.
+
+    Examples
+    --------
+    >>> arena = Arena.model_validate({
+    ...     "walls": [{"points": [[0, 0], [3, 0], [3, 2], [0, 2]], "closed": True}],
+    ...     "task_area": {"points": [[1, 0.5], [2, 0.5], [2, 1.5], [1, 1.5]]},
+    ... })
+    >>> arena.segments().shape, arena.bounds()
+    ((4, 4), (0.0, 0.0, 3.0, 2.0))
+    """
+
+    name: str = Field("", max_length=200)
+    description: str = Field("", max_length=10_000)
+    walls: tuple[Wall, ...] = Field(min_length=1, max_length=MAX_VERTICES)
+    objects: tuple[ArenaObject, ...] = Field((), max_length=MAX_VERTICES)
+    task_area: Region
+    exploration_region: Region | None = None
+
+    _source: str | None = PrivateAttr(None)
+
+    @field_validator("task_area")
+    @classmethod
+    def _task_area_in_free_space(cls, area: Region, info: ValidationInfo) -> Region:
+        walls = info.data.get("walls")
+        objects = info.data.get("objects")
+        if walls is None or objects is None:
+            return area  # the walls or objects are invalid; reported on their own
+        ring = area.ring()
+        edges = _ring_edges(ring)
+        for wi, wall in enumerate(walls):
+            segs = wall.segment_array()
+            hit = _segments_intersect(edges, segs)
+            inside = _points_in_ring(segs[:, :2], ring)
+            if hit.any() or inside.any():
+                label = f"wall {wi}" + (f" ({wall.name!r})" if wall.name else "")
+                raise _error("task_area", f"the task area must lie in free space but {label} "
+                             "crosses or lies inside it")
+        for oi, obj in enumerate(objects):
+            label = _object_label(oi, obj)
+            if isinstance(obj, PolygonObject):
+                oring = obj.ring()
+                overlap = (
+                    _segments_intersect(edges, _ring_edges(oring)).any()
+                    or _points_in_ring(oring[:1], ring).any()
+                    or _points_in_ring(ring[:1], oring).any()
+                )
+            else:
+                centre = np.asarray([obj.centre], dtype=np.float64)
+                overlap = bool(
+                    _points_in_ring(centre, ring)[0]
+                    or _point_segments_distance(centre, edges).min() < obj.radius_m
+                )
+            if overlap:
+                raise _error("task_area", f"the task area must lie in free space but {label} "
+                             "overlaps it")
+        segs = _arena_segments(walls, objects)
+        circles = _arena_circles(objects)
+        angles = np.linspace(0.0, 2 * math.pi, _ENCLOSURE_RAYS, endpoint=False)
+        for vx, vy in ring:
+            for a in angles:
+                if not _ray_meets_anything(vx, vy, math.cos(a), math.sin(a), segs, circles):
+                    raise _error(
+                        "task_area",
+                        "the task area must lie inside the walls, but a ray from its corner "
+                        f"({vx:g}, {vy:g}) towards {math.degrees(a):g} deg meets no wall",
+                    )
+        return area
+
+    @field_validator("exploration_region")
+    @classmethod
+    def _contains_task_area(cls, region: Region | None, info: ValidationInfo) -> Region | None:
+        area = info.data.get("task_area")
+        if region is None or area is None:
+            return region
+        ring = region.ring()
+        task = area.ring()
+        if (
+            not _points_in_ring(task, ring).all()
+            or _segments_intersect(_ring_edges(task), _ring_edges(ring)).any()
+        ):
+            raise _error("exploration_region", "the exploration region must contain the task area")
+        return region
+
+    # ---------------------------------------------------------------------------------------
+
+    @property
+    def source(self) -> str | None:
+        """The file this arena was read from, if any."""
+        return self._source
+
+    def segments(self) -> np.ndarray:
+        """All reflecting segments (walls, then polygon-object edges) as ``(M, 4)`` float64."""
+        return _arena_segments(self.walls, self.objects)
+
+    def circles(self) -> np.ndarray:
+        """All circular objects as ``(K, 3)`` float64: ``cx, cy, radius``."""
+        return _arena_circles(self.objects)
+
+    def object_polygons(self) -> list[np.ndarray]:
+        """The outline of every polygon object, each an open ``(n, 2)`` array."""
+        return [o.ring() for o in self.objects if isinstance(o, PolygonObject)]
+
+    def task_polygon(self) -> np.ndarray:
+        """The task area as an open ``(n, 2)`` vertex array."""
+        return self.task_area.ring()
+
+    def exploration_polygon(self) -> np.ndarray:
+        """The exploration region as an open ``(n, 2)`` array (default: the arena's bounding box)."""
+        if self.exploration_region is not None:
+            return self.exploration_region.ring()
+        x0, y0, x1, y1 = self.bounds()
+        return np.array([[x0, y0], [x1, y0], [x1, y1], [x0, y1]], dtype=np.float64)
+
+    def bounds(self) -> tuple[float, float, float, float]:
+        """``(xmin, ymin, xmax, ymax)`` of walls and objects."""
+        segs = self.segments()
+        xs = [segs[:, 0], segs[:, 2]]
+        ys = [segs[:, 1], segs[:, 3]]
+        circ = self.circles()
+        if len(circ):
+            xs += [circ[:, 0] - circ[:, 2], circ[:, 0] + circ[:, 2]]
+            ys += [circ[:, 1] - circ[:, 2], circ[:, 1] + circ[:, 2]]
+        x = np.concatenate(xs)
+        y = np.concatenate(ys)
+        return float(x.min()), float(y.min()), float(x.max()), float(y.max())
+
+
+def _arena_segments(walls: tuple[Wall, ...], objects: tuple[Any, ...]) -> np.ndarray:
+    parts = [w.segment_array() for w in walls]
+    parts += [_ring_edges(o.ring()) for o in objects if isinstance(o, PolygonObject)]
+    return np.ascontiguousarray(np.vstack(parts), dtype=np.float64)
+
+
+def _arena_circles(objects: tuple[Any, ...]) -> np.ndarray:
+    rows = [(o.centre[0], o.centre[1], o.radius_m) for o in objects if isinstance(o, CircleObject)]
+    return np.asarray(rows, dtype=np.float64).reshape(-1, 3)
+
+
+def _ray_meets_anything(
+    ox: float, oy: float, dx: float, dy: float, segs: np.ndarray, circles: np.ndarray
+) -> bool:
+    """Plain NumPy ray test used at validation time."""
+    ex = segs[:, 2] - segs[:, 0]
+    ey = segs[:, 3] - segs[:, 1]
+    wx = segs[:, 0] - ox
+    wy = segs[:, 1] - oy
+    denom = dx * ey - dy * ex
+    ok = denom != 0
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t = (wx * ey - wy * ex) / denom
+        u = (wx * dy - wy * dx) / denom
+    if np.any(ok & (t > 0) & (u >= 0) & (u <= 1)):
+        return True
+    if len(circles):
+        px = ox - circles[:, 0]
+        py = oy - circles[:, 1]
+        b = px * dx + py * dy
+        c = px * px + py * py - circles[:, 2] ** 2
+        if np.any((b * b - c >= 0) & ((b < 0) | (c < 0))):
+            return True
+    return False
+
+
+# -------------------------------------------------------------------------------------------
+# Loading
+# -------------------------------------------------------------------------------------------
+
+
+def list_arenas() -> list[str]:
+    """Names of the arenas shipped with the package.
+
+    Examples
+    --------
+    >>> "lab" in list_arenas()
+    True
+    """
+    folder = data_path("arenas")
+    return sorted(p.stem for p in folder.glob("*.toml"))
+
+
+def _resolve(name_or_path: str | os.PathLike[str]) -> Path:
+    if isinstance(name_or_path, os.PathLike):
+        return Path(name_or_path)
+    text = str(name_or_path)
+    if not text.strip():
+        raise InputError("the arena name is empty; give a shipped name or a .toml file", "arena")
+    looks_like_path = (
+        os.sep in text or (os.altsep is not None and os.altsep in text) or text.endswith(".toml")
+    )
+    if looks_like_path:
+        return Path(text)
+    candidate = data_path("arenas", text + ".toml")
+    if candidate.is_file():
+        return candidate
+    if Path(text).is_file():
+        return Path(text)
+    shipped = ", ".join(list_arenas()) or "none"
+    raise InputError(
+        f"unknown arena {text!r}; shipped arenas are: {shipped} (or give a path to a .toml file)",
+        "arena",
+    )
+
+
+def arena_from_dict(data: dict[str, Any], source: str | os.PathLike[str] | None = None) -> Arena:
+    """Validate an arena tree; problems become :class:`InputError` naming ``source``.
+
+    Examples
+    --------
+    >>> arena_from_dict({"walls": []}, "mine.toml")
+    Traceback (most recent call last):
+    ...
+    subsymbolic.errors.InputError: mine.toml: invalid arena: walls: ...
+    """
+    try:
+        arena = Arena.model_validate(data)
+    except ValidationError as e:
+        raise InputError(f"invalid arena: {format_validation_error(e)}", source) from None
+    if not arena.name and source is not None:
+        arena = arena.model_copy(update={"name": Path(source).stem})
+    arena._source = None if source is None else str(source)
+    return arena
+
+
+def load_arena(name_or_path: str | os.PathLike[str]) -> Arena:
+    """Load an arena by shipped name (``"lab"``, ``"office"``) or from a TOML file.
+
+    Raises
+    ------
+    InputError
+        Unknown name, missing or unreadable file, malformed TOML or an invalid arena; the message
+        names the file and the problem.
+
+    Examples
+    --------
+    >>> arena = load_arena("lab")
+    >>> arena.name, len(arena.objects) > 0
+    ('lab', True)
+    """
+    from subsymbolic.io import read_toml
+
+    path = _resolve(name_or_path)
+    data = read_toml(path)
+    return arena_from_dict(data, path)

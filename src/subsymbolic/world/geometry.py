@@ -1,0 +1,656 @@
+"""Numba kernels for the world's hot loops: sonar ray casting, disc clearance and swept-disc motion.
+
+The arena is precompiled into contiguous float64 arrays (see :class:`ArenaGeometry`):
+
+* ``segments`` ``(M, 4)``: every wall segment and every edge of a polygon object, ``ax, ay, bx, by``;
+* ``circles`` ``(K, 3)``: circular objects, ``cx, cy, radius``;
+* ``poly_xy`` ``(Q, 2)`` with ``poly_start`` ``(P + 1,)``: the vertices of the ``P`` polygon objects,
+  packed one after another (polygon ``j`` is ``poly_xy[poly_start[j]:poly_start[j + 1]]``); used to
+  tell whether a point lies *inside* a solid object.
+
+Every surface reflects on both sides and has zero thickness; the robot is a disc. All kernels are
+``@numba.njit(cache=True)`` and take only float64 arrays and Python scalars, so each compiles once.
+
+The robot never overlaps a surface because translations are resolved with an exact *continuous*
+collision test (:func:`free_run`: how far the disc can move along a direction before it touches
+anything, via ray casting against the Minkowski sum of each primitive and the disc), not by
+checking a finite set of sub-steps, so no step size can tunnel through a thin wall.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numba
+import numpy as np
+
+#: Gap left between the robot and a surface it stops at (metres); keeps floating-point contact out.
+SKIN_M = 1e-6
+#: Angular sub-step used to watch the front of the robot during a turn (radians).
+TURN_SUBSTEP_RAD = math.radians(2.0)
+
+# Layout of the motion-parameter vector handed to :func:`step_kernel`.
+MP_FORWARD_M = 0
+MP_BACKWARD_M = 1
+MP_TURN_RAD = 2
+MP_TRANS_FRAC = 3
+MP_HEADING_SD_RAD = 4
+MP_ROT_FRAC = 5
+MP_REFLEX_M = 6
+MP_BACK_M = 7
+MP_BACK_RAD = 8
+MP_LIN_SPEED = 9
+MP_ANG_SPEED_RAD = 10
+MP_OVERHEAD_S = 11
+MP_RADIUS_M = 12
+MP_SIZE = 13
+
+# Layout of the sonar-parameter vector handed to :func:`sonar_readings`.
+SP_RADIUS_M = 0
+SP_MIN_M = 1
+SP_MAX_M = 2
+SP_COS_MAX_INCIDENCE = 3
+SP_NOISE_SD_M = 4
+SP_NOISE_FRAC = 5
+SP_SIZE = 6
+
+
+@dataclass(frozen=True)
+class ArenaGeometry:
+    """An arena compiled into contiguous arrays for the kernels.
+
+    Attributes
+    ----------
+    segments
+        ``(M, 4)`` float64, ``ax, ay, bx, by`` of every wall segment and polygon-object edge.
+    circles
+        ``(K, 3)`` float64, ``cx, cy, radius`` of every circular object.
+    poly_xy
+        ``(Q, 2)`` float64, the packed vertices of the polygon objects.
+    poly_start
+        ``(P + 1,)`` int64, where each polygon object starts in ``poly_xy``.
+    task_area
+        ``(T, 2)`` float64, the task-area polygon.
+    exploration_region
+        ``(E, 2)`` float64, the exploration-region polygon.
+
+    Examples
+    --------
+    >>> from subsymbolic.world import load_arena
+    >>> geo = compile_geometry(load_arena("lab"))
+    >>> geo.segments.shape[1], geo.circles.shape[1]
+    (4, 3)
+    """
+
+    segments: np.ndarray
+    circles: np.ndarray
+    poly_xy: np.ndarray
+    poly_start: np.ndarray
+    task_area: np.ndarray
+    exploration_region: np.ndarray
+
+
+def compile_geometry(arena: object) -> ArenaGeometry:
+    """Precompile an :class:`~subsymbolic.world.arena.Arena` into :class:`ArenaGeometry` arrays.
+
+    Examples
+    --------
+    >>> from subsymbolic.world import load_arena
+    >>> geo = compile_geometry(load_arena("lab"))
+    >>> bool(geo.segments.flags.c_contiguous)
+    True
+    """
+    from subsymbolic.world.arena import Arena
+
+    if not isinstance(arena, Arena):
+        raise TypeError(f"expected an Arena, got {type(arena).__name__}")
+    polys = arena.object_polygons()
+    if polys:
+        poly_xy = np.ascontiguousarray(np.concatenate(polys, axis=0), dtype=np.float64)
+        starts = np.cumsum([0] + [len(p) for p in polys])
+    else:
+        poly_xy = np.zeros((0, 2), dtype=np.float64)
+        starts = np.zeros(1, dtype=np.int64)
+    return ArenaGeometry(
+        segments=np.ascontiguousarray(arena.segments(), dtype=np.float64),
+        circles=np.ascontiguousarray(arena.circles(), dtype=np.float64),
+        poly_xy=poly_xy,
+        poly_start=np.ascontiguousarray(starts, dtype=np.int64),
+        task_area=np.ascontiguousarray(arena.task_polygon(), dtype=np.float64),
+        exploration_region=np.ascontiguousarray(arena.exploration_polygon(), dtype=np.float64),
+    )
+
+
+# --------------------------------------------------------------------------------------------
+# Basic primitives
+# --------------------------------------------------------------------------------------------
+
+
+@numba.njit(cache=True, inline="always")
+def _ray_segment(
+    ox: float, oy: float, dx: float, dy: float, ax: float, ay: float, bx: float, by: float
+) -> float:
+    """Distance along the unit ray ``o + t d`` (``t >= 0``) to segment ``ab``; inf if missed."""
+    ex = bx - ax
+    ey = by - ay
+    denom = dx * ey - dy * ex
+    if denom == 0.0:
+        return np.inf
+    wx = ax - ox
+    wy = ay - oy
+    t = (wx * ey - wy * ex) / denom
+    if t < 0.0:
+        return np.inf
+    u = (wx * dy - wy * dx) / denom
+    if u < 0.0 or u > 1.0:
+        return np.inf
+    return t
+
+
+@numba.njit(cache=True, inline="always")
+def _ray_circle(ox: float, oy: float, dx: float, dy: float, cx: float, cy: float, r: float) -> float:
+    """Distance along the unit ray to the first crossing of a circle from outside; inf if none."""
+    px = ox - cx
+    py = oy - cy
+    b = px * dx + py * dy
+    c = px * px + py * py - r * r
+    if c <= 0.0 or b >= 0.0:
+        return np.inf
+    disc = b * b - c
+    if disc < 0.0:
+        return np.inf
+    return -b - math.sqrt(disc)
+
+
+@numba.njit(cache=True, inline="always")
+def _point_segment_distance(
+    px: float, py: float, ax: float, ay: float, bx: float, by: float
+) -> float:
+    ex = bx - ax
+    ey = by - ay
+    ll = ex * ex + ey * ey
+    if ll == 0.0:
+        return math.hypot(px - ax, py - ay)
+    s = ((px - ax) * ex + (py - ay) * ey) / ll
+    if s < 0.0:
+        s = 0.0
+    elif s > 1.0:
+        s = 1.0
+    return math.hypot(px - ax - s * ex, py - ay - s * ey)
+
+
+@numba.njit(cache=True)
+def ray_first_hit(
+    ox: float, oy: float, dx: float, dy: float, segments: np.ndarray, circles: np.ndarray
+) -> tuple[float, float]:
+    """Nearest surface along a unit ray and the cosine of its incidence angle.
+
+    Returns ``(t, cos_incidence)``; ``t`` is inf when the ray meets nothing. The incidence angle is
+    the angle between the ray and the surface normal (0 = head on).
+
+    Examples
+    --------
+    >>> segs = np.array([[1.0, -1.0, 1.0, 1.0]])
+    >>> t, c = ray_first_hit(0.0, 0.0, 1.0, 0.0, segs, np.zeros((0, 3)))
+    >>> round(t, 6), round(c, 6)
+    (1.0, 1.0)
+    """
+    best = np.inf
+    best_kind = -1
+    best_idx = -1
+    for i in range(segments.shape[0]):
+        # _ray_segment without divisions: t = tn / den, u = un / den, tested on the numerators
+        ax = segments[i, 0]
+        ay = segments[i, 1]
+        ex = segments[i, 2] - ax
+        ey = segments[i, 3] - ay
+        den = dx * ey - dy * ex
+        if den == 0.0:
+            continue
+        wx = ax - ox
+        wy = ay - oy
+        tn = wx * ey - wy * ex
+        un = wx * dy - wy * dx
+        if den < 0.0:
+            den = -den
+            tn = -tn
+            un = -un
+        if tn < 0.0 or un < 0.0 or un > den or tn >= best * den:
+            continue
+        best = tn / den
+        best_kind = 0
+        best_idx = i
+    for k in range(circles.shape[0]):
+        t = _ray_circle(ox, oy, dx, dy, circles[k, 0], circles[k, 1], circles[k, 2])
+        if t < best:
+            best = t
+            best_kind = 1
+            best_idx = k
+    if best_kind < 0:
+        return np.inf, 0.0
+    if best_kind == 0:
+        ex = segments[best_idx, 2] - segments[best_idx, 0]
+        ey = segments[best_idx, 3] - segments[best_idx, 1]
+        cos_inc = abs(dx * ey - dy * ex) / math.hypot(ex, ey)
+    else:
+        hx = ox + best * dx - circles[best_idx, 0]
+        hy = oy + best * dy - circles[best_idx, 1]
+        norm = math.hypot(hx, hy)
+        cos_inc = 1.0 if norm == 0.0 else abs(dx * hx + dy * hy) / norm
+    return best, cos_inc
+
+
+# --------------------------------------------------------------------------------------------
+# Sonars
+# --------------------------------------------------------------------------------------------
+
+
+@numba.njit(cache=True)
+def sonar_readings(
+    x: float,
+    y: float,
+    heading: float,
+    mount_rad: np.ndarray,
+    ray_offsets_rad: np.ndarray,
+    segments: np.ndarray,
+    circles: np.ndarray,
+    params: np.ndarray,
+    z: np.ndarray,
+    out: np.ndarray,
+) -> None:
+    """Fill ``out`` with the sonar ring's readings at pose ``(x, y, heading)``.
+
+    Sonar ``i`` sits on the body surface at bearing ``heading + mount_rad[i]`` and casts one ray per
+    entry of ``ray_offsets_rad`` from there. A ray whose first surface is met at an incidence steeper
+    than the limit (``cos < params[SP_COS_MAX_INCIDENCE]``) returns nothing; the reading is the
+    nearest echo of the cone, measured from the body surface. A cone with no echo within
+    ``params[SP_MAX_M]`` reads exactly the maximum range. Echoes get Gaussian noise
+    ``z[i] * (sd + frac * range)`` (pass an empty ``z`` for noise-free readings), then are clipped to
+    ``[min, max]``.
+
+    Examples
+    --------
+    >>> segs = np.array([[1.0, -5.0, 1.0, 5.0]])
+    >>> out = np.empty(1)
+    >>> p = np.array([0.2, 0.15, 5.0, 0.5, 0.0, 0.0])
+    >>> sonar_readings(0.0, 0.0, 0.0, np.zeros(1), np.zeros(1), segs, np.zeros((0, 3)), p,
+    ...                np.zeros(0), out)
+    >>> round(float(out[0]), 6)
+    0.8
+    """
+    radius = params[SP_RADIUS_M]
+    rmin = params[SP_MIN_M]
+    rmax = params[SP_MAX_M]
+    cos_lim = params[SP_COS_MAX_INCIDENCE]
+    sd = params[SP_NOISE_SD_M]
+    frac = params[SP_NOISE_FRAC]
+    noisy = z.shape[0] == mount_rad.shape[0]
+    n_rays = ray_offsets_rad.shape[0]
+    # ray directions relative to the transducer axis, rotated once per sonar below
+    oc = np.empty(n_rays)
+    os_ = np.empty(n_rays)
+    for j in range(n_rays):
+        oc[j] = math.cos(ray_offsets_rad[j])
+        os_[j] = math.sin(ray_offsets_rad[j])
+    for i in range(mount_rad.shape[0]):
+        a = heading + mount_rad[i]
+        ca = math.cos(a)
+        sa = math.sin(a)
+        ox = x + radius * ca
+        oy = y + radius * sa
+        best = np.inf
+        for j in range(n_rays):
+            dx = ca * oc[j] - sa * os_[j]
+            dy = sa * oc[j] + ca * os_[j]
+            t, cos_inc = ray_first_hit(ox, oy, dx, dy, segments, circles)
+            if t < best and cos_inc >= cos_lim:
+                best = t
+        if best > rmax:
+            out[i] = rmax
+            continue
+        r = best
+        if noisy:
+            r = r + z[i] * (sd + frac * r)
+        if r < rmin:
+            r = rmin
+        elif r > rmax:
+            r = rmax
+        out[i] = r
+
+
+# --------------------------------------------------------------------------------------------
+# Clearance, containment, free run
+# --------------------------------------------------------------------------------------------
+
+
+@numba.njit(cache=True)
+def clearance(x: float, y: float, segments: np.ndarray, circles: np.ndarray) -> float:
+    """Distance from point ``(x, y)`` to the nearest surface (negative inside a circle); inf if none.
+
+    Examples
+    --------
+    >>> segs = np.array([[1.0, -1.0, 1.0, 1.0]])
+    >>> round(clearance(0.0, 0.0, segs, np.array([[-2.0, 0.0, 0.5]])), 6)
+    1.0
+    """
+    best = np.inf
+    for i in range(segments.shape[0]):
+        d = _point_segment_distance(
+            x, y, segments[i, 0], segments[i, 1], segments[i, 2], segments[i, 3]
+        )
+        if d < best:
+            best = d
+    for k in range(circles.shape[0]):
+        d = math.hypot(x - circles[k, 0], y - circles[k, 1]) - circles[k, 2]
+        if d < best:
+            best = d
+    return best
+
+
+@numba.njit(cache=True)
+def point_in_polygon(x: float, y: float, poly: np.ndarray) -> bool:
+    """Even-odd test: is ``(x, y)`` inside the polygon ``poly`` ``(P, 2)`` (open vertex list)?
+
+    Examples
+    --------
+    >>> sq = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]])
+    >>> bool(point_in_polygon(0.5, 0.5, sq)), bool(point_in_polygon(1.5, 0.5, sq))
+    (True, False)
+    """
+    inside = False
+    n = poly.shape[0]
+    j = n - 1
+    for i in range(n):
+        xi = poly[i, 0]
+        yi = poly[i, 1]
+        xj = poly[j, 0]
+        yj = poly[j, 1]
+        if (yi > y) != (yj > y):
+            xc = xi + (y - yi) * (xj - xi) / (yj - yi)
+            if x < xc:
+                inside = not inside
+        j = i
+    return inside
+
+
+@numba.njit(cache=True)
+def inside_solid(
+    x: float, y: float, poly_xy: np.ndarray, poly_start: np.ndarray, circles: np.ndarray
+) -> bool:
+    """Whether ``(x, y)`` lies inside a polygon object or a circle object.
+
+    Examples
+    --------
+    >>> sq = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]])
+    >>> bool(inside_solid(0.5, 0.5, sq, np.array([0, 4]), np.zeros((0, 3))))
+    True
+    """
+    for k in range(circles.shape[0]):
+        if math.hypot(x - circles[k, 0], y - circles[k, 1]) < circles[k, 2]:
+            return True
+    for j in range(poly_start.shape[0] - 1):
+        if point_in_polygon(x, y, poly_xy[poly_start[j] : poly_start[j + 1]]):
+            return True
+    return False
+
+
+@numba.njit(cache=True)
+def signed_clearance(
+    x: float,
+    y: float,
+    segments: np.ndarray,
+    circles: np.ndarray,
+    poly_xy: np.ndarray,
+    poly_start: np.ndarray,
+) -> float:
+    """:func:`clearance`, negated when the point lies inside a solid object.
+
+    Examples
+    --------
+    >>> sq = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]])
+    >>> segs = np.array([[0.0, 0.0, 1.0, 0.0], [1.0, 0.0, 1.0, 1.0],
+    ...                  [1.0, 1.0, 0.0, 1.0], [0.0, 1.0, 0.0, 0.0]])
+    >>> round(signed_clearance(0.5, 0.25, segs, np.zeros((0, 3)), sq, np.array([0, 4])), 6)
+    -0.25
+    """
+    c = clearance(x, y, segments, circles)
+    if c > 0.0 and inside_solid(x, y, poly_xy, poly_start, circles):
+        return -c
+    return c
+
+
+@numba.njit(cache=True)
+def free_run(
+    x: float,
+    y: float,
+    dx: float,
+    dy: float,
+    radius: float,
+    segments: np.ndarray,
+    circles: np.ndarray,
+) -> float:
+    """How far a disc of ``radius`` at ``(x, y)`` can move along unit ``(dx, dy)`` before touching.
+
+    Exact continuous collision test: a ray from the centre against the Minkowski sum of every
+    primitive with the disc (a capsule per segment, a grown circle per circle). If the disc already
+    touches a primitive (within floating point), motion towards it returns 0 and motion away from
+    it is not limited by it. Returns inf when nothing is in the way.
+
+    Examples
+    --------
+    >>> segs = np.array([[1.0, -1.0, 1.0, 1.0]])
+    >>> round(free_run(0.0, 0.0, 1.0, 0.0, 0.2, segs, np.zeros((0, 3))), 6)
+    0.8
+    """
+    best = np.inf
+    for i in range(segments.shape[0]):
+        ax = segments[i, 0]
+        ay = segments[i, 1]
+        bx = segments[i, 2]
+        by = segments[i, 3]
+        ex = bx - ax
+        ey = by - ay
+        ll = ex * ex + ey * ey
+        # closest point of the segment to the centre
+        s = 0.0 if ll == 0.0 else ((x - ax) * ex + (y - ay) * ey) / ll
+        if s < 0.0:
+            s = 0.0
+        elif s > 1.0:
+            s = 1.0
+        vx = x - ax - s * ex
+        vy = y - ay - s * ey
+        dist = math.hypot(vx, vy)
+        if dist <= radius:
+            # in contact: blocked only when moving towards the segment
+            if vx * dx + vy * dy < 0.0:
+                return 0.0
+            continue
+        if dist - radius >= best:
+            continue  # cannot be nearer than what we have
+        t = np.inf
+        if ll > 0.0:
+            inv = 1.0 / math.sqrt(ll)
+            nx = -ey * inv * radius
+            ny = ex * inv * radius
+            t1 = _ray_segment(x, y, dx, dy, ax + nx, ay + ny, bx + nx, by + ny)
+            t2 = _ray_segment(x, y, dx, dy, ax - nx, ay - ny, bx - nx, by - ny)
+            t = min(t1, t2)
+        t3 = _ray_circle(x, y, dx, dy, ax, ay, radius)
+        t4 = _ray_circle(x, y, dx, dy, bx, by, radius)
+        t = min(t, t3, t4)
+        if t < best:
+            best = t
+    for k in range(circles.shape[0]):
+        cx = circles[k, 0]
+        cy = circles[k, 1]
+        rr = circles[k, 2] + radius
+        vx = x - cx
+        vy = y - cy
+        if math.hypot(vx, vy) <= rr:
+            if vx * dx + vy * dy < 0.0:
+                return 0.0
+            continue
+        t = _ray_circle(x, y, dx, dy, cx, cy, rr)
+        if t < best:
+            best = t
+    return best
+
+
+# --------------------------------------------------------------------------------------------
+# Batches (rejection sampling of poses)
+# --------------------------------------------------------------------------------------------
+
+
+@numba.njit(cache=True)
+def candidate_mask(
+    xs: np.ndarray,
+    ys: np.ndarray,
+    radius: float,
+    min_dist: float,
+    max_dist: float,
+    region: np.ndarray,
+    segments: np.ndarray,
+    circles: np.ndarray,
+    poly_xy: np.ndarray,
+    poly_start: np.ndarray,
+    out: np.ndarray,
+) -> None:
+    """``out[i]``: point ``i`` is inside ``region``, the disc fits, and its clearance is in range.
+
+    Examples
+    --------
+    >>> sq = np.array([[0.0, 0.0], [4.0, 0.0], [4.0, 4.0], [0.0, 4.0]])
+    >>> segs = np.array([[0.0, 0.0, 4.0, 0.0]])
+    >>> out = np.zeros(2, dtype=np.bool_)
+    >>> candidate_mask(np.array([1.0, 1.0]), np.array([0.5, 3.0]), 0.2, 0.0, 1.0, sq, segs,
+    ...                np.zeros((0, 3)), np.zeros((0, 2)), np.zeros(1, dtype=np.int64), out)
+    >>> out.tolist()
+    [True, False]
+    """
+    for i in range(xs.shape[0]):
+        x = xs[i]
+        y = ys[i]
+        ok = point_in_polygon(x, y, region)
+        if ok:
+            c = clearance(x, y, segments, circles)
+            ok = c >= radius and c >= min_dist and c <= max_dist
+            if ok:
+                ok = not inside_solid(x, y, poly_xy, poly_start, circles)
+        out[i] = ok
+
+
+# --------------------------------------------------------------------------------------------
+# One action
+# --------------------------------------------------------------------------------------------
+
+
+@numba.njit(cache=True)
+def _wrap(a: float) -> float:
+    """Wrap an angle to ``[-pi, pi)``."""
+    return (a + math.pi) % (2.0 * math.pi) - math.pi
+
+
+@numba.njit(cache=True)
+def step_kernel(
+    x: float,
+    y: float,
+    heading: float,
+    action: int,
+    z: np.ndarray,
+    mp: np.ndarray,
+    segments: np.ndarray,
+    circles: np.ndarray,
+    poly_xy: np.ndarray,
+    poly_start: np.ndarray,
+) -> tuple[float, float, float, float, bool]:
+    """Execute one primitive action; returns ``(x, y, heading, duration_s, reflex)``.
+
+    ``z`` holds three standard normal draws (amount, heading drift, reflex reversal) and ``mp`` the
+    motion parameters (``MP_*`` layout). ``action``: 0 forward, 1 backward, 2 left, 3 right.
+
+    *Translation*: the robot moves straight along ``heading + drift / 2`` (backwards: plus pi) by
+    the noisy distance ``L``, ending with heading ``heading + drift * travelled / L``. If the free
+    run ahead (:func:`free_run`) would fall below the reflex distance, it stops where the free run
+    equals the reflex distance (at once if it already is below) and reverses by the noisy reflex
+    distance, limited so that it never touches anything behind.
+
+    *Rotation*: a disc turning in place cannot collide; the robot watches its front during the turn
+    in sub-steps of :data:`TURN_SUBSTEP_RAD` and, if the front free run falls below the reflex
+    distance while decreasing, stops and turns back by the noisy reflex angle.
+
+    Duration: distance (or angle) actually covered over the speed, plus the per-step overhead.
+
+    Examples
+    --------
+    >>> segs = np.array([[10.0, -10.0, 10.0, 10.0]])
+    >>> mp = np.zeros(MP_SIZE)
+    >>> mp[MP_FORWARD_M] = 0.5; mp[MP_LIN_SPEED] = 0.25; mp[MP_RADIUS_M] = 0.2
+    >>> mp[MP_ANG_SPEED_RAD] = 1.0; mp[MP_REFLEX_M] = 0.2
+    >>> x, y, h, dt, reflex = step_kernel(0.0, 0.0, 0.0, 0, np.zeros(3), mp, segs,
+    ...                                   np.zeros((0, 3)), np.zeros((0, 2)),
+    ...                                   np.zeros(1, dtype=np.int64))
+    >>> round(x, 6), round(dt, 6), reflex
+    (0.5, 2.0, False)
+    """
+    radius = mp[MP_RADIUS_M]
+    reflex_m = mp[MP_REFLEX_M]
+    reflex = False
+    if action == 0 or action == 1:
+        base = mp[MP_FORWARD_M] if action == 0 else mp[MP_BACKWARD_M]
+        length = base * max(0.0, 1.0 + mp[MP_TRANS_FRAC] * z[0])
+        drift = mp[MP_HEADING_SD_RAD] * z[1]
+        phi = heading + 0.5 * drift
+        if action == 1:
+            phi += math.pi
+        dx = math.cos(phi)
+        dy = math.sin(phi)
+        run = free_run(x, y, dx, dy, radius, segments, circles)
+        if run - length >= reflex_m:
+            travel = length
+        else:
+            reflex = True
+            travel = min(length, max(0.0, run - reflex_m))
+        travel = min(travel, max(0.0, run - SKIN_M))
+        x1 = x + travel * dx
+        y1 = y + travel * dy
+        back = 0.0
+        if reflex:
+            back = mp[MP_BACK_M] * max(0.0, 1.0 + mp[MP_TRANS_FRAC] * z[2])
+            run_back = free_run(x1, y1, -dx, -dy, radius, segments, circles)
+            back = min(back, max(0.0, run_back - SKIN_M))
+            x1 = x1 - back * dx
+            y1 = y1 - back * dy
+        # defensive: never accept a pose where the disc overlaps a surface
+        c = clearance(x1, y1, segments, circles)
+        if c < radius - 1e-9 or inside_solid(x1, y1, poly_xy, poly_start, circles):
+            x1 = x
+            y1 = y
+            travel = 0.0
+            back = 0.0
+        h1 = heading + (drift * travel / length if length > 0.0 else 0.0)
+        duration = (travel + back) / mp[MP_LIN_SPEED] + mp[MP_OVERHEAD_S]
+        return x1, y1, _wrap(h1), duration, reflex
+    sign = 1.0 if action == 2 else -1.0
+    angle = mp[MP_TURN_RAD] * max(0.0, 1.0 + mp[MP_ROT_FRAC] * z[0])
+    turned = angle
+    back = 0.0
+    # the front free run is at least the clearance minus the radius, so only a robot that is
+    # already close to something can trigger the reflex while turning
+    if clearance(x, y, segments, circles) - radius < reflex_m and angle > 0.0:
+        n = max(1, int(math.ceil(angle / TURN_SUBSTEP_RAD)))
+        prev = free_run(x, y, math.cos(heading), math.sin(heading), radius, segments, circles)
+        for k in range(1, n + 1):
+            a = heading + sign * angle * k / n
+            f = free_run(x, y, math.cos(a), math.sin(a), radius, segments, circles)
+            if f < reflex_m and f < prev:
+                reflex = True
+                turned = angle * k / n
+                break
+            prev = f
+    h1 = heading + sign * turned
+    if reflex:
+        back = mp[MP_BACK_RAD] * max(0.0, 1.0 + mp[MP_ROT_FRAC] * z[2])
+        h1 -= sign * back
+    duration = (turned + back) / mp[MP_ANG_SPEED_RAD] + mp[MP_OVERHEAD_S]
+    return x, y, _wrap(h1), duration, reflex

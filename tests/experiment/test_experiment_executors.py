@@ -1,0 +1,203 @@
+"""Executors: serial, local processes and Dask give identical results; retries; clear failures."""
+
+from __future__ import annotations
+
+import sys
+from collections.abc import Iterator
+from pathlib import Path
+from typing import Any
+
+import pytest
+from experiment_fakes import (
+    PLANNERS,
+    broken_run,
+    dying_run,
+    experiment_payload,
+    fake_result,
+    fake_run,
+    flaky_run,
+    not_a_dict_run,
+)
+
+from subsymbolic.errors import InputError
+from subsymbolic.experiment.executors import (
+    RunFailedError,
+    default_start_method,
+    run_all,
+)
+from subsymbolic.experiment.specs import RunSpec, experiment_specs
+
+N_TASKS, N_RUNS = 2, 2
+SPECS = experiment_specs(N_TASKS, N_RUNS, PLANNERS)
+
+
+def by_key(pairs: Any) -> list[tuple[RunSpec, dict[str, Any]]]:
+    out = list(pairs)
+    for spec, result in out:
+        assert (result["task"], result["planner"], result["run"]) == (
+            spec.task,
+            spec.planner,
+            spec.run,
+        )
+    return sorted(out, key=lambda p: p[0])
+
+
+@pytest.fixture(scope="module")
+def dask_address() -> Iterator[str]:
+    distributed = pytest.importorskip("distributed")
+    cluster = distributed.LocalCluster(
+        n_workers=2, threads_per_worker=1, processes=True, dashboard_address=":0"
+    )
+    try:
+        yield cluster.scheduler_address
+    finally:
+        cluster.close()
+
+
+@pytest.fixture(scope="module")
+def serial_results() -> list[tuple[RunSpec, dict[str, Any]]]:
+    return by_key(run_all(fake_run, experiment_payload(N_TASKS, N_RUNS), SPECS, executor="serial"))
+
+
+def test_serial_matches_direct_computation_in_spec_order() -> None:
+    payload = experiment_payload(N_TASKS, N_RUNS)
+    pairs = list(run_all(fake_run, payload, SPECS, executor="serial"))
+    assert [s for s, _ in pairs] == SPECS
+    assert [r for _, r in pairs] == [fake_result(s, payload["seed"], PLANNERS) for s in SPECS]
+
+
+def test_processes_equal_serial(serial_results: list[Any]) -> None:
+    payload = experiment_payload(N_TASKS, N_RUNS)
+    got = by_key(run_all(fake_run, payload, SPECS, executor="processes", workers=2))
+    assert got == serial_results
+
+
+def test_dask_cluster_equals_serial(serial_results: list[Any], dask_address: str) -> None:
+    payload = experiment_payload(N_TASKS, N_RUNS)
+    got = by_key(run_all(fake_run, payload, SPECS, scheduler=dask_address))
+    assert got == serial_results
+
+
+def test_dask_local_cluster_equals_serial(serial_results: list[Any]) -> None:
+    pytest.importorskip("distributed")
+    payload = experiment_payload(N_TASKS, N_RUNS)
+    got = by_key(run_all(fake_run, payload, SPECS, scheduler="local", workers=1))
+    assert got == serial_results
+
+
+def test_results_depend_on_root_seed() -> None:
+    a = experiment_payload(1, 1)
+    b = dict(a, seed=a["seed"] + 1)
+    specs = experiment_specs(1, 1, PLANNERS)
+    ra = [r for _, r in run_all(fake_run, a, specs, executor="serial")]
+    rb = [r for _, r in run_all(fake_run, b, specs, executor="serial")]
+    assert ra != rb
+
+
+@pytest.mark.parametrize("executor", ["serial", "processes", "dask"])
+def test_fail_once_is_retried(
+    executor: str, tmp_path: Path, serial_results: list[Any], request: pytest.FixtureRequest
+) -> None:
+    kwargs: dict[str, Any] = {"executor": executor, "retries": 1}
+    if executor == "dask":
+        kwargs["scheduler"] = request.getfixturevalue("dask_address")
+    elif executor == "processes":
+        kwargs["workers"] = 2
+    payload = experiment_payload(N_TASKS, N_RUNS, marker_dir=str(tmp_path))
+    got = by_key(run_all(flaky_run, payload, SPECS, **kwargs))
+    assert got == serial_results
+    # every run did fail once: its marker was made by the failed first attempt
+    assert sorted(p.name for p in tmp_path.iterdir()) == sorted(s.key for s in SPECS)
+
+
+@pytest.mark.parametrize("executor", ["serial", "processes", "dask"])
+def test_persistent_failure_names_the_run(
+    executor: str, request: pytest.FixtureRequest
+) -> None:
+    kwargs: dict[str, Any] = {"executor": executor, "retries": 1}
+    if executor == "dask":
+        kwargs["scheduler"] = request.getfixturevalue("dask_address")
+    bad = SPECS[3]
+    payload = experiment_payload(N_TASKS, N_RUNS, bad=bad.key)
+    with pytest.raises(RunFailedError, match=f"run {bad.key} failed after 2 attempt") as info:
+        list(run_all(broken_run, payload, SPECS, **kwargs))
+    assert info.value.spec == bad
+    assert "bad input" in str(info.value)
+
+
+def test_no_retries_means_one_attempt(tmp_path: Path) -> None:
+    payload = experiment_payload(N_TASKS, N_RUNS, marker_dir=str(tmp_path))
+    with pytest.raises(RunFailedError, match="after 1 attempt"):
+        list(run_all(flaky_run, payload, SPECS, executor="serial", retries=0))
+
+
+def test_dead_worker_process_is_replaced(tmp_path: Path, serial_results: list[Any]) -> None:
+    victim = SPECS[1]
+    payload = experiment_payload(N_TASKS, N_RUNS, marker_dir=str(tmp_path), victim=victim.key)
+    got = by_key(run_all(dying_run, payload, SPECS, executor="processes", workers=2, retries=2))
+    assert got == serial_results
+    assert (tmp_path / victim.key).exists()
+
+
+def test_non_dict_result_is_a_failure() -> None:
+    with pytest.raises(RunFailedError, match="not dict"):
+        list(run_all(not_a_dict_run, {}, SPECS[:1], executor="processes", retries=0))
+
+
+def test_progress_and_early_close() -> None:
+    calls: list[tuple[int, int]] = []
+    payload = experiment_payload(N_TASKS, N_RUNS)
+    list(run_all(fake_run, payload, SPECS, executor="serial", progress=lambda d, t: calls.append(
+        (d, t))))
+    assert calls == [(i, len(SPECS)) for i in range(1, len(SPECS) + 1)]
+    gen = run_all(fake_run, payload, SPECS, executor="processes", workers=2)
+    first = next(gen)
+    gen.close()  # cancels the rest and shuts the pool down
+    assert first[0] in SPECS
+
+
+def test_unpicklable_payload_refused() -> None:
+    with pytest.raises(TypeError, match="payload cannot be pickled"):
+        list(run_all(fake_run, {"f": lambda: 0}, SPECS, executor="processes"))
+
+
+def test_empty_specs() -> None:
+    assert list(run_all(fake_run, {}, [], executor="processes")) == []
+
+
+@pytest.mark.timeout(60)
+def test_unreachable_scheduler_is_an_input_error() -> None:
+    pytest.importorskip("distributed")
+    with pytest.raises(InputError, match="cannot reach Dask scheduler at tcp://127.0.0.1:1"):
+        list(run_all(fake_run, {}, SPECS, scheduler="tcp://127.0.0.1:1", timeout_s=1))
+
+
+def test_missing_dask_is_an_input_error(monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setitem(sys.modules, "distributed", None)
+    with pytest.raises(InputError, match=r"pip install 'subsymbolic\[distributed\]'"):
+        list(run_all(fake_run, {}, SPECS, executor="dask"))
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "match"),
+    [
+        ({"executor": "threads"}, "unknown executor"),
+        ({"executor": "serial", "scheduler": "tcp://x:1"}, "scheduler was given"),
+        ({"retries": -1}, "retries"),
+        ({"workers": 0}, "workers"),
+        ({"timeout_s": 0}, "timeout"),
+        ({"scheduler": "  "}, "empty"),
+    ],
+)
+def test_bad_arguments(kwargs: dict[str, Any], match: str) -> None:
+    with pytest.raises(InputError, match=match):
+        run_all(fake_run, {}, SPECS, **kwargs)
+
+
+def test_duplicate_specs_refused() -> None:
+    with pytest.raises(ValueError, match="distinct"):
+        run_all(fake_run, {}, [SPECS[0], SPECS[0]], executor="serial")
+
+
+def test_start_method_is_not_fork() -> None:
+    assert default_start_method() in ("forkserver", "spawn")

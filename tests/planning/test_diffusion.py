@@ -1,0 +1,220 @@
+"""Scent diffusion and climbing, against networkx shortest paths on random multigraphs."""
+
+from __future__ import annotations
+
+import networkx as nx
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from subsymbolic.errors import InputError
+from subsymbolic.planning import ActionLinks, Searcher, climb, scent
+
+
+@st.composite
+def graphs(draw: st.DrawFn) -> ActionLinks:
+    """Random directed multigraphs (parallel links with different actions, self-loops too)."""
+    n_units = draw(st.integers(1, 25))
+    n = draw(st.integers(0, 3 * n_units))
+    unit = st.integers(0, n_units - 1)
+    before = draw(st.lists(unit, min_size=n, max_size=n))
+    actions = draw(st.lists(st.integers(0, 3), min_size=n, max_size=n))
+    after = draw(st.lists(unit, min_size=n, max_size=n))
+    return ActionLinks.from_units(before, actions, after, n_units)
+
+
+def digraph(links: ActionLinks) -> nx.MultiDiGraph:
+    g = nx.MultiDiGraph()
+    g.add_nodes_from(range(links.n_units))
+    for s, a, t in zip(links.source, links.action, links.target, strict=True):
+        g.add_edge(int(s), int(t), action=int(a))
+    return g
+
+
+def distances_to(g: nx.MultiDiGraph, goals: list[int]) -> dict[int, int]:
+    """Shortest path length from every unit to the goal set (networkx, on the reversed graph)."""
+    rev = g.reverse(copy=True)
+    rev.add_node("goal")
+    for goal in goals:
+        rev.add_edge("goal", goal)
+    lengths = nx.single_source_shortest_path_length(rev, "goal")
+    return {int(u): d - 1 for u, d in lengths.items() if u != "goal"}
+
+
+def is_real_path(links: ActionLinks, path: list[tuple[int, int, int]]) -> bool:
+    real = set(zip(links.source.tolist(), links.action.tolist(), links.target.tolist(), strict=True))
+    chained = all(path[i][2] == path[i + 1][0] for i in range(len(path) - 1))
+    return chained and all(step in real for step in path)
+
+
+def climb_links(
+    links: ActionLinks, steps: np.ndarray, start: int, seed: int, length: int | None = None
+) -> list[tuple[int, int, int]] | None:
+    return climb(
+        steps, links.out_indptr, links.out_target, links.out_action, start,
+        np.random.default_rng(seed), length=length,
+    )
+
+
+@settings(max_examples=200, deadline=None)
+@given(graphs(), st.data())
+def test_full_scent_is_the_shortest_path_length(links: ActionLinks, data: st.DataObject) -> None:
+    goals = data.draw(
+        st.lists(st.integers(0, links.n_units - 1), min_size=1, max_size=3), label="goals"
+    )
+    steps = scent(links.in_indptr, links.in_source, links.n_units, goals)
+    dist = distances_to(digraph(links), goals)
+    assert steps.dtype == np.int32 and steps.shape == (links.n_units,)
+    for u in range(links.n_units):
+        assert steps[u] == dist.get(u, -1)
+    for start in range(links.n_units):
+        path = climb_links(links, steps, start, seed=start)
+        if start not in dist:
+            assert path is None
+            continue
+        assert path is not None and len(path) == dist[start]
+        assert is_real_path(links, path)
+        if path:
+            assert path[0][0] == start and path[-1][2] in goals
+        else:
+            assert start in goals
+
+
+@settings(max_examples=200, deadline=None)
+@given(graphs(), st.data())
+def test_spread_stops_after_reaching_a_start(links: ActionLinks, data: st.DataObject) -> None:
+    unit = st.integers(0, links.n_units - 1)
+    goals = data.draw(st.lists(unit, min_size=1, max_size=3), label="goals")
+    stops = data.draw(st.lists(unit, min_size=1, max_size=3), label="stops")
+    g = digraph(links)
+    dist = distances_to(g, goals)
+
+    def path_length_from(s: int) -> int | None:  # shortest path of at least one link
+        if s not in goals:
+            return dist.get(s)
+        after = [dist[t] + 1 for t in g.successors(s) if t in dist]
+        return min(after) if after else None
+
+    reachable = [d for s in stops if (d := path_length_from(s)) is not None]
+    steps = scent(links.in_indptr, links.in_source, links.n_units, goals, stop_units=stops)
+    limit = min(reachable) if reachable else max(dist.values())
+    # exactly the units within the first successful iteration are scented, with exact lengths
+    for u in range(links.n_units):
+        expected = dist[u] if u in dist and dist[u] <= limit else -1
+        assert steps[u] == expected
+    searcher = Searcher.from_links(links)
+    hit = searcher.spread(goals, stops)
+    np.testing.assert_array_equal(searcher.steps, steps)
+    assert hit == (min(reachable) if reachable else -1)
+    if hit > 0:
+        best = searcher.best_starts(stops, hit)
+        assert sorted(best.tolist()) == sorted({s for s in stops if path_length_from(s) == hit})
+        for s in best.tolist():
+            path = searcher.climb(s, hit, np.random.default_rng(s))
+            assert path is not None and len(path) == hit
+            hops = [
+                (int(links.source[j]), int(links.action[j]), int(links.target[j])) for j in path
+            ]
+            assert hops[0][0] == s and hops[-1][2] in goals and is_real_path(links, hops)
+    searcher.clear()
+    assert np.all(searcher.steps == -1)
+
+
+@settings(max_examples=200, deadline=None)
+@given(graphs(), st.data())
+def test_searcher_path_matches_scent_and_climb(links: ActionLinks, data: st.DataObject) -> None:
+    unit = st.integers(0, links.n_units - 1)
+    start = data.draw(unit, label="start")
+    goal = data.draw(unit, label="goal")
+    seed = data.draw(st.integers(0, 2**32 - 1), label="seed")
+    searcher = Searcher.from_links(links)
+    ids = searcher.path(start, goal, np.random.default_rng(seed))
+    assert np.all(searcher.steps == -1)  # the work buffer is left clean
+    dist = distances_to(digraph(links), [goal])
+    if start not in dist:
+        assert ids is None
+        return
+    assert ids is not None and len(ids) == dist[start]
+    steps = scent(links.in_indptr, links.in_source, links.n_units, [goal], stop_units=[start])
+    expected = climb_links(links, steps, start, seed)
+    got = [(int(links.source[j]), int(links.action[j]), int(links.target[j])) for j in ids]
+    assert got == expected
+
+
+def two_routes() -> ActionLinks:
+    # 0 -> 1 -> 3 and 0 -> 2 -> 3 (plus a parallel link 0 -> 1 with another action)
+    return ActionLinks.from_units([0, 0, 0, 1, 2], [0, 1, 2, 3, 3], [1, 1, 2, 3, 3], n_units=4)
+
+
+def test_ties_are_broken_by_the_generator() -> None:
+    links = two_routes()
+    steps = scent(links.in_indptr, links.in_source, 4, [3], stop_units=[0])
+    plans = {tuple(climb_links(links, steps, 0, seed) or []) for seed in range(40)}
+    assert plans == {
+        ((0, 0, 1), (1, 3, 3)),
+        ((0, 1, 1), (1, 3, 3)),
+        ((0, 2, 2), (2, 3, 3)),
+    }
+    for seed in range(10):
+        assert climb_links(links, steps, 0, seed) == climb_links(links, steps, 0, seed)
+    searcher = Searcher.from_links(links)
+    by_seed = [searcher.path(0, 3, np.random.default_rng(s)) for s in range(10)]
+    again = [searcher.path(0, 3, np.random.default_rng(s)) for s in range(10)]
+    assert [p.tolist() for p in by_seed] == [p.tolist() for p in again]  # type: ignore[union-attr]
+    assert len({tuple(p.tolist()) for p in by_seed}) > 1  # type: ignore[union-attr]
+
+
+def test_climb_uses_one_draw_per_step() -> None:
+    links = two_routes()
+    steps = scent(links.in_indptr, links.in_source, 4, [3])
+    rng = np.random.default_rng(5)
+    climb(steps, links.out_indptr, links.out_target, links.out_action, 0, rng)
+    reference = np.random.default_rng(5)
+    reference.random(2)
+    assert rng.random() == reference.random()
+
+
+def test_start_at_goal_and_climbing_out_of_a_goal() -> None:
+    links = ActionLinks.from_units([0, 1], [0, 1], [1, 0], n_units=3)  # a 2-cycle
+    steps = scent(links.in_indptr, links.in_source, 3, [0])
+    assert climb_links(links, steps, 0, 0) == []
+    assert climb_links(links, steps, 2, 0) is None
+    # with a stop unit that is also the goal, the scent goes on until a link leaves it
+    steps = scent(links.in_indptr, links.in_source, 3, [0], stop_units=[0])
+    assert steps.tolist() == [0, 1, -1]
+    assert climb_links(links, steps, 0, 0, length=2) == [(0, 0, 1), (1, 1, 0)]
+    searcher = Searcher.from_links(links)
+    assert searcher.path(0, 0, np.random.default_rng(0)).tolist() == []  # type: ignore[union-attr]
+    assert searcher.spread([0], [0]) == 2
+
+
+def test_empty_graph_and_isolated_goal() -> None:
+    links = ActionLinks.from_units([], [], [], n_units=5)
+    steps = scent(links.in_indptr, links.in_source, 5, [2], stop_units=[1])
+    assert steps.tolist() == [-1, -1, 0, -1, -1]
+    assert Searcher.from_links(links).path(1, 2, np.random.default_rng(0)) is None
+
+
+def test_input_validation() -> None:
+    links = two_routes()
+    with pytest.raises(InputError, match="outside"):
+        scent(links.in_indptr, links.in_source, 4, [4])
+    with pytest.raises(InputError, match="outside"):
+        scent(links.in_indptr, links.in_source, 4, [0], stop_units=[-1])
+    with pytest.raises(InputError, match="n_units \\+ 1"):
+        scent(links.in_indptr, links.in_source, 5, [0])
+    with pytest.raises(InputError, match="CSR"):
+        scent(links.in_indptr[::-1], links.in_source, 4, [0])
+    with pytest.raises(InputError, match="integers"):
+        scent(links.in_indptr, links.in_source, 4, [0.5])
+    steps = scent(links.in_indptr, links.in_source, 4, [3])
+    with pytest.raises(InputError, match="start unit 7"):
+        climb(steps, links.out_indptr, links.out_target, links.out_action, 7,
+              np.random.default_rng(0))
+    with pytest.raises(InputError, match="differ in length"):
+        climb(steps, links.out_indptr, links.out_target, links.out_action[:2], 0,
+              np.random.default_rng(0))
+    # a length the scent does not support gives no path
+    assert climb(steps, links.out_indptr, links.out_target, links.out_action, 0,
+                 np.random.default_rng(0), length=3) is None

@@ -1,0 +1,377 @@
+"""The three planners: gaps in the experience, neighbourhood radii and ties, guessed links."""
+
+from __future__ import annotations
+
+from collections import deque
+
+import networkx as nx
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from planning_fakes import GridSom, TablePredictor
+
+from subsymbolic.config import PlannerConfig
+from subsymbolic.errors import InputError
+from subsymbolic.planning import (
+    ActionLinks,
+    NeighbourhoodPlanner,
+    OriginalPlanner,
+    Plan,
+    PlanStep,
+    RbfPlanner,
+    make_planner,
+)
+
+
+def ring_links(n_units: int, links: list[tuple[int, int, int]]) -> ActionLinks:
+    if not links:
+        return ActionLinks.from_units([], [], [], n_units)
+    s, a, t = zip(*links, strict=True)
+    return ActionLinks.from_units(s, a, t, n_units)
+
+
+def rng(seed: int = 0) -> np.random.Generator:
+    return np.random.default_rng(seed)
+
+
+class RecordingSom(GridSom):
+    def __init__(self, rows: int, cols: int) -> None:
+        super().__init__(rows, cols)
+        self.radii: list[int] = []
+
+    def neighbourhood(self, unit: int, radius: int) -> np.ndarray:
+        self.radii.append(radius)
+        return super().neighbourhood(unit, radius)
+
+
+# ------------------------------------------------------------------------------ a goal with a gap
+
+
+def gap_world() -> tuple[GridSom, ActionLinks]:
+    """A 1x8 ring: 0 -> 1 -> 2 -> 3 observed; the goal unit 4 has no incoming links."""
+    som = GridSom(1, 8)
+    return som, ring_links(8, [(0, 0, 1), (1, 0, 2), (2, 0, 3), (4, 0, 5)])
+
+
+def test_unexplored_goal_original_fails_the_others_plan() -> None:
+    som, links = gap_world()
+    assert 4 in links.units_without_incoming()
+    assert OriginalPlanner(som, links).plan_units(0, 4, rng()) is None
+
+    plan = NeighbourhoodPlanner(som, links).plan_units(0, 4, rng())
+    assert plan is not None and plan.radius == 1
+    # the start's neighbourhood {7, 0, 1} reaches the goal's {3, 4, 5}: 1 -> 2 -> 3 is shortest
+    assert plan.steps == (PlanStep(1, 0, 2, True), PlanStep(2, 0, 3, False))
+    assert plan.first_is_guess and plan.n_guessed == 1 and plan.first_action == 0
+
+    table = np.tile(np.arange(8), (4, 1))  # identity: no guess by default
+    table[3, 4] = 3  # "turning right at unit 3 leads to unit 4"
+    predictor = TablePredictor(som, table)
+    rbf = RbfPlanner(som, links, predictor)
+    plan = rbf.plan_units(0, 4, rng())
+    assert plan is not None and plan.radius == 0
+    assert plan.steps == (
+        PlanStep(0, 0, 1, False),
+        PlanStep(1, 0, 2, False),
+        PlanStep(2, 0, 3, False),
+        PlanStep(3, 3, 4, True),
+    )
+    assert not plan.first_is_guess and plan.n_guessed == 1
+    assert plan.start_unit == 0 and plan.goal_unit == 4
+
+
+def test_rbf_guesses_once_at_construction_and_skips_self_links() -> None:
+    som, links = gap_world()
+    no_incoming = links.units_without_incoming()
+    table = np.tile(np.arange(8), (4, 1))
+    table[1, 4] = 6  # backward at 6 leads to 4
+    table[2, 0] = 5  # left at 5 leads to 0
+    predictor = TablePredictor(som, table)
+    rbf = RbfPlanner(som, links, predictor)
+    assert predictor.calls == [no_incoming.size] * 4  # one batched call per action
+    guessed = rbf.links_.guessed
+    rows = set(
+        zip(
+            rbf.links_.source[guessed].tolist(),
+            rbf.links_.action[guessed].tolist(),
+            rbf.links_.target[guessed].tolist(),
+            strict=True,
+        )
+    )
+    assert rows == {(6, 1, 4), (5, 2, 0)}  # identity predictions would be self-links: skipped
+    assert rbf.links_.n_links == links.n_links + 2
+    assert rbf.links is links and links.n_guessed == 0
+    for seed in range(3):
+        rbf.plan_units(6, 3, rng(seed))
+    assert len(predictor.calls) == 4  # replanning never calls the networks
+
+
+def test_rbf_first_action_can_be_a_guess() -> None:
+    som = GridSom(1, 5)
+    links = ring_links(5, [(1, 0, 2)])
+    table = np.tile(np.arange(5), (4, 1))
+    table[2, 1] = 0  # left at 0 leads to 1 (unit 1 has no incoming links)
+    plan = RbfPlanner(som, links, TablePredictor(som, table)).plan_units(0, 2, rng())
+    assert plan is not None
+    assert plan.steps == (PlanStep(0, 2, 1, True), PlanStep(1, 0, 2, False))
+    assert plan.first_is_guess and plan.first_action == 2
+
+
+# ------------------------------------------------------------------------------ neighbourhood
+
+
+def test_neighbourhood_radius_grows_until_a_path_is_found() -> None:
+    som = RecordingSom(1, 12)
+    links = ring_links(12, [(2, 1, 4)])
+    plan = NeighbourhoodPlanner(som, links).plan_units(0, 6, rng())
+    assert plan is not None and plan.radius == 2
+    assert plan.steps == (PlanStep(2, 1, 4, True),)
+    assert sorted(set(som.radii)) == [1, 2]
+    assert NeighbourhoodPlanner(som, links, max_radius=1).plan_units(0, 6, rng()) is None
+
+
+def test_neighbourhood_stops_when_the_map_is_covered() -> None:
+    som = RecordingSom(3, 9)  # max(rows, cols) // 2 == 4 covers the map
+    links = ring_links(27, [])
+    planner = NeighbourhoodPlanner(som, links)
+    assert planner.radius_limit == 4
+    assert planner.plan_units(0, 13, rng()) is None
+    assert sorted(set(som.radii)) == [1, 2, 3, 4]
+    assert NeighbourhoodPlanner(som, links, max_radius=2).radius_limit == 2
+    assert NeighbourhoodPlanner(GridSom(1, 1), ring_links(1, [])).plan_units(0, 0, rng()) == Plan(
+        (), 0, 0, 0
+    )
+
+
+def test_neighbourhood_prefers_exact_paths() -> None:
+    som = GridSom(1, 12)
+    links = ring_links(12, [(0, 0, 1), (1, 0, 2), (2, 0, 3), (0, 3, 11)])
+    plan = NeighbourhoodPlanner(som, links).plan_units(0, 3, rng())
+    assert plan is not None and plan.radius == 0 and plan.length == 3 and plan.n_guessed == 0
+
+
+def test_neighbourhood_takes_the_shortest_path_first() -> None:
+    # start 0, goal 10 on a 1x20 ring; radius 1 fails, radius 2 has 0 -> 5 -> 8 and 2 -> 8
+    som = GridSom(1, 20)
+    links = ring_links(20, [(0, 0, 5), (5, 0, 8), (2, 1, 8)])
+    for seed in range(10):
+        plan = NeighbourhoodPlanner(som, links).plan_units(0, 10, rng(seed))
+        assert plan is not None and plan.radius == 2
+        assert plan.steps == (PlanStep(2, 1, 8, True),)
+
+
+def test_neighbourhood_ties_go_to_the_nearest_start_then_the_generator() -> None:
+    som = GridSom(1, 20)
+    nearest = ring_links(20, [(1, 2, 8), (2, 3, 12)])  # equally short; 1 is nearer to 0
+    for seed in range(10):
+        plan = NeighbourhoodPlanner(som, nearest).plan_units(0, 10, rng(seed))
+        assert plan is not None and plan.steps == (PlanStep(1, 2, 8, True),)
+
+    tied = ring_links(20, [(1, 2, 8), (19, 3, 12)])  # equally short, equally near
+    planner = NeighbourhoodPlanner(som, tied)
+    plans = [planner.plan_units(0, 10, rng(seed)) for seed in range(20)]
+    assert {p.steps[0].source for p in plans if p is not None} == {1, 19}
+    assert [planner.plan_units(0, 10, rng(seed)) for seed in range(20)] == plans
+
+
+def test_neighbourhood_paths_have_at_least_one_link_where_neighbourhoods_overlap() -> None:
+    som = GridSom(1, 10)
+    links = ring_links(10, [(1, 2, 3)])  # unit 1 is in both radius-1 neighbourhoods of 0 and 2
+    plan = NeighbourhoodPlanner(som, links).plan_units(0, 2, rng())
+    assert plan is not None and plan.radius == 1
+    assert plan.steps == (PlanStep(1, 2, 3, True),)
+
+
+def test_neighbourhood_first_step_from_the_start_is_no_guess() -> None:
+    som = GridSom(1, 10)
+    links = ring_links(10, [(0, 1, 3)])  # from the start itself into the goal's neighbourhood
+    plan = NeighbourhoodPlanner(som, links).plan_units(0, 4, rng())
+    assert plan is not None and plan.radius == 1
+    assert plan.steps == (PlanStep(0, 1, 3, False),) and not plan.first_is_guess
+
+
+# ------------------------------------------------------------------------------ oracles
+
+
+@st.composite
+def worlds(draw: st.DrawFn) -> tuple[GridSom, ActionLinks, int, int]:
+    rows = draw(st.integers(1, 4))
+    cols = draw(st.integers(1, 5))
+    n_units = rows * cols
+    unit = st.integers(0, n_units - 1)
+    n = draw(st.integers(0, 2 * n_units))
+    triples = draw(st.lists(st.tuples(unit, st.integers(0, 3), unit), min_size=n, max_size=n))
+    return GridSom(rows, cols), ring_links(n_units, triples), draw(unit), draw(unit)
+
+
+def nx_graph(links: ActionLinks) -> nx.DiGraph:
+    g = nx.DiGraph()
+    g.add_nodes_from(range(links.n_units))
+    g.add_edges_from(zip(links.source.tolist(), links.target.tolist(), strict=True))
+    return g
+
+
+@settings(max_examples=150, deadline=None)
+@given(worlds(), st.integers(0, 2**16))
+def test_neighbourhood_matches_a_brute_force_oracle(
+    world: tuple[GridSom, ActionLinks, int, int], seed: int
+) -> None:
+    som, links, start, goal = world
+    plan = NeighbourhoodPlanner(som, links).plan_units(start, goal, rng(seed))
+    g = nx_graph(links)
+    lengths = dict(nx.all_pairs_shortest_path_length(g))
+
+    def at_least_one_link(s: int, t: int) -> int | None:
+        if s != t:
+            return lengths[s].get(t)
+        around = [lengths[x][t] + 1 for x in g.successors(s) if t in lengths[x]]
+        return min(around) if around else None
+
+    if start == goal:
+        assert plan == Plan((), start, goal, 0)
+        return
+    if goal in lengths[start]:
+        assert plan is not None and plan.radius == 0 and plan.length == lengths[start][goal]
+        assert plan.n_guessed == 0
+        return
+    expected = None
+    for radius in range(1, max(som.rows, som.cols) // 2 + 1):
+        pairs = [
+            (d, int(som.grid_distance(start, s)), s)
+            for s in som.neighbourhood(start, radius).tolist()
+            for t in som.neighbourhood(goal, radius).tolist()
+            if (d := at_least_one_link(s, t)) is not None
+        ]
+        if pairs:
+            best = min(pairs)[:2]
+            expected = (radius, best[0], {s for d, near, s in pairs if (d, near) == best})
+            break
+    if expected is None:
+        assert plan is None
+        return
+    radius, length, first_units = expected
+    assert plan is not None and (plan.radius, plan.length) == (radius, length)
+    assert plan.steps[0].source in first_units
+    assert plan.steps[0].guessed == (plan.steps[0].source != start)
+    assert int(som.grid_distance(goal, plan.steps[-1].target)) <= radius
+    real = set(zip(links.source.tolist(), links.action.tolist(), links.target.tolist(), strict=True))
+    assert all((s.source, s.action, s.target) in real for s in plan.steps)
+    assert all(plan.steps[i].target == plan.steps[i + 1].source for i in range(plan.length - 1))
+
+
+def lazy_rbf_distance(links: ActionLinks, table: np.ndarray, start: int, goal: int) -> int | None:
+    """The paper's procedure: guess predecessors only when the scent reaches a gap."""
+    real_in: dict[int, list[int]] = {u: [] for u in range(links.n_units)}
+    for s, t in zip(links.source.tolist(), links.target.tolist(), strict=True):
+        real_in[t].append(s)
+    dist = {goal: 0}
+    queue = deque([goal])
+    while queue:
+        u = queue.popleft()
+        preds = real_in[u] or [int(table[a][u]) for a in range(table.shape[0])]
+        for s in preds:
+            if s != u and s not in dist:
+                dist[s] = dist[u] + 1
+                queue.append(s)
+    return dist.get(start)
+
+
+@settings(max_examples=150, deadline=None)
+@given(worlds(), st.data())
+def test_rbf_matches_guessing_on_demand(
+    world: tuple[GridSom, ActionLinks, int, int], data: st.DataObject
+) -> None:
+    som, links, start, goal = world
+    n = links.n_units
+    table = np.array(
+        data.draw(
+            st.lists(
+                st.lists(st.integers(0, n - 1), min_size=n, max_size=n), min_size=4, max_size=4
+            ),
+            label="table",
+        )
+    )
+    plan = RbfPlanner(som, links, TablePredictor(som, table)).plan_units(start, goal, rng())
+    expected = lazy_rbf_distance(links, table, start, goal)
+    if expected is None:
+        assert plan is None
+        return
+    assert plan is not None and plan.length == expected
+    gaps = set(links.units_without_incoming().tolist())
+    real = set(zip(links.source.tolist(), links.action.tolist(), links.target.tolist(), strict=True))
+    for step in plan.steps:
+        if step.guessed:
+            assert step.target in gaps and table[step.action][step.target] == step.source
+        else:
+            assert (step.source, step.action, step.target) in real
+    assert plan.first_is_guess == (plan.length > 0 and plan.steps[0].guessed)
+
+
+@settings(max_examples=100, deadline=None)
+@given(worlds(), st.integers(0, 2**16))
+def test_original_plans_are_shortest_real_paths(
+    world: tuple[GridSom, ActionLinks, int, int], seed: int
+) -> None:
+    som, links, start, goal = world
+    plan = OriginalPlanner(som, links).plan_units(start, goal, rng(seed))
+    lengths = nx.single_source_shortest_path_length(nx_graph(links), start)
+    if goal not in lengths:
+        assert plan is None
+        return
+    assert plan is not None and plan.length == lengths[goal] and plan.n_guessed == 0
+    if plan.length:
+        assert plan.steps[0].source == start and plan.steps[-1].target == goal
+
+
+# ------------------------------------------------------------------------------ interface
+
+
+def test_plan_from_perceptions_and_input_errors() -> None:
+    som, links = gap_world()
+    planner = OriginalPlanner(som, links)
+    plan = planner.plan(np.full(16, 0.1), np.full(16, 2.9), rng())
+    assert plan is not None and (plan.start_unit, plan.goal_unit, plan.length) == (0, 3, 3)
+    assert planner.plan(np.full(16, 2.0), np.full(16, 2.2), rng()) == Plan((), 2, 2, 0)
+    with pytest.raises(InputError, match="1-D"):
+        planner.plan(np.zeros((2, 16)), np.zeros((2, 16)), rng())
+    with pytest.raises(InputError, match="goal unit 8"):
+        planner.plan_units(0, 8, rng())
+    with pytest.raises(InputError, match="links are over 8 units"):
+        OriginalPlanner(GridSom(3, 3), links)
+    with pytest.raises(InputError, match="max_radius"):
+        NeighbourhoodPlanner(som, links, max_radius=0)
+    with pytest.raises(InputError, match="predictor returned shape"):
+
+        class Broken:
+            def predict(self, action: int, perceptions: np.ndarray) -> np.ndarray:
+                return perceptions[:, :3]
+
+        RbfPlanner(som, links, Broken())
+
+
+def test_empty_plan_properties() -> None:
+    plan = Plan((), 3, 3)
+    assert plan.length == 0 and plan.first_action is None and plan.actions == ()
+    assert not plan.first_is_guess and plan.n_guessed == 0 and plan.radius == 0
+    with pytest.raises(AttributeError):
+        plan.radius = 2  # type: ignore[misc]
+
+
+def test_make_planner() -> None:
+    som, links = gap_world()
+    predictor = TablePredictor(som, np.tile(np.arange(8), (4, 1)))
+    assert isinstance(make_planner("original", som, links), OriginalPlanner)
+    hood = make_planner(
+        "neighbourhood", som, links, config=PlannerConfig(neighbourhood_max_radius=2)
+    )
+    assert isinstance(hood, NeighbourhoodPlanner) and hood.max_radius == 2
+    assert isinstance(make_planner("rbf", som, links, predictor), RbfPlanner)
+    assert [make_planner(n, som, links, predictor).name for n in ("original", "rbf")] == [
+        "original",
+        "rbf",
+    ]
+    with pytest.raises(InputError, match="needs a perception predictor"):
+        make_planner("rbf", som, links)
+    with pytest.raises(InputError, match="unknown planner 'astar'"):
+        make_planner("astar", som, links)
