@@ -38,12 +38,17 @@ from subsymbolic.prediction.rbf import _CHUNK_EPOCHS, _subsets
 # Data
 # ---------------------------------------------------------------------------------------------
 
-_ROOM = [((0, 0), (6, 0)), ((6, 0), (6, 4)), ((6, 4), (0, 4)), ((0, 4), (0, 0))]
+_ROOM = [
+    ((0.0, 0.0), (6.0, 0.0)),
+    ((6.0, 0.0), (6.0, 4.0)),
+    ((6.0, 4.0), (0.0, 4.0)),
+    ((0.0, 4.0), (0.0, 0.0)),
+]
 _BOXES = [((0.0, 1.0), (0.6, 1.8)), ((0.0, 2.6), (0.5, 3.1))]
 
 
 def _segments() -> np.ndarray:
-    segs = [(*a, *b) for a, b in _ROOM]
+    segs: list[tuple[float, float, float, float]] = [(*a, *b) for a, b in _ROOM]
     for (x0, y0), (x1, y1) in _BOXES:
         segs += [(x0, y0, x1, y0), (x1, y0, x1, y1), (x1, y1, x0, y1), (x0, y1, x0, y0)]
     return np.array(segs, dtype=np.float64)
@@ -209,31 +214,40 @@ def main(argv: list[str] | None = None) -> int:
 
     before, action, after, source = load_data(args.steps, args.seed)
     print(f"data: {source}")
-    print(f"triples per action: {dict(zip(ACTION_NAMES, np.bincount(action, minlength=4)))}")
+    counts = np.bincount(action, minlength=4)
+    print(
+        "triples per action: "
+        + ", ".join(f"{n} {c}" for n, c in zip(ACTION_NAMES, counts, strict=True))
+    )
     cfg = RbfConfig.model_validate({})
 
     # Warm-up: compile (or load from the cache) every kernel before timing.
     PerceptionPredictor(
         RbfConfig.model_validate(
-            {"hidden_forward": 3, "hidden_backward": 3, "hidden_left": 3, "hidden_right": 3,
-             "max_iterations": 3}
+            {
+                "hidden_forward": 3,
+                "hidden_backward": 3,
+                "hidden_left": 3,
+                "hidden_right": 3,
+                "max_iterations": 3,
+            }
         ),
         random_state=0,
-    ).fit(before, action, after)  # fmt: skip
+    ).fit(before, action, after)
 
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     pp = PerceptionPredictor(cfg, random_state=args.fit_seed).fit(before, action, after)
-    total_s = time.perf_counter() - t0
+    total_s, total_cpu_s = time.perf_counter() - t0, time.process_time() - c0
 
     # Per-network timing and the NumPy comparison, on the predictor's own splits and streams.
     subsets, net_rngs, _ = _subsets(before, action, after, cfg, args.fit_seed)
     rows: list[dict[str, Any]] = []
     for sub, row, rng in zip(subsets, pp.report(), net_rngs, strict=True):
         a = sub.action
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         net = RBFNetwork.from_config(row["hidden_units"], cfg, random_state=rng)
         net.fit(sub.X_train, sub.Y_train, sub.X_val, sub.Y_val)
-        numba_s = time.perf_counter() - t0
+        numba_s, numba_cpu_s = time.perf_counter() - t0, time.process_time() - c0
         assert net.n_iterations_ == row["stop_iteration"]  # same stream as inside the predictor
 
         seed_seq = np.random.SeedSequence(12345, spawn_key=(a,))
@@ -242,9 +256,14 @@ def main(argv: list[str] | None = None) -> int:
         capped.random_state = np.random.default_rng(seed_seq)
         capped.fit(sub.X_train, sub.Y_train, sub.X_val, sub.Y_val)
         W_np, comp_np_s, epoch_np_s = numpy_fit(
-            capped, sub.X_train, sub.Y_train, sub.X_val, sub.Y_val,
-            np.random.default_rng(seed_seq), args.numpy_epochs,
-        )  # fmt: skip
+            capped,
+            sub.X_train,
+            sub.Y_train,
+            sub.X_val,
+            sub.Y_val,
+            np.random.default_rng(seed_seq),
+            args.numpy_epochs,
+        )
         agree = float(np.max(np.abs(W_np - capped.weights_)))
         numpy_est_s = comp_np_s + epoch_np_s * net.n_iterations_
         bias_val = math.nan
@@ -256,20 +275,26 @@ def main(argv: list[str] | None = None) -> int:
         lstsq = RBFNetwork.from_config(row["hidden_units"], cfg, random_state=args.fit_seed)
         lstsq.solver = "lstsq"
         lstsq.fit(sub.X_train, sub.Y_train, sub.X_val, sub.Y_val)
-        rows.append({
-            **row,
-            "numba_s": numba_s,
-            "numba_ms_per_epoch": 1e3 * numba_s / max(net.n_iterations_, 1),
-            "numpy_competitive_s": comp_np_s,
-            "numpy_ms_per_epoch": 1e3 * epoch_np_s,
-            "numpy_estimated_s": numpy_est_s,
-            "speedup": numpy_est_s / numba_s,
-            "numpy_vs_numba_max_abs_weight_diff": agree,
-            "bias_val_rms": bias_val,
-            "lstsq_val_rms": float(lstsq.history_["val_rms"][1]),
-        })  # fmt: skip
+        rows.append(
+            {
+                **row,
+                "numba_s": numba_s,
+                "numba_cpu_s": numba_cpu_s,
+                "numba_ms_per_epoch": 1e3 * numba_s / max(net.n_iterations_, 1),
+                "numpy_competitive_s": comp_np_s,
+                "numpy_ms_per_epoch": 1e3 * epoch_np_s,
+                "numpy_estimated_s": numpy_est_s,
+                "speedup": numpy_est_s / numba_s,
+                "numpy_vs_numba_max_abs_weight_diff": agree,
+                "bias_val_rms": bias_val,
+                "lstsq_val_rms": float(lstsq.history_["val_rms"][1]),
+            }
+        )
 
-    print(f"\nfour paper-size networks, PerceptionPredictor.fit (warm, Numba): {total_s:.2f} s")
+    print(
+        f"\nfour paper-size networks, PerceptionPredictor.fit (warm, Numba): {total_s:.2f} s wall, "
+        f"{total_cpu_s:.2f} s CPU (target: 10 s)"
+    )
     head = (
         f"{'action':<9}{'units':>6}{'train':>6}{'val':>5}{'stop':>6}{'best':>6} {'reason':<9}"
         f"{'train m':>8}{'val m':>7}{'mean m':>7}{'numba s':>8}{'ms/ep':>7}{'numpy s*':>9}"
@@ -295,14 +320,22 @@ def main(argv: list[str] | None = None) -> int:
         "extrapolated per epoch to the Numba epoch count (plus its competitive learning); |dW| "
         "is the largest weight difference to Numba after those epochs (same random draws)."
     )
-    print("RMS: sqrt(mean over samples and sensors of the squared error), metres; "
-          "'mean m' = validation RMS of predicting the training mean.")  # fmt: skip
+    print(
+        "RMS: sqrt(mean over samples and sensors of the squared error), metres; "
+        "'mean m' = validation RMS of predicting the training mean."
+    )
     if args.json is not None:
         atomic_write_json(
             args.json,
-            {"benchmark": "rbf", "data": source, "total_numba_s": total_s,
-             "numpy_epochs": args.numpy_epochs, "actions": rows},
-        )  # fmt: skip
+            {
+                "benchmark": "rbf",
+                "data": source,
+                "total_numba_s": total_s,
+                "total_numba_cpu_s": total_cpu_s,
+                "numpy_epochs": args.numpy_epochs,
+                "actions": rows,
+            },
+        )
         print(f"wrote {args.json}")
     return 0
 

@@ -111,9 +111,7 @@ def test_fail_once_is_retried(
 
 
 @pytest.mark.parametrize("executor", ["serial", "processes", "dask"])
-def test_persistent_failure_names_the_run(
-    executor: str, request: pytest.FixtureRequest
-) -> None:
+def test_persistent_failure_names_the_run(executor: str, request: pytest.FixtureRequest) -> None:
     kwargs: dict[str, Any] = {"executor": executor, "retries": 1}
     if executor == "dask":
         kwargs["scheduler"] = request.getfixturevalue("dask_address")
@@ -147,8 +145,11 @@ def test_non_dict_result_is_a_failure() -> None:
 def test_progress_and_early_close() -> None:
     calls: list[tuple[int, int]] = []
     payload = experiment_payload(N_TASKS, N_RUNS)
-    list(run_all(fake_run, payload, SPECS, executor="serial", progress=lambda d, t: calls.append(
-        (d, t))))
+    list(
+        run_all(
+            fake_run, payload, SPECS, executor="serial", progress=lambda d, t: calls.append((d, t))
+        )
+    )
     assert calls == [(i, len(SPECS)) for i in range(1, len(SPECS) + 1)]
     gen = run_all(fake_run, payload, SPECS, executor="processes", workers=2)
     first = next(gen)
@@ -168,7 +169,7 @@ def test_empty_specs() -> None:
 @pytest.mark.timeout(60)
 def test_unreachable_scheduler_is_an_input_error() -> None:
     pytest.importorskip("distributed")
-    with pytest.raises(InputError, match="cannot reach Dask scheduler at tcp://127.0.0.1:1"):
+    with pytest.raises(InputError, match=r"cannot reach Dask scheduler at tcp://127\.0\.0\.1:1"):
         list(run_all(fake_run, {}, SPECS, scheduler="tcp://127.0.0.1:1", timeout_s=1))
 
 

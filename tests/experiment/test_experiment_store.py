@@ -50,7 +50,7 @@ def sort_key(r: dict[str, Any]) -> tuple[int, str, int]:
     return (r["task"], r["planner"], r["run"])
 
 
-# -- round trip and resume -------------------------------------------------------------------------
+# -- round trip and resume ------------------------------------------------------------------------
 
 
 def test_round_trip_ordered_by_key(tmp_path: Path) -> None:
@@ -201,7 +201,7 @@ def test_missing_field_refused(tmp_path: Path) -> None:
         store.add(r)
 
 
-# -- refusals: other configuration, corrupt files --------------------------------------------------
+# -- refusals: other configuration, corrupt files -------------------------------------------------
 
 
 def test_fingerprint_mismatch_refused_and_untouched(tmp_path: Path) -> None:
@@ -279,7 +279,7 @@ def test_read_only_store(tmp_path: Path) -> None:
         ResultsStore.open_readonly(tmp_path / "nowhere")
 
 
-# -- export ------------------------------------------------------------------------------------------
+# -- export ---------------------------------------------------------------------------------------
 
 
 def test_csv_export(tmp_path: Path) -> None:
@@ -329,7 +329,7 @@ def test_parquet_without_pyarrow(tmp_path: Path, monkeypatch: pytest.MonkeyPatch
     assert not (tmp_path / "results.parquet").exists()
 
 
-# -- the run-directory lock --------------------------------------------------------------------------
+# -- the run-directory lock -----------------------------------------------------------------------
 
 
 def dead_pid() -> int:
@@ -415,7 +415,7 @@ def test_release_leaves_a_lock_that_is_not_ours(tmp_path: Path) -> None:
     assert other.exists()
 
 
-# -- SIGKILL midway, then resume ---------------------------------------------------------------------
+# -- SIGKILL midway, then resume ------------------------------------------------------------------
 
 
 def test_sigkill_midway_then_resume_runs_each_exactly_once(tmp_path: Path) -> None:
@@ -424,8 +424,15 @@ def test_sigkill_midway_then_resume_runs_each_exactly_once(tmp_path: Path) -> No
     total, gate_after = len(specs), 40
     killed_dir, clean_dir = tmp_path / "killed", tmp_path / "clean"
     proc = subprocess.Popen(
-        [sys.executable, str(FAKES), str(killed_dir), str(n_tasks), str(n_runs), "0.02",
-         str(gate_after)],
+        [
+            sys.executable,
+            str(FAKES),
+            str(killed_dir),
+            str(n_tasks),
+            str(n_runs),
+            "0.02",
+            str(gate_after),
+        ],
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
     )

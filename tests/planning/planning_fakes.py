@@ -7,6 +7,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from subsymbolic.planning import ActionLinks
+
 
 class GridSom:
     """A toroidal ``rows x cols`` map with given weights; Chebyshev grid distance."""
@@ -52,3 +54,14 @@ class TablePredictor:
         self.calls.append(int(perceptions.shape[0]))
         units = np.asarray(self.som.bmu(perceptions), dtype=np.int64).reshape(-1)
         return self.som.weights_[self.table[action][units]]
+
+
+def real_links(links: ActionLinks) -> set[tuple[int, int, int]]:
+    """The ``(source, action, target)`` rows of an ActionLinks as a set."""
+    rows = zip(
+        links.source.tolist(),
+        links.action.tolist(),
+        links.target.tolist(),
+        strict=True,
+    )
+    return set(rows)

@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from planning_fakes import real_links
 
 from subsymbolic.errors import InputError
 from subsymbolic.planning import ActionLinks, Searcher, climb, scent
@@ -43,7 +44,7 @@ def distances_to(g: nx.MultiDiGraph, goals: list[int]) -> dict[int, int]:
 
 
 def is_real_path(links: ActionLinks, path: list[tuple[int, int, int]]) -> bool:
-    real = set(zip(links.source.tolist(), links.action.tolist(), links.target.tolist(), strict=True))
+    real = real_links(links)
     chained = all(path[i][2] == path[i + 1][0] for i in range(len(path) - 1))
     return chained and all(step in real for step in path)
 

@@ -64,7 +64,9 @@ def test_links_are_the_unique_triples_with_their_counts(
         assert links.out_target[lo:hi].tolist() == links.target[lo:hi].tolist()
         assert links.out_action[lo:hi].tolist() == links.action[lo:hi].tolist()
     assert links.out_indptr[-1] == links.in_indptr[-1] == links.n_links
-    assert links.in_degree.tolist() == [sum(t == u for (_, _, t) in expected) for u in range(n_units)]
+    assert links.in_degree.tolist() == [
+        sum(t == u for (_, _, t) in expected) for u in range(n_units)
+    ]
     assert links.out_degree.tolist() == [
         sum(s == u for (s, _, _) in expected) for u in range(n_units)
     ]

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
-from planning_fakes import GridSom, TablePredictor
+from planning_fakes import GridSom, TablePredictor, real_links
 
 from subsymbolic.config import PlannerConfig
 from subsymbolic.errors import InputError
@@ -255,7 +255,7 @@ def test_neighbourhood_matches_a_brute_force_oracle(
     assert plan.steps[0].source in first_units
     assert plan.steps[0].guessed == (plan.steps[0].source != start)
     assert int(som.grid_distance(goal, plan.steps[-1].target)) <= radius
-    real = set(zip(links.source.tolist(), links.action.tolist(), links.target.tolist(), strict=True))
+    real = real_links(links)
     assert all((s.source, s.action, s.target) in real for s in plan.steps)
     assert all(plan.steps[i].target == plan.steps[i + 1].source for i in range(plan.length - 1))
 
@@ -299,7 +299,7 @@ def test_rbf_matches_guessing_on_demand(
         return
     assert plan is not None and plan.length == expected
     gaps = set(links.units_without_incoming().tolist())
-    real = set(zip(links.source.tolist(), links.action.tolist(), links.target.tolist(), strict=True))
+    real = real_links(links)
     for step in plan.steps:
         if step.guessed:
             assert step.target in gaps and table[step.action][step.target] == step.source

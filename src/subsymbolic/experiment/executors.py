@@ -33,7 +33,7 @@ import os
 import pickle
 import uuid
 from collections import Counter, deque
-from collections.abc import Callable, Iterator, Sequence
+from collections.abc import Callable, Generator, Sequence
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
 from typing import TYPE_CHECKING, Any, Literal
@@ -122,7 +122,7 @@ def run_all(
     retries: int = 2,
     progress: Progress | None = None,
     timeout_s: float = 10.0,
-) -> Iterator[tuple[RunSpec, dict[str, Any]]]:
+) -> Generator[tuple[RunSpec, dict[str, Any]], None, None]:
     """Run ``fn(payload, spec)`` for every spec and yield ``(spec, result)`` as runs finish.
 
     Parameters
@@ -153,6 +153,9 @@ def run_all(
     Yields
     ------
     tuple of (RunSpec, dict)
+        Closing the generator early (``close()``, or leaving a ``for`` loop over it with
+        ``break``/an exception and dropping it) cancels the runs not yet started and stops the
+        workers (a local cluster too).
 
     Raises
     ------
@@ -248,7 +251,7 @@ def run_pending(
 
 def _run_serial(
     fn: RunFn, payload: Any, specs: list[RunSpec], retries: int, progress: Progress | None
-) -> Iterator[tuple[RunSpec, dict[str, Any]]]:
+) -> Generator[tuple[RunSpec, dict[str, Any]], None, None]:
     total = len(specs)
     for done, spec in enumerate(specs, start=1):
         attempt = 0
@@ -285,7 +288,7 @@ def _run_processes(
     workers: int | None,
     retries: int,
     progress: Progress | None,
-) -> Iterator[tuple[RunSpec, dict[str, Any]]]:
+) -> Generator[tuple[RunSpec, dict[str, Any]], None, None]:
     if not specs:
         return
     _pickled(fn, "run function")
@@ -365,7 +368,7 @@ def _run_dask(
     retries: int,
     progress: Progress | None,
     timeout_s: float,
-) -> Iterator[tuple[RunSpec, dict[str, Any]]]:
+) -> Generator[tuple[RunSpec, dict[str, Any]], None, None]:
     try:
         from distributed import Client, LocalCluster, as_completed
     except ImportError:

@@ -154,7 +154,10 @@ def wilson_interval(failures: int, n: int, z: float = Z_95) -> tuple[float, floa
     denom = 1.0 + z2 / n
     centre = (p + z2 / (2 * n)) / denom
     half = z / denom * math.sqrt(p * (1 - p) / n + z2 / (4 * n * n))
-    return max(0.0, centre - half), min(1.0, centre + half)
+    # The bounds are exactly 0 at k = 0 and exactly 1 at k = n; rounding would miss them.
+    lo = 0.0 if failures == 0 else max(0.0, centre - half)
+    hi = 1.0 if failures == n else min(1.0, centre + half)
+    return lo, hi
 
 
 @dataclass(frozen=True)
@@ -194,9 +197,7 @@ class FailureTable(_Table[FailureRow]):
         return _markdown(header, body)
 
 
-def failure_table(
-    results: Iterable[Result], planners: Sequence[str], n_tasks: int
-) -> FailureTable:
+def failure_table(results: Iterable[Result], planners: Sequence[str], n_tasks: int) -> FailureTable:
     """Table 1: failure rate (incomplete runs / runs, %) per task and planner.
 
     Parameters
@@ -278,9 +279,7 @@ class ActionsTable(_Table[ActionsRow]):
         return _markdown(header, body)
 
 
-def actions_table(
-    results: Iterable[Result], planners: Sequence[str], n_tasks: int
-) -> ActionsTable:
+def actions_table(results: Iterable[Result], planners: Sequence[str], n_tasks: int) -> ActionsTable:
     """Table 2: mean and sample SD (``ddof=1``) of ``actions`` over complete runs.
 
     Examples
@@ -355,7 +354,11 @@ class WelchTable(_Table[WelchRow]):
             self.rows,
             ["n A", "n B", "mean A", "mean B", "t"],
             lambda r: [
-                str(r.n_a), str(r.n_b), _fmt(r.mean_a), _fmt(r.mean_b), _fmt(r.statistic, 2)
+                str(r.n_a),
+                str(r.n_b),
+                _fmt(r.mean_a),
+                _fmt(r.mean_b),
+                _fmt(r.statistic, 2),
             ],
         )
         return text + (

@@ -713,8 +713,10 @@ def _is_stale(info: dict[str, Any], host: str) -> bool:
         return True
     recorded = info.get("process_start")
     # The PID is alive but belongs to a process started after the lock's owner: PID reuse.
-    return isinstance(recorded, int | float) and math.isfinite(started) and (
-        abs(started - recorded) > 1.0
+    return (
+        isinstance(recorded, int | float)
+        and math.isfinite(started)
+        and (abs(started - recorded) > 1.0)
     )
 
 

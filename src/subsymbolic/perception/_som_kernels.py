@@ -129,18 +129,18 @@ def _axis_span(centre: int, radius: int, size: int, toroidal: bool) -> tuple[int
     return lo, hi, 0, 0
 
 
-@numba.njit(cache=True)
-def _move(w: FloatArray, alpha: float, xf: float) -> None:
-    """``w += alpha * (xf - w)`` on a contiguous run of weights (one feature)."""
-    for k in range(w.shape[0]):
-        w[k] += alpha * (xf - w[k])
+@numba.njit(cache=True, inline="always")
+def _move(weights_t: FloatArray, f: int, lo: int, n: int, alpha: float, xf: float) -> None:
+    """``w += alpha * (xf - w)`` on the run ``weights_t[f, lo : lo + n]``.
 
-
-@numba.njit(cache=True)
-def _move_gain(w: FloatArray, gain: FloatArray, xf: float) -> None:
-    """``w += gain * (xf - w)`` elementwise; a gain of 0 leaves the weight as it is."""
-    for k in range(w.shape[0]):
-        w[k] += gain[k] * (xf - w[k])
+    The indices are unsigned so that Numba emits no negative-index wrap-around and LLVM sees a
+    plain contiguous loop, which it vectorises.
+    """
+    row = np.uint64(f)
+    base = np.uint64(lo)
+    for k in range(n):
+        j = base + np.uint64(k)
+        weights_t[row, j] += alpha * (xf - weights_t[row, j])
 
 
 @numba.njit(cache=True)
@@ -153,53 +153,32 @@ def _bubble_update(
     rows: int,
     cols: int,
     toroidal: bool,
-    gain: FloatArray,
 ) -> None:
     """``w += alpha * (x - w)`` for every unit within Chebyshev grid distance ``radius``.
 
-    Narrow squares are updated row segment by row segment; wide ones as whole runs of rows with
-    a per-column gain of ``alpha`` or 0 (``gain`` is scratch space of ``n_units``), which keeps
-    the inner loops long enough to vectorise. Both give the same weights.
+    The square is visited as runs of consecutive units: whole blocks of rows when it spans every
+    column, otherwise one or two column segments per row.
     """
     n_features = weights_t.shape[0]
     r0, r1, r2, r3 = _axis_span(bmu // cols, radius, rows, toroidal)
     c0, c1, c2, c3 = _axis_span(bmu % cols, radius, cols, toroidal)
-    width = (c1 - c0) + (c3 - c2)
-    if width == cols:
+    if (c1 - c0) + (c3 - c2) == cols:
         for f in range(n_features):
-            wf = weights_t[f]
             xf = x[f]
-            _move(wf[r0 * cols : r1 * cols], alpha, xf)
+            _move(weights_t, f, r0 * cols, (r1 - r0) * cols, alpha, xf)
             if r3 > r2:
-                _move(wf[r2 * cols : r3 * cols], alpha, xf)
-    elif 2 * width < cols:
-        for f in range(n_features):
-            wf = weights_t[f]
-            xf = x[f]
-            for part in range(2):
-                lo = r0 if part == 0 else r2
-                hi = r1 if part == 0 else r3
-                for rr in range(lo, hi):
-                    base = rr * cols
-                    _move(wf[base + c0 : base + c1], alpha, xf)
-                    if c3 > c2:
-                        _move(wf[base + c2 : base + c3], alpha, xf)
-    else:
-        for c in range(cols):
-            gain[c] = 0.0
-        for c in range(c0, c1):
-            gain[c] = alpha
-        for c in range(c2, c3):
-            gain[c] = alpha
-        span = max(r1 - r0, r3 - r2) * cols
-        for k in range(cols, span):
-            gain[k] = gain[k - cols]
-        for f in range(n_features):
-            wf = weights_t[f]
-            xf = x[f]
-            _move_gain(wf[r0 * cols : r1 * cols], gain[: (r1 - r0) * cols], xf)
-            if r3 > r2:
-                _move_gain(wf[r2 * cols : r3 * cols], gain[: (r3 - r2) * cols], xf)
+                _move(weights_t, f, r2 * cols, (r3 - r2) * cols, alpha, xf)
+        return
+    for f in range(n_features):
+        xf = x[f]
+        for part in range(2):
+            lo = r0 if part == 0 else r2
+            hi = r1 if part == 0 else r3
+            for rr in range(lo, hi):
+                base = rr * cols
+                _move(weights_t, f, base + c0, c1 - c0, alpha, xf)
+                if c3 > c2:
+                    _move(weights_t, f, base + c2, c3 - c2, alpha, xf)
 
 
 @numba.njit(cache=True)
@@ -233,7 +212,7 @@ def _gaussian_update(
     ``table[k] = exp(-k^2 / (2 r^2))``; the product of the two axis factors is the Gaussian of
     the Euclidean grid distance ``sqrt(dr^2 + dc^2)``.
     """
-    n_features = weights_t.shape[0]
+    n_features, n_units = weights_t.shape
     _axis_gains(bmu // cols, rows, toroidal, table, row_gain)
     _axis_gains(bmu % cols, cols, toroidal, table, col_gain)
     for rr in range(rows):
@@ -242,7 +221,10 @@ def _gaussian_update(
         for cc in range(cols):
             gain[base + cc] = g_row * col_gain[cc]
     for f in range(n_features):
-        _move_gain(weights_t[f], gain, x[f])
+        xf = x[f]
+        wf = weights_t[f]
+        for u in range(n_units):
+            wf[u] += gain[u] * (xf - wf[u])
 
 
 @numba.njit(cache=True)
@@ -308,7 +290,7 @@ def train_online(
                     gain,
                 )
             else:
-                _bubble_update(weights_t, x, bmu, alpha, int_radius, rows, cols, toroidal, gain)
+                _bubble_update(weights_t, x, bmu, alpha, int_radius, rows, cols, toroidal)
 
 
 @numba.njit(cache=True)

@@ -65,15 +65,15 @@ class PerceptionMap(Protocol):
         """Codebook, shape ``(rows * cols, n_features)``."""
         ...
 
-    def bmu(self, x: np.ndarray) -> Any:
+    def bmu(self, x: np.ndarray, /) -> Any:
         """Best matching unit: an int for a 1-D ``x``, an int64 array for a 2-D one."""
         ...
 
-    def neighbourhood(self, unit: int, radius: int) -> np.ndarray:
+    def neighbourhood(self, unit: int, radius: int, /) -> np.ndarray:
         """Sorted units within toroidal Chebyshev distance ``radius`` of ``unit``."""
         ...
 
-    def grid_distance(self, a: Any, b: Any) -> Any:
+    def grid_distance(self, a: Any, b: Any, /) -> Any:
         """Toroidal Chebyshev distance between units (vectorised)."""
         ...
 
@@ -81,7 +81,7 @@ class PerceptionMap(Protocol):
 class PerceptionPredictorLike(Protocol):
     """What the RBF planner needs of the perception predictor (backward model, Fig. 3)."""
 
-    def predict(self, action: int, perceptions: np.ndarray) -> np.ndarray:
+    def predict(self, action: int, perceptions: np.ndarray, /) -> np.ndarray:
         """Predict the perceptions *before* ``action`` from those after it, ``(M, F) -> (M, F)``."""
         ...
 

@@ -127,6 +127,44 @@ def stop_step(
 
 
 @numba.njit(cache=True, fastmath=_FASTMATH)
+def _delta_epoch(
+    phi: np.ndarray, Y: np.ndarray, WT: np.ndarray, order: np.ndarray, eta_o: float, err: np.ndarray
+) -> None:
+    """One online delta-rule epoch over the samples ``order`` (eq. 2), updating ``WT`` in place.
+
+    Sample ``s`` computes ``o = WT @ phi[order[s]]`` and ``err = eta_o * (tau - o)``, then
+    ``WT += outer(err, phi[order[s]])``. To read the weights once per sample, the update of
+    sample ``s`` and the output of sample ``s + 1`` are done in the same pass over ``WT``; the
+    arithmetic is the same as doing them one after the other.
+    """
+    m, n_hidden = WT.shape
+    n = order.shape[0]
+    if n == 0:
+        return
+    i = order[0]
+    for j in range(m):
+        acc = 0.0
+        for k in range(n_hidden):
+            acc += phi[i, k] * WT[j, k]
+        err[j] = eta_o * (Y[i, j] - acc)
+    for s in range(1, n):
+        prev = i
+        i = order[s]
+        for j in range(m):
+            ej = err[j]
+            acc = 0.0
+            for k in range(n_hidden):
+                w = WT[j, k] + ej * phi[prev, k]
+                WT[j, k] = w
+                acc += phi[i, k] * w
+            err[j] = eta_o * (Y[i, j] - acc)
+    for j in range(m):
+        ej = err[j]
+        for k in range(n_hidden):
+            WT[j, k] += ej * phi[i, k]
+
+
+@numba.njit(cache=True, fastmath=_FASTMATH)
 def delta_rule_epochs(
     phi_train: np.ndarray,
     Y_train: np.ndarray,
@@ -158,10 +196,7 @@ def delta_rule_epochs(
     prev_val, best_val) carry the stopping rule across calls, so a caller can draw the orders in
     chunks. Returns the number of epochs run in this call.
     """
-    n_train = phi_train.shape[0]
-    n_hidden = phi_train.shape[1]
-    m = Y_train.shape[1]
-    err = np.empty(m)
+    err = np.empty(Y_train.shape[1])
     done = 0
     for e in range(orders.shape[0]):
         if istate[I_CODE] != CONTINUE:
@@ -169,17 +204,7 @@ def delta_rule_epochs(
         if istate[I_EPOCH] >= max_iterations:
             istate[I_CODE] = STOP_MAX_ITERATIONS
             break
-        for s in range(n_train):
-            i = orders[e, s]
-            for j in range(m):
-                acc = 0.0
-                for k in range(n_hidden):
-                    acc += phi_train[i, k] * WT[j, k]
-                err[j] = eta_o * (Y_train[i, j] - acc)
-            for j in range(m):
-                ej = err[j]
-                for k in range(n_hidden):
-                    WT[j, k] += ej * phi_train[i, k]
+        _delta_epoch(phi_train, Y_train, WT, orders[e], eta_o, err)
         done += 1
         epoch = istate[I_EPOCH] + 1
         istate[I_EPOCH] = epoch

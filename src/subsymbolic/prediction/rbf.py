@@ -17,7 +17,8 @@ Training follows the paper exactly (:class:`RBFNetwork`, ``solver="delta"``):
    smallest positive nearest-centre distance of the network; if there is none (one unit, or all
    centres equal) by the root-mean-square distance of the training inputs to their nearest centre,
    or 1.0 if that is zero too. See :func:`rbf_widths`.
-4. Gaussian units ``phi_k(x) = exp(-||x - c_k||^2 / (2 sigma_k^2))``; linear outputs
+4. Gaussian units ``phi_k(x) = exp(-||x - c_k||^2 / (2 sigma_k^2))`` (values below 1e-200 are
+   stored as 0, see :data:`PHI_FLOOR`); linear outputs
    ``o_j = sum_k w_kj phi_k`` (plus ``w_0j`` with ``bias=True``, which the paper does not have).
 5. Output weights uniform in ``±weight_init`` (±0.0001), trained online by the delta rule (eq. 2)
    ``w_kj += eta_o (tau_j - o_j) phi_k`` with ``eta_o = 0.01``; one *epoch* is one pass over the
@@ -103,8 +104,16 @@ def _rms(pred: np.ndarray, target: np.ndarray) -> float:
     return float(np.sqrt(np.mean((np.asarray(pred) - np.asarray(target)) ** 2)))
 
 
+#: Activations below this are set to exactly 0: their contribution to an output (< 1e-195 m for
+#: weights of metres) is far below rounding, and it keeps the delta-rule arithmetic out of subnormal
+#: numbers, which are two orders of magnitude slower on x86 CPUs.
+PHI_FLOOR = 1e-200
+
+
 def gaussian_activations(X: np.ndarray, centres: np.ndarray, sigmas: np.ndarray) -> np.ndarray:
     """Hidden-unit outputs ``phi[i, k] = exp(-||X[i] - c_k||^2 / (2 sigma_k^2))``.
+
+    Values below :data:`PHI_FLOOR` (1e-200) are returned as 0.
 
     Examples
     --------
@@ -113,8 +122,9 @@ def gaussian_activations(X: np.ndarray, centres: np.ndarray, sigmas: np.ndarray)
     array([[1.        , 0.60653066]])
     """
     d2 = cdist(np.asarray(X, dtype=np.float64), centres, metric="sqeuclidean")
-    result: np.ndarray = np.exp(-d2 / (2.0 * np.square(sigmas))[None, :])
-    return result
+    phi: np.ndarray = np.exp(-d2 / (2.0 * np.square(sigmas))[None, :])
+    phi[phi < PHI_FLOOR] = 0.0
+    return phi
 
 
 def rbf_widths(

@@ -56,6 +56,7 @@ def plot_arena(
     trajectory: np.ndarray | None = None,
     tasks: Sequence[tuple[Pose, Pose]] | None = None,
     robot_radius_m: float | None = None,
+    legend: bool = True,
 ) -> Axes:
     """Draw ``arena`` on ``ax``: walls, objects, task area (grey), exploration region (dashed).
 
@@ -71,6 +72,8 @@ def plot_arena(
         ``(start_pose, goal_pose)`` pairs, drawn as heading arrows labelled ``S1``/``G1``, ...
     robot_radius_m
         If given, the robot's disc is outlined at every start and goal pose.
+    legend
+        Whether to add a small legend (outside the axes, to the right).
 
     Returns
     -------
@@ -90,19 +93,20 @@ def plot_arena(
     region = arena.exploration_polygon()
     ax.add_patch(
         Polygon(region, closed=True, fill=False, edgecolor=REGION_COLOUR, ls="--", lw=1.0,
-                label="exploration region", zorder=1)
+                label="exploration region", zorder=3.5)
     )
     ax.add_patch(
         Polygon(arena.task_polygon(), closed=True, facecolor=TASK_COLOUR, edgecolor="none",
                 label="task area", zorder=0)
     )
-    for obj in arena.objects:
+    for k, obj in enumerate(arena.objects):
         if isinstance(obj, PolygonObject):
             patch: Polygon | Circle = Polygon(obj.ring(), closed=True)
         else:
             assert isinstance(obj, CircleObject)
             patch = Circle(obj.centre, obj.radius_m)
-        patch.set(facecolor=OBJECT_COLOUR, edgecolor="black", lw=0.8, alpha=0.85, zorder=2)
+        patch.set(facecolor=OBJECT_COLOUR, edgecolor="black", lw=0.8, alpha=0.85, zorder=2,
+                  label="objects" if k == 0 else None)
         ax.add_patch(patch)
     for i, wall in enumerate(arena.walls):
         segs = wall.segment_array()
@@ -133,6 +137,8 @@ def plot_arena(
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y (m)")
     ax.set_title(arena.name or "arena")
+    if legend:
+        ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=7, frameon=False)
     return ax
 
 
@@ -148,7 +154,8 @@ def arena_figure(arena: Arena, **kwargs: Any) -> Figure:
     """
     x0, y0, x1, y1 = arena.bounds()
     aspect = (y1 - y0) / max(x1 - x0, 1e-9)
-    fig = Figure(figsize=(6.0, max(2.5, min(9.0, 6.0 * aspect + 0.8))), layout="constrained")
+    height = max(2.5, min(9.0, 5.5 * aspect + 0.9))
+    fig = Figure(figsize=(7.2, height), layout="constrained")
     plot_arena(fig.add_subplot(), arena, **kwargs)
     return fig
 
@@ -182,7 +189,7 @@ def save_figure(fig: Figure, path: str | os.PathLike[str], dpi: int = 150) -> tu
         buf = io.BytesIO()
         # no creation date in the PDF, so the same figure gives the same bytes
         metadata = {"CreationDate": None} if fmt == "pdf" else None
-        fig.savefig(buf, format=fmt, dpi=dpi, metadata=metadata)
+        fig.savefig(buf, format=fmt, dpi=dpi, metadata=metadata, bbox_inches="tight")
         blobs[target] = buf.getvalue()
     for target, data in blobs.items():
         atomic_write_bytes(target, data)

@@ -181,25 +181,25 @@ def _point_segment_distance(
 
 
 @numba.njit(cache=True)
-def ray_first_hit(
-    ox: float, oy: float, dx: float, dy: float, segments: np.ndarray, circles: np.ndarray
+def _nearest_hit(
+    ox: float,
+    oy: float,
+    dx: float,
+    dy: float,
+    segments: np.ndarray,
+    seg_idx: np.ndarray,
+    n_seg: int,
+    circles: np.ndarray,
+    circ_idx: np.ndarray,
+    n_circ: int,
 ) -> tuple[float, float]:
-    """Nearest surface along a unit ray and the cosine of its incidence angle.
-
-    Returns ``(t, cos_incidence)``; ``t`` is inf when the ray meets nothing. The incidence angle is
-    the angle between the ray and the surface normal (0 = head on).
-
-    Examples
-    --------
-    >>> segs = np.array([[1.0, -1.0, 1.0, 1.0]])
-    >>> t, c = ray_first_hit(0.0, 0.0, 1.0, 0.0, segs, np.zeros((0, 3)))
-    >>> round(t, 6), round(c, 6)
-    (1.0, 1.0)
-    """
+    """:func:`ray_first_hit` restricted to ``segments[seg_idx[:n_seg]]`` and
+    ``circles[circ_idx[:n_circ]]``."""
     best = np.inf
     best_kind = -1
     best_idx = -1
-    for i in range(segments.shape[0]):
+    for q in range(n_seg):
+        i = seg_idx[q]
         # _ray_segment without divisions: t = tn / den, u = un / den, tested on the numerators
         ax = segments[i, 0]
         ay = segments[i, 1]
@@ -221,7 +221,8 @@ def ray_first_hit(
         best = tn / den
         best_kind = 0
         best_idx = i
-    for k in range(circles.shape[0]):
+    for q in range(n_circ):
+        k = circ_idx[q]
         t = _ray_circle(ox, oy, dx, dy, circles[k, 0], circles[k, 1], circles[k, 2])
         if t < best:
             best = t
@@ -239,6 +240,27 @@ def ray_first_hit(
         norm = math.hypot(hx, hy)
         cos_inc = 1.0 if norm == 0.0 else abs(dx * hx + dy * hy) / norm
     return best, cos_inc
+
+
+@numba.njit(cache=True)
+def ray_first_hit(
+    ox: float, oy: float, dx: float, dy: float, segments: np.ndarray, circles: np.ndarray
+) -> tuple[float, float]:
+    """Nearest surface along a unit ray and the cosine of its incidence angle.
+
+    Returns ``(t, cos_incidence)``; ``t`` is inf when the ray meets nothing. The incidence angle is
+    the angle between the ray and the surface normal (0 = head on).
+
+    Examples
+    --------
+    >>> segs = np.array([[1.0, -1.0, 1.0, 1.0]])
+    >>> t, c = ray_first_hit(0.0, 0.0, 1.0, 0.0, segs, np.zeros((0, 3)))
+    >>> round(t, 6), round(c, 6)
+    (1.0, 1.0)
+    """
+    m = segments.shape[0]
+    k = circles.shape[0]
+    return _nearest_hit(ox, oy, dx, dy, segments, np.arange(m), m, circles, np.arange(k), k)
 
 
 # --------------------------------------------------------------------------------------------
@@ -269,6 +291,10 @@ def sonar_readings(
     ``z[i] * (sd + frac * range)`` (pass an empty ``z`` for noise-free readings), then are clipped to
     ``[min, max]``.
 
+    Per sonar, primitives lying wholly outside the cone's wedge (the two half-planes bounded by its
+    edge rays) are culled before the rays are cast; the ray offsets must be sorted and span at most
+    180 degrees.
+
     Examples
     --------
     >>> segs = np.array([[1.0, -5.0, 1.0, 5.0]])
@@ -287,23 +313,63 @@ def sonar_readings(
     frac = params[SP_NOISE_FRAC]
     noisy = z.shape[0] == mount_rad.shape[0]
     n_rays = ray_offsets_rad.shape[0]
+    m = segments.shape[0]
+    kc = circles.shape[0]
+    seg_idx = np.empty(m, dtype=np.int64)
+    circ_idx = np.empty(kc, dtype=np.int64)
     # ray directions relative to the transducer axis, rotated once per sonar below
     oc = np.empty(n_rays)
     os_ = np.empty(n_rays)
     for j in range(n_rays):
         oc[j] = math.cos(ray_offsets_rad[j])
         os_[j] = math.sin(ray_offsets_rad[j])
+    clo = oc[0]
+    slo = os_[0]
+    chi = oc[n_rays - 1]
+    shi = os_[n_rays - 1]
+    ch = math.cos(heading)
+    sh = math.sin(heading)
+    eps = 1e-12
     for i in range(mount_rad.shape[0]):
-        a = heading + mount_rad[i]
-        ca = math.cos(a)
-        sa = math.sin(a)
+        cm = math.cos(mount_rad[i])
+        sm = math.sin(mount_rad[i])
+        ca = ch * cm - sh * sm  # cos(heading + mount)
+        sa = sh * cm + ch * sm
         ox = x + radius * ca
         oy = y + radius * sa
+        # cone edges: everything seen lies left of the right edge and right of the left edge
+        rx = ca * clo - sa * slo
+        ry = sa * clo + ca * slo
+        lx = ca * chi - sa * shi
+        ly = sa * chi + ca * shi
+        n_seg = 0
+        for s in range(m):
+            px = segments[s, 0] - ox
+            py = segments[s, 1] - oy
+            qx = segments[s, 2] - ox
+            qy = segments[s, 3] - oy
+            if rx * py - ry * px < -eps and rx * qy - ry * qx < -eps:
+                continue
+            if lx * py - ly * px > eps and lx * qy - ly * qx > eps:
+                continue
+            seg_idx[n_seg] = s
+            n_seg += 1
+        n_circ = 0
+        for c in range(kc):
+            px = circles[c, 0] - ox
+            py = circles[c, 1] - oy
+            rr = circles[c, 2] + eps
+            if rx * py - ry * px < -rr or lx * py - ly * px > rr:
+                continue
+            circ_idx[n_circ] = c
+            n_circ += 1
         best = np.inf
         for j in range(n_rays):
             dx = ca * oc[j] - sa * os_[j]
             dy = sa * oc[j] + ca * os_[j]
-            t, cos_inc = ray_first_hit(ox, oy, dx, dy, segments, circles)
+            t, cos_inc = _nearest_hit(
+                ox, oy, dx, dy, segments, seg_idx, n_seg, circles, circ_idx, n_circ
+            )
             if t < best and cos_inc >= cos_lim:
                 best = t
         if best > rmax:

@@ -1,0 +1,5 @@
+"""``python -m subsymbolic`` runs the command line."""
+
+from subsymbolic.cli import main
+
+main()

@@ -1,0 +1,671 @@
+"""The experiment's figures: the map, single runs, the tasks and the paper's Figures 8 and 9.
+
+Every function builds a :class:`matplotlib.figure.Figure` (never pyplot), writes it with
+:func:`subsymbolic.report.arena_plot.save_figure` (PNG plus a PDF beside it, atomically) and
+writes the numbers it drew as a CSV file beside the figure (same stem, ``.csv``), so every bar
+and every arrow can be checked without reading pixels. Each returns the three paths as a
+:class:`FigureFiles`.
+
+* :func:`plot_map` -- the U-matrix of the toroidal map with the action-links and the link
+  counts per unit.
+* :func:`plot_run` -- one run in the arena: trajectory, start and goal poses.
+* :func:`plot_tasks` -- the arena with the experiment's tasks, numbered.
+* :func:`plot_failure_rates` -- Fig. 8: failure rate per task and planner, ours with a 95 %
+  Wilson interval, beside the paper's Table 1.
+* :func:`plot_mean_actions` -- Fig. 9: mean (SD) number of actions of the complete runs, beside
+  the paper's Table 2.
+
+In CSV files a missing value (no runs, no paper value) is an empty cell.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import math
+import os
+from collections.abc import Iterable, Mapping, Sequence
+from pathlib import Path
+from typing import Any, NamedTuple
+
+import numpy as np
+from matplotlib.axes import Axes
+from matplotlib.figure import Figure
+from matplotlib.lines import Line2D
+from matplotlib.patches import FancyArrow, Patch
+
+from subsymbolic.actions import ACTION_NAMES
+from subsymbolic.experiment.stats import actions_table, failure_table
+from subsymbolic.io import atomic_write_text
+from subsymbolic.report.arena_plot import plot_arena, save_figure
+
+__all__ = [
+    "ACTION_COLOURS",
+    "PLANNER_COLOURS",
+    "FigureFiles",
+    "plot_failure_rates",
+    "plot_map",
+    "plot_mean_actions",
+    "plot_run",
+    "plot_tasks",
+    "read_csv",
+]
+
+#: Colour of each planner in every figure.
+PLANNER_COLOURS: dict[str, str] = {
+    "original": "#1f77b4",
+    "neighbourhood": "#ff7f0e",
+    "rbf": "#2ca02c",
+}
+_EXTRA_COLOURS = ("#9467bd", "#8c564b", "#e377c2", "#7f7f7f", "#bcbd22", "#17becf")
+#: Colour of each action (by id) in the map figure.
+ACTION_COLOURS: tuple[str, ...] = ("#1f77b4", "#d62728", "#2ca02c", "#9467bd")
+
+#: How the map figure draws a link that is shortest the other way round the torus.
+WRAP_POLICY = (
+    "links whose shortest way round the torus crosses the map border are drawn from their "
+    "source along that shortest displacement and clipped at the border, so they show as short "
+    "stubs leaving the map"
+)
+
+
+class FigureFiles(NamedTuple):
+    """The files one figure function wrote."""
+
+    png: Path
+    pdf: Path
+    csv: Path
+
+
+# ------------------------------------------------------------------------------------ helpers
+
+
+def planner_colour(planner: str, planners: Sequence[str] = ()) -> str:
+    """The colour of ``planner``: fixed for the paper's three, from a cycle for others.
+
+    Examples
+    --------
+    >>> planner_colour("rbf")
+    '#2ca02c'
+    """
+    if planner in PLANNER_COLOURS:
+        return PLANNER_COLOURS[planner]
+    others = [p for p in planners if p not in PLANNER_COLOURS]
+    i = others.index(planner) if planner in others else len(others)
+    return _EXTRA_COLOURS[i % len(_EXTRA_COLOURS)]
+
+
+def _cell(value: Any) -> str:
+    """A CSV cell: empty for None / NaN, ``repr`` precision for floats."""
+    if value is None:
+        return ""
+    if isinstance(value, bool | np.bool_):
+        return "true" if value else "false"
+    if isinstance(value, float | np.floating):
+        v = float(value)
+        return "" if math.isnan(v) else repr(v)
+    if isinstance(value, np.integer):
+        return str(int(value))
+    return str(value)
+
+
+def _write_csv(
+    path: str | os.PathLike[str], header: Sequence[str], rows: Iterable[Sequence[Any]]
+) -> Path:
+    buf = io.StringIO()
+    writer = csv.writer(buf, lineterminator="\n")
+    writer.writerow(header)
+    for row in rows:
+        writer.writerow([_cell(v) for v in row])
+    return atomic_write_text(path, buf.getvalue())
+
+
+def read_csv(path: str | os.PathLike[str]) -> list[dict[str, str]]:
+    """Read a CSV file written by one of this module's functions as a list of dicts.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> p = Path(tempfile.mkdtemp()) / "t.csv"
+    >>> _ = _write_csv(p, ["a", "b"], [[1, float("nan")]])
+    >>> read_csv(p)
+    [{'a': '1', 'b': ''}]
+    """
+    with open(path, newline="", encoding="utf-8") as fh:
+        return list(csv.DictReader(fh))
+
+
+def _save(fig: Figure, out: str | os.PathLike[str], header: Sequence[str],
+          rows: Iterable[Sequence[Any]]) -> FigureFiles:
+    png, pdf = save_figure(fig, out)
+    table = _write_csv(png.with_suffix(".csv"), header, rows)
+    return FigureFiles(png, pdf, table)
+
+
+def _as_dict(record: Any) -> dict[str, Any]:
+    if isinstance(record, Mapping):
+        return dict(record)
+    to_dict = getattr(record, "to_dict", None)
+    if callable(to_dict):
+        out = to_dict()
+        if isinstance(out, Mapping):
+            return dict(out)
+    raise TypeError(f"expected a RunRecord or a run result dict, got {type(record).__name__}")
+
+
+# ---------------------------------------------------------------------------------------- map
+
+
+def _torus_delta(d: np.ndarray, size: int, toroidal: bool) -> np.ndarray:
+    """The shortest signed displacement along an axis of ``size`` (wrapping if toroidal)."""
+    if not toroidal:
+        return d
+    return (d + size // 2) % size - size // 2
+
+
+def link_segments(
+    rows: int, cols: int, source: np.ndarray, target: np.ndarray, toroidal: bool = True
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Arrow geometry of links on the map grid: ``(x, y, dx, dy, wraps)``.
+
+    ``x`` is the source's column and ``y`` its row; ``(dx, dy)`` is the shortest displacement
+    to the target (the short way round on a toroidal map); ``wraps`` says whether the arrow's end
+    lies outside the grid (the link crosses the border).
+
+    Examples
+    --------
+    >>> x, y, dx, dy, wraps = link_segments(30, 30, np.array([0, 0]), np.array([1, 29]))
+    >>> dx.tolist(), dy.tolist(), wraps.tolist()
+    [[1, -1], [0, 0], [False, True]]
+    """
+    src = np.asarray(source, dtype=np.int64)
+    tgt = np.asarray(target, dtype=np.int64)
+    r0, c0 = np.divmod(src, cols)
+    r1, c1 = np.divmod(tgt, cols)
+    dy = _torus_delta(r1 - r0, rows, toroidal)
+    dx = _torus_delta(c1 - c0, cols, toroidal)
+    ex, ey = c0 + dx, r0 + dy
+    wraps = (ex < 0) | (ex >= cols) | (ey < 0) | (ey >= rows)
+    return c0, r0, dx, dy, wraps
+
+
+def plot_map(som: Any, links: Any, out: str | os.PathLike[str]) -> FigureFiles:
+    """Draw the map: U-matrix with the action-links, and the links per unit.
+
+    The left panel shows the U-matrix (mean weight distance of each unit to its neighbours, in
+    metres of sonar range) as a grey image on the ``rows x cols`` grid, with every action-link
+    drawn as a thin arrow from its source unit to its target unit, coloured by action. Links take
+    the shortest way round the torus; see :data:`WRAP_POLICY`. The right panel shows each unit's
+    number of links (in + out, self-links excluded); units that no link points to -- the gaps
+    the RBF planner fills -- are crossed.
+
+    The CSV beside the figure has one row per unit: ``unit, row, col, u_matrix, in_degree,
+    out_degree, degree, no_incoming``.
+
+    Parameters
+    ----------
+    som
+        A fitted :class:`~subsymbolic.perception.som.SelfOrganisingMap`.
+    links
+        Its :class:`~subsymbolic.planning.links.ActionLinks`.
+    out
+        Figure path (``.png``; the PDF and CSV are written beside it).
+
+    Returns
+    -------
+    FigureFiles
+
+    Examples
+    --------
+    >>> # plot_map(model.som, model.links, "figures/map.png")
+    """
+    rows, cols = int(som.rows), int(som.cols)
+    toroidal = bool(getattr(som, "toroidal", True))
+    umat = np.asarray(som.u_matrix(), dtype=np.float64).reshape(rows, cols)
+    n_units = rows * cols
+    in_deg = np.asarray(links.in_degree, dtype=np.int64)
+    out_deg = np.asarray(links.out_degree, dtype=np.int64)
+    if in_deg.shape != (n_units,) or out_deg.shape != (n_units,):
+        raise ValueError(
+            f"links are over {in_deg.shape[0]} units but the map has {n_units} units"
+        )
+    degree = in_deg + out_deg
+    no_in = in_deg == 0
+
+    source = np.asarray(links.source)
+    target = np.asarray(links.target)
+    action = np.asarray(links.action)
+    x, y, dx, dy, wraps = link_segments(rows, cols, source, target, toroidal)
+
+    width = 13.0
+    height = max(3.5, min(9.0, width / 2.25 * rows / max(cols, 1) + 1.0))
+    fig = Figure(figsize=(width, height), layout="constrained")
+    ax_u, ax_d = fig.subplots(1, 2)
+    extent = (-0.5, cols - 0.5, rows - 0.5, -0.5)
+    im = ax_u.imshow(umat, cmap="Greys", extent=extent, interpolation="nearest")
+    fig.colorbar(im, ax=ax_u, shrink=0.85, label="U-matrix: mean distance to neighbours (m)")
+    handles = []
+    arrow_w = 0.0025 if max(rows, cols) > 12 else 0.004
+    for a in range(len(ACTION_NAMES)):
+        sel = action == a
+        colour = ACTION_COLOURS[a % len(ACTION_COLOURS)]
+        if np.any(sel):
+            ax_u.quiver(
+                x[sel], y[sel], dx[sel], dy[sel], color=colour, angles="xy", scale_units="xy",
+                scale=1.0, width=arrow_w, headwidth=4.0, headlength=5.0, headaxislength=4.5,
+                alpha=0.75, zorder=3,
+            )
+        handles.append(
+            Line2D([], [], color=colour, lw=1.5, label=f"{ACTION_NAMES[a]} ({int(np.sum(sel))})")
+        )
+    ax_u.set_xlim(-0.5, cols - 0.5)
+    ax_u.set_ylim(rows - 0.5, -0.5)
+    ax_u.set_xlabel("map column")
+    ax_u.set_ylabel("map row")
+    n_wrap = int(np.sum(wraps))
+    ax_u.set_title(
+        f"U-matrix and {int(source.size)} action-links\n"
+        f"({n_wrap} cross the torus border: clipped stubs)",
+        fontsize=10,
+    )
+    ax_u.legend(handles=handles, title="action (links)", loc="upper left",
+                bbox_to_anchor=(0.0, -0.08), ncol=4, fontsize=8, title_fontsize=8, frameon=False)
+
+    im2 = ax_d.imshow(degree.reshape(rows, cols), cmap="viridis", extent=extent,
+                      interpolation="nearest")
+    fig.colorbar(im2, ax=ax_d, shrink=0.85, label="links per unit (in + out)")
+    rr, cc = np.divmod(np.flatnonzero(no_in), cols)
+    marker = ax_d.scatter(cc, rr, marker="x", s=14 if max(rows, cols) > 12 else 40,
+                          color="#ff4040", linewidths=0.9, zorder=3)
+    ax_d.set_xlim(-0.5, cols - 0.5)
+    ax_d.set_ylim(rows - 0.5, -0.5)
+    ax_d.set_xlabel("map column")
+    ax_d.set_ylabel("map row")
+    ax_d.set_title(
+        f"Links per unit; {int(no_in.sum())} of {n_units} units have no incoming link",
+        fontsize=10,
+    )
+    ax_d.legend([marker], ["no incoming link"], loc="upper left", bbox_to_anchor=(0.0, -0.08),
+                fontsize=8, frameon=False)
+    fig.suptitle(f"Self-organising map {rows}x{cols}" + (" (toroidal)" if toroidal else ""))
+
+    r_all, c_all = np.divmod(np.arange(n_units), cols)
+    table = [
+        (u, int(r_all[u]), int(c_all[u]), float(umat.flat[u]), int(in_deg[u]), int(out_deg[u]),
+         int(degree[u]), bool(no_in[u]))
+        for u in range(n_units)
+    ]
+    header = ("unit", "row", "col", "u_matrix", "in_degree", "out_degree", "degree",
+              "no_incoming")
+    return _save(fig, out, header, table)
+
+
+# ---------------------------------------------------------------------------------------- runs
+
+
+def _pose_arrow(ax: Axes, pose: Sequence[float], colour: str, label: str,
+                length_m: float) -> Line2D:
+    x, y, h = float(pose[0]), float(pose[1]), float(pose[2])
+    ax.add_patch(
+        FancyArrow(x, y, length_m * math.cos(h), length_m * math.sin(h),
+                   width=length_m * 0.1, head_width=length_m * 0.4, head_length=length_m * 0.4,
+                   length_includes_head=True, color=colour, zorder=8)
+    )
+    (dot,) = ax.plot([x], [y], "o", color=colour, ms=5, zorder=9, label=label)
+    return dot
+
+
+def plot_run(
+    arena: Any,
+    record_or_dict: Any,
+    start_pose: Sequence[float],
+    goal_pose: Sequence[float],
+    out: str | os.PathLike[str],
+    *,
+    robot_radius_m: float | None = None,
+    title: str | None = None,
+) -> FigureFiles:
+    """Draw one run in the arena: trajectory, start and goal (arrows show the heading).
+
+    The title names the planner, whether the run was complete (and why it ended), the number of
+    actions and the simulated time. The CSV holds the trajectory: ``step, x_m, y_m,
+    heading_deg, action`` (the action that led to the pose; empty for the start).
+
+    Parameters
+    ----------
+    arena
+        The :class:`~subsymbolic.world.arena.Arena`.
+    record_or_dict
+        A :class:`~subsymbolic.agent.RunRecord` or a run result dict (``planner``, ``complete``,
+        ``reason``, ``actions``, ``trajectory``, optionally ``sim_time_s``, ``actions_taken``,
+        ``task``, ``run``).
+    start_pose, goal_pose
+        ``(x_m, y_m, heading_rad)``.
+    out
+        Figure path (``.png``; PDF and CSV beside it).
+    robot_radius_m
+        If given, the robot's disc is outlined at the start and the goal.
+    title
+        Replaces the first line of the default title.
+
+    Returns
+    -------
+    FigureFiles
+
+    Examples
+    --------
+    >>> # plot_run(world.arena, record, start, goal, "run.png")
+    """
+    rec = _as_dict(record_or_dict)
+    traj = np.asarray(rec.get("trajectory") or [], dtype=np.float64)
+    if traj.size == 0:
+        traj = np.asarray([start_pose], dtype=np.float64)
+    if traj.ndim != 2 or traj.shape[1] < 2:
+        raise ValueError(f"trajectory must be (N, 2) or (N, 3), got shape {traj.shape}")
+    fig = Figure(figsize=(8.0, 6.0), layout="constrained")
+    ax = fig.add_subplot()
+    plot_arena(ax, arena, trajectory=traj, robot_radius_m=robot_radius_m, legend=False)
+    # the arena helper draws the path thinly; make this run's path stand out
+    ax.plot(traj[:, 0], traj[:, 1], "-", color="#d2691e", lw=1.6, zorder=6)
+    ax.plot(traj[:, 0], traj[:, 1], ".", color="#d2691e", ms=3, zorder=6)
+    x0, x1 = ax.get_xlim()
+    y0, y1 = ax.get_ylim()
+    length = 0.06 * max(x1 - x0, y1 - y0)
+    if robot_radius_m is not None:
+        from matplotlib.patches import Circle
+
+        for pose, colour in ((start_pose, "tab:green"), (goal_pose, "tab:red")):
+            ax.add_patch(Circle((float(pose[0]), float(pose[1])), robot_radius_m, fill=False,
+                                edgecolor=colour, lw=1.0, zorder=7))
+    h_start = _pose_arrow(ax, start_pose, "tab:green", "start", length)
+    h_goal = _pose_arrow(ax, goal_pose, "tab:red", "goal", length)
+    h_end = None
+    if traj.shape[0] > 1:
+        (h_end,) = ax.plot([traj[-1, 0]], [traj[-1, 1]], "s", color="black", ms=5, zorder=9,
+                           label="end")
+    h_path = Line2D([], [], color="#d2691e", lw=1.6, marker=".", label="trajectory")
+    handles = [h for h in (h_start, h_goal, h_end, h_path) if h is not None]
+    ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8,
+              frameon=False)
+    planner = str(rec.get("planner", "?"))
+    complete = bool(rec.get("complete", False))
+    state = "complete" if complete else f"incomplete ({rec.get('reason', '?')})"
+    where = ""
+    if "task" in rec and "run" in rec:
+        where = f"task {rec['task']}, run {rec['run']}: "
+    head = title or f"{where}{planner} planner"
+    sim = rec.get("sim_time_s")
+    sim_text = "" if sim is None else f", {float(sim):.0f} s simulated"
+    dist = rec.get("final_distance_m")
+    dist_text = "" if dist is None else f", ends {float(dist):.2f} m from goal"
+    ax.set_title(f"{head}\n{state}, {int(rec.get('actions', 0))} actions{sim_text}{dist_text}",
+                 fontsize=10)
+
+    taken = list(rec.get("actions_taken") or [])
+    heading = traj[:, 2] if traj.shape[1] >= 3 else np.full(traj.shape[0], np.nan)
+    table = []
+    for i in range(traj.shape[0]):
+        act: Any = None
+        if i >= 1 and i - 1 < len(taken):
+            a = int(taken[i - 1])
+            act = ACTION_NAMES[a] if 0 <= a < len(ACTION_NAMES) else a
+        table.append((i, float(traj[i, 0]), float(traj[i, 1]),
+                      math.degrees(float(heading[i])), act))
+    return _save(fig, out, ("step", "x_m", "y_m", "heading_deg", "action"), table)
+
+
+def plot_tasks(arena: Any, tasks: Sequence[Any], out: str | os.PathLike[str], *,
+               robot_radius_m: float | None = None) -> FigureFiles:
+    """Draw the arena with the experiment's tasks: start ``S<k>`` and goal ``G<k>`` of task k.
+
+    The CSV has one row per task: ``task, start_x_m, start_y_m, start_heading_deg, goal_x_m,
+    goal_y_m, goal_heading_deg, distance_m``.
+
+    Parameters
+    ----------
+    arena
+        The :class:`~subsymbolic.world.arena.Arena`.
+    tasks
+        :class:`~subsymbolic.experiment.tasks.Task` objects (``number``, ``start``, ``goal``,
+        headings in radians).
+    out
+        Figure path (``.png``; PDF and CSV beside it).
+    robot_radius_m
+        If given, the robot's disc is outlined at every pose.
+
+    Returns
+    -------
+    FigureFiles
+
+    Examples
+    --------
+    >>> # plot_tasks(load_arena("lab"), tasks, "figures/tasks.png")
+    """
+    ordered = sorted(tasks, key=lambda t: int(t.number))
+    fig = Figure(figsize=(8.0, 6.0), layout="constrained")
+    ax = fig.add_subplot()
+    # plot_arena labels the k-th pair S<k>/G<k>; keep numbers right even if some are missing
+    numbers = [int(t.number) for t in ordered]
+    if numbers == list(range(1, len(ordered) + 1)):
+        plot_arena(ax, arena, tasks=[(t.start, t.goal) for t in ordered],
+                   robot_radius_m=robot_radius_m)
+    else:
+        plot_arena(ax, arena, robot_radius_m=robot_radius_m)
+        x0, x1 = ax.get_xlim()
+        y0, y1 = ax.get_ylim()
+        length = 0.06 * max(x1 - x0, y1 - y0)
+        for t in ordered:
+            for pose, colour, letter in ((t.start, "tab:green", "S"), (t.goal, "tab:red", "G")):
+                _pose_arrow(ax, pose, colour, "", length)
+                ax.annotate(f"{letter}{t.number}", (pose[0], pose[1]), xytext=(4, 4),
+                            textcoords="offset points", fontsize=8, color=colour)
+    for t in ordered:
+        ax.plot([t.start[0], t.goal[0]], [t.start[1], t.goal[1]], ":", color="0.35", lw=0.8,
+                zorder=4)
+    ax.set_title(f"{getattr(arena, 'name', '') or 'arena'}: {len(ordered)} tasks "
+                 "(S = start, G = goal; arrows show heading)", fontsize=10)
+    table = [
+        (int(t.number), float(t.start[0]), float(t.start[1]), math.degrees(float(t.start[2])),
+         float(t.goal[0]), float(t.goal[1]), math.degrees(float(t.goal[2])),
+         math.hypot(float(t.goal[0]) - float(t.start[0]), float(t.goal[1]) - float(t.start[1])))
+        for t in ordered
+    ]
+    header = ("task", "start_x_m", "start_y_m", "start_heading_deg", "goal_x_m", "goal_y_m",
+              "goal_heading_deg", "distance_m")
+    return _save(fig, out, header, table)
+
+
+# --------------------------------------------------------------------- Figures 8 and 9 (bars)
+
+
+def _grouped_bars(
+    ax: Axes,
+    planners: Sequence[str],
+    n_tasks: int,
+    ours: Mapping[tuple[int, str], tuple[float, float, float]],
+    paper: Mapping[tuple[int, str], tuple[float, float, float]],
+) -> None:
+    """Bars per task: per planner ours (solid) and the paper's (hatched, lighter) beside it.
+
+    ``ours`` / ``paper`` map ``(task, planner)`` to ``(height, err_low, err_high)``; NaN heights
+    are not drawn (a small "n/a" marks our missing cells).
+    """
+    has_paper = any(math.isfinite(v[0]) for v in paper.values())
+    per_planner = 2 if has_paper else 1
+    n_bars = per_planner * len(planners)
+    group = 0.84
+    w = group / n_bars
+    for j, p in enumerate(planners):
+        colour = planner_colour(p, planners)
+        for kind in ("ours", "paper") if has_paper else ("ours",):
+            slot = j * per_planner + (1 if kind == "paper" else 0)
+            offset = -group / 2 + (slot + 0.5) * w
+            cells = ours if kind == "ours" else paper
+            xs, hs, lo, hi = [], [], [], []
+            for t in range(1, n_tasks + 1):
+                h, el, eh = cells.get((t, p), (math.nan, math.nan, math.nan))
+                x = t + offset
+                if not math.isfinite(h):
+                    if kind == "ours":
+                        ax.text(x, 0.0, "n/a", rotation=90, ha="center", va="bottom",
+                                fontsize=6, color=colour)
+                    continue
+                xs.append(x)
+                hs.append(h)
+                lo.append(el if math.isfinite(el) else 0.0)
+                hi.append(eh if math.isfinite(eh) else 0.0)
+            if not xs:
+                continue
+            if kind == "ours":
+                ax.bar(xs, hs, width=w, color=colour, edgecolor=colour, zorder=2)
+                ecolour = "black"
+            else:
+                ax.bar(xs, hs, width=w, color=colour, alpha=0.35, hatch="///",
+                       edgecolor=colour, lw=0.8, zorder=2)
+                ecolour = "0.4"
+            if any(v > 0 for v in lo + hi):
+                ax.errorbar(xs, hs, yerr=[lo, hi], fmt="none", ecolor=ecolour, elinewidth=0.9,
+                            capsize=2.0, zorder=3)
+    ax.set_xticks(range(1, n_tasks + 1))
+    ax.set_xlim(0.5, n_tasks + 0.5)
+    ax.set_xlabel("task")
+    ax.grid(axis="y", color="0.9", zorder=0)
+    ax.set_axisbelow(True)
+    handles: list[Any] = [Patch(facecolor=planner_colour(p, planners), label=p) for p in planners]
+    handles.append(Patch(facecolor="0.35", label="ours"))
+    if has_paper:
+        handles.append(Patch(facecolor="0.35", alpha=0.35, hatch="///", edgecolor="0.35",
+                             label="paper"))
+    ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8,
+              frameon=False)
+
+
+def plot_failure_rates(
+    results: Iterable[Mapping[str, Any]],
+    planners: Sequence[str],
+    n_tasks: int,
+    out: str | os.PathLike[str],
+) -> FigureFiles:
+    """Fig. 8: failure rate (%) per task and planner, ours beside the paper's Table 1.
+
+    Our bars carry 95 % Wilson score intervals of the failure proportion; the paper's bars
+    (:data:`~subsymbolic.experiment.stats.PAPER_FAILURE_RATE`, 22 runs each) are hatched and
+    lighter, beside ours. The numbers come from
+    :func:`~subsymbolic.experiment.stats.failure_table`; the CSV has one row per task and
+    planner: ``task, planner, n, failures, rate_pct, ci_low_pct, ci_high_pct, paper_pct``.
+
+    Parameters
+    ----------
+    results
+        Run result dicts (``task``, ``planner``, ``complete``).
+    planners
+        The planners, in bar order.
+    n_tasks
+        Tasks ``1..n_tasks`` are drawn.
+    out
+        Figure path (``.png``; PDF and CSV beside it).
+
+    Returns
+    -------
+    FigureFiles
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> rs = [{"task": 1, "planner": "rbf", "complete": i % 4 > 0} for i in range(8)]
+    >>> files = plot_failure_rates(rs, ["rbf"], 1, Path(tempfile.mkdtemp()) / "fig8.png")
+    >>> read_csv(files.csv)[0]["rate_pct"]
+    '25.0'
+    """
+    table = failure_table(results, planners, n_tasks)
+    ours = {}
+    paper = {}
+    for r in table:
+        rate = r.rate_pct
+        ours[(r.task, r.planner)] = (rate, rate - r.ci_low_pct, r.ci_high_pct - rate)
+        pp = math.nan if r.paper_pct is None else float(r.paper_pct)
+        paper[(r.task, r.planner)] = (pp, math.nan, math.nan)
+    fig = Figure(figsize=(10.0, 4.8), layout="constrained")
+    ax = fig.add_subplot()
+    _grouped_bars(ax, table.planners, n_tasks, ours, paper)
+    ax.set_ylim(0.0, 105.0)
+    ax.set_ylabel("failure rate (% of runs incomplete)")
+    runs = sorted({r.n for r in table})
+    runs_text = ", ".join(str(n) for n in runs) if len(runs) <= 3 else f"{runs[0]}-{runs[-1]}"
+    ax.set_title(
+        f"Figure 8: failure rate per task (ours: {runs_text} runs per bar, 95 % Wilson "
+        "interval; paper: Table 1, 22 runs)",
+        fontsize=10,
+    )
+    rows = [
+        (r.task, r.planner, r.n, r.failures, r.rate_pct, r.ci_low_pct, r.ci_high_pct,
+         r.paper_pct)
+        for r in table
+    ]
+    header = ("task", "planner", "n", "failures", "rate_pct", "ci_low_pct", "ci_high_pct",
+              "paper_pct")
+    return _save(fig, out, header, rows)
+
+
+def plot_mean_actions(
+    results: Iterable[Mapping[str, Any]],
+    planners: Sequence[str],
+    n_tasks: int,
+    out: str | os.PathLike[str],
+) -> FigureFiles:
+    """Fig. 9: mean number of actions of the complete runs per task and planner, with SD.
+
+    Our bars (mean, error bar one sample SD, ``ddof=1``) stand beside the paper's Table 2
+    (:data:`~subsymbolic.experiment.stats.PAPER_ACTIONS`, hatched, lighter). Cells without a
+    complete run are marked "n/a". The numbers come from
+    :func:`~subsymbolic.experiment.stats.actions_table`; the CSV has one row per task and
+    planner: ``task, planner, n_complete, mean, sd, paper_mean, paper_sd``.
+
+    Parameters
+    ----------
+    results
+        Run result dicts (``task``, ``planner``, ``complete``, ``actions``).
+    planners
+        The planners, in bar order.
+    n_tasks
+        Tasks ``1..n_tasks`` are drawn.
+    out
+        Figure path (``.png``; PDF and CSV beside it).
+
+    Returns
+    -------
+    FigureFiles
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> rs = [{"task": 1, "planner": "rbf", "complete": True, "actions": a} for a in (4, 8)]
+    >>> files = plot_mean_actions(rs, ["rbf"], 1, Path(tempfile.mkdtemp()) / "fig9.png")
+    >>> read_csv(files.csv)[0]["mean"]
+    '6.0'
+    """
+    table = actions_table(results, planners, n_tasks)
+    ours = {}
+    paper = {}
+    for r in table:
+        sd = r.sd if math.isfinite(r.sd) else math.nan
+        ours[(r.task, r.planner)] = (r.mean, sd, sd)
+        pm = math.nan if r.paper_mean is None else float(r.paper_mean)
+        ps = math.nan if r.paper_sd is None else float(r.paper_sd)
+        paper[(r.task, r.planner)] = (pm, ps, ps)
+    fig = Figure(figsize=(10.0, 4.8), layout="constrained")
+    ax = fig.add_subplot()
+    _grouped_bars(ax, table.planners, n_tasks, ours, paper)
+    tops = [h + e for h, _, e in list(ours.values()) + list(paper.values())
+            if math.isfinite(h)]
+    tops = [v for v in tops if math.isfinite(v)] or [1.0]
+    ax.set_ylim(0.0, 1.08 * max(tops))
+    ax.set_ylabel("actions per complete run (mean ± SD)")
+    ax.set_title("Figure 9: mean number of motor actions of complete runs per task "
+                 "(error bars: SD; paper: Table 2)", fontsize=10)
+    rows = [
+        (r.task, r.planner, r.n_complete, r.mean, r.sd, r.paper_mean, r.paper_sd)
+        for r in table
+    ]
+    header = ("task", "planner", "n_complete", "mean", "sd", "paper_mean", "paper_sd")
+    return _save(fig, out, header, rows)

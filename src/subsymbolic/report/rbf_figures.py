@@ -1,0 +1,273 @@
+"""Figures of the RBF perception predictors: the paper's Fig. 6 (sweep) and Fig. 7 (curves).
+
+Every figure is written as PNG and PDF with the same stem, plus the plotted numbers as CSV beside it
+(same stem, ``.csv``). Figures are drawn on a :class:`matplotlib.figure.Figure` (no pyplot, so no
+global state and no display), rendered into memory and written with
+:func:`subsymbolic.io.atomic_write_bytes`.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import math
+import os
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from matplotlib.figure import Figure
+
+from subsymbolic.actions import ACTION_NAMES, N_ACTIONS
+from subsymbolic.errors import InputError
+from subsymbolic.io import atomic_write_bytes, atomic_write_text
+
+_SUFFIXES = (".png", ".pdf", ".csv")
+
+
+def _stem(out_path: str | os.PathLike[str]) -> Path:
+    """``out_path`` without a ``.png`` / ``.pdf`` / ``.csv`` suffix (other suffixes are kept)."""
+    p = Path(out_path)
+    if p.suffix.lower() in _SUFFIXES:
+        p = p.with_suffix("")
+    if not p.name:
+        raise InputError("output path has no file name", out_path)
+    return p
+
+
+def _with(stem: Path, suffix: str) -> Path:
+    return stem.parent / (stem.name + suffix)
+
+
+def save_figure(fig: Figure, out_path: str | os.PathLike[str]) -> list[Path]:
+    """Write ``fig`` as ``<stem>.png`` (150 dpi) and ``<stem>.pdf``, each atomically.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> from matplotlib.figure import Figure
+    >>> fig = Figure(); _ = fig.add_subplot().plot([0, 1], [1, 0])
+    >>> [p.suffix for p in save_figure(fig, Path(tempfile.mkdtemp()) / "line")]
+    ['.png', '.pdf']
+    """
+    stem = _stem(out_path)
+    written = []
+    for fmt, meta in (("png", {"Software": None}), ("pdf", {"CreationDate": None})):
+        buf = io.BytesIO()
+        fig.savefig(buf, format=fmt, dpi=150, metadata=meta)
+        written.append(atomic_write_bytes(_with(stem, f".{fmt}"), buf.getvalue()))
+    return written
+
+
+def _write_csv(path: Path, header: Sequence[str], rows: Sequence[Sequence[Any]]) -> Path:
+    buf = io.StringIO()
+    writer = csv.writer(buf, lineterminator="\n")
+    writer.writerow(header)
+    for row in rows:
+        writer.writerow(_csv_value(v) for v in row)
+    return atomic_write_text(path, buf.getvalue())
+
+
+def _csv_value(value: Any) -> Any:
+    if isinstance(value, np.generic):
+        value = value.item()
+    if isinstance(value, float):
+        return "" if math.isnan(value) else repr(value)
+    return value
+
+
+def _grid(n_panels: int) -> tuple[int, int]:
+    return (2, 2) if n_panels == 4 else (1, n_panels)
+
+
+# --------------------------------------------------------------------------------------------
+# Fig. 6
+# --------------------------------------------------------------------------------------------
+
+
+def _column(table: Mapping[str, Any], name: str, n: int | None) -> np.ndarray:
+    if name not in table:
+        raise InputError(f"sweep table has no column {name!r}")
+    col = np.asarray(table[name])
+    if col.ndim != 1 or (n is not None and len(col) != n):
+        raise InputError(f"sweep table column {name!r} must be 1-D with one entry per row")
+    return col
+
+
+def plot_sweep(table: Mapping[str, Any], out_path: str | os.PathLike[str]) -> list[Path]:
+    """Fig. 6: validation RMS against the number of hidden units, one panel per action (2x2).
+
+    Parameters
+    ----------
+    table
+        Columns as returned by :func:`subsymbolic.prediction.sweep_hidden_units`; needed are
+        ``action``, ``n_hidden`` and ``val_rms``; ``train_rms``, ``mean_val_rms`` (drawn as a
+        reference line) and ``skipped`` (rows left out) are used when present.
+    out_path
+        Stem of the output files; ``.png``, ``.pdf`` and ``.csv`` are written.
+
+    Returns
+    -------
+    list of Path
+        The PNG, PDF and CSV files written.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> t = {"action": [0, 0, 1, 1], "n_hidden": [10, 20, 10, 20], "val_rms": [.9, .8, .7, .6]}
+    >>> [p.suffix for p in plot_sweep(t, Path(tempfile.mkdtemp()) / "fig6")]
+    ['.png', '.pdf', '.csv']
+    """
+    action = _column(table, "action", None).astype(np.int64)
+    n = len(action)
+    if n == 0:
+        raise InputError("sweep table is empty")
+    n_hidden = _column(table, "n_hidden", n).astype(np.int64)
+    val = _column(table, "val_rms", n).astype(np.float64)
+    train = _column(table, "train_rms", n).astype(np.float64) if "train_rms" in table else None
+    mean = _column(table, "mean_val_rms", n).astype(np.float64) if "mean_val_rms" in table else None
+    skipped = _column(table, "skipped", n).astype(bool) if "skipped" in table else np.isnan(val)
+    if np.any((action < 0) | (action >= N_ACTIONS)):
+        raise InputError(f"sweep table column 'action' must hold ids 0..{N_ACTIONS - 1}")
+
+    fig = Figure(figsize=(9.0, 7.0), layout="constrained")
+    axes = fig.subplots(2, 2, sharey=True).ravel()
+    for a, ax in enumerate(axes):
+        rows = np.flatnonzero((action == a) & ~skipped)
+        rows = rows[np.argsort(n_hidden[rows], kind="stable")]
+        ax.set_title(f"{ACTION_NAMES[a]}")
+        if len(rows):
+            ax.plot(n_hidden[rows], val[rows], "o-", color="C0", label="validation")
+            if train is not None:
+                ax.plot(n_hidden[rows], train[rows], "s--", color="C1", ms=4, label="training")
+            if mean is not None:
+                ax.axhline(
+                    float(np.nanmean(mean[rows])),
+                    color="0.4",
+                    ls=":",
+                    label="mean predictor (validation)",
+                )
+            ax.legend(fontsize="small")
+        else:
+            ax.text(0.5, 0.5, "no networks", ha="center", va="center", transform=ax.transAxes)
+        left_out = sorted(int(h) for h in n_hidden[(action == a) & skipped])
+        if left_out:
+            ax.text(
+                0.98,
+                0.02,
+                f"skipped (too few triples): {left_out}",
+                ha="right",
+                va="bottom",
+                fontsize="x-small",
+                transform=ax.transAxes,
+            )
+        ax.set_xlabel("hidden (RBF) units")
+        ax.set_ylabel("RMS error (m)")
+        ax.grid(alpha=0.3)
+    fig.suptitle("Validation RMS error against the number of hidden units (cf. paper Fig. 6)")
+    written = save_figure(fig, out_path)
+
+    header = [k for k in table if np.asarray(table[k]).ndim == 1 and len(table[k]) == n]
+    columns = [np.asarray(table[k]) for k in header]
+    rows_out = [[c[i] for c in columns] for i in range(n)]
+    written.append(_write_csv(_with(_stem(out_path), ".csv"), header, rows_out))
+    return written
+
+
+# --------------------------------------------------------------------------------------------
+# Fig. 7
+# --------------------------------------------------------------------------------------------
+
+
+def _histories(histories: Any) -> list[dict[str, Any]]:
+    if hasattr(histories, "histories") and callable(histories.histories):
+        histories = histories.histories()
+    if isinstance(histories, Mapping) or not isinstance(histories, Sequence):
+        raise InputError("histories must be a sequence of per-action mappings")
+    if not 1 <= len(histories) <= N_ACTIONS:
+        raise InputError(f"histories must hold 1..{N_ACTIONS} curves, got {len(histories)}")
+    out = []
+    for a, h in enumerate(histories):
+        if not isinstance(h, Mapping):
+            raise InputError(f"history {a} is not a mapping")
+        for key in ("train_rms", "val_rms"):
+            if key not in h:
+                raise InputError(f"history {a} has no {key!r}")
+        train = np.asarray(h["train_rms"], dtype=np.float64)
+        val = np.asarray(h["val_rms"], dtype=np.float64)
+        if train.ndim != 1 or train.shape != val.shape or len(train) == 0:
+            raise InputError(f"history {a}: train_rms and val_rms must be 1-D of equal length")
+        best = h.get("best_iteration")
+        if best is None:
+            best = int(np.nanargmin(val))
+        if not 0 <= int(best) < len(val):
+            raise InputError(f"history {a}: best_iteration {best} outside 0..{len(val) - 1}")
+        name = str(h.get("action", ACTION_NAMES[a] if len(histories) == N_ACTIONS else a))
+        out.append({"action": name, "train_rms": train, "val_rms": val, "best": int(best)})
+    return out
+
+
+def plot_curves(histories: Any, out_path: str | os.PathLike[str]) -> list[Path]:
+    """Fig. 7: training and validation RMS against the training iteration, one panel per action.
+
+    Parameters
+    ----------
+    histories
+        A fitted :class:`~subsymbolic.prediction.PerceptionPredictor`, or a sequence (one per
+        action, in action-id order) of mappings with ``train_rms`` and ``val_rms`` arrays (entry
+        ``e`` = error after epoch ``e``, entry 0 before training) and optionally
+        ``best_iteration`` (the kept epoch; default: the lowest validation error) and ``action``.
+    out_path
+        Stem of the output files; ``.png``, ``.pdf`` and ``.csv`` are written.
+
+    Returns
+    -------
+    list of Path
+        The PNG, PDF and CSV files written.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> h = [{"train_rms": [1.0, 0.5, 0.4], "val_rms": [1.0, 0.6, 0.7]}]
+    >>> [p.suffix for p in plot_curves(h, Path(tempfile.mkdtemp()) / "fig7")]
+    ['.png', '.pdf', '.csv']
+    """
+    curves = _histories(histories)
+    rows_n, cols_n = _grid(len(curves))
+    fig = Figure(figsize=(4.5 * cols_n, 3.5 * rows_n), layout="constrained")
+    axes = np.atleast_1d(fig.subplots(rows_n, cols_n)).ravel()
+    csv_rows: list[list[Any]] = []
+    for c, ax in zip(curves, axes, strict=True):
+        it = np.arange(len(c["val_rms"]))
+        best = c["best"]
+        ax.plot(it, c["train_rms"], color="C1", label="training")
+        ax.plot(it, c["val_rms"], color="C0", label="validation")
+        ax.axvline(best, color="0.3", ls="--", lw=1)
+        ax.plot(
+            [best],
+            [c["val_rms"][best]],
+            "o",
+            color="C3",
+            label=f"kept: iteration {best}, {c['val_rms'][best]:.3f} m",
+        )
+        ax.set_title(c["action"])
+        ax.set_xlabel("training iteration (delta-rule epoch)")
+        ax.set_ylabel("RMS error (m)")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize="small")
+        for e in it:
+            csv_rows.append(
+                [
+                    c["action"],
+                    int(e),
+                    float(c["train_rms"][e]),
+                    float(c["val_rms"][e]),
+                    int(e == best),
+                ]
+            )
+    fig.suptitle("Training and validation RMS error during training (cf. paper Fig. 7)")
+    written = save_figure(fig, out_path)
+    header = ["action", "iteration", "train_rms", "val_rms", "kept"]
+    written.append(_write_csv(_with(_stem(out_path), ".csv"), header, csv_rows))
+    return written

@@ -1,0 +1,109 @@
+"""The run directory: phases, resuming, refusing a foreign configuration, executors agree."""
+
+from __future__ import annotations
+
+import os
+import signal
+import sqlite3
+import subprocess
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+import pytest
+
+from subsymbolic.config import Config, load_config
+from subsymbolic.errors import InputError
+from subsymbolic.pipeline import RunDirectory
+
+from tiny_setup import TINY_OVERRIDES
+
+
+def _comparable(results: list[dict[str, Any]]) -> list[dict[str, Any]]:
+    return [{k: v for k, v in r.items() if k not in ("wall_s", "committed_utc")} for r in results]
+
+
+@pytest.fixture(scope="module")
+def serial_run(tmp_path_factory: pytest.TempPathFactory, tiny_config: Config) -> RunDirectory:
+    rd = RunDirectory(tmp_path_factory.mktemp("serial") / "run", tiny_config)
+    assert rd.experiment(executor="serial") == 12
+    return rd
+
+
+def test_experiment_fills_the_store(serial_run: RunDirectory, tiny_config: Config) -> None:
+    results = serial_run.results()
+    assert len(results) == 2 * 2 * 3
+    keys = {(r["task"], r["planner"], r["run"]) for r in results}
+    assert len(keys) == 12
+    assert {r["planner"] for r in results} == {"original", "neighbourhood", "rbf"}
+    for r in results:
+        assert r["reason"] in ("goal", "no-plan", "timeout")
+        assert r["complete"] == (r["reason"] == "goal")
+    for name in ("config.toml", "dataset.npz", "model", "tasks.json", "results.sqlite"):
+        assert (serial_run.path / name).exists()
+    timings = serial_run.timings()
+    assert timings["runs"] == 12 and timings["experiment_s"] > 0
+
+
+def test_second_start_makes_nothing(serial_run: RunDirectory, tiny_config: Config) -> None:
+    again = RunDirectory(serial_run.path, tiny_config)
+    assert again.experiment(executor="serial") == 0
+    assert len(again.results()) == 12
+
+
+def test_foreign_configuration_refused_and_store_untouched(serial_run: RunDirectory) -> None:
+    store = serial_run.store_path
+    before = store.read_bytes()
+    other = load_config(overrides=[*TINY_OVERRIDES, "experiment.runs=3"])
+    with pytest.raises(InputError, match="different configuration"):
+        RunDirectory(serial_run.path, other)
+    assert store.read_bytes() == before
+
+
+def test_processes_give_the_same_results(
+    serial_run: RunDirectory, tmp_path: Path, tiny_config: Config
+) -> None:
+    rd = RunDirectory(tmp_path / "run", tiny_config)
+    assert rd.experiment(executor="processes", workers=2) == 12
+    assert _comparable(rd.results()) == _comparable(serial_run.results())
+
+
+def test_dask_local_cluster_gives_the_same_results(
+    serial_run: RunDirectory, tmp_path: Path, tiny_config: Config
+) -> None:
+    pytest.importorskip("distributed")
+    rd = RunDirectory(tmp_path / "run", tiny_config)
+    assert rd.experiment(scheduler="local", workers=2) == 12
+    assert _comparable(rd.results()) == _comparable(serial_run.results())
+
+
+def _count(store: Path) -> int:
+    try:
+        with sqlite3.connect(f"file:{store}?mode=ro", uri=True, timeout=1) as conn:
+            return int(conn.execute("SELECT COUNT(*) FROM runs").fetchone()[0])
+    except sqlite3.Error:
+        return 0
+
+
+def test_sigkill_midway_then_resume_gives_every_run_once(
+    serial_run: RunDirectory, tmp_path: Path, tiny_config: Config
+) -> None:
+    run_dir = tmp_path / "run"
+    rd = RunDirectory(run_dir, tiny_config)
+    rd.train()  # prepare so the child spends its time in runs
+    rd.tasks()
+    args = [sys.executable, "-m", "subsymbolic", "experiment", str(run_dir), "--executor", "serial"]
+    for item in TINY_OVERRIDES:
+        args += ["--set", item]
+    child = subprocess.Popen(args, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    deadline = time.monotonic() + 120
+    while _count(rd.store_path) < 3 and child.poll() is None and time.monotonic() < deadline:
+        time.sleep(0.005)
+    os.kill(child.pid, signal.SIGKILL)
+    child.wait()
+    killed_at = len(rd.results())  # reopened: sees every committed transaction
+    assert 0 < killed_at < 12, f"the child was killed after {killed_at} runs; expected midway"
+    resumed = RunDirectory(run_dir, tiny_config)
+    assert resumed.experiment(executor="serial") == 12 - killed_at
+    assert _comparable(resumed.results()) == _comparable(serial_run.results())
