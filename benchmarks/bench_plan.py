@@ -9,10 +9,14 @@ Rows
   - ``Searcher.path``: the Numba kernels with reused work buffers (scent with early exit at the
     start unit, climb, reset), returning link ids;
   - ``OriginalPlanner.plan_units``: the same plus building the :class:`Plan`;
-  - ``scent`` + ``climb``: the allocating pure functions;
+  - goal-only scent: the plain procedure on the same Numba kernels as :func:`scent` and
+    :func:`climb`, with preallocated buffers: scent from the goal alone until it reaches the
+    start, climb, reset (no meeting in the middle);
+  - ``scent`` + ``climb``: the allocating, validating pure functions;
   - ``networkx.shortest_path`` on the same ``DiGraph`` (bidirectional BFS), the peer;
   - ``NeighbourhoodPlanner.plan_units`` on pairs *without* a path (radius search), for scale;
-* 10^6 units with about 3 links each (random graph): median ms per ``Searcher.path`` replan.
+* 10^6 units with about 3 links each (random graph): median ms per ``Searcher.path`` replan
+  (and per goal-only scent).
 
 Targets: <= 20 us per replan at paper scale, >= 10x faster than networkx, <= 100 ms at 10^6 units.
 
@@ -43,6 +47,7 @@ from subsymbolic.planning import (
     climb,
     scent,
 )
+from subsymbolic.planning.diffusion import _climb, _reset, _spread
 
 
 class _Torus:
@@ -107,15 +112,56 @@ def connected_pairs(
     return pairs
 
 
-def median_us(fn: Callable[[int, int], object], pairs: list[tuple[int, int]], reps: int) -> float:
-    """Median wall time of ``fn(start, goal)`` in microseconds (each call timed alone)."""
-    times = []
-    for _ in range(reps):
+def median_us(
+    fn: Callable[[int, int], object], pairs: list[tuple[int, int]], repeats: int = 3
+) -> float:
+    """Median wall time of ``fn(start, goal)`` over ``pairs``, in microseconds.
+
+    Each call is timed alone; the smallest of ``repeats`` medians is kept (other processes on a
+    shared machine only ever add time).
+    """
+    medians = []
+    for _ in range(repeats):
+        times = []
         for s, g in pairs:
             t0 = time.perf_counter_ns()
             fn(s, g)
             times.append(time.perf_counter_ns() - t0)
-    return statistics.median(times) / 1e3
+        medians.append(statistics.median(times) / 1e3)
+    return min(medians)
+
+
+class _GoalOnlyScent:
+    """The plain procedure, on the Numba kernels with preallocated buffers: scent from the goal
+    alone until it reaches the start (finishing that iteration), climb, reset."""
+
+    def __init__(self, links: ActionLinks) -> None:
+        n = links.n_units
+        self.in_indptr = np.ascontiguousarray(links.in_indptr)
+        self.in_source = np.ascontiguousarray(links.in_source)
+        self.out_indptr = np.ascontiguousarray(links.out_indptr)
+        self.out_target = np.ascontiguousarray(links.out_target)
+        self.steps = np.full(n, -1, dtype=np.int32)
+        self.queue = np.empty(n, dtype=np.int32)
+        self.stop = np.zeros(n, dtype=np.bool_)
+        self.goal = np.zeros(1, dtype=np.int32)
+        self.path = np.empty(n, dtype=np.int64)
+
+    def __call__(self, start: int, goal: int, rng: np.random.Generator) -> object:
+        self.goal[0] = goal
+        self.stop[start] = True
+        n, hit = _spread(
+            self.in_indptr, self.in_source, self.goal, self.stop, self.steps, self.queue
+        )
+        self.stop[start] = False
+        ids = None
+        if hit > 0:
+            _climb(
+                self.steps, self.out_indptr, self.out_target, start, hit, rng.random(), self.path
+            )
+            ids = self.path[:hit].copy()
+        _reset(self.steps, self.queue, n)
+        return ids
 
 
 def digraph(links: ActionLinks) -> nx.DiGraph:
@@ -154,6 +200,11 @@ def main(argv: list[str] | None = None) -> int:
     def run_planner(s: int, g: int) -> object:
         return planner.plan_units(s, g, plan_rng)
 
+    goal_only = _GoalOnlyScent(links)
+
+    def run_scent_only(s: int, g: int) -> object:
+        return goal_only(s, g, plan_rng)
+
     def run_pure(s: int, g: int) -> object:
         steps = scent(links.in_indptr, links.in_source, links.n_units, g, stop_units=s)
         return climb(steps, links.out_indptr, links.out_target, links.out_action, s, plan_rng)
@@ -161,20 +212,22 @@ def main(argv: list[str] | None = None) -> int:
     def run_networkx(s: int, g: int) -> object:
         return nx.shortest_path(graph, s, g)
 
-    for fn in (run_searcher, run_planner, run_pure, run_networkx):  # warm up (and JIT)
+    for fn in (run_searcher, run_planner, run_scent_only, run_pure, run_networkx):  # warm-up, JIT
         median_us(fn, pairs[:50], 1)
     rows: dict[str, float] = {}
     for name, fn in (
         ("searcher", run_searcher),
         ("original_planner", run_planner),
+        ("scent_only", run_scent_only),
         ("scent_climb", run_pure),
         ("networkx", run_networkx),
     ):
-        rows[name] = median_us(fn, pairs, 1)
+        rows[name] = median_us(fn, pairs)
     print(f"{'one replan, median':<38}{'us':>10}{'networkx / this':>18}")
     labels = {
         "searcher": "Searcher.path (kernels, reused buffers)",
         "original_planner": "OriginalPlanner.plan_units",
+        "scent_only": "goal-only scent + climb (kernels)",
         "scent_climb": "scent + climb (allocating)",
         "networkx": "networkx.shortest_path",
     }
@@ -184,7 +237,7 @@ def main(argv: list[str] | None = None) -> int:
     unconnected = connected_pairs(links, min(300, args.replans), rng, connected=False)
     hood = NeighbourhoodPlanner(som, links)
     if unconnected:
-        hood_us = median_us(lambda s, g: hood.plan_units(s, g, plan_rng), unconnected, 1)
+        hood_us = median_us(lambda s, g: hood.plan_units(s, g, plan_rng), unconnected)
         print(f"{'NeighbourhoodPlanner, no exact path':<38}{hood_us:>10.2f}"
               f"   ({len(unconnected)} pairs)")
     else:
@@ -198,8 +251,11 @@ def main(argv: list[str] | None = None) -> int:
     big_searcher = Searcher.from_links(big)
     big_ms = median_us(lambda s, g: big_searcher.path(s, g, plan_rng), big_pairs, 1) / 1e3
     print(f"scale: {big} (built in {build_s:.1f} s)")
-    print(f"{'Searcher.path at %.0e units' % n_big:<38}{big_ms:>10.2f} ms   "
+    big_goal_only = _GoalOnlyScent(big)
+    big_scent_ms = median_us(lambda s, g: big_goal_only(s, g, plan_rng), big_pairs, 1) / 1e3
+    print(f"{f'Searcher.path at {n_big:.0e} units':<38}{big_ms:>10.2f} ms   "
           f"({len(big_pairs)} connected pairs)")
+    print(f"{f'goal-only scent at {n_big:.0e} units':<38}{big_scent_ms:>10.2f} ms")
 
     targets = {
         "paper_scale_us<=20": rows["searcher"] <= 20.0,
@@ -219,7 +275,12 @@ def main(argv: list[str] | None = None) -> int:
                 "ratio_networkx_over_searcher": rows["networkx"] / rows["searcher"],
                 "ratio_networkx_over_planner": rows["networkx"] / rows["original_planner"],
                 "neighbourhood_unconnected_us": hood_us,
-                "scale": {"n_units": n_big, "n_links": big.n_links, "median_ms": big_ms},
+                "scale": {
+                    "n_units": n_big,
+                    "n_links": big.n_links,
+                    "median_ms": big_ms,
+                    "goal_only_scent_median_ms": big_scent_ms,
+                },
                 "targets": targets,
                 "python": sys.version.split()[0],
                 "machine": platform.machine(),

@@ -132,17 +132,23 @@ def synthetic_sonar(steps: int, seed: int) -> tuple[np.ndarray, np.ndarray, np.n
     return np.array(before), np.array(action, dtype=np.int64), np.array(after)
 
 
-def load_data(steps: int, seed: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, str]:
-    """The lab exploration if it works, else the synthetic sonar data."""
-    try:
-        from subsymbolic.exploration import explore_arena
+def load_data(
+    steps: int, seed: int, source: str = "auto"
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, str]:
+    """The lab exploration (``source`` "lab", or "auto" when it works), else synthetic data."""
+    why = "asked for"
+    if source in ("auto", "lab"):
+        try:
+            from subsymbolic.exploration import explore_arena
 
-        exp = explore_arena("lab", steps, seed=seed)
-        return exp.before, exp.action, exp.after, f'explore_arena("lab", {steps}, seed={seed})'
-    except Exception as e:  # the exploration module is another engineer's, maybe unfinished
-        b, a, p = synthetic_sonar(steps, seed)
-        why = f"{type(e).__name__}: {e}"
-        return b, a, p, f"synthetic sonar-like data ({steps} steps, seed {seed}; lab failed: {why})"
+            exp = explore_arena("lab", steps, seed=seed)
+            return exp.before, exp.action, exp.after, f'explore_arena("lab", {steps}, seed={seed})'
+        except Exception as e:  # the exploration module is another engineer's, maybe unfinished
+            if source == "lab":
+                raise
+            why = f"lab failed: {type(e).__name__}: {e}"
+    b, a, p = synthetic_sonar(steps, seed)
+    return b, a, p, f"synthetic sonar-like data ({steps} steps, seed {seed}; {why})"
 
 
 # ---------------------------------------------------------------------------------------------
@@ -204,6 +210,12 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--steps", type=int, default=2823, help="exploration steps (paper: 2823)")
     parser.add_argument("--seed", type=int, default=1, help="exploration seed")
+    parser.add_argument(
+        "--data",
+        choices=("auto", "lab", "synthetic"),
+        default="auto",
+        help="auto: the lab exploration if it works, else synthetic sonar-like data",
+    )
     parser.add_argument("--fit-seed", type=int, default=0, help="seed of the RBF training")
     parser.add_argument(
         "--numpy-epochs", type=int, default=20, help="delta-rule epochs of the NumPy loop"
@@ -212,7 +224,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--json", type=Path, default=None, help="write the results here")
     args = parser.parse_args(argv)
 
-    before, action, after, source = load_data(args.steps, args.seed)
+    before, action, after, source = load_data(args.steps, args.seed, args.data)
     print(f"data: {source}")
     counts = np.bincount(action, minlength=4)
     print(

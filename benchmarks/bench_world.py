@@ -203,25 +203,32 @@ class NumpyReference:
         return np.array([x, y, wrap_angle(h1)]), dt, reflex
 
 
-def _time_ours(world: World, start: np.ndarray, actions: np.ndarray, seed: int) -> float:
+def _time_ours(
+    world: World, start: np.ndarray, actions: np.ndarray, seed: int
+) -> tuple[float, float]:
+    """(wall-clock, CPU) microseconds per step."""
     rng = np.random.default_rng(seed)
     world.set_pose(start)
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     for a in actions:
         world.step(int(a), rng)
         world.sense(rng)
-    return (time.perf_counter() - t0) / len(actions) * 1e6
+    n = len(actions)
+    return (time.perf_counter() - t0) / n * 1e6, (time.process_time() - c0) / n * 1e6
 
 
-def _time_reference(ref: NumpyReference, start: np.ndarray, actions: np.ndarray,
-                    seed: int) -> float:
+def _time_reference(
+    ref: NumpyReference, start: np.ndarray, actions: np.ndarray, seed: int
+) -> tuple[float, float]:
+    """(wall-clock, CPU) microseconds per step."""
     rng = np.random.default_rng(seed)
     pose = start.copy()
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     for a in actions:
         pose, _, _ = ref.step(pose, int(a), rng.standard_normal(3))
         ref.sense(pose, rng.standard_normal(len(ref.mount)))
-    return (time.perf_counter() - t0) / len(actions) * 1e6
+    n = len(actions)
+    return (time.perf_counter() - t0) / n * 1e6, (time.process_time() - c0) / n * 1e6
 
 
 def _cross_check(world: World, ref: NumpyReference, n: int = 300) -> tuple[float, float]:
@@ -262,11 +269,17 @@ def main(argv: list[str] | None = None) -> int:
     worst_r, worst_p = _cross_check(world, ref)
     _time_ours(world, start, actions[:200], 1)  # warm-up (JIT cache load)
     _time_reference(ref, start, actions[:20], 1)
-    ours = [_time_ours(world, start, actions[: args.steps], k) for k in range(args.repeats)]
-    theirs = [
-        _time_reference(ref, start, actions[: args.reference_steps], k)
-        for k in range(args.repeats)
-    ]
+    ours_t = np.array(
+        [_time_ours(world, start, actions[: args.steps], k) for k in range(args.repeats)]
+    )
+    theirs_t = np.array(
+        [
+            _time_reference(ref, start, actions[: args.reference_steps], k)
+            for k in range(args.repeats)
+        ]
+    )
+    ours, ours_cpu = ours_t[:, 0], ours_t[:, 1]
+    theirs, theirs_cpu = theirs_t[:, 0], theirs_t[:, 1]
     ours_us = float(np.median(ours))
     ref_us = float(np.median(theirs))
     n_rays = world.n_sonars * world.sonars.ray_offsets_rad.shape[0]
@@ -278,7 +291,9 @@ def main(argv: list[str] | None = None) -> int:
         "rays_per_reading": int(n_rays),
         "numba_us_per_step": ours_us,
         "numba_us_per_step_min": float(np.min(ours)),
+        "numba_cpu_us_per_step": float(np.median(ours_cpu)),
         "numpy_reference_us_per_step": ref_us,
+        "numpy_reference_cpu_us_per_step": float(np.median(theirs_cpu)),
         "speedup": ref_us / ours_us,
         "target_us_per_step": TARGET_US,
         "meets_target": ours_us <= TARGET_US,
@@ -292,9 +307,12 @@ def main(argv: list[str] | None = None) -> int:
     }
     print(f"one robot step (action + {world.n_sonars}-sonar reading, {n_rays} rays), lab arena "
           f"({results['segments']} segments, {results['circles']} circles)")
-    print(f"{'implementation':<26}{'median us/step':>16}{'min us/step':>14}")
-    print(f"{'numba (subsymbolic)':<26}{ours_us:>16.2f}{np.min(ours):>14.2f}")
-    print(f"{'numpy per-ray reference':<26}{ref_us:>16.2f}{np.min(theirs):>14.2f}")
+    print("(median over repeats of wall-clock time; CPU time of this process for comparison)")
+    print(f"{'implementation':<26}{'median us/step':>16}{'min us/step':>14}{'CPU us/step':>14}")
+    print(f"{'numba (subsymbolic)':<26}{ours_us:>16.2f}{np.min(ours):>14.2f}"
+          f"{np.median(ours_cpu):>14.2f}")
+    print(f"{'numpy per-ray reference':<26}{ref_us:>16.2f}{np.min(theirs):>14.2f}"
+          f"{np.median(theirs_cpu):>14.2f}")
     print(f"{'speed-up (reference/ours)':<26}{ref_us / ours_us:>16.1f}")
     print(f"target <= {TARGET_US:g} us/step: {'met' if results['meets_target'] else 'NOT met'}")
     print(f"cross-check: max reading difference {worst_r:.2e} m, "

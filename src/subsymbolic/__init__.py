@@ -15,6 +15,7 @@ try:
 except PackageNotFoundError:  # pragma: no cover - running from a source tree
     __version__ = "0.0.0+unknown"
 
+from subsymbolic import world as world  # registers the Gymnasium environment (cheap import)
 from subsymbolic.actions import ACTION_NAMES, Action
 from subsymbolic.config import Config, load_config
 from subsymbolic.errors import InputError

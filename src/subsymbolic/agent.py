@@ -35,7 +35,8 @@ class _Map(Protocol):
 
 
 class _Planner(Protocol):
-    name: str
+    @property
+    def name(self) -> str: ...
 
     def plan(
         self, start_perception: np.ndarray, goal_perception: np.ndarray, rng: np.random.Generator
@@ -147,7 +148,7 @@ def run_task(
             break
         plan = planner.plan(perception, goal_perception, rng)
         plans += 1
-        if plan is None or plan.length == 0:
+        if plan is None or plan.first_action is None:
             reason = "no-plan"
             break
         radii.append(int(plan.radius))

@@ -162,6 +162,11 @@ class PlannerConfig(_Section):
     neighbourhood_max_radius: int | None = Field(
         None, ge=1, description="chosen: None means up to the whole map"
     )
+    rbf_only_without_known_path: bool = Field(
+        True,
+        description="paper, Fig. 3 caption: the RBF networks complete missing links only when "
+        "there is no known path from start to goal",
+    )
 
 
 class ExperimentConfig(_Section):

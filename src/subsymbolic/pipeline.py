@@ -247,7 +247,7 @@ class RunDirectory:
 
         model = self.train()
         tasks = self.tasks()
-        context = RunContext(self.config, model, tuple(tasks))
+        context = RunContext(self.config, model, tuple(tasks), arena=load_arena(self.config.arena))
         with acquire_lock(self.path):
             config_json = json.dumps(self.config.model_dump(mode="json"), sort_keys=True)
             with ResultsStore(self.store_path, self.config.fingerprint(), config_json) as store:

@@ -42,8 +42,21 @@ def results_for(n_tasks: int, n_runs: int, seed: int = 1234) -> list[dict[str, A
 
 
 def canonical(results: list[dict[str, Any]]) -> str:
-    """JSON text that tells NaN, ints and floats apart (NaN == NaN here)."""
-    return json.dumps(results, sort_keys=True)
+    """JSON text that tells ints and floats apart; NaN == NaN, and 0.0 == -0.0 as for floats.
+
+    (SQLite keeps no sign of a zero REAL.)
+    """
+
+    def fix(v: Any) -> Any:
+        if isinstance(v, float) and v == 0.0:
+            return 0.0
+        if isinstance(v, list):
+            return [fix(x) for x in v]
+        if isinstance(v, dict):
+            return {k: fix(x) for k, x in v.items()}
+        return v
+
+    return json.dumps(fix(results), sort_keys=True)
 
 
 def sort_key(r: dict[str, Any]) -> tuple[int, str, int]:
@@ -473,3 +486,11 @@ def test_sigkill_midway_then_resume_runs_each_exactly_once(tmp_path: Path) -> No
         uninterrupted = store.results()
     assert canonical(resumed) == canonical(uninterrupted)
     assert len({(r["task"], r["planner"], r["run"]) for r in resumed}) == total
+
+
+def test_path_may_be_a_new_run_directory(tmp_path: Path) -> None:
+    with ResultsStore(tmp_path / "runs" / "new", FINGERPRINT) as store:
+        assert store.path == tmp_path / "runs" / "new" / DEFAULT_FILENAME
+    with ResultsStore(tmp_path / "elsewhere.db", FINGERPRINT) as store:
+        assert store.path == tmp_path / "elsewhere.db"
+    assert store.path.is_file()

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
-from planning_fakes import real_links
+from planning_helpers import real_links
 
 from subsymbolic.errors import InputError
 from subsymbolic.planning import ActionLinks, Searcher, climb, scent
@@ -131,7 +131,9 @@ def test_searcher_path_matches_scent_and_climb(links: ActionLinks, data: st.Data
     seed = data.draw(st.integers(0, 2**32 - 1), label="seed")
     searcher = Searcher.from_links(links)
     ids = searcher.path(start, goal, np.random.default_rng(seed))
-    assert np.all(searcher.steps == -1)  # the work buffer is left clean
+    n = links.n_units
+    work = searcher._work  # the work buffers are left clean: steps, fwd = -1, good = 0
+    assert np.all(work[: 2 * n] == -1) and np.all(work[2 * n : 3 * n] == 0)
     dist = distances_to(digraph(links), [goal])
     if start not in dist:
         assert ids is None
@@ -141,6 +143,45 @@ def test_searcher_path_matches_scent_and_climb(links: ActionLinks, data: st.Data
     expected = climb_links(links, steps, start, seed)
     got = [(int(links.source[j]), int(links.action[j]), int(links.target[j])) for j in ids]
     assert got == expected
+
+
+def test_meeting_in_the_middle_gives_the_plain_plan_on_larger_graphs() -> None:
+    """Searcher.path against scent + climb on bigger random graphs with many equal routes."""
+    rng = np.random.default_rng(12)
+    compared = 0
+    for _ in range(30):
+        n = int(rng.integers(50, 400))
+        m = int(rng.integers(n, 5 * n))
+        links = ActionLinks.from_units(
+            rng.integers(0, n, m), rng.integers(0, 4, m), rng.integers(0, n, m), n
+        )
+        searcher = Searcher.from_links(links)
+        for _ in range(40):
+            start, goal = (int(u) for u in rng.integers(0, n, 2))
+            seed = int(rng.integers(2**32))
+            ids = searcher.path(start, goal, np.random.default_rng(seed))
+            steps = scent(links.in_indptr, links.in_source, n, [goal], stop_units=[start])
+            expected = climb_links(links, steps, start, seed)
+            if expected is None:
+                assert ids is None
+                continue
+            assert ids is not None
+            got = [(int(links.source[j]), int(links.action[j]), int(links.target[j])) for j in ids]
+            assert got == expected
+            compared += len(got) > 2
+    assert compared > 100  # most comparisons are of paths long enough to meet in the middle
+
+
+def test_searcher_rejects_inconsistent_indexes() -> None:
+    links = ActionLinks.from_units([0, 1], [0, 0], [1, 2], n_units=3)
+    with pytest.raises(InputError, match="different numbers of links"):
+        Searcher(3, links.in_indptr, links.in_source, [0, 1, 1, 1], [1])
+    with pytest.raises(InputError, match="at least 1"):
+        Searcher(0, [0], [], [0], [])
+    with pytest.raises(InputError, match="outside"):
+        Searcher(3, links.in_indptr, [0, 5], links.out_indptr, links.out_target)
+    with pytest.raises(InputError, match="goal 3 is outside"):
+        Searcher.from_links(links).path(0, 3, np.random.default_rng(0))
 
 
 def two_routes() -> ActionLinks:
@@ -166,14 +207,27 @@ def test_ties_are_broken_by_the_generator() -> None:
     assert len({tuple(p.tolist()) for p in by_seed}) > 1  # type: ignore[union-attr]
 
 
-def test_climb_uses_one_draw_per_step() -> None:
+def test_every_climb_takes_exactly_one_draw() -> None:
     links = two_routes()
     steps = scent(links.in_indptr, links.in_source, 4, [3])
-    rng = np.random.default_rng(5)
-    climb(steps, links.out_indptr, links.out_target, links.out_action, 0, rng)
-    reference = np.random.default_rng(5)
-    reference.random(2)
-    assert rng.random() == reference.random()
+    searcher = Searcher.from_links(links)
+    calls = [
+        lambda r: climb(steps, links.out_indptr, links.out_target, links.out_action, 0, r),
+        lambda r: climb(steps, links.out_indptr, links.out_target, links.out_action, 3, r),
+        lambda r: climb(
+            scent(links.in_indptr, links.in_source, 4, [0]),
+            links.out_indptr, links.out_target, links.out_action, 3, r,
+        ),  # unreachable
+        lambda r: searcher.path(0, 3, r),
+        lambda r: searcher.path(3, 0, r),  # no path
+        lambda r: searcher.path(2, 2, r),
+    ]
+    for call in calls:
+        rng = np.random.default_rng(5)
+        call(rng)
+        reference = np.random.default_rng(5)
+        reference.random()
+        assert rng.random() == reference.random()
 
 
 def test_start_at_goal_and_climbing_out_of_a_goal() -> None:

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
-from planning_fakes import GridSom
+from planning_helpers import grid_som
 
 from subsymbolic.errors import InputError
 from subsymbolic.io import atomic_save_npz, load_npz
@@ -98,7 +98,7 @@ def test_arrays_are_read_only_and_typed() -> None:
 
 
 def test_from_experience_uses_the_map() -> None:
-    som = GridSom(2, 2)  # unit u has weights (u, ..., u)
+    som = grid_som(2, 2)  # unit u has weights (u, ..., u)
     before = np.array([[0.1] * 16, [0.9] * 16, [2.2] * 16, [3.0] * 16])
     after = np.array([[1.2] * 16, [1.1] * 16, [2.4] * 16, [0.0] * 16])
     links = ActionLinks.from_experience(before, [3, 3, 1, 0], after, som)

@@ -9,10 +9,11 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
-from planning_fakes import GridSom, TablePredictor, real_links
+from planning_helpers import TablePredictor, grid_som, real_links, recording_som
 
 from subsymbolic.config import PlannerConfig
 from subsymbolic.errors import InputError
+from subsymbolic.perception.som import SelfOrganisingMap
 from subsymbolic.planning import (
     ActionLinks,
     NeighbourhoodPlanner,
@@ -35,22 +36,12 @@ def rng(seed: int = 0) -> np.random.Generator:
     return np.random.default_rng(seed)
 
 
-class RecordingSom(GridSom):
-    def __init__(self, rows: int, cols: int) -> None:
-        super().__init__(rows, cols)
-        self.radii: list[int] = []
-
-    def neighbourhood(self, unit: int, radius: int) -> np.ndarray:
-        self.radii.append(radius)
-        return super().neighbourhood(unit, radius)
-
-
 # ------------------------------------------------------------------------------ a goal with a gap
 
 
-def gap_world() -> tuple[GridSom, ActionLinks]:
+def gap_world() -> tuple[SelfOrganisingMap, ActionLinks]:
     """A 1x8 ring: 0 -> 1 -> 2 -> 3 observed; the goal unit 4 has no incoming links."""
-    som = GridSom(1, 8)
+    som = grid_som(1, 8)
     return som, ring_links(8, [(0, 0, 1), (1, 0, 2), (2, 0, 3), (4, 0, 5)])
 
 
@@ -108,7 +99,7 @@ def test_rbf_guesses_once_at_construction_and_skips_self_links() -> None:
 
 
 def test_rbf_first_action_can_be_a_guess() -> None:
-    som = GridSom(1, 5)
+    som = grid_som(1, 5)
     links = ring_links(5, [(1, 0, 2)])
     table = np.tile(np.arange(5), (4, 1))
     table[2, 1] = 0  # left at 0 leads to 1 (unit 1 has no incoming links)
@@ -122,7 +113,7 @@ def test_rbf_first_action_can_be_a_guess() -> None:
 
 
 def test_neighbourhood_radius_grows_until_a_path_is_found() -> None:
-    som = RecordingSom(1, 12)
+    som = recording_som(1, 12)
     links = ring_links(12, [(2, 1, 4)])
     plan = NeighbourhoodPlanner(som, links).plan_units(0, 6, rng())
     assert plan is not None and plan.radius == 2
@@ -132,20 +123,20 @@ def test_neighbourhood_radius_grows_until_a_path_is_found() -> None:
 
 
 def test_neighbourhood_stops_when_the_map_is_covered() -> None:
-    som = RecordingSom(3, 9)  # max(rows, cols) // 2 == 4 covers the map
+    som = recording_som(3, 9)  # max(rows, cols) // 2 == 4 covers the map
     links = ring_links(27, [])
     planner = NeighbourhoodPlanner(som, links)
     assert planner.radius_limit == 4
     assert planner.plan_units(0, 13, rng()) is None
     assert sorted(set(som.radii)) == [1, 2, 3, 4]
     assert NeighbourhoodPlanner(som, links, max_radius=2).radius_limit == 2
-    assert NeighbourhoodPlanner(GridSom(1, 1), ring_links(1, [])).plan_units(0, 0, rng()) == Plan(
+    assert NeighbourhoodPlanner(grid_som(1, 1), ring_links(1, [])).plan_units(0, 0, rng()) == Plan(
         (), 0, 0, 0
     )
 
 
 def test_neighbourhood_prefers_exact_paths() -> None:
-    som = GridSom(1, 12)
+    som = grid_som(1, 12)
     links = ring_links(12, [(0, 0, 1), (1, 0, 2), (2, 0, 3), (0, 3, 11)])
     plan = NeighbourhoodPlanner(som, links).plan_units(0, 3, rng())
     assert plan is not None and plan.radius == 0 and plan.length == 3 and plan.n_guessed == 0
@@ -153,7 +144,7 @@ def test_neighbourhood_prefers_exact_paths() -> None:
 
 def test_neighbourhood_takes_the_shortest_path_first() -> None:
     # start 0, goal 10 on a 1x20 ring; radius 1 fails, radius 2 has 0 -> 5 -> 8 and 2 -> 8
-    som = GridSom(1, 20)
+    som = grid_som(1, 20)
     links = ring_links(20, [(0, 0, 5), (5, 0, 8), (2, 1, 8)])
     for seed in range(10):
         plan = NeighbourhoodPlanner(som, links).plan_units(0, 10, rng(seed))
@@ -162,7 +153,7 @@ def test_neighbourhood_takes_the_shortest_path_first() -> None:
 
 
 def test_neighbourhood_ties_go_to_the_nearest_start_then_the_generator() -> None:
-    som = GridSom(1, 20)
+    som = grid_som(1, 20)
     nearest = ring_links(20, [(1, 2, 8), (2, 3, 12)])  # equally short; 1 is nearer to 0
     for seed in range(10):
         plan = NeighbourhoodPlanner(som, nearest).plan_units(0, 10, rng(seed))
@@ -176,7 +167,7 @@ def test_neighbourhood_ties_go_to_the_nearest_start_then_the_generator() -> None
 
 
 def test_neighbourhood_paths_have_at_least_one_link_where_neighbourhoods_overlap() -> None:
-    som = GridSom(1, 10)
+    som = grid_som(1, 10)
     links = ring_links(10, [(1, 2, 3)])  # unit 1 is in both radius-1 neighbourhoods of 0 and 2
     plan = NeighbourhoodPlanner(som, links).plan_units(0, 2, rng())
     assert plan is not None and plan.radius == 1
@@ -184,7 +175,7 @@ def test_neighbourhood_paths_have_at_least_one_link_where_neighbourhoods_overlap
 
 
 def test_neighbourhood_first_step_from_the_start_is_no_guess() -> None:
-    som = GridSom(1, 10)
+    som = grid_som(1, 10)
     links = ring_links(10, [(0, 1, 3)])  # from the start itself into the goal's neighbourhood
     plan = NeighbourhoodPlanner(som, links).plan_units(0, 4, rng())
     assert plan is not None and plan.radius == 1
@@ -195,14 +186,14 @@ def test_neighbourhood_first_step_from_the_start_is_no_guess() -> None:
 
 
 @st.composite
-def worlds(draw: st.DrawFn) -> tuple[GridSom, ActionLinks, int, int]:
+def worlds(draw: st.DrawFn) -> tuple[SelfOrganisingMap, ActionLinks, int, int]:
     rows = draw(st.integers(1, 4))
     cols = draw(st.integers(1, 5))
     n_units = rows * cols
     unit = st.integers(0, n_units - 1)
     n = draw(st.integers(0, 2 * n_units))
     triples = draw(st.lists(st.tuples(unit, st.integers(0, 3), unit), min_size=n, max_size=n))
-    return GridSom(rows, cols), ring_links(n_units, triples), draw(unit), draw(unit)
+    return grid_som(rows, cols), ring_links(n_units, triples), draw(unit), draw(unit)
 
 
 def nx_graph(links: ActionLinks) -> nx.DiGraph:
@@ -215,7 +206,7 @@ def nx_graph(links: ActionLinks) -> nx.DiGraph:
 @settings(max_examples=150, deadline=None)
 @given(worlds(), st.integers(0, 2**16))
 def test_neighbourhood_matches_a_brute_force_oracle(
-    world: tuple[GridSom, ActionLinks, int, int], seed: int
+    world: tuple[SelfOrganisingMap, ActionLinks, int, int], seed: int
 ) -> None:
     som, links, start, goal = world
     plan = NeighbourhoodPlanner(som, links).plan_units(start, goal, rng(seed))
@@ -280,7 +271,7 @@ def lazy_rbf_distance(links: ActionLinks, table: np.ndarray, start: int, goal: i
 @settings(max_examples=150, deadline=None)
 @given(worlds(), st.data())
 def test_rbf_matches_guessing_on_demand(
-    world: tuple[GridSom, ActionLinks, int, int], data: st.DataObject
+    world: tuple[SelfOrganisingMap, ActionLinks, int, int], data: st.DataObject
 ) -> None:
     som, links, start, goal = world
     n = links.n_units
@@ -292,7 +283,10 @@ def test_rbf_matches_guessing_on_demand(
             label="table",
         )
     )
-    plan = RbfPlanner(som, links, TablePredictor(som, table)).plan_units(start, goal, rng())
+    predictor = TablePredictor(som, table)
+    plan = RbfPlanner(som, links, predictor, only_without_known_path=False).plan_units(
+        start, goal, rng()
+    )
     expected = lazy_rbf_distance(links, table, start, goal)
     if expected is None:
         assert plan is None
@@ -309,9 +303,36 @@ def test_rbf_matches_guessing_on_demand(
 
 
 @settings(max_examples=100, deadline=None)
+@given(worlds(), st.data())
+def test_rbf_uses_known_path_when_there_is_one(
+    world: tuple[SelfOrganisingMap, ActionLinks, int, int], data: st.DataObject
+) -> None:
+    som, links, start, goal = world
+    n = links.n_units
+    table = np.array(
+        data.draw(
+            st.lists(
+                st.lists(st.integers(0, n - 1), min_size=n, max_size=n), min_size=4, max_size=4
+            ),
+            label="table",
+        )
+    )
+    plan = RbfPlanner(som, links, TablePredictor(som, table)).plan_units(start, goal, rng())
+    known = nx.single_source_shortest_path_length(nx_graph(links), start)
+    if goal in known:  # Fig. 3: the networks are employed only without a known path
+        assert plan is not None and plan.length == known[goal] and plan.n_guessed == 0
+    else:
+        expected = lazy_rbf_distance(links, table, start, goal)
+        if expected is None:
+            assert plan is None
+        else:
+            assert plan is not None and plan.length == expected and plan.n_guessed >= 1
+
+
+@settings(max_examples=100, deadline=None)
 @given(worlds(), st.integers(0, 2**16))
 def test_original_plans_are_shortest_real_paths(
-    world: tuple[GridSom, ActionLinks, int, int], seed: int
+    world: tuple[SelfOrganisingMap, ActionLinks, int, int], seed: int
 ) -> None:
     som, links, start, goal = world
     plan = OriginalPlanner(som, links).plan_units(start, goal, rng(seed))
@@ -338,7 +359,7 @@ def test_plan_from_perceptions_and_input_errors() -> None:
     with pytest.raises(InputError, match="goal unit 8"):
         planner.plan_units(0, 8, rng())
     with pytest.raises(InputError, match="links are over 8 units"):
-        OriginalPlanner(GridSom(3, 3), links)
+        OriginalPlanner(grid_som(3, 3), links)
     with pytest.raises(InputError, match="max_radius"):
         NeighbourhoodPlanner(som, links, max_radius=0)
     with pytest.raises(InputError, match="predictor returned shape"):

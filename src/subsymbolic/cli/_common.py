@@ -9,7 +9,7 @@ from typing import Any, TypeVar
 import typer
 from rich.console import Console
 
-from subsymbolic.errors import InputError
+from subsymbolic.errors import InputError, SubsymbolicError
 
 console = Console()
 err_console = Console(stderr=True)
@@ -32,6 +32,9 @@ def handle_input_errors(fn: F) -> F:
         except InputError as e:
             print_error(e)
             raise typer.Exit(2) from None
+        except SubsymbolicError as e:  # a failure that is not the user's input (e.g. a run)
+            print_error(e)
+            raise typer.Exit(1) from None
 
     return wrapper  # type: ignore[return-value]
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Annotated
 
 import typer
 
@@ -30,11 +31,16 @@ def list_command() -> None:
 
 @command(arena_app, "show")
 def show_command(
-    arena: str = typer.Argument(..., help="A shipped arena name (see 'arena list') or a .toml file."),
-    out: Path = typer.Option(..., "--out", "-o", help="Output PNG; a PDF is written beside it."),
-    dataset: Path | None = typer.Option(
-        None, "--dataset", help="An exploration dataset (.npz) whose trajectory is drawn."
-    ),
+    arena: Annotated[
+        str, typer.Argument(help="A shipped arena name (see 'arena list') or a .toml file.")
+    ],
+    out: Annotated[
+        Path, typer.Option("--out", "-o", help="Output PNG; a PDF is written beside it.")
+    ],
+    dataset: Annotated[
+        Path | None,
+        typer.Option("--dataset", help="An exploration dataset (.npz) whose trajectory is drawn."),
+    ] = None,
 ) -> None:
     """Draw an arena: walls, objects, task area (grey), exploration region (dashed)."""
     from subsymbolic.report.arena_plot import arena_figure, save_figure
@@ -46,9 +52,7 @@ def show_command(
         from subsymbolic.exploration import Experience
 
         trajectory = Experience.load(dataset).pose_before
-    from subsymbolic.config import RobotConfig
-
-    fig = arena_figure(world_arena, trajectory=trajectory, robot_radius_m=RobotConfig().radius_m)
+    fig = arena_figure(world_arena, trajectory=trajectory)
     png, pdf = save_figure(fig, out)
     console.print(f"wrote {png} and {pdf}", highlight=False)
 

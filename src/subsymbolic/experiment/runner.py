@@ -19,19 +19,21 @@ from subsymbolic.experiment.store import ResultsStore
 from subsymbolic.experiment.tasks import Task
 from subsymbolic.model import Model
 from subsymbolic.planning.planners import Planner
-from subsymbolic.world import World, load_arena
+from subsymbolic.world import Arena, World, load_arena
 
 
 @dataclass
 class RunContext:
     """Everything a run needs; built once, sent once to each worker.
 
-    The world and the planners are built lazily, once per process, and not pickled.
+    ``arena`` travels with the context, so workers on other machines need no arena file; the
+    world and the planners are built lazily, once per process, and not pickled.
     """
 
     config: Config
     model: Model
     tasks: tuple[Task, ...]
+    arena: Arena | None = None
     _world: World | None = field(default=None, repr=False, compare=False)
     _planners: dict[str, Planner] = field(default_factory=dict, repr=False, compare=False)
 
@@ -44,7 +46,8 @@ class RunContext:
     def world(self) -> World:
         """This process's world (built on first use)."""
         if self._world is None:
-            self._world = World(load_arena(self.config.arena), self.config.robot)
+            arena = self.arena if self.arena is not None else load_arena(self.config.arena)
+            self._world = World(arena, self.config.robot)
         return self._world
 
     def planner(self, name: str) -> Planner:
@@ -98,7 +101,9 @@ def run_experiment(
 
     Returns the number of runs made now (0 when the store is already complete).
     """
-    todo = pending_specs(context.specs(), store.completed_keys())
+    specs = context.specs()
+    todo = pending_specs(specs, store.completed_keys())
+    already = len(specs) - len(todo)
     made = 0
     for _, result in run_all(
         run_one,
@@ -108,7 +113,7 @@ def run_experiment(
         workers=workers,
         scheduler=scheduler,
         retries=retries,
-        progress=progress,
+        progress=None if progress is None else (lambda done, _n: progress(already + done, len(specs))),
     ):
         store.add(result)
         made += 1

@@ -220,14 +220,23 @@ def _result_from_row(row: sqlite3.Row) -> dict[str, Any]:
     return out
 
 
+def _db_path(path: str | os.PathLike[str]) -> Path:
+    """The database file of ``path``: itself, or ``results.sqlite`` inside a run directory."""
+    p = Path(path)
+    if p.is_dir() or (not p.exists() and not p.suffix):
+        return p / DEFAULT_FILENAME
+    return p
+
+
 class ResultsStore:
     """The SQLite results database of one run directory.
 
     Parameters
     ----------
     path
-        The database file, or a run directory (then ``path / "results.sqlite"``). Created, with
-        its folders, if missing.
+        The database file, or a run directory (then ``path / "results.sqlite"``): an existing
+        directory, or a missing path without a file suffix. Created, with its folders, if
+        missing.
     fingerprint
         The configuration fingerprint (:meth:`subsymbolic.config.Config.fingerprint`). A new store
         records it; an existing store with another fingerprint is refused with
@@ -258,9 +267,7 @@ class ResultsStore:
     ) -> None:
         if not isinstance(fingerprint, str) or not fingerprint:
             raise ValueError("fingerprint must be a non-empty string")
-        p = Path(path)
-        if p.is_dir():
-            p = p / DEFAULT_FILENAME
+        p = _db_path(path)
         self.path: Path = p
         self.readonly: bool = False
         meta = self._inspect(p) if p.exists() else None
@@ -276,9 +283,13 @@ class ResultsStore:
         else:
             p.parent.mkdir(parents=True, exist_ok=True)
         self._conn = self._connect(p, readonly=False)
-        if meta is None:
-            self._create(fingerprint, config_json)
-            meta = self._read_meta(self._conn)
+        try:
+            if meta is None:
+                self._create(fingerprint, config_json)
+                meta = self._read_meta(self._conn)
+        except BaseException:
+            self._conn.close()
+            raise
         self._meta: dict[str, str] = meta
 
     # -- opening -------------------------------------------------------------------------------
@@ -296,9 +307,7 @@ class ResultsStore:
         ...     store.fingerprint
         'abc123'
         """
-        p = Path(path)
-        if p.is_dir():
-            p = p / DEFAULT_FILENAME
+        p = _db_path(path)
         if not p.exists():
             raise InputError("results store not found", p)
         meta = cls._inspect(p)

@@ -97,17 +97,13 @@ def draw_tasks(
     tasks = []
     for number in range(1, config.tasks + 1):
         for _ in range(max_tries):
-            start = world.random_pose_in_task_area(rng)
-            goal = world.random_pose_in_task_area(rng)
+            s = world.random_pose_in_task_area(rng)
+            g = world.random_pose_in_task_area(rng)
+            start = (float(s[0]), float(s[1]), float(s[2]))
+            goal = (float(g[0]), float(g[1]), float(g[2]))
             far = math.hypot(start[0] - goal[0], start[1] - goal[1]) >= config.min_task_separation_m
-            if far and _turn_deg(float(start[2]), float(goal[2])) >= config.min_task_turn_deg:
-                tasks.append(
-                    Task(
-                        number,
-                        (float(start[0]), float(start[1]), float(start[2])),
-                        (float(goal[0]), float(goal[1]), float(goal[2])),
-                    )
-                )
+            if far and _turn_deg(start[2], goal[2]) >= config.min_task_turn_deg:
+                tasks.append(Task(number, start, goal))
                 break
         else:
             raise InputError(

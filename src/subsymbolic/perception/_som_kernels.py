@@ -4,7 +4,10 @@ The kernels hold the map's weights *transposed*, as an ``(n_features, n_units)``
 With that layout the squared distance of one perception to every unit is accumulated feature by
 feature over a contiguous row of units: the inner loop has no loop-carried dependency, so LLVM
 vectorises it without ``fastmath``, and each unit's sum is still taken in plain feature order
-(``((d0 + d1) + d2) + ...``), so results are bit-for-bit reproducible on every machine.
+(``((d0 + d1) + d2) + ...``). With no ``fastmath`` (so no reassociation and no fused multiply-add)
+the bubble training is plain IEEE-754 double arithmetic: the same bits as the NumPy reference in
+the tests, on any machine. (The Gaussian neighbourhood also calls ``exp``, whose last bit is up to
+the platform's maths library.)
 
 All randomness is drawn by the caller: the training kernel receives the initial weights, the sample
 order of every epoch and the per-epoch learning rate and radius, and is a pure function of those.
@@ -129,7 +132,7 @@ def _axis_span(centre: int, radius: int, size: int, toroidal: bool) -> tuple[int
     return lo, hi, 0, 0
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True)
 def _move(weights_t: FloatArray, f: int, lo: int, n: int, alpha: float, xf: float) -> None:
     """``w += alpha * (xf - w)`` on the run ``weights_t[f, lo : lo + n]``.
 
@@ -182,9 +185,7 @@ def _bubble_update(
 
 
 @numba.njit(cache=True)
-def _axis_gains(
-    centre: int, size: int, toroidal: bool, table: FloatArray, out: FloatArray
-) -> None:
+def _axis_gains(centre: int, size: int, toroidal: bool, table: FloatArray, out: FloatArray) -> None:
     """``out[i] = table[d(i, centre)]`` with ``d`` the (toroidal) distance along one axis."""
     for i in range(size):
         d = abs(i - centre)
@@ -286,7 +287,16 @@ def train_online(
             bmu = _argmin(d)
             if gaussian:
                 _gaussian_update(
-                    weights_t, x, bmu, alpha, table, row_gain, col_gain, rows, cols, toroidal,
+                    weights_t,
+                    x,
+                    bmu,
+                    alpha,
+                    table,
+                    row_gain,
+                    col_gain,
+                    rows,
+                    cols,
+                    toroidal,
                     gain,
                 )
             else:

@@ -112,7 +112,9 @@ class SelfOrganisingMap:
     toroidal
         Whether the grid wraps around (paper: a toroid).
     random_state
-        Seed, :class:`numpy.random.Generator` or ``None``; the only source of randomness.
+        Seed, :class:`numpy.random.Generator`, :class:`numpy.random.SeedSequence` or ``None``;
+        the only source of randomness. A Generator is used as it is (each fit advances it); an
+        int seed makes every fit identical.
 
     Attributes
     ----------
@@ -684,8 +686,7 @@ class SelfOrganisingMap:
         weights = get("weights")
         if weights.ndim != 2 or weights.shape[0] < 1 or weights.shape[1] < 1:
             raise InputError(
-                f"SOM array 'weights' must be 2-D (n_units, n_features), got shape "
-                f"{weights.shape}",
+                f"SOM array 'weights' must be 2-D (n_units, n_features), got shape {weights.shape}",
                 path,
             )
         if weights.dtype.kind not in "iuf":
@@ -737,7 +738,7 @@ class SelfOrganisingMap:
             qe = float(q.item())
             if not (math.isnan(qe) or qe >= 0.0) or math.isinf(qe):
                 raise InputError("SOM quantisation_error must be >= 0 (or nan)", path)
-        som._set_weights(np.ascontiguousarray(weights.T))
+        som._set_weights(np.array(weights.T, order="C", copy=True))
         som.quantisation_error_ = qe
         return som
 

@@ -16,13 +16,17 @@ when a link leads from it into the scented set. Without stop units the scent spr
 stops spreading.
 
 The plan is read off by *climbing* the scent from the start: at each unit take a link to a unit
-with the strongest scent, i.e. one with ``steps == steps[current] - 1``, choosing uniformly among
-such links with one uniform draw of the run's :class:`numpy.random.Generator` per step, until a
-goal (``steps == 0``) is reached.
+with the strongest scent, i.e. one with ``steps == steps[current] - 1``, until a goal
+(``steps == 0``) is reached. Ties are broken uniformly at random: one uniform draw of the run's
+:class:`numpy.random.Generator` per climb seeds a SplitMix64 stream inside the kernel, whose next
+value picks among the equally strong links at each step (so every climb costs the Generator
+exactly one ``random()`` draw, whatever its length or outcome).
 
 The kernels are Numba functions over plain arrays (the CSR indexes of
 :class:`~subsymbolic.planning.links.ActionLinks`); :func:`scent` and :func:`climb` are the
-allocating conveniences, :class:`Searcher` keeps its work buffers across the replans of a run.
+allocating conveniences. :class:`Searcher` keeps packed work buffers across the replans of a run,
+and its :meth:`Searcher.path` computes the same plan as :func:`scent` followed by :func:`climb`
+while scenting only what the climb reads (see there).
 """
 
 from __future__ import annotations
@@ -37,9 +41,37 @@ from subsymbolic.planning.links import ActionLinks
 __all__ = ["Searcher", "climb", "scent", "scent_steps"]
 
 _UNSCENTED = np.int32(-1)
+_INT32_MAX = np.iinfo(np.int32).max
+
+# SplitMix64 constants (Steele, Lea & Flood 2014), as uint64 so Numba keeps the arithmetic exact.
+_GOLDEN = np.uint64(0x9E3779B97F4A7C15)
+_MIX1 = np.uint64(0xBF58476D1CE4E5B9)
+_MIX2 = np.uint64(0x94D049BB133111EB)
+_S11, _S27, _S30, _S31 = np.uint64(11), np.uint64(27), np.uint64(30), np.uint64(31)
+_TWO53 = 9007199254740992.0
 
 
 # ---------------------------------------------------------------------------------- kernels
+
+
+@numba.njit(cache=True)
+def _seed(u: float) -> np.uint64:  # pragma: no cover - compiled
+    """A SplitMix64 state from a uniform draw in [0, 1)."""
+    return np.uint64(u * _TWO53)
+
+
+@numba.njit(cache=True)
+def _pick(state: np.uint64, c: int) -> tuple[np.uint64, int]:  # pragma: no cover - compiled
+    """Advance the SplitMix64 ``state``; a uniform index in ``0 .. c-1``."""
+    state = state + _GOLDEN
+    z = state
+    z = (z ^ (z >> _S30)) * _MIX1
+    z = (z ^ (z >> _S27)) * _MIX2
+    z = z ^ (z >> _S31)
+    k = int(float(z >> _S11) / _TWO53 * c)
+    if k >= c:
+        k = c - 1
+    return state, k
 
 
 @numba.njit(cache=True)
@@ -85,76 +117,41 @@ def _spread(
 
 
 @numba.njit(cache=True)
-def _spread_pair(
-    in_indptr: np.ndarray,
-    in_source: np.ndarray,
-    goal: int,
-    start: int,
-    steps: np.ndarray,
-    queue: np.ndarray,
-) -> tuple[int, int]:  # pragma: no cover - compiled
-    """:func:`_spread` for one goal and one start unit (``start != goal``), exiting at the start.
-
-    Once the start is scented the path length is known and nothing else of the iteration matters
-    for a single start, so the search returns at once.
-    """
-    steps[goal] = 0
-    queue[0] = goal
-    n = 1
-    head = 0
-    while head < n:
-        u = queue[head]
-        head += 1
-        d = steps[u] + 1
-        for j in range(in_indptr[u], in_indptr[u + 1]):
-            s = in_source[j]
-            if steps[s] < 0:
-                steps[s] = d
-                queue[n] = s
-                n += 1
-                if s == start:
-                    return n, d
-    return n, -1
-
-
-@numba.njit(cache=True)
 def _climb(
     steps: np.ndarray,
     out_indptr: np.ndarray,
     out_target: np.ndarray,
     start: int,
     length: int,
-    draws: np.ndarray,
+    u: float,
     path: np.ndarray,
 ) -> int:  # pragma: no cover - compiled
     """Climb the scent ``length`` steps from ``start``; link ids into ``path``. Returns the hops.
 
-    Hop ``i`` uses ``draws[i]`` (uniform in [0, 1)) to choose among the links to units with
-    ``steps == remaining - 1``. Returns -1 if some unit has no such link (not a valid scent).
+    At each unit the links to units with ``steps == remaining - 1`` are the candidates, in
+    out-index order; the SplitMix64 stream seeded by ``u`` picks one. Returns -1 if some unit
+    has no candidate (``length`` does not match the scent).
     """
-    u = start
-    remaining = length
+    state = _seed(u)
+    at = start
     for i in range(length):
-        want = remaining - 1
-        lo = out_indptr[u]
-        hi = out_indptr[u + 1]
+        want = length - i - 1
+        lo = out_indptr[at]
+        hi = out_indptr[at + 1]
         c = 0
         for j in range(lo, hi):
             if steps[out_target[j]] == want:
                 c += 1
         if c == 0:
             return -1
-        k = int(draws[i] * c)
-        if k >= c:
-            k = c - 1
+        state, k = _pick(state, c)
         for j in range(lo, hi):
             if steps[out_target[j]] == want:
                 if k == 0:
                     path[i] = j
-                    u = out_target[j]
+                    at = out_target[j]
                     break
                 k -= 1
-        remaining = want
     return length
 
 
@@ -186,6 +183,147 @@ def _best_starts(
             out[n] = s
             n += 1
     return n
+
+
+@numba.njit(cache=True)
+def _path(
+    graph: np.ndarray, n: int, m: int, work: np.ndarray, goal: int, start: int, u: float
+) -> int:  # pragma: no cover - compiled
+    """One replan between two units (``start != goal``) over the packed buffers of a Searcher.
+
+    ``graph`` holds ``in_indptr | out_indptr | in_source | out_target`` (int32), ``work`` holds
+    ``steps | fwd | good | back_queue | fwd_queue | path`` (int32, ``n`` each); ``steps`` and
+    ``fwd`` are all -1 and ``good`` all 0 on entry and on return. Returns the path length (link
+    ids in the path slot) or -1.
+
+    The scent (backward search from the goal) and a forward search from the start expand level
+    by level, the smaller frontier first, until they meet. With the backward levels complete up
+    to ``kb`` and the forward ones up to ``kf`` at the first meeting, the shortest path has
+    ``d = kb + kf + 1`` links. Of the path ``v_0 = start, ..., v_d = goal``, the units past
+    ``v_kf`` have ``steps <= kb`` and the climb reads their scent as usual. A forward unit ``t``
+    at forward level ``i + 1 <= kf`` is a link of the climb from ``v_i`` exactly when it lies on
+    a shortest path (then ``steps[t] == d - i - 1``); ``good`` marks those units, computed from
+    the forward frontier (a link into scent level ``kb``) back to the start. The candidates at
+    every step, in out-index order, are therefore those of the full scent, and the same stream
+    picks the same links as :func:`_climb` on the output of :func:`_spread`.
+    """
+    in_indptr = graph[0 : n + 1]
+    out_indptr = graph[n + 1 : 2 * n + 2]
+    in_source = graph[2 * n + 2 : 2 * n + 2 + m]
+    out_target = graph[2 * n + 2 + m : 2 * n + 2 + 2 * m]
+    steps = work[0:n]
+    fwd = work[n : 2 * n]
+    good = work[2 * n : 3 * n]
+    qb = work[3 * n : 4 * n]
+    qf = work[4 * n : 5 * n]
+    path = work[5 * n : 6 * n]
+
+    steps[goal] = 0
+    qb[0] = goal
+    nb = 1
+    fwd[start] = 0
+    qf[0] = start
+    nf = 1
+    kb = 0
+    kf = 0
+    b_lo, b_hi, f_lo, f_hi = 0, 1, 0, 1
+    met = False
+    while b_hi > b_lo and f_hi > f_lo:
+        if b_hi - b_lo <= f_hi - f_lo:
+            for qi in range(b_lo, b_hi):
+                x = qb[qi]
+                for j in range(in_indptr[x], in_indptr[x + 1]):
+                    s = in_source[j]
+                    if steps[s] < 0:
+                        steps[s] = kb + 1
+                        qb[nb] = s
+                        nb += 1
+                        if fwd[s] >= 0:
+                            met = True
+                            break
+                if met:
+                    break
+            if met:
+                break
+            b_lo, b_hi = b_hi, nb
+            kb += 1
+        else:
+            for qi in range(f_lo, f_hi):
+                x = qf[qi]
+                for j in range(out_indptr[x], out_indptr[x + 1]):
+                    t = out_target[j]
+                    if fwd[t] < 0:
+                        fwd[t] = kf + 1
+                        qf[nf] = t
+                        nf += 1
+                        if steps[t] >= 0:
+                            met = True
+                            break
+                if met:
+                    break
+            if met:
+                break
+            f_lo, f_hi = f_hi, nf
+            kf += 1
+
+    d = -1
+    if met:
+        d = kb + kf + 1
+        if kf > 0:
+            for qi in range(f_lo, f_hi):  # forward frontier: a link into scent level kb
+                x = qf[qi]
+                for j in range(out_indptr[x], out_indptr[x + 1]):
+                    if steps[out_target[j]] == kb:
+                        good[x] = 1
+                        break
+            for qi in range(f_lo - 1, -1, -1):  # earlier levels: a link to a good unit
+                x = qf[qi]
+                want = fwd[x] + 1
+                for j in range(out_indptr[x], out_indptr[x + 1]):
+                    t = out_target[j]
+                    if fwd[t] == want and good[t] == 1:
+                        good[x] = 1
+                        break
+        state = _seed(u)
+        at = start
+        for i in range(d):
+            lo = out_indptr[at]
+            hi = out_indptr[at + 1]
+            c = 0
+            if i < kf:  # forward part: units one level on that lie on a shortest path
+                for j in range(lo, hi):
+                    t = out_target[j]
+                    if fwd[t] == i + 1 and good[t] == 1:
+                        c += 1
+                state, k = _pick(state, c)
+                for j in range(lo, hi):
+                    t = out_target[j]
+                    if fwd[t] == i + 1 and good[t] == 1:
+                        if k == 0:
+                            path[i] = j
+                            at = t
+                            break
+                        k -= 1
+            else:  # scented part: the usual climb
+                want = d - i - 1
+                for j in range(lo, hi):
+                    if steps[out_target[j]] == want:
+                        c += 1
+                state, k = _pick(state, c)
+                for j in range(lo, hi):
+                    t = out_target[j]
+                    if steps[t] == want:
+                        if k == 0:
+                            path[i] = j
+                            at = t
+                            break
+                        k -= 1
+    for i in range(nb):
+        steps[qb[i]] = -1
+    for i in range(nf):
+        fwd[qf[i]] = -1
+        good[qf[i]] = 0
+    return d
 
 
 # ---------------------------------------------------------------------------------- helpers
@@ -291,7 +429,8 @@ def climb(
     start
         The unit to climb from.
     rng
-        The run's Generator; one uniform draw per step picks among equally strong links.
+        The run's Generator; exactly one ``random()`` draw per call seeds the choices among
+        equally strong links.
     length
         Number of links to climb; default ``steps[start]``. Give it to leave a start that is
         itself a goal (``steps == 0``) through a path of that length.
@@ -300,7 +439,8 @@ def climb(
     -------
     list of (source, action, target) or None
         The action-links from ``start`` to a goal unit (empty if ``start`` is a goal and no
-        ``length`` is given); ``None`` if the scent never reached ``start``.
+        ``length`` is given); ``None`` if the scent never reached ``start`` (or gives no path of
+        the requested ``length``).
 
     Examples
     --------
@@ -321,6 +461,7 @@ def climb(
     start = int(start)
     if not 0 <= start < n_units:
         raise InputError(f"start unit {start} is outside 0..{n_units - 1}")
+    u = rng.random()  # exactly one draw per climb, whatever the outcome
     if length is None:
         length = int(st[start])
         if length < 0:
@@ -328,9 +469,8 @@ def climb(
     length = int(length)
     if length < 0:
         raise InputError(f"length must not be negative, got {length}")
-    draws = rng.random(length)
     path = np.empty(length, dtype=np.int64)
-    if _climb(st, indptr, target, start, length, draws, path) < 0:
+    if _climb(st, indptr, target, start, length, u, path) < 0:
         return None
     out = []
     u = start
@@ -344,8 +484,9 @@ def climb(
 class Searcher:
     """Scent search with work buffers reused across replans (one per link set).
 
-    The scent array is kept at ``-1`` between searches and only the scented entries are reset
-    afterwards, so a search costs time in proportion to the part of the graph it scents, not to
+    The graph and the work arrays are packed into two int32 buffers, so a replan is one Numba
+    call with few arguments; the scent is kept at ``-1`` between searches and only the entries
+    a search touched are reset, so a search costs time in proportion to what it scents, not to
     the number of units.
 
     Parameters
@@ -355,7 +496,12 @@ class Searcher:
     in_indptr, in_source
         CSR index of the links by target.
     out_indptr, out_target
-        CSR index of the links by source.
+        CSR index of the links by source (link ids are positions in it).
+
+    Attributes
+    ----------
+    steps : ndarray of int32, shape (n_units,)
+        The scent of the last :meth:`spread` (all -1 after :meth:`clear` and :meth:`path`).
 
     Examples
     --------
@@ -375,17 +521,31 @@ class Searcher:
         out_indptr: ArrayLike,
         out_target: ArrayLike,
     ) -> None:
-        self.n_units = int(n_units)
-        self.in_indptr = _index_array(in_indptr, "in_indptr", np.int64, None)
-        self.in_source = _index_array(in_source, "in_source", np.int32, self.n_units)
-        self.out_indptr = _index_array(out_indptr, "out_indptr", np.int64, None)
-        self.out_target = _index_array(out_target, "out_target", np.int32, self.n_units)
-        _check_csr(self.in_indptr, self.in_source, self.n_units, "in")
-        _check_csr(self.out_indptr, self.out_target, self.n_units, "out")
-        self.steps = np.full(self.n_units, _UNSCENTED, dtype=np.int32)
-        self._queue = np.empty(self.n_units, dtype=np.int32)
-        self._stop_mask = np.zeros(self.n_units, dtype=np.bool_)
-        self._path = np.empty(self.n_units, dtype=np.int64)
+        n = self.n_units = int(n_units)
+        if n < 1:
+            raise InputError(f"n_units must be at least 1, got {n}")
+        in_ptr = _index_array(in_indptr, "in_indptr", np.int64, None)
+        in_src = _index_array(in_source, "in_source", np.int32, n)
+        out_ptr = _index_array(out_indptr, "out_indptr", np.int64, None)
+        out_tgt = _index_array(out_target, "out_target", np.int32, n)
+        _check_csr(in_ptr, in_src, n, "in")
+        _check_csr(out_ptr, out_tgt, n, "out")
+        if in_src.size != out_tgt.size:
+            raise InputError("the in- and out-indexes hold different numbers of links")
+        m = self.n_links = int(in_src.size)
+        if m > _INT32_MAX or 6 * n > _INT32_MAX:
+            raise InputError(f"too large for the int32 search buffers ({n} units, {m} links)")
+        self._graph = np.concatenate([in_ptr, out_ptr, in_src, out_tgt]).astype(np.int32)
+        self._work = np.zeros(6 * n, dtype=np.int32)
+        self._work[: 2 * n] = -1
+        self.in_indptr = self._graph[0 : n + 1]
+        self.out_indptr = self._graph[n + 1 : 2 * n + 2]
+        self.in_source = self._graph[2 * n + 2 : 2 * n + 2 + m]
+        self.out_target = self._graph[2 * n + 2 + m :]
+        self.steps = self._work[0:n]
+        self._queue = self._work[3 * n : 4 * n]
+        self._path = self._work[5 * n : 6 * n]
+        self._stop_mask = np.zeros(n, dtype=np.bool_)
         self._n_scented = 0
 
     @classmethod
@@ -396,43 +556,45 @@ class Searcher:
         )
 
     def clear(self) -> None:
-        """Reset the scent of the last search (all ``steps`` back to -1)."""
-        _reset(self.steps, self._queue, self._n_scented)
-        self._n_scented = 0
+        """Reset the scent of the last :meth:`spread` (all ``steps`` back to -1)."""
+        if self._n_scented:
+            _reset(self.steps, self._queue, self._n_scented)
+            self._n_scented = 0
 
-    def path(self, start: int, goal: int, rng: np.random.Generator) -> NDArray[np.int64] | None:
-        """Shortest path from ``start`` to ``goal`` as out-index link ids, or ``None``.
+    def path(self, start: int, goal: int, rng: np.random.Generator) -> NDArray[np.int32] | None:
+        """One replan: a shortest path from ``start`` to ``goal`` as link ids, or ``None``.
 
-        One replan: the scent spreads from ``goal`` until it reaches ``start`` (early exit), the
-        plan is climbed with one draw of ``rng`` per step, and the scent is cleared. Draws and
-        result are those of :func:`scent` followed by :func:`climb`.
+        The result is exactly that of :func:`scent` from ``goal`` (stopping at ``start``)
+        followed by :func:`climb` from ``start`` with the same Generator state. To get there with
+        less work, the scent meets a forward search from the start in the middle (each side
+        expanding a whole level, the smaller frontier first), and only the scent the climb reads
+        is computed (the proof is in the kernel's docstring; the tests compare both on random
+        graphs).
 
         Parameters
         ----------
         start, goal
-            Units (``0 <= unit < n_units``; not checked here, for speed).
+            Units, ``0 <= unit < n_units``.
         rng
-            The run's Generator.
+            The run's Generator; every call takes exactly one ``random()`` draw.
 
         Returns
         -------
-        ndarray of int64 or None
-            Link ids ``j`` (``out_target[j]``, ... of the link set), empty if ``start == goal``.
+        ndarray of int32 or None
+            Link ids (positions in the out-index), empty if ``start == goal``.
         """
+        u = rng.random()
+        n = self.n_units
+        if not (0 <= start < n and 0 <= goal < n):
+            raise InputError(f"start {start} or goal {goal} is outside 0..{n - 1}")
         if start == goal:
-            return np.zeros(0, dtype=np.int64)
-        self.clear()
-        n, hit = _spread_pair(
-            self.in_indptr, self.in_source, goal, start, self.steps, self._queue
-        )
-        self._n_scented = n
-        if hit < 0:
+            return np.zeros(0, dtype=np.int32)
+        if self._n_scented:
             self.clear()
+        d = _path(self._graph, self.n_units, self.n_links, self._work, goal, start, u)
+        if d < 0:
             return None
-        draws = rng.random(hit)
-        _climb(self.steps, self.out_indptr, self.out_target, start, hit, draws, self._path)
-        self.clear()
-        return self._path[:hit].copy()
+        return self._path[:d].copy()
 
     def spread(self, goal_units: ArrayLike, stop_units: ArrayLike | None = None) -> int:
         """Spread the scent from several goals towards several starts; keep it in :attr:`steps`.
@@ -449,6 +611,21 @@ class Searcher:
         int
             The length (>= 1) of the shortest path from any stop unit to a goal, or -1. The
             scent stays in :attr:`steps` until :meth:`clear` or the next search.
+
+        Examples
+        --------
+        Links 0->2, 1->2, 2->3, 4->3; goals {3, 4}, starts {0, 1}:
+
+        >>> import numpy as np
+        >>> from subsymbolic.planning.links import ActionLinks
+        >>> links = ActionLinks.from_units([0, 1, 2, 4], [0, 0, 1, 2], [2, 2, 3, 3], n_units=5)
+        >>> s = Searcher.from_links(links)
+        >>> length = s.spread([3, 4], [0, 1])
+        >>> length, s.steps.tolist(), s.best_starts([0, 1], length).tolist()
+        (2, [2, 2, 1, 0, 0], [0, 1])
+        >>> s.climb(1, length, np.random.default_rng(0)).tolist()  # link ids: 1->2, 2->3
+        [1, 2]
+        >>> s.clear()
         """
         self.clear()
         goals = _index_array(goal_units, "goal_units", np.int32, self.n_units)
@@ -470,9 +647,8 @@ class Searcher:
     def best_starts(self, stop_units: ArrayLike, length: int) -> NDArray[np.int32]:
         """Those of ``stop_units`` with a path of ``length`` links to a goal (after :meth:`spread`).
 
-        Returns them sorted, without repeats.
-        A stop unit that is itself a goal qualifies through a link into a unit with
-        ``steps == length - 1``.
+        Returns them sorted, without repeats. A stop unit that is itself a goal qualifies through
+        a link into a unit with ``steps == length - 1``.
         """
         stops = np.unique(_index_array(stop_units, "stop_units", np.int32, self.n_units))
         out = np.empty(stops.size, dtype=np.int32)
@@ -481,12 +657,15 @@ class Searcher:
 
     def climb(
         self, start: int, length: int, rng: np.random.Generator
-    ) -> NDArray[np.int64] | None:
-        """Climb the current scent ``length`` links from ``start``; link ids, or ``None``."""
-        draws = rng.random(int(length))
+    ) -> NDArray[np.int32] | None:
+        """Climb the scent of the last :meth:`spread` ``length`` links from ``start``.
+
+        Returns link ids, or ``None`` if the scent has no such path (as :func:`climb`).
+        """
+        length = int(length)
+        path = np.empty(length, dtype=np.int32)
         if _climb(
-            self.steps, self.out_indptr, self.out_target, int(start), int(length), draws,
-            self._path,
+            self.steps, self.out_indptr, self.out_target, int(start), length, rng.random(), path
         ) < 0:
             return None
-        return self._path[: int(length)].copy()
+        return path

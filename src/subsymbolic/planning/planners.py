@@ -106,7 +106,9 @@ class Plan:
     start_unit, goal_unit
         The units of the start and goal perceptions the plan was made for.
     radius
-        Neighbourhood radius the path was found at (0: between the exact units).
+        Neighbourhood radius the path was found at (0: between the exact units). A path found
+        at ``radius >= 1`` may leave a neighbour of ``start_unit`` (then its first step is
+        ``guessed``) and end on a neighbour of ``goal_unit``.
 
     Examples
     --------
@@ -227,18 +229,31 @@ class Planner(ABC):
         return f"{type(self).__name__}({self.links!r})"
 
 
-def _steps(
-    links: ActionLinks, ids: NDArray[np.int64], start: int
-) -> tuple[PlanStep, ...]:
-    """Plan steps of out-index link ids; a first step not leaving ``start`` is a guess."""
-    src = links.source[ids].tolist()
-    act = links.action[ids].tolist()
-    tgt = links.target[ids].tolist()
-    gss = links.guessed[ids].tolist()
-    steps = [PlanStep(s, a, t, g) for s, a, t, g in zip(src, act, tgt, gss, strict=True)]
-    if steps and steps[0].source != start:
-        steps[0] = steps[0]._replace(guessed=True)
-    return tuple(steps)
+class _Steps:
+    """Turns link ids into plan steps, making each link's :class:`PlanStep` once."""
+
+    def __init__(self, links: ActionLinks) -> None:
+        self.links = links
+        self._made: dict[int, PlanStep] = {}
+
+    def __call__(self, ids: NDArray[np.integer[Any]], start: int) -> tuple[PlanStep, ...]:
+        """The steps of links ``ids``; a first step not leaving ``start`` is a guess."""
+        made = self._made
+        steps = []
+        for j in ids.tolist():
+            step = made.get(j)
+            if step is None:
+                links = self.links
+                step = made[j] = PlanStep(
+                    int(links.source[j]),
+                    int(links.action[j]),
+                    int(links.target[j]),
+                    bool(links.guessed[j]),
+                )
+            steps.append(step)
+        if steps and steps[0].source != start:
+            steps[0] = steps[0]._replace(guessed=True)
+        return tuple(steps)
 
 
 class OriginalPlanner(Planner):
@@ -270,12 +285,13 @@ class OriginalPlanner(Planner):
     def __init__(self, som: PerceptionMap, links: ActionLinks) -> None:
         super().__init__(som, links)
         self._searcher = Searcher.from_links(links)
+        self._steps = _Steps(links)
 
     def _plan_units(self, start: int, goal: int, rng: np.random.Generator) -> Plan | None:
         ids = self._searcher.path(start, goal, rng)
         if ids is None:
             return None
-        return Plan(_steps(self.links, ids, start), start, goal, 0)
+        return Plan(self._steps(ids, start), start, goal, 0)
 
 
 class NeighbourhoodPlanner(Planner):
@@ -327,6 +343,7 @@ class NeighbourhoodPlanner(Planner):
             raise InputError(f"max_radius must be at least 1 or None, got {max_radius}")
         self.max_radius = None if max_radius is None else int(max_radius)
         self._searcher = Searcher.from_links(links)
+        self._steps = _Steps(links)
 
     @property
     def radius_limit(self) -> int:
@@ -337,7 +354,7 @@ class NeighbourhoodPlanner(Planner):
     def _plan_units(self, start: int, goal: int, rng: np.random.Generator) -> Plan | None:
         ids = self._searcher.path(start, goal, rng)
         if ids is not None:
-            return Plan(_steps(self.links, ids, start), start, goal, 0)
+            return Plan(self._steps(ids, start), start, goal, 0)
         searcher = self._searcher
         for radius in range(1, self.radius_limit + 1):
             goals = np.asarray(self.som.neighbourhood(goal, radius))
@@ -357,7 +374,7 @@ class NeighbourhoodPlanner(Planner):
                 searcher.clear()
             if ids is None:  # pragma: no cover - a spread always has a climbable path
                 raise RuntimeError("scent climb failed on a reached start unit")
-            return Plan(_steps(self.links, ids, start), start, goal, radius)
+            return Plan(self._steps(ids, start), start, goal, radius)
         return None
 
 
@@ -384,6 +401,13 @@ class RbfPlanner(Planner):
         The observed action-links.
     predictor
         The backward perception predictor (one network per action).
+    only_without_known_path
+        Employ the networks only when the observed links hold no path from start to goal (the
+        caption of the paper's Fig. 3: "When there is no known path from start to goal RBF
+        networks are employed to complete missing links"); a known path is then planned exactly
+        as the original planner does. ``False`` searches the augmented links every time, so a
+        guessed link may shorten a plan that the known links could make (section 3.2 read
+        alone).
 
     Attributes
     ----------
@@ -410,12 +434,20 @@ class RbfPlanner(Planner):
     name = "rbf"
 
     def __init__(
-        self, som: PerceptionMap, links: ActionLinks, predictor: PerceptionPredictorLike
+        self,
+        som: PerceptionMap,
+        links: ActionLinks,
+        predictor: PerceptionPredictorLike,
+        only_without_known_path: bool = True,
     ) -> None:
         super().__init__(som, links)
         self.predictor = predictor
+        self.only_without_known_path = bool(only_without_known_path)
         self.links_ = links.with_extra(self._guess_links())
         self._searcher = Searcher.from_links(self.links_)
+        self._steps = _Steps(self.links_)
+        self._known_searcher = Searcher.from_links(links)
+        self._known_steps = _Steps(links)
 
     def _guess_links(self) -> NDArray[np.int64]:
         """Rows ``(bmu(predicted before), action, unit)`` for every unit without incoming links."""
@@ -437,10 +469,14 @@ class RbfPlanner(Planner):
         return guesses[guesses[:, 0] != guesses[:, 2]]
 
     def _plan_units(self, start: int, goal: int, rng: np.random.Generator) -> Plan | None:
+        if self.only_without_known_path:
+            known = self._known_searcher.path(start, goal, rng)
+            if known is not None:
+                return Plan(self._known_steps(known, start), start, goal, 0)
         ids = self._searcher.path(start, goal, rng)
         if ids is None:
             return None
-        return Plan(_steps(self.links_, ids, start), start, goal, 0)
+        return Plan(self._steps(ids, start), start, goal, 0)
 
 
 def make_planner(
@@ -482,7 +518,8 @@ def make_planner(
     >>> make_planner("original", Ring(), links).name
     'original'
     """
-    max_radius = None if config is None else config.neighbourhood_max_radius
+    cfg = config if config is not None else PlannerConfig()
+    max_radius = cfg.neighbourhood_max_radius
     if name == "original":
         return OriginalPlanner(som, links)
     if name == "neighbourhood":
@@ -490,5 +527,7 @@ def make_planner(
     if name == "rbf":
         if predictor is None:
             raise InputError("the rbf planner needs a perception predictor")
-        return RbfPlanner(som, links, predictor)
+        return RbfPlanner(
+            som, links, predictor, only_without_known_path=cfg.rbf_only_without_known_path
+        )
     raise InputError(f"unknown planner {name!r}; choose one of {', '.join(PLANNER_NAMES)}")

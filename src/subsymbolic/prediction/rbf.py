@@ -65,7 +65,6 @@ _STOP_NAMES: dict[int, str] = {
 }
 _STOP_CODES: dict[str, int] = {v: k for k, v in _STOP_NAMES.items()}
 _SOLVERS: tuple[str, ...] = ("delta", "lstsq")
-_DIRECTIONS: tuple[str, ...] = ("backward", "forward")
 _FORMAT_VERSION = 1
 
 
@@ -416,8 +415,10 @@ class RBFNetwork:
     ) -> None:
         Y_val = np.ascontiguousarray(Y_val)
         WT = np.ascontiguousarray(W.T)
-        train_rms = np.full(self.max_iterations + 1, np.nan)
-        val_rms = np.full(self.max_iterations + 1, np.nan)
+        # Histories grow with the epochs run (max_iterations may be far above what is needed).
+        capacity = min(self.max_iterations, 4 * _CHUNK_EPOCHS) + 1
+        train_rms = np.full(capacity, np.nan)
+        val_rms = np.full(capacity, np.nan)
         train_rms[0] = kern.rms_error(phi_train, Y, WT)
         val_rms[0] = kern.rms_error(phi_val, Y_val, WT)
         WT_best = WT.copy()
@@ -425,7 +426,12 @@ class RBFNetwork:
         fstate = np.array([val_rms[0], val_rms[0]])
         n = len(phi_train)
         while istate[kern.I_CODE] == kern.CONTINUE:
-            rows = min(_CHUNK_EPOCHS, self.max_iterations - int(istate[kern.I_EPOCH]))
+            done = int(istate[kern.I_EPOCH])
+            rows = min(_CHUNK_EPOCHS, self.max_iterations - done)
+            if done + rows + 1 > len(train_rms):
+                grown = min(2 * len(train_rms), self.max_iterations + 1)
+                train_rms = np.r_[train_rms, np.full(grown - len(train_rms), np.nan)]
+                val_rms = np.r_[val_rms, np.full(grown - len(val_rms), np.nan)]
             orders = _permutations(rng, rows, n)
             kern.delta_rule_epochs(
                 phi_train,
@@ -625,7 +631,7 @@ def _check_triples(
     p = _as_matrix("after", after)
     if a_raw.ndim != 1:
         raise InputError(f"action must be a 1-D array of action ids, got shape {a_raw.shape}")
-    if a_raw.dtype.kind not in "biuf":
+    if a_raw.dtype.kind not in "iuf":
         raise InputError(f"action must hold integer action ids, got dtype {a_raw.dtype}")
     if a_raw.dtype.kind == "f" and not np.all(np.isfinite(a_raw) & (a_raw == np.round(a_raw))):
         raise InputError("action must hold integer action ids 0..3")
@@ -927,12 +933,18 @@ class PerceptionPredictor:
             raise InputError(f"array 'mean_val_rms' must be {N_ACTIONS} finite numbers", path)
         networks = []
         for a in range(N_ACTIONS):
-            net = RBFNetwork.from_arrays(
-                arrays, path, n_features=d, prefix=f"net{a}_", config=config
-            )
-            if net.n_outputs_ != d:
+            net = RBFNetwork.from_arrays(arrays, path, prefix=f"net{a}_", config=config)
+            if net.centres_.shape[0] != config.hidden_units()[a] or net.bias != config.bias:
                 raise InputError(
-                    f"network {a} ({ACTION_NAMES[a]}) predicts {net.n_outputs_} sensors, not {d}",
+                    f"network {a} ({ACTION_NAMES[a]}) has {net.centres_.shape[0]} hidden units "
+                    f"and bias={net.bias}, but its configuration says "
+                    f"{config.hidden_units()[a]} and bias={config.bias}",
+                    path,
+                )
+            if net.n_features_in_ != d or net.n_outputs_ != d:
+                raise InputError(
+                    f"network {a} ({ACTION_NAMES[a]}) maps {net.n_features_in_} to "
+                    f"{net.n_outputs_} sensors but the file declares {d} sensors",
                     path,
                 )
             networks.append(net)

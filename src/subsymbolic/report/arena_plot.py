@@ -155,7 +155,7 @@ def arena_figure(arena: Arena, **kwargs: Any) -> Figure:
     x0, y0, x1, y1 = arena.bounds()
     aspect = (y1 - y0) / max(x1 - x0, 1e-9)
     height = max(2.5, min(9.0, 5.5 * aspect + 0.9))
-    fig = Figure(figsize=(7.2, height), layout="constrained")
+    fig = Figure(figsize=(7.2, height))
     plot_arena(fig.add_subplot(), arena, **kwargs)
     return fig
 

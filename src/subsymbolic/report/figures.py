@@ -42,7 +42,10 @@ from subsymbolic.report.arena_plot import plot_arena, save_figure
 __all__ = [
     "ACTION_COLOURS",
     "PLANNER_COLOURS",
+    "WRAP_POLICY",
     "FigureFiles",
+    "link_segments",
+    "planner_colour",
     "plot_failure_rates",
     "plot_map",
     "plot_mean_actions",
@@ -176,7 +179,7 @@ def link_segments(
     --------
     >>> x, y, dx, dy, wraps = link_segments(30, 30, np.array([0, 0]), np.array([1, 29]))
     >>> dx.tolist(), dy.tolist(), wraps.tolist()
-    [[1, -1], [0, 0], [False, True]]
+    ([1, -1], [0, 0], [False, True])
     """
     src = np.asarray(source, dtype=np.int64)
     tgt = np.asarray(target, dtype=np.int64)
@@ -245,7 +248,9 @@ def plot_map(som: Any, links: Any, out: str | os.PathLike[str]) -> FigureFiles:
     im = ax_u.imshow(umat, cmap="Greys", extent=extent, interpolation="nearest")
     fig.colorbar(im, ax=ax_u, shrink=0.85, label="U-matrix: mean distance to neighbours (m)")
     handles = []
-    arrow_w = 0.0025 if max(rows, cols) > 12 else 0.004
+    arrow_w = 0.0015 if max(rows, cols) > 20 else (0.0025 if max(rows, cols) > 12 else 0.004)
+    # many links make a hairball: fade them so the U-matrix stays readable beneath
+    alpha = float(np.clip(500.0 / max(int(source.size), 1), 0.3, 0.8))
     for a in range(len(ACTION_NAMES)):
         sel = action == a
         colour = ACTION_COLOURS[a % len(ACTION_COLOURS)]
@@ -253,7 +258,7 @@ def plot_map(som: Any, links: Any, out: str | os.PathLike[str]) -> FigureFiles:
             ax_u.quiver(
                 x[sel], y[sel], dx[sel], dy[sel], color=colour, angles="xy", scale_units="xy",
                 scale=1.0, width=arrow_w, headwidth=4.0, headlength=5.0, headaxislength=4.5,
-                alpha=0.75, zorder=3,
+                alpha=alpha, zorder=3,
             )
         handles.append(
             Line2D([], [], color=colour, lw=1.5, label=f"{ACTION_NAMES[a]} ({int(np.sum(sel))})")
@@ -381,7 +386,9 @@ def plot_run(
     h_goal = _pose_arrow(ax, goal_pose, "tab:red", "goal", length)
     h_end = None
     if traj.shape[0] > 1:
-        (h_end,) = ax.plot([traj[-1, 0]], [traj[-1, 1]], "s", color="black", ms=5, zorder=9,
+        if traj.shape[1] >= 3:
+            _pose_arrow(ax, traj[-1], "black", "end", 0.7 * length)
+        (h_end,) = ax.plot([traj[-1, 0]], [traj[-1, 1]], "s", color="black", ms=4, zorder=9,
                            label="end")
     h_path = Line2D([], [], color="#d2691e", lw=1.6, marker=".", label="trajectory")
     handles = [h for h in (h_start, h_goal, h_end, h_path) if h is not None]
@@ -414,6 +421,29 @@ def plot_run(
     return _save(fig, out, ("step", "x_m", "y_m", "heading_deg", "action"), table)
 
 
+def _draw_tasks(ax: Axes, arena: Any, ordered: Sequence[Any], robot_radius_m: float | None,
+                legend: bool) -> None:
+    """The arena with start ``S<k>`` / goal ``G<k>`` glyphs of every task and a dotted line."""
+    numbers = [int(t.number) for t in ordered]
+    if numbers == list(range(1, len(ordered) + 1)):
+        # plot_arena labels the k-th pair S<k>/G<k>
+        plot_arena(ax, arena, tasks=[(t.start, t.goal) for t in ordered],
+                   robot_radius_m=robot_radius_m, legend=legend)
+    else:
+        plot_arena(ax, arena, robot_radius_m=robot_radius_m, legend=legend)
+        x0, x1 = ax.get_xlim()
+        y0, y1 = ax.get_ylim()
+        length = 0.06 * max(x1 - x0, y1 - y0)
+        for t in ordered:
+            for pose, colour, letter in ((t.start, "tab:green", "S"), (t.goal, "tab:red", "G")):
+                _pose_arrow(ax, pose, colour, "", length)
+                ax.annotate(f"{letter}{t.number}", (pose[0], pose[1]), xytext=(4, 4),
+                            textcoords="offset points", fontsize=8, color=colour)
+    for t in ordered:
+        ax.plot([t.start[0], t.goal[0]], [t.start[1], t.goal[1]], ":", color="0.35", lw=0.8,
+                zorder=4)
+
+
 def plot_tasks(arena: Any, tasks: Sequence[Any], out: str | os.PathLike[str], *,
                robot_radius_m: float | None = None) -> FigureFiles:
     """Draw the arena with the experiment's tasks: start ``S<k>`` and goal ``G<k>`` of task k.
@@ -442,28 +472,22 @@ def plot_tasks(arena: Any, tasks: Sequence[Any], out: str | os.PathLike[str], *,
     >>> # plot_tasks(load_arena("lab"), tasks, "figures/tasks.png")
     """
     ordered = sorted(tasks, key=lambda t: int(t.number))
-    fig = Figure(figsize=(8.0, 6.0), layout="constrained")
-    ax = fig.add_subplot()
-    # plot_arena labels the k-th pair S<k>/G<k>; keep numbers right even if some are missing
-    numbers = [int(t.number) for t in ordered]
-    if numbers == list(range(1, len(ordered) + 1)):
-        plot_arena(ax, arena, tasks=[(t.start, t.goal) for t in ordered],
-                   robot_radius_m=robot_radius_m)
-    else:
-        plot_arena(ax, arena, robot_radius_m=robot_radius_m)
-        x0, x1 = ax.get_xlim()
-        y0, y1 = ax.get_ylim()
-        length = 0.06 * max(x1 - x0, y1 - y0)
-        for t in ordered:
-            for pose, colour, letter in ((t.start, "tab:green", "S"), (t.goal, "tab:red", "G")):
-                _pose_arrow(ax, pose, colour, "", length)
-                ax.annotate(f"{letter}{t.number}", (pose[0], pose[1]), xytext=(4, 4),
-                            textcoords="offset points", fontsize=8, color=colour)
-    for t in ordered:
-        ax.plot([t.start[0], t.goal[0]], [t.start[1], t.goal[1]], ":", color="0.35", lw=0.8,
-                zorder=4)
-    ax.set_title(f"{getattr(arena, 'name', '') or 'arena'}: {len(ordered)} tasks "
-                 "(S = start, G = goal; arrows show heading)", fontsize=10)
+    fig = Figure(figsize=(13.0, 5.6), layout="constrained")
+    ax_all, ax_zoom = fig.subplots(1, 2, gridspec_kw={"width_ratios": [1.25, 1.0]})
+    for ax in (ax_all, ax_zoom):
+        _draw_tasks(ax, arena, ordered, robot_radius_m, legend=ax is ax_all)
+    ax_all.set_title(f"{getattr(arena, 'name', '') or 'arena'}: {len(ordered)} tasks "
+                     "(S = start, G = goal; arrows show heading)", fontsize=10)
+    # zoom on the poses (plus the robot's footprint and a margin)
+    xy = np.array([p[:2] for t in ordered for p in (t.start, t.goal)], dtype=np.float64)
+    if xy.size:
+        margin = 2.0 * (robot_radius_m or 0.0) + 0.25
+        (x0, y0), (x1, y1) = xy.min(axis=0) - margin, xy.max(axis=0) + margin
+        half = 0.5 * max(x1 - x0, y1 - y0)
+        cx, cy = 0.5 * (x0 + x1), 0.5 * (y0 + y1)
+        ax_zoom.set_xlim(cx - half, cx + half)
+        ax_zoom.set_ylim(cy - half, cy + half)
+    ax_zoom.set_title("close-up of the task poses (dotted: start to goal)", fontsize=10)
     table = [
         (int(t.number), float(t.start[0]), float(t.start[1]), math.degrees(float(t.start[2])),
          float(t.goal[0]), float(t.goal[1]), math.degrees(float(t.goal[2])),
@@ -484,11 +508,14 @@ def _grouped_bars(
     n_tasks: int,
     ours: Mapping[tuple[int, str], tuple[float, float, float]],
     paper: Mapping[tuple[int, str], tuple[float, float, float]],
+    labels: Mapping[tuple[int, str], str] | None = None,
 ) -> None:
     """Bars per task: per planner ours (solid) and the paper's (hatched, lighter) beside it.
 
     ``ours`` / ``paper`` map ``(task, planner)`` to ``(height, err_low, err_high)``; NaN heights
-    are not drawn (a small "n/a" marks our missing cells).
+    are not drawn (a small "n/a" marks our missing cells), NaN errors get no error bar, and a
+    bar of height 0 is marked "0" so it is not mistaken for a missing one. ``labels`` are small
+    texts written at the foot of our bars.
     """
     has_paper = any(math.isfinite(v[0]) for v in paper.values())
     per_planner = 2 if has_paper else 1
@@ -501,7 +528,8 @@ def _grouped_bars(
             slot = j * per_planner + (1 if kind == "paper" else 0)
             offset = -group / 2 + (slot + 0.5) * w
             cells = ours if kind == "ours" else paper
-            xs, hs, lo, hi = [], [], [], []
+            xs, hs = [], []
+            ex, ey, lo, hi = [], [], [], []
             for t in range(1, n_tasks + 1):
                 h, el, eh = cells.get((t, p), (math.nan, math.nan, math.nan))
                 x = t + offset
@@ -512,8 +540,22 @@ def _grouped_bars(
                     continue
                 xs.append(x)
                 hs.append(h)
-                lo.append(el if math.isfinite(el) else 0.0)
-                hi.append(eh if math.isfinite(eh) else 0.0)
+                if h == 0:
+                    ax.plot([x - w / 2, x + w / 2], [0.0, 0.0], color=colour, lw=2.5,
+                            solid_capstyle="butt", zorder=3, clip_on=False)
+                    ax.annotate("0", (x, 0.0), xytext=(0, 3), textcoords="offset points",
+                                ha="center", va="bottom", fontsize=7, color=colour, zorder=5,
+                                bbox={"boxstyle": "square,pad=0.1", "fc": "white", "ec": "none"})
+                if math.isfinite(el) and math.isfinite(eh) and (el > 0 or eh > 0):
+                    ex.append(x)
+                    ey.append(h)
+                    lo.append(el)
+                    hi.append(eh)
+                if kind == "ours" and labels and (t, p) in labels:
+                    top = h + (eh if math.isfinite(eh) else 0.0)
+                    ax.annotate(labels[(t, p)], (x, top), xytext=(0, 2),
+                                textcoords="offset points", ha="center", va="bottom",
+                                fontsize=6, color=colour, zorder=4)
             if not xs:
                 continue
             if kind == "ours":
@@ -523,8 +565,8 @@ def _grouped_bars(
                 ax.bar(xs, hs, width=w, color=colour, alpha=0.35, hatch="///",
                        edgecolor=colour, lw=0.8, zorder=2)
                 ecolour = "0.4"
-            if any(v > 0 for v in lo + hi):
-                ax.errorbar(xs, hs, yerr=[lo, hi], fmt="none", ecolor=ecolour, elinewidth=0.9,
+            if ex:
+                ax.errorbar(ex, ey, yerr=[lo, hi], fmt="none", ecolor=ecolour, elinewidth=0.9,
                             capsize=2.0, zorder=3)
     ax.set_xticks(range(1, n_tasks + 1))
     ax.set_xlim(0.5, n_tasks + 0.5)
@@ -655,14 +697,15 @@ def plot_mean_actions(
         paper[(r.task, r.planner)] = (pm, ps, ps)
     fig = Figure(figsize=(10.0, 4.8), layout="constrained")
     ax = fig.add_subplot()
-    _grouped_bars(ax, table.planners, n_tasks, ours, paper)
+    labels = {(r.task, r.planner): f"n={r.n_complete}" for r in table if r.n_complete}
+    _grouped_bars(ax, table.planners, n_tasks, ours, paper, labels)
     tops = [h + e for h, _, e in list(ours.values()) + list(paper.values())
             if math.isfinite(h)]
     tops = [v for v in tops if math.isfinite(v)] or [1.0]
-    ax.set_ylim(0.0, 1.08 * max(tops))
+    ax.set_ylim(0.0, 1.12 * max(tops))
     ax.set_ylabel("actions per complete run (mean ± SD)")
     ax.set_title("Figure 9: mean number of motor actions of complete runs per task "
-                 "(error bars: SD; paper: Table 2)", fontsize=10)
+                 "(error bars: SD; n = complete runs; paper: Table 2)", fontsize=10)
     rows = [
         (r.task, r.planner, r.n_complete, r.mean, r.sd, r.paper_mean, r.paper_sd)
         for r in table

@@ -1,6 +1,8 @@
 """The simulated world: arenas, the disc robot with its sonar ring, and a Gymnasium environment.
 
-Importing this package registers the Gymnasium environment ``subsymbolic/SonarRobot-v0``.
+Importing this package is cheap (it does not load Numba or the arenas): it registers the
+Gymnasium environment ``subsymbolic/SonarRobot-v0`` and loads the modules behind :class:`World`,
+:class:`Arena`, :class:`SonarRobotEnv` and friends on first use.
 
 Examples
 --------
@@ -14,9 +16,55 @@ Examples
 
 from __future__ import annotations
 
-from subsymbolic.world.arena import Arena, list_arenas, load_arena
-from subsymbolic.world.env import ENV_ID, SonarRobotEnv, register_env
-from subsymbolic.world.robot import StepOutcome, World
+import importlib
+from typing import TYPE_CHECKING, Any
+
+#: The registered Gymnasium environment id.
+ENV_ID = "subsymbolic/SonarRobot-v0"
+
+_EXPORTS = {
+    "Arena": "arena",
+    "list_arenas": "arena",
+    "load_arena": "arena",
+    "StepOutcome": "robot",
+    "World": "robot",
+    "SonarRobotEnv": "env",
+}
+
+if TYPE_CHECKING:
+    from subsymbolic.world.arena import Arena, list_arenas, load_arena
+    from subsymbolic.world.env import SonarRobotEnv
+    from subsymbolic.world.robot import StepOutcome, World
+
+
+def register_env() -> None:
+    """Register :class:`SonarRobotEnv` as ``subsymbolic/SonarRobot-v0`` (idempotent).
+
+    Examples
+    --------
+    >>> import gymnasium
+    >>> register_env()
+    >>> ENV_ID in gymnasium.registry
+    True
+    """
+    import gymnasium
+
+    if ENV_ID not in gymnasium.registry:
+        gymnasium.register(id=ENV_ID, entry_point="subsymbolic.world.env:SonarRobotEnv")
+
+
+def __getattr__(name: str) -> Any:
+    module = _EXPORTS.get(name)
+    if module is None:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    value = getattr(importlib.import_module(f"{__name__}.{module}"), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(_EXPORTS))
+
 
 register_env()
 

@@ -158,8 +158,6 @@ def _check_simple_polygon(points: tuple[Point, ...]) -> tuple[Point, ...]:
         raise _error("polygon", f"a polygon may have at most {MAX_VERTICES} points")
     if np.any(np.all(ring == np.roll(ring, -1, axis=0), axis=1)):
         raise _error("polygon", "a polygon has two consecutive identical points")
-    if abs(_polygon_area(ring)) < 1e-9:
-        raise _error("polygon", "the polygon has zero area (its points are collinear)")
     edges = _ring_edges(ring)
     n = len(edges)
     if n > 3:
@@ -178,11 +176,13 @@ def _check_simple_polygon(points: tuple[Point, ...]) -> tuple[Point, ...]:
                 f"the polygon crosses itself (edge {i} meets edge {j}); give its points in order "
                 "around the boundary",
             )
+    if abs(_polygon_area(ring)) < 1e-9:
+        raise _error("polygon", "the polygon has zero area (its points are collinear)")
     return points
 
 
 class Wall(_Model):
-    """A wall: a polyline of at least two points (a closed one joins its last point to its first)."""
+    """A wall: a polyline of two or more points (a closed one joins its last point to its first)."""
 
     points: tuple[Point, ...] = Field(min_length=2, max_length=MAX_VERTICES)
     closed: bool = False
@@ -299,7 +299,7 @@ class Arena(_Model):
             label = _object_label(oi, obj)
             if isinstance(obj, PolygonObject):
                 oring = obj.ring()
-                overlap = (
+                overlap = bool(
                     _segments_intersect(edges, _ring_edges(oring)).any()
                     or _points_in_ring(oring[:1], ring).any()
                     or _points_in_ring(ring[:1], oring).any()
@@ -365,7 +365,7 @@ class Arena(_Model):
         return self.task_area.ring()
 
     def exploration_polygon(self) -> np.ndarray:
-        """The exploration region as an open ``(n, 2)`` array (default: the arena's bounding box)."""
+        """The exploration region as an open ``(n, 2)`` array (default: the bounding box)."""
         if self.exploration_region is not None:
             return self.exploration_region.ring()
         x0, y0, x1, y1 = self.bounds()
@@ -466,7 +466,7 @@ def arena_from_dict(data: dict[str, Any], source: str | os.PathLike[str] | None 
 
     Examples
     --------
-    >>> arena_from_dict({"walls": []}, "mine.toml")
+    >>> arena_from_dict({"walls": []}, "mine.toml")  # doctest: +ELLIPSIS
     Traceback (most recent call last):
     ...
     subsymbolic.errors.InputError: mine.toml: invalid arena: walls: ...

@@ -16,7 +16,7 @@
   the exploration region 0.5–1.5 m from a wall (``start="near_wall"``). ``goal`` sets a goal pose.
 * Reward: without a goal, 0 and never terminated (the exploration setting of the paper). With a
   goal, -1 per action and ``terminated`` once the robot is within ``goal_tolerance_m`` and
-  ``goal_tolerance_deg`` of it. ``truncated`` when ``time_limit_s`` (simulated) is given and used up.
+  ``goal_tolerance_deg`` of it. ``truncated`` once a given ``time_limit_s`` (simulated) is used up.
 * ``env.unwrapped.world`` is the underlying :class:`World`.
 """
 
@@ -30,13 +30,13 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from subsymbolic.config import RobotConfig
+from subsymbolic.config import ExplorationConfig, RobotConfig
 from subsymbolic.errors import InputError
+from subsymbolic.world import ENV_ID, register_env
 from subsymbolic.world.arena import Arena
 from subsymbolic.world.robot import World, wrap_angle
 
-#: The registered environment id.
-ENV_ID = "subsymbolic/SonarRobot-v0"
+__all__ = ["ENV_ID", "SonarRobotEnv", "register_env"]
 
 _OPTION_KEYS = frozenset({"pose", "goal", "start"})
 StartMode = Literal["task_area", "near_wall"]
@@ -65,7 +65,8 @@ class SonarRobotEnv(gym.Env[np.ndarray, np.int64]):
     start
         Where :meth:`reset` draws the pose when no ``pose`` option is given.
     near_wall_m
-        The ``(min, max)`` band of ``start="near_wall"``.
+        The ``(min, max)`` band of ``start="near_wall"`` (default: the exploration reset band of
+        :class:`~subsymbolic.config.ExplorationConfig`, 0.5–1.5 m).
     goal_tolerance_m, goal_tolerance_deg
         How close to a goal pose counts as reaching it.
     time_limit_s
@@ -92,7 +93,7 @@ class SonarRobotEnv(gym.Env[np.ndarray, np.int64]):
         robot: RobotConfig | None = None,
         *,
         start: StartMode = "task_area",
-        near_wall_m: tuple[float, float] = (0.5, 1.5),
+        near_wall_m: tuple[float, float] | None = None,
         goal_tolerance_m: float = 0.25,
         goal_tolerance_deg: float = 20.0,
         time_limit_s: float | None = None,
@@ -109,6 +110,9 @@ class SonarRobotEnv(gym.Env[np.ndarray, np.int64]):
             raise InputError("goal tolerances must be positive", "goal_tolerance_m")
         self.world = World(arena, robot)
         self.start: StartMode = start
+        if near_wall_m is None:
+            defaults = ExplorationConfig()
+            near_wall_m = (defaults.reset_min_m, defaults.reset_max_m)
         self.near_wall_m = (float(near_wall_m[0]), float(near_wall_m[1]))
         self.goal_tolerance_m = float(goal_tolerance_m)
         self.goal_tolerance_deg = float(goal_tolerance_deg)
@@ -116,7 +120,7 @@ class SonarRobotEnv(gym.Env[np.ndarray, np.int64]):
         self.render_mode = render_mode
         max_range = float(self.world.robot.sonar.max_range_m)
         self.action_space = spaces.Discrete(4)
-        self.observation_space = spaces.Box(
+        self.observation_space: spaces.Box = spaces.Box(
             low=0.0, high=max_range, shape=(self.world.n_sonars,), dtype=np.float32
         )
         self.goal: np.ndarray | None = None
@@ -196,7 +200,7 @@ class SonarRobotEnv(gym.Env[np.ndarray, np.int64]):
         truncated = self.time_limit_s is not None and self.time_s >= self.time_limit_s
         return obs, reward, terminated, bool(truncated), self._info(out.duration_s, out.reflex)
 
-    def render(self) -> np.ndarray | None:  # type: ignore[override]
+    def render(self) -> np.ndarray | None:
         """An RGB image of the arena, the trajectory since reset and the robot (``rgb_array``)."""
         if self.render_mode != "rgb_array":
             return None
@@ -229,17 +233,3 @@ class SonarRobotEnv(gym.Env[np.ndarray, np.int64]):
         canvas.draw()
         image = np.asarray(canvas.buffer_rgba())[..., :3].copy()
         return image
-
-
-def register_env() -> None:
-    """Register :class:`SonarRobotEnv` as ``subsymbolic/SonarRobot-v0`` (idempotent).
-
-    Examples
-    --------
-    >>> import gymnasium
-    >>> register_env()
-    >>> ENV_ID in gymnasium.registry
-    True
-    """
-    if ENV_ID not in gym.registry:
-        gym.register(id=ENV_ID, entry_point="subsymbolic.world.env:SonarRobotEnv")

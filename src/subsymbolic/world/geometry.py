@@ -2,11 +2,11 @@
 
 The arena is precompiled into contiguous float64 arrays (see :class:`ArenaGeometry`):
 
-* ``segments`` ``(M, 4)``: every wall segment and every edge of a polygon object, ``ax, ay, bx, by``;
+* ``segments`` ``(M, 4)``: every wall segment and every polygon-object edge, ``ax, ay, bx, by``;
 * ``circles`` ``(K, 3)``: circular objects, ``cx, cy, radius``;
-* ``poly_xy`` ``(Q, 2)`` with ``poly_start`` ``(P + 1,)``: the vertices of the ``P`` polygon objects,
-  packed one after another (polygon ``j`` is ``poly_xy[poly_start[j]:poly_start[j + 1]]``); used to
-  tell whether a point lies *inside* a solid object.
+* ``poly_xy`` ``(Q, 2)`` with ``poly_start`` ``(P + 1,)``: the vertices of the ``P`` polygon
+  objects, packed one after another (polygon ``j`` is ``poly_xy[poly_start[j]:poly_start[j + 1]]``);
+  used to tell whether a point lies *inside* a solid object.
 
 Every surface reflects on both sides and has zero thickness; the robot is a disc. All kernels are
 ``@numba.njit(cache=True)`` and take only float64 arrays and Python scalars, so each compiles once.
@@ -149,7 +149,9 @@ def _ray_segment(
 
 
 @numba.njit(cache=True, inline="always")
-def _ray_circle(ox: float, oy: float, dx: float, dy: float, cx: float, cy: float, r: float) -> float:
+def _ray_circle(
+    ox: float, oy: float, dx: float, dy: float, cx: float, cy: float, r: float
+) -> float:
     """Distance along the unit ray to the first crossing of a circle from outside; inf if none."""
     px = ox - cx
     py = oy - cy
@@ -180,7 +182,7 @@ def _point_segment_distance(
     return math.hypot(px - ax - s * ex, py - ay - s * ey)
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _nearest_hit(
     ox: float,
     oy: float,
@@ -192,10 +194,11 @@ def _nearest_hit(
     circles: np.ndarray,
     circ_idx: np.ndarray,
     n_circ: int,
+    t_max: float,
 ) -> tuple[float, float]:
     """:func:`ray_first_hit` restricted to ``segments[seg_idx[:n_seg]]`` and
-    ``circles[circ_idx[:n_circ]]``."""
-    best = np.inf
+    ``circles[circ_idx[:n_circ]]``, and to hits nearer than ``t_max`` (``(inf, 0)`` if none)."""
+    best = t_max
     best_kind = -1
     best_idx = -1
     for q in range(n_seg):
@@ -260,7 +263,9 @@ def ray_first_hit(
     """
     m = segments.shape[0]
     k = circles.shape[0]
-    return _nearest_hit(ox, oy, dx, dy, segments, np.arange(m), m, circles, np.arange(k), k)
+    return _nearest_hit(
+        ox, oy, dx, dy, segments, np.arange(m), m, circles, np.arange(k), k, np.inf
+    )
 
 
 # --------------------------------------------------------------------------------------------
@@ -283,13 +288,13 @@ def sonar_readings(
 ) -> None:
     """Fill ``out`` with the sonar ring's readings at pose ``(x, y, heading)``.
 
-    Sonar ``i`` sits on the body surface at bearing ``heading + mount_rad[i]`` and casts one ray per
-    entry of ``ray_offsets_rad`` from there. A ray whose first surface is met at an incidence steeper
-    than the limit (``cos < params[SP_COS_MAX_INCIDENCE]``) returns nothing; the reading is the
-    nearest echo of the cone, measured from the body surface. A cone with no echo within
+    Sonar ``i`` sits on the body surface at bearing ``heading + mount_rad[i]`` and casts one ray
+    per entry of ``ray_offsets_rad`` from there. A ray whose first surface is met at an incidence
+    steeper than the limit (``cos < params[SP_COS_MAX_INCIDENCE]``) returns nothing; the reading is
+    the nearest echo of the cone, measured from the body surface. A cone with no echo within
     ``params[SP_MAX_M]`` reads exactly the maximum range. Echoes get Gaussian noise
-    ``z[i] * (sd + frac * range)`` (pass an empty ``z`` for noise-free readings), then are clipped to
-    ``[min, max]``.
+    ``z[i] * (sd + frac * range)`` (pass an empty ``z`` for noise-free readings), then are clipped
+    to ``[min, max]``.
 
     Per sonar, primitives lying wholly outside the cone's wedge (the two half-planes bounded by its
     edge rays) are culled before the rays are cast; the ray offsets must be sorted and span at most
@@ -363,16 +368,19 @@ def sonar_readings(
                 continue
             circ_idx[n_circ] = c
             n_circ += 1
-        best = np.inf
+        # only echoes nearer than the cone's best so far (at first: the maximum range) matter
+        best = rmax
+        echo = False
         for j in range(n_rays):
             dx = ca * oc[j] - sa * os_[j]
             dy = sa * oc[j] + ca * os_[j]
             t, cos_inc = _nearest_hit(
-                ox, oy, dx, dy, segments, seg_idx, n_seg, circles, circ_idx, n_circ
+                ox, oy, dx, dy, segments, seg_idx, n_seg, circles, circ_idx, n_circ, best
             )
             if t < best and cos_inc >= cos_lim:
                 best = t
-        if best > rmax:
+                echo = True
+        if not echo:
             out[i] = rmax
             continue
         r = best
@@ -392,7 +400,7 @@ def sonar_readings(
 
 @numba.njit(cache=True)
 def clearance(x: float, y: float, segments: np.ndarray, circles: np.ndarray) -> float:
-    """Distance from point ``(x, y)`` to the nearest surface (negative inside a circle); inf if none.
+    """Distance from ``(x, y)`` to the nearest surface (negative inside a circle); inf if none.
 
     Examples
     --------
@@ -618,6 +626,41 @@ def _wrap(a: float) -> float:
 
 
 @numba.njit(cache=True)
+def _near_primitives(
+    x: float, y: float, dist: float, segments: np.ndarray, circles: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """The segments and circles closer than ``dist`` to ``(x, y)``, as new arrays."""
+    keep_s = np.zeros(segments.shape[0], dtype=np.bool_)
+    n_s = 0
+    for i in range(segments.shape[0]):
+        d = _point_segment_distance(
+            x, y, segments[i, 0], segments[i, 1], segments[i, 2], segments[i, 3]
+        )
+        if d < dist:
+            keep_s[i] = True
+            n_s += 1
+    keep_c = np.zeros(circles.shape[0], dtype=np.bool_)
+    n_c = 0
+    for k in range(circles.shape[0]):
+        if math.hypot(x - circles[k, 0], y - circles[k, 1]) - circles[k, 2] < dist:
+            keep_c[k] = True
+            n_c += 1
+    segs = np.empty((n_s, 4))
+    j = 0
+    for i in range(segments.shape[0]):
+        if keep_s[i]:
+            segs[j, :] = segments[i, :]
+            j += 1
+    circs = np.empty((n_c, 3))
+    j = 0
+    for k in range(circles.shape[0]):
+        if keep_c[k]:
+            circs[j, :] = circles[k, :]
+            j += 1
+    return segs, circs
+
+
+@numba.njit(cache=True)
 def step_kernel(
     x: float,
     y: float,
@@ -704,11 +747,17 @@ def step_kernel(
     # the front free run is at least the clearance minus the radius, so only a robot that is
     # already close to something can trigger the reflex while turning
     if clearance(x, y, segments, circles) - radius < reflex_m and angle > 0.0:
-        n = max(1, int(math.ceil(angle / TURN_SUBSTEP_RAD)))
-        prev = free_run(x, y, math.cos(heading), math.sin(heading), radius, segments, circles)
+        # Only primitives within radius + reflex of the centre can make the front free run drop
+        # below the reflex distance; farther ones give free runs >= reflex and so cannot change
+        # the decision "f < reflex and f < previous f". Watch the turn against those alone.
+        near = radius + reflex_m + 1e-9
+        near_segs, near_circles = _near_primitives(x, y, near, segments, circles)
+        n = max(1, math.ceil(angle / TURN_SUBSTEP_RAD))
+        prev = free_run(x, y, math.cos(heading), math.sin(heading), radius, near_segs,
+                        near_circles)
         for k in range(1, n + 1):
             a = heading + sign * angle * k / n
-            f = free_run(x, y, math.cos(a), math.sin(a), radius, segments, circles)
+            f = free_run(x, y, math.cos(a), math.sin(a), radius, near_segs, near_circles)
             if f < reflex_m and f < prev:
                 reflex = True
                 turned = angle * k / n

@@ -163,7 +163,7 @@ class World:
         """A copy of the current pose ``(x_m, y_m, heading_rad)``."""
         return self._pose.copy()
 
-    def set_pose(self, pose: Sequence[float]) -> None:
+    def set_pose(self, pose: Sequence[float] | np.ndarray) -> None:
         """Place the robot at ``(x_m, y_m, heading_rad)``.
 
         Raises
@@ -223,7 +223,7 @@ class World:
         """
         return self.sonars.read(self.geometry, self._pose, None)
 
-    def step(self, action: int, rng: np.random.Generator) -> StepOutcome:
+    def step(self, action: int | np.integer, rng: np.random.Generator) -> StepOutcome:
         """Execute one action (0 forward, 1 backward, 2 left, 3 right) with motion noise.
 
         Always draws exactly three standard normals from ``rng``, so streams stay aligned
@@ -263,6 +263,9 @@ class World:
 
     def is_free(self, x: float, y: float) -> bool:
         """Whether the robot's disc fits at ``(x, y)`` (no overlap, not inside an object).
+
+        Purely geometric: a point outside the walls counts as free too; combine with
+        :meth:`in_exploration_region` where that matters.
 
         Examples
         --------
@@ -305,6 +308,17 @@ class World:
         True
         """
         return bool(g.point_in_polygon(float(x), float(y), self.geometry.exploration_region))
+
+    def in_task_area(self, x: float, y: float) -> bool:
+        """Whether ``(x, y)`` lies inside the arena's task area (the disc need not fit there).
+
+        Examples
+        --------
+        >>> world = World("lab")
+        >>> world.in_task_area(3.0, 1.0), world.in_task_area(1.0, 1.0)
+        (True, False)
+        """
+        return bool(g.point_in_polygon(float(x), float(y), self.geometry.task_area))
 
     def wandered_off(self, far_from_wall_m: float) -> bool:
         """The exploration reset test at the current pose: outside the exploration region, or

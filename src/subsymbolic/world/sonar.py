@@ -1,10 +1,10 @@
 """The sonar ring of the simulated Magellan Pro (sensor model in ``docs/robot-model.md``).
 
 Sonar ``i`` sits on the body surface at bearing ``heading + i * 2*pi / count`` (sonar 0 straight
-ahead, counter-clockwise). Its cone of ``cone_width_deg`` is sampled by ``rays_per_cone`` rays spread
-evenly from edge to edge (one ray: the axis only), all starting at the transducer on the body surface.
-A reading is the nearest echo of the cone, **measured from the body surface**, with Gaussian noise of
-standard deviation ``range_noise_sd_m + range_noise_fraction * range``, clipped to
+ahead, counter-clockwise). Its cone of ``cone_width_deg`` is sampled by ``rays_per_cone`` rays
+spread evenly from edge to edge (one ray: the axis only), all starting at the transducer on the
+body surface. A reading is the nearest echo of the cone, **measured from the body surface**, with
+Gaussian noise of standard deviation ``range_noise_sd_m + range_noise_fraction * range``, clipped to
 ``[min_range_m, max_range_m]``. A ray whose first surface is met at an incidence steeper than
 ``max_incidence_deg`` (angle between the ray and the surface normal) returns nothing; a cone with no
 echo within ``max_range_m`` reads exactly ``max_range_m`` (no noise).
