@@ -3,6 +3,7 @@
 A run directory is self-contained::
 
     config.toml      the resolved configuration (its fingerprint guards the directory)
+    arena.toml       a copy of the arena file, so the directory needs nothing outside it
     dataset.npz      the exploration triples
     model/           map, action-links, RBF networks (see subsymbolic.model)
     rbf_sweep.csv    Fig. 6 data (validation RMS against hidden units)
@@ -35,10 +36,16 @@ from subsymbolic.errors import InputError
 from subsymbolic.experiment.store import ResultsStore, acquire_lock
 from subsymbolic.experiment.tasks import Task, draw_tasks
 from subsymbolic.exploration import Experience, explore_arena
-from subsymbolic.io import atomic_write_json, atomic_write_text, load_json, read_toml
+from subsymbolic.io import (
+    atomic_write_bytes,
+    atomic_write_json,
+    atomic_write_text,
+    load_json,
+    read_toml,
+)
 from subsymbolic.model import Model, train_model
 from subsymbolic.seeding import phase_rng
-from subsymbolic.world import World, load_arena
+from subsymbolic.world import Arena, World, load_arena
 
 #: Overrides of ``reproduce --quick``: a small smoke version of the whole experiment.
 QUICK_OVERRIDES: tuple[str, ...] = (
@@ -97,7 +104,10 @@ class RunDirectory:
                 self.path,
             )
         self.config = config
+        arena = load_arena(config.arena) if not self.arena_path.exists() else None
         self.path.mkdir(parents=True, exist_ok=True)
+        if arena is not None and arena.source is not None:
+            atomic_write_bytes(self.arena_path, Path(arena.source).read_bytes())
         if saved is None:
             atomic_write_text(self.config_path, config_to_toml(config))
 
@@ -105,6 +115,11 @@ class RunDirectory:
     @property
     def config_path(self) -> Path:
         return self.path / "config.toml"
+
+    @property
+    def arena_path(self) -> Path:
+        """The run directory's own copy of the arena file (so the directory is self-contained)."""
+        return self.path / "arena.toml"
 
     @property
     def dataset_path(self) -> Path:
@@ -155,9 +170,13 @@ class RunDirectory:
         atomic_write_json(self.timings_path, data)
 
     # -- phases ----------------------------------------------------------------------------------
+    def arena(self) -> Arena:
+        """The arena, read from the run directory's own copy."""
+        return load_arena(self.arena_path if self.arena_path.exists() else self.config.arena)
+
     def world(self) -> World:
         """The configured arena and robot."""
-        return World(load_arena(self.config.arena), self.config.robot)
+        return World(self.arena(), self.config.robot)
 
     def explore(self, progress: Progress | None = None) -> Experience:
         """Explore (or load the dataset already explored)."""
@@ -173,7 +192,7 @@ class RunDirectory:
                 progress(done[0], cfg.exploration.steps)
 
         experience = explore_arena(
-            cfg.arena,
+            str(self.arena_path) if self.arena_path.exists() else cfg.arena,
             cfg.exploration.steps,
             seed=cfg.seed,
             robot=cfg.robot,
@@ -247,7 +266,7 @@ class RunDirectory:
 
         model = self.train()
         tasks = self.tasks()
-        context = RunContext(self.config, model, tuple(tasks), arena=load_arena(self.config.arena))
+        context = RunContext(self.config, model, tuple(tasks), arena=self.arena())
         with acquire_lock(self.path):
             config_json = json.dumps(self.config.model_dump(mode="json"), sort_keys=True)
             with ResultsStore(self.store_path, self.config.fingerprint(), config_json) as store:

@@ -106,7 +106,7 @@ def plan(
     model = Model.load(model_dir)
     world = World(load_arena(arena or model.config.arena), model.config.robot)
     for what, pose in (("start", start_pose), ("goal", goal_pose)):
-        if not world.is_free(pose[0], pose[1]):
+        if not (world.inside_arena(pose[0], pose[1]) and world.is_free(pose[0], pose[1])):
             raise InputError(
                 f"{what} ({pose[0]}, {pose[1]}) is outside the arena or the robot does not fit "
                 "there (inside an object or against a wall)",

@@ -775,7 +775,8 @@ def build_report(
     model = _load_model(root / "model")
     from subsymbolic.world import load_arena
 
-    arena = load_arena(config.arena)
+    copied = root / "arena.toml"  # the run directory's own copy (see subsymbolic.pipeline)
+    arena = load_arena(copied if copied.exists() else config.arena)
     planners = tuple(config.experiment.planners)
     n_tasks = len(tasks)
     fig_dir = root / "figures"

@@ -278,8 +278,8 @@ def sonar_readings(
     x: float,
     y: float,
     heading: float,
-    mount_rad: np.ndarray,
-    ray_offsets_rad: np.ndarray,
+    mount_dir: np.ndarray,
+    ray_dir: np.ndarray,
     segments: np.ndarray,
     circles: np.ndarray,
     params: np.ndarray,
@@ -288,25 +288,26 @@ def sonar_readings(
 ) -> None:
     """Fill ``out`` with the sonar ring's readings at pose ``(x, y, heading)``.
 
-    Sonar ``i`` sits on the body surface at bearing ``heading + mount_rad[i]`` and casts one ray
-    per entry of ``ray_offsets_rad`` from there. A ray whose first surface is met at an incidence
-    steeper than the limit (``cos < params[SP_COS_MAX_INCIDENCE]``) returns nothing; the reading is
-    the nearest echo of the cone, measured from the body surface. A cone with no echo within
-    ``params[SP_MAX_M]`` reads exactly the maximum range. Echoes get Gaussian noise
-    ``z[i] * (sd + frac * range)`` (pass an empty ``z`` for noise-free readings), then are clipped
-    to ``[min, max]``.
+    ``mount_dir`` ``(S, 2)`` holds ``cos, sin`` of each transducer's bearing relative to the
+    heading, ``ray_dir`` ``(R, 2)`` those of each ray relative to its transducer's axis (sorted by
+    angle, spanning at most 180 degrees). Sonar ``i`` sits on the body surface at bearing
+    ``heading + mount[i]`` and casts one ray per row of ``ray_dir`` from there. A ray whose first
+    surface is met at an incidence steeper than the limit (``cos < params[SP_COS_MAX_INCIDENCE]``)
+    returns nothing; the reading is the nearest echo of the cone, measured from the body surface.
+    A cone with no echo within ``params[SP_MAX_M]`` reads exactly the maximum range. Echoes get
+    Gaussian noise ``z[i] * (sd + frac * range)`` (pass an empty ``z`` for noise-free readings),
+    then are clipped to ``[min, max]``.
 
     Per sonar, primitives lying wholly outside the cone's wedge (the two half-planes bounded by its
-    edge rays) are culled before the rays are cast; the ray offsets must be sorted and span at most
-    180 degrees.
+    edge rays) are culled before the rays are cast.
 
     Examples
     --------
     >>> segs = np.array([[1.0, -5.0, 1.0, 5.0]])
     >>> out = np.empty(1)
     >>> p = np.array([0.2, 0.15, 5.0, 0.5, 0.0, 0.0])
-    >>> sonar_readings(0.0, 0.0, 0.0, np.zeros(1), np.zeros(1), segs, np.zeros((0, 3)), p,
-    ...                np.zeros(0), out)
+    >>> ahead = np.array([[1.0, 0.0]])
+    >>> sonar_readings(0.0, 0.0, 0.0, ahead, ahead, segs, np.zeros((0, 3)), p, np.zeros(0), out)
     >>> round(float(out[0]), 6)
     0.8
     """
@@ -316,28 +317,23 @@ def sonar_readings(
     cos_lim = params[SP_COS_MAX_INCIDENCE]
     sd = params[SP_NOISE_SD_M]
     frac = params[SP_NOISE_FRAC]
-    noisy = z.shape[0] == mount_rad.shape[0]
-    n_rays = ray_offsets_rad.shape[0]
+    noisy = z.shape[0] == mount_dir.shape[0]
+    n_rays = ray_dir.shape[0]
     m = segments.shape[0]
     kc = circles.shape[0]
     seg_idx = np.empty(m, dtype=np.int64)
     circ_idx = np.empty(kc, dtype=np.int64)
     # ray directions relative to the transducer axis, rotated once per sonar below
-    oc = np.empty(n_rays)
-    os_ = np.empty(n_rays)
-    for j in range(n_rays):
-        oc[j] = math.cos(ray_offsets_rad[j])
-        os_[j] = math.sin(ray_offsets_rad[j])
-    clo = oc[0]
-    slo = os_[0]
-    chi = oc[n_rays - 1]
-    shi = os_[n_rays - 1]
+    clo = ray_dir[0, 0]
+    slo = ray_dir[0, 1]
+    chi = ray_dir[n_rays - 1, 0]
+    shi = ray_dir[n_rays - 1, 1]
     ch = math.cos(heading)
     sh = math.sin(heading)
     eps = 1e-12
-    for i in range(mount_rad.shape[0]):
-        cm = math.cos(mount_rad[i])
-        sm = math.sin(mount_rad[i])
+    for i in range(mount_dir.shape[0]):
+        cm = mount_dir[i, 0]
+        sm = mount_dir[i, 1]
         ca = ch * cm - sh * sm  # cos(heading + mount)
         sa = sh * cm + ch * sm
         ox = x + radius * ca
@@ -372,8 +368,8 @@ def sonar_readings(
         best = rmax
         echo = False
         for j in range(n_rays):
-            dx = ca * oc[j] - sa * os_[j]
-            dy = sa * oc[j] + ca * os_[j]
+            dx = ca * ray_dir[j, 0] - sa * ray_dir[j, 1]
+            dy = sa * ray_dir[j, 0] + ca * ray_dir[j, 1]
             t, cos_inc = _nearest_hit(
                 ox, oy, dx, dy, segments, seg_idx, n_seg, circles, circ_idx, n_circ, best
             )
@@ -769,3 +765,39 @@ def step_kernel(
         h1 -= sign * back
     duration = (turned + back) / mp[MP_ANG_SPEED_RAD] + mp[MP_OVERHEAD_S]
     return x, y, _wrap(h1), duration, reflex
+
+
+@numba.njit(cache=True)
+def step_pose(
+    pose: np.ndarray,
+    action: int,
+    z: np.ndarray,
+    mp: np.ndarray,
+    segments: np.ndarray,
+    circles: np.ndarray,
+    poly_xy: np.ndarray,
+    poly_start: np.ndarray,
+    out: np.ndarray,
+) -> tuple[float, bool]:
+    """:func:`step_kernel` on a pose array: writes the new pose into ``out`` ``(3,)`` and returns
+    ``(duration_s, reflex)``.
+
+    Examples
+    --------
+    >>> segs = np.array([[10.0, -10.0, 10.0, 10.0]])
+    >>> mp = np.zeros(MP_SIZE)
+    >>> mp[MP_FORWARD_M] = 0.5; mp[MP_LIN_SPEED] = 0.25; mp[MP_RADIUS_M] = 0.2
+    >>> mp[MP_ANG_SPEED_RAD] = 1.0; mp[MP_REFLEX_M] = 0.2
+    >>> out = np.empty(3)
+    >>> dt, reflex = step_pose(np.zeros(3), 0, np.zeros(3), mp, segs, np.zeros((0, 3)),
+    ...                        np.zeros((0, 2)), np.zeros(1, dtype=np.int64), out)
+    >>> out.round(6).tolist(), round(dt, 6), reflex
+    ([0.5, 0.0, 0.0], 2.0, False)
+    """
+    x, y, h, duration, reflex = step_kernel(
+        pose[0], pose[1], pose[2], action, z, mp, segments, circles, poly_xy, poly_start
+    )
+    out[0] = x
+    out[1] = y
+    out[2] = h
+    return duration, reflex

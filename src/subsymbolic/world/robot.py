@@ -180,16 +180,15 @@ class World:
         subsymbolic.errors.InputError: pose: the robot (radius 0.2 m) does not fit at (0.100, 0.100)
         """
         try:
-            arr = np.asarray(pose, dtype=np.float64).reshape(-1)
+            x, y, h = (float(v) for v in pose)
         except (TypeError, ValueError):
             raise InputError(
-                f"pose {pose!r} must be three numbers (x_m, y_m, heading_rad)", "pose"
+                f"pose {pose!r} must be three finite numbers (x_m, y_m, heading_rad)", "pose"
             ) from None
-        if arr.shape != (3,) or not np.all(np.isfinite(arr)):
+        if not (math.isfinite(x) and math.isfinite(y) and math.isfinite(h)):
             raise InputError(
                 f"pose {pose!r} must be three finite numbers (x_m, y_m, heading_rad)", "pose"
             )
-        x, y, h = (float(v) for v in arr)
         if not self.is_free(x, y):
             raise InputError(
                 f"the robot (radius {self._radius} m) does not fit at ({x:.3f}, {y:.3f})", "pose"
@@ -242,21 +241,13 @@ class World:
             raise InputError(f"unknown action {action!r}; expected 0..{N_ACTIONS - 1}", "action")
         z = rng.standard_normal(3)
         geo = self.geometry
-        x, y, h, duration, reflex = g.step_kernel(
-            self._pose[0],
-            self._pose[1],
-            self._pose[2],
-            a,
-            z,
-            self._mp,
-            geo.segments,
-            geo.circles,
-            geo.poly_xy,
-            geo.poly_start,
+        pose = np.empty(3, dtype=np.float64)
+        duration, reflex = g.step_pose(
+            self._pose, a, z, self._mp, geo.segments, geo.circles, geo.poly_xy, geo.poly_start,
+            pose,
         )
-        pose = np.array([x, y, h], dtype=np.float64)
         self._pose = pose
-        return StepOutcome(pose.copy(), float(duration), bool(reflex))
+        return StepOutcome(pose.copy(), duration, reflex)
 
     # ---------------------------------------------------------------------------------------
     # Geometry queries
@@ -319,6 +310,28 @@ class World:
         (True, False)
         """
         return bool(g.point_in_polygon(float(x), float(y), self.geometry.task_area))
+
+    def inside_arena(self, x: float, y: float, directions: int = 16) -> bool:
+        """Whether ``(x, y)`` is enclosed by the arena: a ray in each of ``directions`` evenly
+        spaced directions meets a wall or object (a point outside a walled room, or beyond an
+        open end, has a way out).
+
+        Examples
+        --------
+        >>> world = World("lab")
+        >>> world.inside_arena(3.0, 1.0), world.inside_arena(30.0, 1.0)
+        (True, False)
+        """
+        x, y = float(x), float(y)
+        if not (math.isfinite(x) and math.isfinite(y)):
+            return False
+        geo = self.geometry
+        for k in range(directions):
+            angle = 2.0 * math.pi * k / directions
+            t, _ = g.ray_first_hit(x, y, math.cos(angle), math.sin(angle), geo.segments, geo.circles)
+            if not math.isfinite(t):
+                return False
+        return True
 
     def wandered_off(self, far_from_wall_m: float) -> bool:
         """The exploration reset test at the current pose: outside the exploration region, or

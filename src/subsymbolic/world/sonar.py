@@ -31,6 +31,8 @@ class SonarRing:
         ``(count,)`` bearings of the transducers relative to the heading.
     ray_offsets_rad
         ``(rays_per_cone,)`` ray directions relative to a transducer's axis.
+    mount_dir, ray_dir
+        The same angles as unit vectors ``(n, 2)`` (``cos, sin``), as the kernel takes them.
     params
         ``(geometry.SP_SIZE,)`` radius, min/max range, cosine of the incidence limit, noise.
 
@@ -44,6 +46,8 @@ class SonarRing:
     mount_rad: np.ndarray
     ray_offsets_rad: np.ndarray
     params: np.ndarray
+    mount_dir: np.ndarray
+    ray_dir: np.ndarray
 
     @classmethod
     def from_config(cls, robot: RobotConfig) -> SonarRing:
@@ -68,7 +72,13 @@ class SonarRing:
         params[g.SP_COS_MAX_INCIDENCE] = math.cos(math.radians(s.max_incidence_deg))
         params[g.SP_NOISE_SD_M] = s.range_noise_sd_m
         params[g.SP_NOISE_FRAC] = s.range_noise_fraction
-        return cls(np.ascontiguousarray(mount), np.ascontiguousarray(offsets), params)
+        return cls(
+            np.ascontiguousarray(mount),
+            np.ascontiguousarray(offsets),
+            params,
+            _unit_vectors(mount),
+            _unit_vectors(offsets),
+        )
 
     @property
     def count(self) -> int:
@@ -98,8 +108,8 @@ class SonarRing:
             float(pose[0]),
             float(pose[1]),
             float(pose[2]),
-            self.mount_rad,
-            self.ray_offsets_rad,
+            self.mount_dir,
+            self.ray_dir,
             geometry.segments,
             geometry.circles,
             self.params,
@@ -110,3 +120,7 @@ class SonarRing:
 
 
 _EMPTY = np.zeros(0, dtype=np.float64)
+
+
+def _unit_vectors(angles: np.ndarray) -> np.ndarray:
+    return np.ascontiguousarray(np.column_stack([np.cos(angles), np.sin(angles)]))
