@@ -310,6 +310,7 @@ class ResultsStore:
         p = _db_path(path)
         if not p.exists():
             raise InputError("results store not found", p)
+        cls._recover_wal(p)
         meta = cls._inspect(p)
         if meta is None:
             raise InputError("empty file, not a results store", p)
@@ -319,6 +320,23 @@ class ResultsStore:
         self._conn = cls._connect(p, readonly=True)
         self._meta = meta
         return self
+
+    @staticmethod
+    def _recover_wal(path: Path) -> None:
+        """Replay a write-ahead log left by a killed writer before reading only.
+
+        A read-only connection trusts the shared-memory index the dead writer left, which can lag
+        behind the log's last committed run; an ordinary connection rebuilds the index from the
+        log. (Nothing is recovered where the files are not writable.)
+        """
+        wal = path.with_name(path.name + "-wal")
+        if not (wal.exists() and os.access(path, os.W_OK) and os.access(path.parent, os.W_OK)):
+            return
+        try:
+            with contextlib.closing(sqlite3.connect(path, timeout=10)) as conn:
+                conn.execute("SELECT count(*) FROM sqlite_master").fetchone()
+        except sqlite3.DatabaseError:
+            return  # _inspect reports what is wrong with the file
 
     @staticmethod
     def _connect(path: Path, readonly: bool) -> sqlite3.Connection:
