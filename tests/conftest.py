@@ -9,9 +9,8 @@ import pytest
 
 os.environ.setdefault("MPLBACKEND", "Agg")
 
-from subsymbolic.config import Config, load_config  # noqa: E402
-from tiny_setup import TINY_OVERRIDES  # noqa: E402
-
+from subsymbolic.config import Config, load_config
+from tiny_setup import TINY_OVERRIDES
 
 
 @pytest.fixture(scope="session")

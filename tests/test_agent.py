@@ -105,8 +105,12 @@ def test_time_limit_applies_to_simulated_seconds(world: World) -> None:
 
 def test_same_seed_same_run(model: Model, world: World) -> None:
     planner = model.planner("neighbourhood")
-    a = run_task(world, model.som, planner, (3.0, 1.0, 0.3), (3.8, 1.4, 2.0), np.random.default_rng(9))
-    b = run_task(world, model.som, planner, (3.0, 1.0, 0.3), (3.8, 1.4, 2.0), np.random.default_rng(9))
+    a = run_task(
+        world, model.som, planner, (3.0, 1.0, 0.3), (3.8, 1.4, 2.0), np.random.default_rng(9)
+    )
+    b = run_task(
+        world, model.som, planner, (3.0, 1.0, 0.3), (3.8, 1.4, 2.0), np.random.default_rng(9)
+    )
     da, db = a.to_dict(), b.to_dict()
     da.pop("wall_s"), db.pop("wall_s")
     assert da == db

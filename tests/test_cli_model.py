@@ -32,9 +32,23 @@ def _bad(args: list[str], *fragments: str) -> str:
 def test_train_prints_map_and_link_figures(tmp_path: Path, tiny_model_dir: Path) -> None:
     dataset = tiny_model_dir / "dataset.npz"
     out = _ok(
-        ["train", str(dataset), "--out", str(tmp_path / "m"), "--no-rbf", "--set", "som.rows=6",
-         "--set", "som.cols=6", "--set", "som.epochs=5", "--set", "som.learning_rate_step=0.2",
-         "--set", "som.radius_start=3"]
+        [
+            "train",
+            str(dataset),
+            "--out",
+            str(tmp_path / "m"),
+            "--no-rbf",
+            "--set",
+            "som.rows=6",
+            "--set",
+            "som.cols=6",
+            "--set",
+            "som.epochs=5",
+            "--set",
+            "som.learning_rate_step=0.2",
+            "--set",
+            "som.radius_start=3",
+        ]
     )
     assert "quantisation error" in out and "topographic error" in out
     assert "unique non-self links" in out
@@ -50,8 +64,14 @@ def test_train_bad_dataset_leaves_nothing(tmp_path: Path) -> None:
 
 def test_train_unknown_config_key(tmp_path: Path, tiny_model_dir: Path) -> None:
     _bad(
-        ["train", str(tiny_model_dir / "dataset.npz"), "--out", str(tmp_path / "m"),
-         "--set", "som.size=3"],
+        [
+            "train",
+            str(tiny_model_dir / "dataset.npz"),
+            "--out",
+            str(tmp_path / "m"),
+            "--set",
+            "som.size=3",
+        ],
         "som.size",
     )
 
@@ -60,8 +80,22 @@ def test_train_unknown_config_key(tmp_path: Path, tiny_model_dir: Path) -> None:
 def test_plan_runs_each_planner(tmp_path: Path, tiny_model_dir: Path, planner: str) -> None:
     record_path = tmp_path / "run.json"
     out = _ok(
-        ["plan", str(tiny_model_dir), "--start", "3.0,1.0,90", "--goal", "3.8,1.5,0",
-         "--planner", planner, "--seed", "1", "--time-limit-s", "30", "--json", str(record_path)]
+        [
+            "plan",
+            str(tiny_model_dir),
+            "--start",
+            "3.0,1.0,90",
+            "--goal",
+            "3.8,1.5,0",
+            "--planner",
+            planner,
+            "--seed",
+            "1",
+            "--time-limit-s",
+            "30",
+            "--json",
+            str(record_path),
+        ]
     )
     assert planner in out
     record = json.loads(record_path.read_text())
@@ -71,8 +105,12 @@ def test_plan_runs_each_planner(tmp_path: Path, tiny_model_dir: Path, planner: s
 
 @pytest.mark.parametrize(
     ("start", "fragment"),
-    [("3.0,1.0", "x,y,deg"), ("a,b,c", "not a number"), ("30,1,0", "outside the arena"),
-     ("0.2,0.6,0", "outside the arena")],
+    [
+        ("3.0,1.0", "x,y,deg"),
+        ("a,b,c", "not a number"),
+        ("30,1,0", "outside the arena"),
+        ("0.2,0.6,0", "outside the arena"),
+    ],
 )
 def test_plan_bad_poses(tiny_model_dir: Path, start: str, fragment: str) -> None:
     _bad(["plan", str(tiny_model_dir), "--start", start, "--goal", "3.8,1.5,0"], fragment)
@@ -80,8 +118,16 @@ def test_plan_bad_poses(tiny_model_dir: Path, start: str, fragment: str) -> None
 
 def test_plan_unknown_planner(tiny_model_dir: Path) -> None:
     _bad(
-        ["plan", str(tiny_model_dir), "--start", "3.0,1.0,0", "--goal", "3.8,1.5,0",
-         "--planner", "astar"],
+        [
+            "plan",
+            str(tiny_model_dir),
+            "--start",
+            "3.0,1.0,0",
+            "--goal",
+            "3.8,1.5,0",
+            "--planner",
+            "astar",
+        ],
         "astar",
     )
 

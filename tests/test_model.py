@@ -24,7 +24,9 @@ def test_round_trip_keeps_everything(tiny_model_dir: Path) -> None:
     assert model.predictor is not None and again.predictor is not None
     x = model.experience.after[:5]
     for action in range(4):
-        np.testing.assert_allclose(model.predictor.predict(action, x), again.predictor.predict(action, x))
+        np.testing.assert_allclose(
+            model.predictor.predict(action, x), again.predictor.predict(action, x)
+        )
     assert again.config == model.config
 
 
@@ -44,7 +46,9 @@ def test_distinct_perceptions_counts_each_perception_once(tiny_model_dir: Path) 
     assert len(X) == exp.n_samples + 1 + int(exp.reset[1:].sum())
 
 
-@pytest.mark.parametrize("missing", ["model.json", "som.npz", "links.npz", "rbf.npz", "dataset.npz"])
+@pytest.mark.parametrize(
+    "missing", ["model.json", "som.npz", "links.npz", "rbf.npz", "dataset.npz"]
+)
 def test_missing_file_is_named(tiny_model_dir: Path, tmp_path: Path, missing: str) -> None:
     broken = tmp_path / "m"
     shutil.copytree(tiny_model_dir, broken)

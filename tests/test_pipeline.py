@@ -16,7 +16,6 @@ import pytest
 from subsymbolic.config import Config, load_config
 from subsymbolic.errors import InputError
 from subsymbolic.pipeline import RunDirectory
-
 from tiny_setup import TINY_OVERRIDES
 
 

@@ -34,7 +34,9 @@ NOISE_FREE = [
 @pytest.fixture(scope="module")
 def exact_model(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, Model]:
     cfg = load_config(overrides=NOISE_FREE)
-    exp = explore_arena("lab", cfg.exploration.steps, seed=5, robot=cfg.robot, config=cfg.exploration)
+    exp = explore_arena(
+        "lab", cfg.exploration.steps, seed=5, robot=cfg.robot, config=cfg.exploration
+    )
     path = tmp_path_factory.mktemp("exact") / "model"
     model = train_model(exp, cfg, with_rbf=False)
     model.save(path)
@@ -45,12 +47,24 @@ def _pose_arg(pose: np.ndarray) -> str:
     return f"{float(pose[0])!r},{float(pose[1])!r},{math.degrees(float(pose[2]))!r}"
 
 
-def _plan(model_dir: Path, start: np.ndarray, goal: np.ndarray, tmp_path: Path) -> dict[str, object]:
+def _plan(
+    model_dir: Path, start: np.ndarray, goal: np.ndarray, tmp_path: Path
+) -> dict[str, object]:
     out = tmp_path / "record.json"
     result = CliRunner().invoke(
         app,
-        ["plan", str(model_dir), "--start", _pose_arg(start), "--goal", _pose_arg(goal),
-         "--planner", "original", "--json", str(out)],
+        [
+            "plan",
+            str(model_dir),
+            "--start",
+            _pose_arg(start),
+            "--goal",
+            _pose_arg(goal),
+            "--planner",
+            "original",
+            "--json",
+            str(out),
+        ],
     )
     assert result.exit_code == 0, result.output
     record: dict[str, object] = json.loads(out.read_text())

@@ -51,11 +51,12 @@ REASONS = ("goal", "no-plan", "timeout")
 class RunRecord:
     """What one run of one planner on one task did.
 
-    ``complete`` is true when the robot's perception reached the goal's map unit. ``reason`` is one of
-    :data:`REASONS`. ``guesses`` counts executed actions that came from a guess (a neighbourhood
-    path that did not start at the robot's own unit, or a guessed RBF link). ``final_distance_m`` and
-    ``final_heading_error_deg`` compare the true final pose with the goal pose: a complete run that
-    ends far from the goal pose reached a perceptually aliased place.
+    ``complete`` is true when the robot's perception reached the goal's map unit. ``reason`` is
+    one of :data:`REASONS`. ``guesses`` counts executed actions that came from a guess (a
+    neighbourhood path that did not start at the robot's own unit, or a guessed RBF link).
+    ``final_distance_m`` and ``final_heading_error_deg`` compare the true final pose with the
+    goal pose: a complete run that ends far from the goal pose reached a perceptually aliased
+    place.
     """
 
     planner: str

@@ -140,9 +140,7 @@ class RbfConfig(_Section):
     eta_o: float = Field(0.01, gt=0, description="paper: delta rule rate 0.01")
     stop_rising: int = Field(10, ge=1, description="paper: validation error rose 10 times")
     stop_patience: int = Field(200, ge=1, description="paper: no improvement for 200")
-    max_iterations: int = Field(
-        5000, ge=1, description="chosen: hard cap on delta-rule epochs"
-    )
+    max_iterations: int = Field(5000, ge=1, description="chosen: hard cap on delta-rule epochs")
     direction: Literal["backward", "forward"] = Field(
         "backward", description="paper, Fig. 3: predict perception at t-1 from perception at t"
     )
@@ -226,7 +224,7 @@ def _set_path(tree: dict[str, Any], dotted: str, value: Any) -> None:
 
 
 def parse_override(text: str) -> tuple[str, Any]:
-    """Parse ``section.key=value``; the value is read as TOML (so ``5``, ``0.1``, ``"x"``, ``[..]``)."""
+    """Parse ``section.key=value``; the value is read as TOML (``5``, ``0.1``, ``"x"``, ...)."""
     import tomllib
 
     if "=" not in text:

@@ -9,10 +9,14 @@ checked against a size limit *before* its data is allocated.
 from __future__ import annotations
 
 import contextlib
+import ctypes
+import errno
+import functools
 import io
 import json
 import os
 import shutil
+import sys
 import tempfile
 import zipfile
 from collections.abc import Iterator, Mapping
@@ -35,7 +39,7 @@ def _current_umask() -> int:
     return mask
 
 
-#: Permissions of written files: what ``open()`` would give (0666 less the umask), not mkstemp's 0600.
+#: Permissions of written files: what ``open()`` gives (0666 less the umask), not mkstemp's 0600.
 _FILE_MODE = 0o666 & ~_current_umask()
 
 
@@ -128,13 +132,50 @@ def save_npz_with_metadata(
     return atomic_save_npz(path, payload)
 
 
+_AT_FDCWD = -100
+_RENAME_EXCHANGE = 2
+
+
+@functools.cache
+def _renameat2() -> Any:
+    """The C library's ``renameat2`` (Linux), or None where there is none."""
+    if not sys.platform.startswith("linux"):
+        return None
+    try:
+        fn = ctypes.CDLL(None, use_errno=True).renameat2
+    except (OSError, AttributeError):
+        return None
+    fn.argtypes = (ctypes.c_int, ctypes.c_char_p, ctypes.c_int, ctypes.c_char_p, ctypes.c_uint)
+    fn.restype = ctypes.c_int
+    return fn
+
+
+def _exchange(a: Path, b: Path) -> bool:
+    """Swap the existing paths ``a`` and ``b`` in one atomic step.
+
+    Returns False, having changed nothing, where the system or the file system cannot.
+    """
+    renameat2 = _renameat2()
+    if renameat2 is None:
+        return False
+    if renameat2(_AT_FDCWD, os.fsencode(a), _AT_FDCWD, os.fsencode(b), _RENAME_EXCHANGE) == 0:
+        return True
+    err = ctypes.get_errno()
+    if err in (errno.EINVAL, errno.ENOSYS, errno.EOPNOTSUPP):
+        return False
+    raise OSError(err, os.strerror(err), str(a), None, str(b))
+
+
 @contextlib.contextmanager
 def atomic_directory(path: str | os.PathLike[str]) -> Iterator[Path]:
     """Build a directory in a temporary sibling, then swap it in place of ``path``.
 
-    Yields the temporary directory to write into. On success the old directory (if any) is moved
-    aside and removed, and the new one renamed in; killed at any point, ``path`` holds either the
-    complete old directory, the complete new one, or nothing, never a half-written one.
+    Yields the temporary directory to write into. On success the new directory takes the place of
+    the old one (if any) in one atomic exchange (Linux ``renameat2(RENAME_EXCHANGE)``) and the old
+    one is removed: killed at any point, ``path`` holds the complete old directory or the complete
+    new one (or, where there was none, nothing), never a half-written one. Where the exchange is
+    not available the old directory is first moved aside to ``.NAME.old-PID``, so there is a brief
+    moment in which ``path`` is missing.
     """
     target = Path(path)
     target.parent.mkdir(parents=True, exist_ok=True)
@@ -142,6 +183,14 @@ def atomic_directory(path: str | os.PathLike[str]) -> Iterator[Path]:
     os.chmod(tmp, 0o777 & ~_current_umask())
     try:
         yield tmp
+        if target.exists() and _exchange(tmp, target):
+            _fsync_dir(target.parent)
+            # ``tmp`` now holds the old directory (or file).
+            if tmp.is_dir() and not tmp.is_symlink():
+                shutil.rmtree(tmp, ignore_errors=True)
+            else:
+                tmp.unlink(missing_ok=True)
+            return
         old: Path | None = None
         if target.exists():
             old = target.parent / f".{target.name}.old-{os.getpid()}"
@@ -157,7 +206,9 @@ def atomic_directory(path: str | os.PathLike[str]) -> Iterator[Path]:
         raise
 
 
-def _read_npy_header(zf: zipfile.ZipFile, info: zipfile.ZipInfo) -> tuple[tuple[int, ...], np.dtype]:
+def _read_npy_header(
+    zf: zipfile.ZipFile, info: zipfile.ZipInfo
+) -> tuple[tuple[int, ...], np.dtype]:
     with zf.open(info) as fh:
         version = np.lib.format.read_magic(fh)
         if version == (1, 0):
@@ -169,9 +220,7 @@ def _read_npy_header(zf: zipfile.ZipFile, info: zipfile.ZipInfo) -> tuple[tuple[
     return tuple(int(s) for s in shape), np.dtype(dtype)
 
 
-def load_npz(
-    path: str | os.PathLike[str], max_bytes: int = MAX_NPZ_BYTES
-) -> dict[str, np.ndarray]:
+def load_npz(path: str | os.PathLike[str], max_bytes: int = MAX_NPZ_BYTES) -> dict[str, np.ndarray]:
     """Load every array of an ``.npz`` file safely.
 
     Object arrays (pickles) are refused without being unpickled, and the declared sizes of all

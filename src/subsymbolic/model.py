@@ -3,8 +3,8 @@
 A model directory holds ``model.json`` (format version, configuration, summaries), ``dataset.npz``
 (the exploration data it was trained on, so the directory is self-contained), ``som.npz``,
 ``links.npz`` and ``rbf.npz`` (the four networks and their training curves). It is written
-atomically: a reader, or a process killed while saving, sees the previous model or the new one, never
-a mix. Loading validates every file; nothing is unpickled.
+atomically: a reader, or a process killed while saving, sees the previous model or the new one,
+never a mix. Loading validates every file; nothing is unpickled.
 """
 
 from __future__ import annotations

@@ -214,9 +214,7 @@ class RunDirectory:
         self._record(train_s=time.perf_counter() - t0)
         return model
 
-    def sweep(
-        self, sizes: tuple[int, ...] = SWEEP_SIZES, progress: Progress | None = None
-    ) -> Path:
+    def sweep(self, sizes: tuple[int, ...] = SWEEP_SIZES, progress: Progress | None = None) -> Path:
         """Fig. 6's data: validation RMS of networks of several sizes, per action."""
         if self.sweep_path.exists():
             return self.sweep_path
@@ -232,7 +230,9 @@ class RunDirectory:
             sizes=sizes,
             config=self.config.rbf,
             random_state=phase_rng(self.config.seed, "rbf"),
-            progress=None if progress is None else (lambda done, total, _label: progress(done, total)),
+            progress=None
+            if progress is None
+            else (lambda done, total, _label: progress(done, total)),
         )
         self.figures_dir.mkdir(parents=True, exist_ok=True)
         plot_sweep(table, self.figures_dir / "fig6_rbf_sweep.png")
@@ -249,7 +249,9 @@ class RunDirectory:
                 return [Task.from_dict(d) for d in data]
             except (TypeError, KeyError, ValueError, IndexError) as e:
                 raise InputError(f"malformed tasks file ({e})", self.tasks_path) from None
-        tasks = draw_tasks(self.world(), self.config.experiment, phase_rng(self.config.seed, "tasks"))
+        tasks = draw_tasks(
+            self.world(), self.config.experiment, phase_rng(self.config.seed, "tasks")
+        )
         atomic_write_json(self.tasks_path, [t.to_dict() for t in tasks])
         return tasks
 

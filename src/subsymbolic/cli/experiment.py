@@ -25,7 +25,8 @@ from subsymbolic.errors import InputError
 config_app = typer.Typer(help="Show the resolved configuration.", no_args_is_help=True)
 
 ConfigOpt = Annotated[
-    Path | None, typer.Option("--config", "-c", help="A TOML configuration (defaults: the paper's).")
+    Path | None,
+    typer.Option("--config", "-c", help="A TOML configuration (defaults: the paper's)."),
 ]
 SetOpt = Annotated[
     list[str] | None,
@@ -112,7 +113,9 @@ def _run_phases(
     with _bars() as progress:
         experience = rd.explore(_bar(progress, "explore", cfg.exploration.steps))
         phase = progress.add_task("train", total=3)
-        model = rd.train(lambda name: progress.update(phase, advance=1, description=f"train {name}"))
+        model = rd.train(
+            lambda name: progress.update(phase, advance=1, description=f"train {name}")
+        )
         progress.update(phase, completed=3, description="train")
         if sweep:
             rd.sweep(QUICK_SWEEP_SIZES if quick else SWEEP_SIZES, _bar(progress, "rbf sweep"))
@@ -126,7 +129,8 @@ def _run_phases(
         )
     summary = model.summary()
     console.print(
-        f"exploration: {experience.n_samples} triples, {experience.metadata.get('resets', 0)} resets; "
+        f"exploration: {experience.n_samples} triples, "
+        f"{experience.metadata.get('resets', 0)} resets; "
         f"map {summary['map']}: quantisation error {summary['quantisation_error_m']:.3f} m, "
         f"{summary['links']} links"
     )

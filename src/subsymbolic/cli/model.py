@@ -15,7 +15,8 @@ from subsymbolic.errors import InputError
 map_app = typer.Typer(help="Inspect a trained map.", no_args_is_help=True)
 
 ConfigOpt = Annotated[
-    Path | None, typer.Option("--config", "-c", help="A TOML configuration (defaults: the paper's).")
+    Path | None,
+    typer.Option("--config", "-c", help="A TOML configuration (defaults: the paper's)."),
 ]
 SetOpt = Annotated[
     list[str] | None,
@@ -36,7 +37,14 @@ def _print_summary(summary: dict[str, object]) -> None:
     rbf = summary.get("rbf")
     if isinstance(rbf, list):
         table = Table(title="RBF perception predictors (perception at t -> t-1)")
-        for col in ("action", "hidden", "stop iter", "train RMS (m)", "val RMS (m)", "mean RMS (m)"):
+        for col in (
+            "action",
+            "hidden",
+            "stop iter",
+            "train RMS (m)",
+            "val RMS (m)",
+            "mean RMS (m)",
+        ):
             table.add_column(col, justify="right")
         for row in rbf:
             table.add_row(
@@ -82,15 +90,15 @@ def plan(
     model_dir: Annotated[Path, typer.Argument(help="Model directory from `subsymbolic train`.")],
     start: Annotated[str, typer.Option(help="Start pose x,y,deg (metres, degrees).")],
     goal: Annotated[str, typer.Option(help="Goal pose x,y,deg (metres, degrees).")],
-    planner: Annotated[
-        str, typer.Option(help="original | neighbourhood | rbf")
-    ] = "original",
+    planner: Annotated[str, typer.Option(help="original | neighbourhood | rbf")] = "original",
     seed: Annotated[int, typer.Option(help="Seed of this run's Generator.")] = 0,
     arena: Annotated[
         str | None, typer.Option(help="Arena name or file (default: the model's).")
     ] = None,
     time_limit_s: Annotated[float | None, typer.Option(help="Simulated time limit.")] = None,
-    plot: Annotated[Path | None, typer.Option(help="Draw the run (PNG, with a PDF beside).")] = None,
+    plot: Annotated[
+        Path | None, typer.Option(help="Draw the run (PNG, with a PDF beside).")
+    ] = None,
     json_out: Annotated[
         Path | None, typer.Option("--json", help="Also write the run record as JSON.")
     ] = None,
@@ -152,5 +160,3 @@ def register(app: typer.Typer) -> None:
     command(app, "plan")(plan)
     command(map_app, "show")(map_show)
     app.add_typer(map_app, name="map")
-
-

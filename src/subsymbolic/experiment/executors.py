@@ -22,7 +22,10 @@ Failures
 A run that raises is retried up to ``retries`` times (it is deterministic, so a retry recomputes
 the same result; retries are for transient trouble such as a lost worker). A local worker process
 that dies (segfault, out of memory) breaks the pool: the pool is restarted and every run that was
-in flight counts one attempt. A run that still fails raises :class:`RunFailedError` naming it.
+in flight counts one attempt. Workers end by themselves when the process that started them is
+killed (no orphans are left behind). On Dask, the scheduler reruns the runs of a worker that dies
+(also finished runs whose results had not been fetched yet). A run that still fails raises
+:class:`RunFailedError` naming it.
 """
 
 from __future__ import annotations
@@ -31,6 +34,8 @@ import logging
 import multiprocessing
 import os
 import pickle
+import threading
+import time
 import uuid
 from collections import Counter, deque
 from collections.abc import Callable, Generator, Sequence
@@ -92,10 +97,32 @@ def default_start_method() -> str:
 _PAYLOAD: Any = None
 
 
-def _init_worker(payload_bytes: bytes) -> None:
-    """Process-pool initializer: unpickle the shared payload once per worker."""
+def _init_worker(payload_bytes: bytes, parent_pid: int | None = None) -> None:
+    """Process-pool initializer: unpickle the shared payload once per worker.
+
+    With ``parent_pid``, a watchdog thread ends the worker once that process (the one running
+    :func:`run_all`) is gone: a parent killed with SIGKILL cannot shut its pool down, and its
+    workers would otherwise wait for work forever.
+    """
     global _PAYLOAD
     _PAYLOAD = pickle.loads(payload_bytes)
+    if parent_pid is not None:
+        threading.Thread(
+            target=_exit_without_parent, args=(parent_pid,), name="parent-watchdog", daemon=True
+        ).start()
+
+
+def _exit_without_parent(parent_pid: int, interval_s: float = 0.5) -> None:
+    """End this process as soon as process ``parent_pid`` no longer runs (PID reuse detected)."""
+    import psutil
+
+    try:
+        parent = psutil.Process(parent_pid)
+        while parent.is_running() and parent.status() != psutil.STATUS_ZOMBIE:
+            time.sleep(interval_s)
+    except psutil.NoSuchProcess:
+        pass
+    os._exit(1)
 
 
 def _call_in_worker(fn: RunFn, spec: RunSpec) -> dict[str, Any]:
@@ -301,7 +328,7 @@ def _run_processes(
             max_workers=n_workers,
             mp_context=context,
             initializer=_init_worker,
-            initargs=(payload_bytes,),
+            initargs=(payload_bytes, os.getpid()),
         )
 
     total = len(specs)
@@ -413,8 +440,15 @@ def _run_dask(
             futures[fut] = spec
         total = len(specs)
         done = 0
-        for fut in as_completed(list(futures), loop=client.loop):
-            spec = futures.pop(fut)
+        finished = as_completed(list(futures), loop=client.loop)
+        for fut in finished:
+            spec = futures[fut]
+            if fut.status in ("lost", "pending"):
+                # It finished on a worker that died before its result was fetched: the scheduler
+                # computes it again elsewhere, so wait for it once more.
+                finished.add(fut)
+                continue
+            del futures[fut]
             if fut.status != "finished":
                 error = fut.exception() if fut.status == "error" else fut.status
                 raise RunFailedError(spec, retries + 1, error)

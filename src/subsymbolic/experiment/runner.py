@@ -113,7 +113,9 @@ def run_experiment(
         workers=workers,
         scheduler=scheduler,
         retries=retries,
-        progress=None if progress is None else (lambda done, _n: progress(already + done, len(specs))),
+        progress=None
+        if progress is None
+        else (lambda done, _n: progress(already + done, len(specs))),
     ):
         store.add(result)
         made += 1

@@ -328,7 +328,8 @@ class World:
         geo = self.geometry
         for k in range(directions):
             angle = 2.0 * math.pi * k / directions
-            t, _ = g.ray_first_hit(x, y, math.cos(angle), math.sin(angle), geo.segments, geo.circles)
+            dx, dy = math.cos(angle), math.sin(angle)
+            t, _ = g.ray_first_hit(x, y, dx, dy, geo.segments, geo.circles)
             if not math.isfinite(t):
                 return False
         return True

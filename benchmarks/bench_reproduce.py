@@ -1,0 +1,465 @@
+"""Benchmark: the whole ``subsymbolic reproduce`` on the paper's defaults, cold and warm.
+
+Every job runs the command line in a fresh subprocess (``python -m subsymbolic ...``) in a fresh
+temporary run directory, so imports, Numba cache loads and worker start-up are all counted:
+
+* **cold** -- ``reproduce`` with ``NUMBA_CACHE_DIR`` set to a new, empty directory: every Numba
+  kernel is compiled (in the main process and in the worker processes) and written to that cache.
+  Python's own byte-code caches and the operating system's file cache are *not* emptied.
+* **warm** -- ``reproduce`` again, in another fresh run directory, reusing that Numba cache.
+* **1 / 2 workers** -- the experiment phase alone (``subsymbolic experiment DIR --workers N``) on
+  copies of the warm run directory with ``results.sqlite`` removed: runs per second from the
+  experiment phase's own clock (``timings.json``), with the model already trained.
+
+For each job: the wall clock of the subprocess, each phase's seconds and share of it (from the run
+directory's ``timings.json``: ``explore_s``, ``train_s``, ``sweep_s``, ``experiment_s``,
+``report_s``; "other" is the rest: start-up, imports, drawing tasks, writing files), simulated
+robot-seconds per wall-second (``sim_time_s / experiment_s`` and over the whole job), and the peak
+resident memory of the whole process tree (the main process plus every descendant -- the
+forkserver and the workers -- summed, sampled every 50 ms with psutil). Summed RSS counts pages
+shared between processes (the Python, NumPy, LLVM libraries) once per process, so it is an upper
+bound; the summed PSS (each shared page divided among its sharers, sampled every 200 ms) is shown
+beside it as the better estimate of what the job really occupies. The target is checked on RSS.
+
+Targets: cold ``reproduce`` at most 60 s on the project's 2-core machine, at least 1000 simulated
+robot-seconds per wall-second in the experiment phase, peak memory of the tree under 1 GiB.
+
+Usage::
+
+    python benchmarks/bench_reproduce.py [--quick] [--no-sweep] [--json results.json]
+
+``--quick`` times ``reproduce --quick`` (a small smoke configuration): a check that the benchmark
+works, not a measurement against the targets, which are for the paper's defaults.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import platform
+import shutil
+import subprocess
+import sys
+import tempfile
+import threading
+import time
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Any
+
+import psutil
+
+from subsymbolic.io import atomic_write_json, load_json
+
+TARGET_COLD_S = 60.0
+TARGET_SIM_RATE = 1000.0
+TARGET_PEAK_BYTES = 1 << 30
+SAMPLE_INTERVAL_S = 0.05
+PHASES: tuple[str, ...] = ("explore_s", "train_s", "sweep_s", "experiment_s", "report_s")
+MIB = float(1 << 20)
+
+
+class TreeMemorySampler(threading.Thread):
+    """Sample the summed RSS of a process and all its descendants until stopped.
+
+    Parameters
+    ----------
+    pid
+        The root process.
+    interval_s
+        Seconds between samples.
+    pss_every
+        Also sum the proportional set size (PSS: shared pages divided among the processes that
+        share them; slower to read, Linux only) every this many samples.
+
+    Examples
+    --------
+    >>> sampler = TreeMemorySampler(os.getpid(), 0.01)
+    >>> sampler.start(); time.sleep(0.05); sampler.stop()
+    >>> sampler.peak_bytes > 0
+    True
+    """
+
+    def __init__(self, pid: int, interval_s: float = SAMPLE_INTERVAL_S, pss_every: int = 4) -> None:
+        super().__init__(daemon=True)
+        self.pid = pid
+        self.interval_s = interval_s
+        self.pss_every = pss_every
+        self.peak_bytes = 0
+        self.peak_pss_bytes = 0
+        self.peak_processes = 0
+        self.samples = 0
+        self._done = threading.Event()
+
+    def sample(self, with_pss: bool = False) -> None:
+        """Take one sample (processes that end meanwhile are skipped)."""
+        try:
+            root = psutil.Process(self.pid)
+            procs = [root, *root.children(recursive=True)]
+        except psutil.Error:
+            return
+        total = pss = alive = 0
+        for proc in procs:
+            try:
+                if with_pss:
+                    info = proc.memory_full_info()
+                    pss += getattr(info, "pss", info.rss)
+                else:
+                    info = proc.memory_info()
+                total += info.rss
+                alive += 1
+            except psutil.Error:
+                continue
+        self.samples += 1
+        self.peak_bytes = max(self.peak_bytes, total)
+        self.peak_pss_bytes = max(self.peak_pss_bytes, pss)
+        self.peak_processes = max(self.peak_processes, alive)
+
+    def run(self) -> None:
+        while not self._done.is_set():
+            self.sample(with_pss=self.pss_every > 0 and self.samples % self.pss_every == 0)
+            self._done.wait(self.interval_s)
+
+    def stop(self) -> None:
+        """Stop sampling and wait for the thread."""
+        self._done.set()
+        self.join()
+
+
+@dataclass
+class Job:
+    """One command-line job: its wall clock, peak memory and the run directory's timings."""
+
+    name: str
+    command: list[str]
+    run_dir: str
+    wall_s: float
+    returncode: int
+    peak_rss_bytes: int
+    peak_pss_bytes: int
+    peak_processes: int
+    samples: int
+    timings: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def ok(self) -> bool:
+        return self.returncode == 0
+
+    def phases(self) -> dict[str, float]:
+        """Seconds per phase, plus ``other_s`` (the wall clock not in any phase)."""
+        out = {p: float(self.timings[p]) for p in PHASES if p in self.timings}
+        out["other_s"] = max(self.wall_s - sum(out.values()), 0.0)
+        return out
+
+    def summary(self) -> dict[str, Any]:
+        """The job's figures as plain JSON-able values."""
+        phases = self.phases()
+        sim = float(self.timings.get("sim_time_s", 0.0))
+        exp_s = float(self.timings.get("experiment_s", 0.0))
+        data = asdict(self)
+        data.update(
+            phases=phases,
+            shares={k: v / self.wall_s for k, v in phases.items()} if self.wall_s > 0 else {},
+            runs=int(self.timings.get("runs", 0)),
+            sim_time_s=sim,
+            sim_rate_experiment=sim / exp_s if exp_s > 0 else None,
+            sim_rate_job=sim / self.wall_s if self.wall_s > 0 else None,
+            peak_rss_mib=self.peak_rss_bytes / MIB,
+            peak_pss_mib=self.peak_pss_bytes / MIB,
+        )
+        return data
+
+
+def run_cli(
+    name: str,
+    cli_args: list[str],
+    run_dir: Path,
+    cache_dir: Path,
+    log_path: Path,
+    timeout_s: float,
+) -> Job:
+    """Run ``python -m subsymbolic *cli_args`` in a subprocess, sampling its tree's memory.
+
+    The output goes to ``log_path``; ``NUMBA_CACHE_DIR`` is ``cache_dir``.
+    """
+    env = {**os.environ, "NUMBA_CACHE_DIR": str(cache_dir), "COLUMNS": "120"}
+    command = [sys.executable, "-m", "subsymbolic", *cli_args]
+    with log_path.open("wb") as log:
+        t0 = time.perf_counter()
+        proc = subprocess.Popen(command, stdout=log, stderr=subprocess.STDOUT, env=env)
+        sampler = TreeMemorySampler(proc.pid)
+        sampler.start()
+        try:
+            returncode = proc.wait(timeout=timeout_s)
+        except subprocess.TimeoutExpired:
+            _kill_tree(proc.pid)
+            returncode = proc.wait()
+        wall_s = time.perf_counter() - t0
+        sampler.stop()
+    timings_path = run_dir / "timings.json"
+    timings = load_json(timings_path) if timings_path.exists() else {}
+    return Job(
+        name=name,
+        command=["python", "-m", "subsymbolic", *cli_args],
+        run_dir=str(run_dir),
+        wall_s=wall_s,
+        returncode=returncode,
+        peak_rss_bytes=sampler.peak_bytes,
+        peak_pss_bytes=sampler.peak_pss_bytes,
+        peak_processes=sampler.peak_processes,
+        samples=sampler.samples,
+        timings=dict(timings) if isinstance(timings, dict) else {},
+    )
+
+
+def _kill_tree(pid: int) -> None:
+    """Kill a job that ran past its time limit, and everything it started."""
+    try:
+        root = psutil.Process(pid)
+        procs = [*root.children(recursive=True), root]
+    except psutil.Error:
+        return
+    for proc in procs:
+        try:
+            proc.kill()
+        except psutil.Error:
+            continue
+
+
+def _fail(job: Job, log_path: Path) -> None:
+    tail = log_path.read_text(encoding="utf-8", errors="replace").splitlines()[-25:]
+    print(f"{job.name} failed (exit {job.returncode}); the last lines of its output:")
+    print("\n".join("    " + line for line in tail))
+
+
+def prepare_copy(source: Path, target: Path) -> Path:
+    """Copy a finished run directory without its results store (ready to run the experiment)."""
+    shutil.copytree(source, target)
+    for name in ("results.sqlite", "results.sqlite-wal", "results.sqlite-shm", "experiment.lock"):
+        (target / name).unlink(missing_ok=True)
+    return target
+
+
+def scaling_job(
+    source: Path, workers: int, work: Path, cache_dir: Path, timeout_s: float
+) -> dict[str, Any]:
+    """Runs per second of the experiment phase alone with ``workers`` local worker processes."""
+    copy = prepare_copy(source, work / f"workers{workers}")
+    before = float(load_json(copy / "timings.json").get("experiment_s", 0.0))
+    log = work / f"workers{workers}.log"
+    job = run_cli(
+        f"experiment --workers {workers}",
+        ["experiment", str(copy), "--config", str(copy / "config.toml"), "--workers", str(workers)],
+        copy,
+        cache_dir,
+        log,
+        timeout_s,
+    )
+    if not job.ok:
+        _fail(job, log)
+        return {"workers": workers, "ok": False, "returncode": job.returncode}
+    exp_s = float(job.timings.get("experiment_s", 0.0)) - before
+    runs = int(job.timings.get("runs", 0))
+    sim = float(job.timings.get("sim_time_s", 0.0))
+    return {
+        "workers": workers,
+        "ok": True,
+        "runs": runs,
+        "experiment_s": exp_s,
+        "runs_per_s": runs / exp_s if exp_s > 0 else None,
+        "sim_rate_experiment": sim / exp_s if exp_s > 0 else None,
+        "wall_s": job.wall_s,
+        "peak_rss_bytes": job.peak_rss_bytes,
+        "peak_rss_mib": job.peak_rss_bytes / MIB,
+    }
+
+
+def _fmt(value: float | None, spec: str) -> str:
+    return "n/a" if value is None else format(value, spec)
+
+
+def _verdict(ok: bool | None) -> str:
+    return "n/a" if ok is None else ("pass" if ok else "FAIL")
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument(
+        "--quick",
+        action="store_true",
+        help="time `reproduce --quick` (a smoke check, not against the targets)",
+    )
+    parser.add_argument("--no-sweep", action="store_true", help="pass --no-sweep (no Fig. 6)")
+    parser.add_argument(
+        "--timeout",
+        type=float,
+        default=1800.0,
+        help="seconds allowed to each job before it is killed",
+    )
+    parser.add_argument("--json", type=Path, default=None, help="also write the figures here")
+    args = parser.parse_args(argv)
+    if args.timeout <= 0:
+        parser.error("--timeout must be positive")
+
+    load_start = os.getloadavg()
+    mode = "quick" if args.quick else "paper"
+    extra = (["--quick"] if args.quick else []) + (["--no-sweep"] if args.no_sweep else [])
+    print(
+        f"reproduce ({mode} configuration{', no sweep' if args.no_sweep else ''}); "
+        f"{os.cpu_count()} CPUs, load average {load_start[0]:.2f} {load_start[1]:.2f} "
+        f"{load_start[2]:.2f}"
+    )
+
+    with tempfile.TemporaryDirectory(prefix="bench_reproduce_") as tmp:
+        work = Path(tmp)
+        cache = work / "numba_cache"
+        cache.mkdir()
+        jobs: dict[str, Job] = {}
+        for name in ("cold", "warm"):
+            run_dir = work / f"run_{name}"
+            log = work / f"{name}.log"
+            print(f"  {name} reproduce ...", flush=True)
+            job = run_cli(
+                f"reproduce ({name})",
+                ["reproduce", "--out", str(run_dir), *extra],
+                run_dir,
+                cache,
+                log,
+                args.timeout,
+            )
+            if not job.ok:
+                _fail(job, log)
+                return 1
+            jobs[name] = job
+        scaling: dict[str, dict[str, Any]] = {}
+        for workers in (1, 2):
+            print(f"  experiment phase with {workers} worker(s) ...", flush=True)
+            scaling[str(workers)] = scaling_job(
+                Path(jobs["warm"].run_dir), workers, work, cache, args.timeout
+            )
+    load_end = os.getloadavg()
+
+    cold, warm = jobs["cold"].summary(), jobs["warm"].summary()
+    one, two = scaling["1"], scaling["2"]
+    speedup = (
+        two["runs_per_s"] / one["runs_per_s"]
+        if one.get("runs_per_s") and two.get("runs_per_s")
+        else None
+    )
+    peak = max(cold["peak_rss_bytes"], warm["peak_rss_bytes"])
+    checks: dict[str, bool | None] = {
+        "cold_s<=60": cold["wall_s"] <= TARGET_COLD_S,
+        "sim_rate_cold>=1000": None
+        if cold["sim_rate_experiment"] is None
+        else cold["sim_rate_experiment"] >= TARGET_SIM_RATE,
+        "sim_rate_warm>=1000": None
+        if warm["sim_rate_experiment"] is None
+        else warm["sim_rate_experiment"] >= TARGET_SIM_RATE,
+        "peak_rss<1GiB": peak < TARGET_PEAK_BYTES,
+    }
+
+    print(
+        f"\nruns: {cold['runs']}, simulated robot time {cold['sim_time_s']:.0f} s; "
+        f"load average at the end {load_end[0]:.2f} {load_end[1]:.2f} {load_end[2]:.2f}"
+    )
+    if args.quick:
+        print(
+            "(quick configuration: the targets are for the paper's defaults; shown for "
+            "reference only)"
+        )
+    rows: list[tuple[str, str, str, str]] = [
+        (
+            "reproduce cold (empty Numba cache), s",
+            f"{cold['wall_s']:.1f}",
+            f"<= {TARGET_COLD_S:g}",
+            _verdict(checks["cold_s<=60"]),
+        ),
+        ("reproduce warm (Numba cache filled), s", f"{warm['wall_s']:.1f}", "-", "info"),
+        (
+            "sim robot-s / wall-s, experiment phase (cold)",
+            _fmt(cold["sim_rate_experiment"], ".0f"),
+            f">= {TARGET_SIM_RATE:g}",
+            _verdict(checks["sim_rate_cold>=1000"]),
+        ),
+        (
+            "sim robot-s / wall-s, experiment phase (warm)",
+            _fmt(warm["sim_rate_experiment"], ".0f"),
+            f">= {TARGET_SIM_RATE:g}",
+            _verdict(checks["sim_rate_warm>=1000"]),
+        ),
+        ("sim robot-s / wall-s, whole job (cold)", _fmt(cold["sim_rate_job"], ".0f"), "-", "info"),
+        ("sim robot-s / wall-s, whole job (warm)", _fmt(warm["sim_rate_job"], ".0f"), "-", "info"),
+        (
+            "peak RSS of the process tree (cold), MiB",
+            f"{cold['peak_rss_mib']:.0f}",
+            f"< {TARGET_PEAK_BYTES / MIB:.0f}",
+            _verdict(cold["peak_rss_bytes"] < TARGET_PEAK_BYTES),
+        ),
+        (
+            "peak RSS of the process tree (warm), MiB",
+            f"{warm['peak_rss_mib']:.0f}",
+            f"< {TARGET_PEAK_BYTES / MIB:.0f}",
+            _verdict(warm["peak_rss_bytes"] < TARGET_PEAK_BYTES),
+        ),
+        ("peak PSS of the process tree (cold), MiB", f"{cold['peak_pss_mib']:.0f}", "-", "info"),
+        ("runs / s, experiment phase, 1 worker", _fmt(one.get("runs_per_s"), ".1f"), "-", "info"),
+        ("runs / s, experiment phase, 2 workers", _fmt(two.get("runs_per_s"), ".1f"), "-", "info"),
+        ("  2 workers / 1 worker", _fmt(speedup, ".2f"), "-", "info"),
+    ]
+    width = max(len(r[0]) for r in rows) + 2
+    print(f"\n{'figure':<{width}}{'value':>10}{'target':>10}{'status':>8}")
+    for label, value, target, status in rows:
+        print(f"{label:<{width}}{value:>10}{target:>10}{status:>8}")
+
+    print(f"\n{'phase':<14}{'cold s':>9}{'share':>8}{'warm s':>9}{'share':>8}")
+    for phase in (*PHASES, "other_s"):
+        if phase not in cold["phases"] and phase not in warm["phases"]:
+            continue
+        c, w = cold["phases"].get(phase), warm["phases"].get(phase)
+        cs, ws = cold["shares"].get(phase), warm["shares"].get(phase)
+        print(
+            f"{phase.removesuffix('_s'):<14}{_fmt(c, '9.1f')}{_fmt(cs, '8.0%')}"
+            f"{_fmt(w, '9.1f')}{_fmt(ws, '8.0%')}"
+        )
+    dominant = max((p for p in cold["phases"] if p != "other_s"), key=cold["phases"].__getitem__)
+    print(f"slowest phase (cold): {dominant.removesuffix('_s')}")
+
+    failing = [k for k, v in checks.items() if v is False]
+    print("targets: " + ("all met" if not failing else "MISSED: " + ", ".join(failing)))
+    if args.json is not None:
+        import numba
+        import numpy as np
+
+        atomic_write_json(
+            args.json,
+            {
+                "benchmark": "reproduce",
+                "mode": mode,
+                "sweep": not args.no_sweep,
+                "cold": cold,
+                "warm": warm,
+                "workers": scaling,
+                "speedup_2_over_1_workers": speedup,
+                "peak_rss_bytes": peak,
+                "slowest_phase": dominant,
+                "targets": {
+                    "cold_s": TARGET_COLD_S,
+                    "sim_rate_experiment": TARGET_SIM_RATE,
+                    "peak_rss_bytes": TARGET_PEAK_BYTES,
+                },
+                "checks": checks,
+                "cpu_count": os.cpu_count(),
+                "load_average_start": list(load_start),
+                "load_average_end": list(load_end),
+                "python": sys.version.split()[0],
+                "numpy": np.__version__,
+                "numba": numba.__version__,
+                "machine": platform.machine(),
+            },
+        )
+        print(f"wrote {args.json}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
