@@ -16,6 +16,7 @@ import io
 import json
 import os
 import shutil
+import stat
 import sys
 import tempfile
 import zipfile
@@ -206,9 +207,108 @@ def atomic_directory(path: str | os.PathLike[str]) -> Iterator[Path]:
         raise
 
 
+def file_kind(path: str | os.PathLike[str]) -> str:
+    """What ``path`` is: ``"missing"``, ``"file"`` (regular), ``"directory"`` or ``"other"``.
+
+    Symbolic links are followed (a dangling one is ``"missing"``). A path that cannot be examined
+    at all (a name too long, a loop of links, no permission, a NUL character) raises
+    :class:`~subsymbolic.errors.InputError` instead of ``OSError`` / ``ValueError``.
+
+    Examples
+    --------
+    >>> file_kind("/no/such/file"), file_kind("/")
+    ('missing', 'directory')
+    """
+    try:
+        mode = os.stat(path).st_mode
+    except (FileNotFoundError, NotADirectoryError):
+        return "missing"
+    except ValueError:  # an embedded NUL character
+        raise InputError("the path contains a NUL character", path) from None
+    except OSError as e:
+        raise InputError(f"cannot access the path ({e.strerror or e})", path) from None
+    if stat.S_ISREG(mode):
+        return "file"
+    return "directory" if stat.S_ISDIR(mode) else "other"
+
+
+def _check_file(p: Path) -> None:
+    kind = file_kind(p)
+    if kind == "missing":
+        raise InputError("file not found", p)
+    if kind != "file":
+        raise InputError("not a regular file", p)
+
+
+def read_limited(path: str | os.PathLike[str], max_bytes: int) -> bytes:
+    """The bytes of a regular file, refused with :class:`InputError` if there are more than
+    ``max_bytes``.
+
+    The limit is enforced while reading, not only from the size the file system reports, so a file
+    that grows or reports size 0 (``/proc`` files) cannot exhaust memory.
+
+    Examples
+    --------
+    >>> import tempfile, pathlib
+    >>> f = pathlib.Path(tempfile.mkdtemp()) / "a.txt"
+    >>> _ = f.write_bytes(b"abc")
+    >>> read_limited(f, 10)
+    b'abc'
+    """
+    p = Path(path)
+    _check_file(p)
+    too_big = f"file is larger than the limit of {max_bytes} bytes"
+    try:
+        if p.stat().st_size > max_bytes:
+            raise InputError(too_big, p)
+        with open(p, "rb") as fh:
+            data = fh.read(max_bytes + 1)
+    except OSError as e:
+        raise InputError(f"cannot read the file ({e.strerror or e})", p) from None
+    if len(data) > max_bytes:
+        raise InputError(too_big, p)
+    return data
+
+
+def parse_json(data: bytes | str, path: str | os.PathLike[str] | None = None) -> Any:
+    """Decode UTF-8 JSON, every failure an :class:`InputError` naming ``path``.
+
+    Besides syntax errors this refuses invalid UTF-8, nesting too deep to decode, integers too
+    long to convert and strings that are not valid Unicode (lone surrogate escapes).
+
+    Examples
+    --------
+    >>> parse_json(b'{"a": [1, 2]}')
+    {'a': [1, 2]}
+    """
+    try:
+        text = data.decode("utf-8") if isinstance(data, bytes) else data
+    except UnicodeDecodeError as e:
+        raise InputError(f"not UTF-8 text ({e})", path) from None
+    try:
+        obj = json.loads(text)
+        json.dumps(obj, ensure_ascii=False).encode("utf-8")
+    except json.JSONDecodeError as e:
+        raise InputError(
+            f"invalid JSON at line {e.lineno}, column {e.colno}: {e.msg}", path
+        ) from None
+    except UnicodeEncodeError:
+        raise InputError("invalid JSON: a string is not valid Unicode", path) from None
+    except RecursionError:
+        raise InputError("invalid JSON: nested too deeply", path) from None
+    except ValueError as e:  # e.g. an integer of more than 4300 digits
+        raise InputError(f"invalid JSON ({e})", path) from None
+    return obj
+
+
+#: Largest ratio of uncompressed to compressed size deflate can reach (about 1032:1), with margin.
+_MAX_DEFLATE_RATIO = 1100
+
+
 def _read_npy_header(
     zf: zipfile.ZipFile, info: zipfile.ZipInfo
-) -> tuple[tuple[int, ...], np.dtype]:
+) -> tuple[tuple[int, ...], np.dtype, int]:
+    """Shape, dtype and header length of one ``.npy`` member, without reading its data."""
     with zf.open(info) as fh:
         version = np.lib.format.read_magic(fh)
         if version == (1, 0):
@@ -217,7 +317,26 @@ def _read_npy_header(
             shape, _, dtype = np.lib.format.read_array_header_2_0(fh)
         else:  # pragma: no cover - numpy raises before this for unknown versions
             raise ValueError(f"unsupported .npy version {version}")
-    return tuple(int(s) for s in shape), np.dtype(dtype)
+        header_bytes = fh.tell()
+    return tuple(int(s) for s in shape), np.dtype(dtype), header_bytes
+
+
+def _check_member_size(
+    info: zipfile.ZipInfo, name: str, data_bytes: int, header_bytes: int, p: Path
+) -> None:
+    """Refuse a member that cannot hold the array its header declares (before allocating it)."""
+    if info.compress_type not in (zipfile.ZIP_STORED, zipfile.ZIP_DEFLATED):
+        raise InputError(f"array {name!r} uses an unsupported compression method", p)
+    possible = info.compress_size
+    if info.compress_type == zipfile.ZIP_DEFLATED:
+        possible = _MAX_DEFLATE_RATIO * info.compress_size + 1024
+    if info.file_size > possible or data_bytes > info.file_size - header_bytes:
+        held = max(0, min(info.file_size, possible) - header_bytes)
+        raise InputError(
+            f"array {name!r} declares {data_bytes} bytes but its member holds at most {held}; "
+            "truncated or forged",
+            p,
+        )
 
 
 def load_npz(path: str | os.PathLike[str], max_bytes: int = MAX_NPZ_BYTES) -> dict[str, np.ndarray]:
@@ -228,29 +347,30 @@ def load_npz(path: str | os.PathLike[str], max_bytes: int = MAX_NPZ_BYTES) -> di
     :class:`~subsymbolic.errors.InputError` naming the file.
     """
     p = Path(path)
-    if not p.exists():
-        raise InputError("file not found", p)
-    if not p.is_file():
-        raise InputError("not a regular file", p)
+    _check_file(p)
     try:
         with zipfile.ZipFile(p) as zf:
-            infos = [i for i in zf.infolist() if i.filename.endswith(".npy")]
+            infos = zf.infolist()
             if not infos:
                 raise InputError("not an .npz archive (no arrays in it)", p)
             total = 0
             for info in infos:
-                shape, dtype = _read_npy_header(zf, info)
+                if not info.filename.endswith(".npy"):
+                    # np.load would hand it back as raw bytes, unchecked and fully decompressed
+                    raise InputError(f"member {info.filename!r} is not an array (.npy)", p)
+                name = info.filename[:-4]
+                shape, dtype, header_bytes = _read_npy_header(zf, info)
                 if dtype.hasobject:
-                    raise InputError(
-                        f"array {info.filename[:-4]!r} holds Python objects (a pickle); refused", p
-                    )
+                    raise InputError(f"array {name!r} holds Python objects (a pickle); refused", p)
                 if any(s < 0 for s in shape):
-                    raise InputError(f"array {info.filename[:-4]!r} has a negative size", p)
-                total += int(np.prod(shape, dtype=object)) * dtype.itemsize
+                    raise InputError(f"array {name!r} has a negative size", p)
+                size = int(np.prod(shape, dtype=object)) * dtype.itemsize
+                total += size
                 if total > max_bytes:
                     raise InputError(
                         f"arrays declare {total} bytes, over the limit of {max_bytes} bytes", p
                     )
+                _check_member_size(info, name, size, header_bytes, p)
         with np.load(p, allow_pickle=False) as npz:
             return {name: npz[name] for name in npz.files}
     except InputError:
@@ -269,9 +389,9 @@ def split_metadata(arrays: dict[str, np.ndarray], path: str | os.PathLike[str]) 
     if raw.dtype != np.uint8 or raw.ndim != 1:
         raise InputError("metadata array 'metadata_json' must be 1-D uint8", path)
     try:
-        meta = json.loads(raw.tobytes().decode("utf-8"))
-    except (UnicodeDecodeError, json.JSONDecodeError) as e:
-        raise InputError(f"metadata is not valid UTF-8 JSON ({e})", path) from None
+        meta = parse_json(raw.tobytes(), path)
+    except InputError as e:
+        raise InputError(f"metadata is not valid UTF-8 JSON ({e.message})", path) from None
     if not isinstance(meta, dict):
         raise InputError("metadata must be a JSON object", path)
     return meta
@@ -280,16 +400,7 @@ def split_metadata(arrays: dict[str, np.ndarray], path: str | os.PathLike[str]) 
 def load_json(path: str | os.PathLike[str], max_bytes: int = MAX_JSON_BYTES) -> Any:
     """Read a JSON file, with a size limit and errors as :class:`InputError`."""
     p = Path(path)
-    if not p.is_file():
-        raise InputError("file not found", p)
-    if p.stat().st_size > max_bytes:
-        raise InputError(f"file is larger than the limit of {max_bytes} bytes", p)
-    try:
-        return json.loads(p.read_bytes().decode("utf-8"))
-    except UnicodeDecodeError as e:
-        raise InputError(f"not UTF-8 text ({e})", p) from None
-    except json.JSONDecodeError as e:
-        raise InputError(f"invalid JSON at line {e.lineno}, column {e.colno}: {e.msg}", p) from None
+    return parse_json(read_limited(p, max_bytes), p)
 
 
 def read_toml(path: str | os.PathLike[str], max_bytes: int = MAX_JSON_BYTES) -> dict[str, Any]:
@@ -297,15 +408,12 @@ def read_toml(path: str | os.PathLike[str], max_bytes: int = MAX_JSON_BYTES) -> 
     import tomllib
 
     p = Path(path)
-    if not p.exists():
-        raise InputError("file not found", p)
-    if not p.is_file():
-        raise InputError("not a regular file", p)
-    if p.stat().st_size > max_bytes:
-        raise InputError(f"file is larger than the limit of {max_bytes} bytes", p)
+    data = read_limited(p, max_bytes)
     try:
-        return tomllib.loads(p.read_bytes().decode("utf-8"))
+        return tomllib.loads(data.decode("utf-8"))
     except UnicodeDecodeError as e:
         raise InputError(f"not UTF-8 text ({e})", p) from None
-    except tomllib.TOMLDecodeError as e:
+    except RecursionError:
+        raise InputError("invalid TOML: nested too deeply", p) from None
+    except ValueError as e:  # TOMLDecodeError, or an integer of more than 4300 digits
         raise InputError(f"invalid TOML: {e}", p) from None

@@ -25,6 +25,7 @@ Examples
 from __future__ import annotations
 
 import json
+import math
 import os
 import time
 from collections.abc import Callable
@@ -40,6 +41,7 @@ from subsymbolic.io import (
     atomic_write_bytes,
     atomic_write_json,
     atomic_write_text,
+    file_kind,
     load_json,
     read_toml,
 )
@@ -87,7 +89,7 @@ class RunDirectory:
 
     def __init__(self, path: str | os.PathLike[str], config: Config | None = None) -> None:
         self.path = Path(path)
-        if self.path.exists() and not self.path.is_dir():
+        if file_kind(self.path) not in ("missing", "directory"):
             raise InputError("run directory is a file, not a directory", self.path)
         saved = self._saved_config()
         if config is None:
@@ -162,6 +164,13 @@ class RunDirectory:
         data = load_json(self.timings_path)
         if not isinstance(data, dict):
             raise InputError("timings must be a JSON object", self.timings_path)
+        for key, value in data.items():
+            seconds = isinstance(value, int | float) and not isinstance(value, bool)
+            if key.endswith("_s") and not (seconds and math.isfinite(value) and value >= 0):
+                raise InputError(
+                    f"timing {key!r} must be a non-negative number of seconds, got {value!r}",
+                    self.timings_path,
+                )
         return data
 
     def _record(self, **values: Any) -> None:
@@ -245,10 +254,24 @@ class RunDirectory:
         """The experiment's tasks (drawn once, then read back)."""
         if self.tasks_path.exists():
             data = load_json(self.tasks_path)
+            if not isinstance(data, list) or not data or not all(isinstance(d, dict) for d in data):
+                raise InputError(
+                    "malformed tasks file (expected a non-empty JSON list of task objects)",
+                    self.tasks_path,
+                )
             try:
-                return [Task.from_dict(d) for d in data]
+                tasks = [Task.from_dict(d) for d in data]
             except (TypeError, KeyError, ValueError, IndexError) as e:
-                raise InputError(f"malformed tasks file ({e})", self.tasks_path) from None
+                raise InputError(
+                    f"malformed tasks file ({type(e).__name__}: {e})", self.tasks_path
+                ) from None
+            numbers = sorted(t.number for t in tasks)
+            if numbers != list(range(1, len(tasks) + 1)):
+                raise InputError(
+                    f"malformed tasks file (tasks must be numbered 1..{len(tasks)}, got {numbers})",
+                    self.tasks_path,
+                )
+            return sorted(tasks, key=lambda t: t.number)
         tasks = draw_tasks(
             self.world(), self.config.experiment, phase_rng(self.config.seed, "tasks")
         )

@@ -73,8 +73,8 @@ def subsymbolic_argv(*args: str, overrides: Sequence[str] = ()) -> list[str]:
 def tree_digest(path: Path) -> str | None:
     """SHA-256 over the relative names and bytes of every file under ``path``.
 
-    ``None`` when ``path`` does not exist. A file is digested as a one-file tree, so a directory
-    and a file never collide.
+    ``None`` when ``path`` does not exist. A file is digested as a one-file tree whose file has
+    no name, so two files with the same bytes have the same digest, whatever their names.
 
     Examples
     --------
@@ -91,7 +91,7 @@ def tree_digest(path: Path) -> str | None:
     files = [path] if path.is_file() else sorted(p for p in path.rglob("*") if p.is_file())
     h = hashlib.sha256()
     for f in files:
-        name = f.name if f == path else f.relative_to(path).as_posix()
+        name = "" if f == path else f.relative_to(path).as_posix()
         h.update(name.encode() + b"\0" + hashlib.sha256(f.read_bytes()).digest())
     return h.hexdigest()
 
@@ -106,6 +106,29 @@ def leftovers(folder: Path, name: str) -> list[str]:
     []
     """
     return sorted(p.name for p in folder.glob(f".{name}.*"))
+
+
+def temporary_appeared(folder: Path, name: str) -> Callable[[], bool]:
+    """A condition for :func:`kill_when`: a temporary sibling of ``folder / name`` exists.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> temporary_appeared(Path(tempfile.mkdtemp()), "model")()
+    False
+    """
+    return lambda: bool(leftovers(folder, name))
+
+
+def time_reached(at: float) -> Callable[[], bool]:
+    """A condition for :func:`kill_when`: :func:`time.monotonic` reached ``at``.
+
+    Examples
+    --------
+    >>> time_reached(0.0)()
+    True
+    """
+    return lambda: time.monotonic() >= at
 
 
 def run_count(store: Path) -> int:

@@ -25,6 +25,8 @@ from fault_helpers import (
     leftovers,
     run_count,
     subsymbolic_argv,
+    temporary_appeared,
+    time_reached,
     tree_digest,
     wait_gone,
 )
@@ -36,7 +38,6 @@ from subsymbolic.experiment.store import LOCK_FILENAME
 from subsymbolic.exploration import Experience, explore_arena
 from subsymbolic.model import Model, train_model
 from subsymbolic.pipeline import RunDirectory
-
 from tiny_setup import TINY_OVERRIDES
 
 HELPER = Path(__file__).with_name("fault_helpers.py")
@@ -93,16 +94,13 @@ def step_kills(
         "model": (tiny_model_dir, previous_model),
         "dataset": (tiny_model_dir / "dataset.npz", previous_dataset),
     }
-    procs = {
-        kind: subprocess.Popen(
-            [sys.executable, str(HELPER), "kill-each-step", kind, str(source), str(root / kind)]
-            + ["--previous", str(previous)],
-            stdout=subprocess.PIPE,
-            stderr=subprocess.PIPE,
-            env=SINGLE_THREADED,
+    procs = {}
+    for kind, (source, previous) in jobs.items():
+        argv = [sys.executable, str(HELPER), "kill-each-step", kind, str(source), str(root / kind)]
+        argv += ["--previous", str(previous)]
+        procs[kind] = subprocess.Popen(
+            argv, stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=SINGLE_THREADED
         )
-        for kind, (source, previous) in jobs.items()
-    }
     out = {}
     for kind, proc in procs.items():
         stdout, stderr = proc.communicate(timeout=240)
@@ -217,7 +215,7 @@ def test_train_command_killed_at_random_moments(
             stderr=subprocess.DEVNULL,
         )
         # Kill while the model is being saved: once its temporary folder appeared, plus 0-150 ms.
-        kill = kill_when(proc, lambda f=folder: bool(leftovers(f, "model")), rng, 0.15)
+        kill = kill_when(proc, temporary_appeared(folder, "model"), rng, 0.15)
         assert kill.returncode in (0, -signal.SIGKILL), kill
         digest = tree_digest(target)
         before = None if start_from is None else old
@@ -255,10 +253,10 @@ def test_explore_command_killed_at_random_moments(tmp_path: Path, previous_datas
             stderr=subprocess.DEVNULL,
         )
         if when == "writing":  # once the temporary file appeared, plus 0-5 ms
-            kill = kill_when(proc, lambda f=folder: bool(leftovers(f, "data.npz")), rng, 0.005)
+            kill = kill_when(proc, temporary_appeared(folder, "data.npz"), rng, 0.005)
         else:  # at a moment drawn from the command's whole life
             at = time.monotonic() + rng.uniform(0.0, 4.0)
-            kill = kill_when(proc, lambda t=at: time.monotonic() >= t, rng, 0.0)
+            kill = kill_when(proc, time_reached(at), rng, 0.0)
         assert kill.returncode in (0, -signal.SIGKILL), kill
         digest = tree_digest(target)
         before = None if start_from is None else old
@@ -339,7 +337,10 @@ def test_second_experiment_refused_then_stale_lock_recovered(
     assert json.loads(lock.read_text())["pid"] == first.pid
     committed = run_count(rd.store_path)
     assert 1 <= committed < TOTAL_RUNS
-    third = subprocess.run(argv, capture_output=True, text=True, timeout=240)
+    # The next start (serial here, to be quick) recovers the stale lock and makes the other runs.
+    third = subprocess.run(
+        [*argv, "--executor", "serial"], capture_output=True, text=True, timeout=240
+    )
     assert third.returncode == 0, third.stderr
     assert f"{TOTAL_RUNS - committed} runs made now" in third.stdout
     assert not lock.exists()

@@ -201,22 +201,36 @@ def _row_from_result(result: Mapping[str, Any]) -> dict[str, Any]:
 
 
 def _result_from_row(row: sqlite3.Row) -> dict[str, Any]:
+    """A stored row as a run result, checked as :meth:`ResultsStore.add` checks one.
+
+    A row that ``add`` could not have written (edited or forged) raises ``TypeError``,
+    ``ValueError`` or ``IndexError`` (a missing column).
+    """
+    complete = row["complete"]
+    if isinstance(complete, bool) or not isinstance(complete, int) or complete not in (0, 1):
+        raise TypeError(f"field 'complete' must be 0 or 1, got {complete!r}")
     out: dict[str, Any] = {
-        "task": int(row["task"]),
-        "planner": str(row["planner"]),
-        "run": int(row["run"]),
-        "complete": bool(row["complete"]),
-        "reason": str(row["reason"]),
+        "task": row["task"],
+        "planner": row["planner"],
+        "run": row["run"],
+        "complete": bool(complete),
+        "reason": row["reason"],
     }
     for name in INT_FIELDS:
-        out[name] = int(row[name])
+        out[name] = row[name]
     for name in FLOAT_FIELDS:
         # SQLite stores NaN as NULL; give it back as NaN.
         value = row[name]
-        out[name] = math.nan if value is None else float(value)
+        out[name] = math.nan if value is None else value
+        if isinstance(value, int) and not isinstance(value, bool):
+            out[name] = float(value)
     for name in LIST_FIELDS:
         out[name] = json.loads(row[name])
-    out.update(json.loads(row["extra"]))
+    extra = json.loads(row["extra"])
+    if not isinstance(extra, dict) or not set(extra).isdisjoint(RESULT_FIELDS):
+        raise ValueError("column 'extra' must be a JSON object of further fields only")
+    out.update(extra)
+    _row_from_result(out)
     return out
 
 
@@ -499,7 +513,10 @@ class ResultsStore:
     def completed_keys(self) -> set[RunSpec]:
         """The runs already stored."""
         rows = self._query("SELECT task, planner, run FROM runs")
-        return {RunSpec(int(r[0]), str(r[1]), int(r[2])) for r in rows}
+        try:
+            return {RunSpec(r[0], r[1], r[2]) for r in rows}
+        except (TypeError, ValueError) as e:
+            raise InputError(f"malformed run in the results database ({e})", self.path) from None
 
     def count(self) -> int:
         """Number of stored runs."""
@@ -508,7 +525,16 @@ class ResultsStore:
     def results(self) -> list[dict[str, Any]]:
         """All stored results as dicts, ordered by ``(task, planner, run)``."""
         rows = self._query("SELECT * FROM runs ORDER BY task, planner, run")
-        return [_result_from_row(r) for r in rows]
+        results = []
+        for i, row in enumerate(rows, start=1):
+            try:
+                results.append(_result_from_row(row))
+            except (TypeError, ValueError, IndexError, OverflowError, RecursionError) as e:
+                raise InputError(
+                    f"malformed run in the results database (row {i}: {type(e).__name__}: {e})",
+                    self.path,
+                ) from None
+        return results
 
     # -- export --------------------------------------------------------------------------------
 

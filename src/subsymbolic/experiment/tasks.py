@@ -41,13 +41,20 @@ class Task:
 
     @classmethod
     def from_dict(cls, d: dict[str, Any]) -> Task:
-        """Inverse of :meth:`to_dict`."""
+        """Inverse of :meth:`to_dict`; a malformed entry raises ``TypeError``/``KeyError``/
+        ``ValueError``/``IndexError`` (an infinite task number or pose is a ``ValueError``)."""
         s, g = d["start"], d["goal"]
-        return cls(
-            int(d["task"]),
-            (float(s[0]), float(s[1]), math.radians(float(s[2]))),
-            (float(g[0]), float(g[1]), math.radians(float(g[2]))),
-        )
+        try:
+            task = cls(
+                int(d["task"]),
+                (float(s[0]), float(s[1]), math.radians(float(s[2]))),
+                (float(g[0]), float(g[1]), math.radians(float(g[2]))),
+            )
+        except OverflowError as e:
+            raise ValueError(f"task number is not finite ({e})") from None
+        if not all(math.isfinite(v) for v in (*task.start, *task.goal)):
+            raise ValueError("a pose is not finite")
+        return task
 
 
 def _turn_deg(a: float, b: float) -> float:
