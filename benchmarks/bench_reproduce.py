@@ -7,9 +7,11 @@ temporary run directory, so imports, Numba cache loads and worker start-up are a
   kernel is compiled (in the main process and in the worker processes) and written to that cache.
   Python's own byte-code caches and the operating system's file cache are *not* emptied.
 * **warm** -- ``reproduce`` again, in another fresh run directory, reusing that Numba cache.
-* **1 / 2 workers** -- the experiment phase alone (``subsymbolic experiment DIR --workers N``) on
-  copies of the warm run directory with ``results.sqlite`` removed: runs per second from the
-  experiment phase's own clock (``timings.json``), with the model already trained.
+* **serial / 1 / 2 workers** -- the experiment phase alone (``subsymbolic experiment DIR
+  --executor serial``, ``--workers 1``, ``--workers 2``) on copies of the warm run directory with
+  ``results.sqlite`` removed: runs per second from the experiment phase's own clock
+  (``timings.json``, so start-up and model loading are left out, worker start-up is not), the
+  best of ``--repeats`` tries each.
 
 For each job: the wall clock of the subprocess, each phase's seconds and share of it (from the run
 directory's ``timings.json``: ``explore_s``, ``train_s``, ``sweep_s``, ``experiment_s``,
@@ -26,7 +28,7 @@ robot-seconds per wall-second in the experiment phase, peak memory of the tree u
 
 Usage::
 
-    python benchmarks/bench_reproduce.py [--quick] [--no-sweep] [--json results.json]
+    python benchmarks/bench_reproduce.py [--quick] [--no-sweep] [--repeats 3] [--json out.json]
 
 ``--quick`` times ``reproduce --quick`` (a small smoke configuration): a check that the benchmark
 works, not a measurement against the targets, which are for the paper's defaults.
@@ -241,37 +243,49 @@ def prepare_copy(source: Path, target: Path) -> Path:
 
 
 def scaling_job(
-    source: Path, workers: int, work: Path, cache_dir: Path, timeout_s: float
+    source: Path, workers: str, work: Path, cache_dir: Path, timeout_s: float, repeats: int = 3
 ) -> dict[str, Any]:
-    """Runs per second of the experiment phase alone with ``workers`` local worker processes."""
-    copy = prepare_copy(source, work / f"workers{workers}")
-    before = float(load_json(copy / "timings.json").get("experiment_s", 0.0))
-    log = work / f"workers{workers}.log"
-    job = run_cli(
-        f"experiment --workers {workers}",
-        ["experiment", str(copy), "--config", str(copy / "config.toml"), "--workers", str(workers)],
-        copy,
-        cache_dir,
-        log,
-        timeout_s,
-    )
-    if not job.ok:
-        _fail(job, log)
-        return {"workers": workers, "ok": False, "returncode": job.returncode}
-    exp_s = float(job.timings.get("experiment_s", 0.0)) - before
-    runs = int(job.timings.get("runs", 0))
-    sim = float(job.timings.get("sim_time_s", 0.0))
-    return {
-        "workers": workers,
-        "ok": True,
-        "runs": runs,
-        "experiment_s": exp_s,
-        "runs_per_s": runs / exp_s if exp_s > 0 else None,
-        "sim_rate_experiment": sim / exp_s if exp_s > 0 else None,
-        "wall_s": job.wall_s,
-        "peak_rss_bytes": job.peak_rss_bytes,
-        "peak_rss_mib": job.peak_rss_bytes / MIB,
-    }
+    """Runs per second of the experiment phase alone, the best of ``repeats`` tries.
+
+    ``workers`` is ``"serial"`` (``--executor serial``: every run in the main process) or a
+    number of local worker processes (``--workers N``). Each try runs on a fresh copy of
+    ``source`` without its results store; the fastest try is kept (other processes on a shared
+    machine only ever add time), every try's seconds are recorded.
+    """
+    extra = ["--executor", "serial"] if workers == "serial" else ["--workers", workers]
+    tries: list[float] = []
+    best: dict[str, Any] = {}
+    for k in range(repeats):
+        copy = prepare_copy(source, work / f"workers_{workers}_{k}")
+        before = float(load_json(copy / "timings.json").get("experiment_s", 0.0))
+        log = work / f"workers_{workers}_{k}.log"
+        job = run_cli(
+            f"experiment {' '.join(extra)}",
+            ["experiment", str(copy), "--config", str(copy / "config.toml"), *extra],
+            copy,
+            cache_dir,
+            log,
+            timeout_s,
+        )
+        if not job.ok:
+            _fail(job, log)
+            return {"workers": workers, "ok": False, "returncode": job.returncode}
+        exp_s = float(job.timings.get("experiment_s", 0.0)) - before
+        tries.append(exp_s)
+        if exp_s == min(tries):
+            runs = int(job.timings.get("runs", 0))
+            sim = float(job.timings.get("sim_time_s", 0.0))
+            best = {
+                "runs": runs,
+                "experiment_s": exp_s,
+                "runs_per_s": runs / exp_s if exp_s > 0 else None,
+                "sim_rate_experiment": sim / exp_s if exp_s > 0 else None,
+                "wall_s": job.wall_s,
+                "peak_rss_bytes": job.peak_rss_bytes,
+                "peak_rss_mib": job.peak_rss_bytes / MIB,
+            }
+        shutil.rmtree(copy)
+    return {"workers": workers, "ok": True, **best, "tries_experiment_s": tries}
 
 
 def _fmt(value: float | None, spec: str) -> str:
@@ -296,10 +310,16 @@ def main(argv: list[str] | None = None) -> int:
         default=1800.0,
         help="seconds allowed to each job before it is killed",
     )
+    parser.add_argument(
+        "--repeats",
+        type=int,
+        default=3,
+        help="tries of each experiment-phase job (serial, 1 and 2 workers); the fastest is kept",
+    )
     parser.add_argument("--json", type=Path, default=None, help="also write the figures here")
     args = parser.parse_args(argv)
-    if args.timeout <= 0:
-        parser.error("--timeout must be positive")
+    if args.timeout <= 0 or args.repeats < 1:
+        parser.error("--timeout must be positive and --repeats at least 1")
 
     load_start = os.getloadavg()
     mode = "quick" if args.quick else "paper"
@@ -332,15 +352,18 @@ def main(argv: list[str] | None = None) -> int:
                 return 1
             jobs[name] = job
         scaling: dict[str, dict[str, Any]] = {}
-        for workers in (1, 2):
-            print(f"  experiment phase with {workers} worker(s) ...", flush=True)
-            scaling[str(workers)] = scaling_job(
-                Path(jobs["warm"].run_dir), workers, work, cache, args.timeout
+        for workers in ("serial", "1", "2"):
+            print(
+                f"  experiment phase alone, {workers} worker(s), best of {args.repeats} ...",
+                flush=True,
+            )
+            scaling[workers] = scaling_job(
+                Path(jobs["warm"].run_dir), workers, work, cache, args.timeout, args.repeats
             )
     load_end = os.getloadavg()
 
     cold, warm = jobs["cold"].summary(), jobs["warm"].summary()
-    one, two = scaling["1"], scaling["2"]
+    serial, one, two = scaling["serial"], scaling["1"], scaling["2"]
     speedup = (
         two["runs_per_s"] / one["runs_per_s"]
         if one.get("runs_per_s") and two.get("runs_per_s")
@@ -402,6 +425,12 @@ def main(argv: list[str] | None = None) -> int:
             _verdict(warm["peak_rss_bytes"] < TARGET_PEAK_BYTES),
         ),
         ("peak PSS of the process tree (cold), MiB", f"{cold['peak_pss_mib']:.0f}", "-", "info"),
+        (
+            "runs / s, experiment phase, serial (in-process)",
+            _fmt(serial.get("runs_per_s"), ".1f"),
+            "-",
+            "info",
+        ),
         ("runs / s, experiment phase, 1 worker", _fmt(one.get("runs_per_s"), ".1f"), "-", "info"),
         ("runs / s, experiment phase, 2 workers", _fmt(two.get("runs_per_s"), ".1f"), "-", "info"),
         ("  2 workers / 1 worker", _fmt(speedup, ".2f"), "-", "info"),

@@ -7,7 +7,8 @@ back from the JSON files. The table has one row per figure:
 * **value** -- ours (subsymbolic);
 * **peer** / **peer value** -- the independent implementation timed in the same run (the NumPy
   reference for the world step, MiniSom and a NumPy loop for the SOM, networkx for replanning, a
-  NumPy loop for the RBF networks, one worker for the experiment's two workers);
+  NumPy loop for the RBF networks; for the experiment phase, the serial (in-process) executor
+  for one worker process and one worker for two);
 * **speed-up** -- how many times faster ours is than the peer (peer time / our time; for rates,
   our rate / the peer's rate);
 * **target** and **status** -- ``pass`` / ``FAIL`` against the project's target, ``info`` where
@@ -367,9 +368,21 @@ def rows_reproduce(d: dict[str, Any]) -> list[Row]:
             "MiB",
         )
     )
-    one, two = workers.get("1", {}), workers.get("2", {})
-    r1, r2 = _num(one.get("runs_per_s")), _num(two.get("runs_per_s"))
-    rows.append(Row("reproduce", "runs per s, experiment phase, 1 worker", r1, "/s"))
+    serial, one, two = workers.get("serial", {}), workers.get("1", {}), workers.get("2", {})
+    r0, r1 = _num(serial.get("runs_per_s")), _num(one.get("runs_per_s"))
+    r2 = _num(two.get("runs_per_s"))
+    rows.append(Row("reproduce", "runs per s, experiment phase, serial", r0, "/s"))
+    rows.append(
+        Row(
+            "reproduce",
+            "runs per s, experiment phase, 1 worker",
+            r1,
+            "/s",
+            "serial",
+            r0,
+            _ratio(r1, r0),
+        )
+    )
     rows.append(
         Row(
             "reproduce",

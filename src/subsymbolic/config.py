@@ -23,7 +23,9 @@ from subsymbolic.errors import InputError, format_validation_error
 
 
 class _Section(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True, validate_default=True)
+    model_config = ConfigDict(
+        extra="forbid", frozen=True, validate_default=True, allow_inf_nan=False
+    )
 
 
 class SonarConfig(_Section):

@@ -485,21 +485,14 @@ def _number(text: str, what: str, path: Path, line: int) -> float:
 
 def _read_csv_log(path: Path, max_range_m: float | None) -> Experience:
     from subsymbolic import __version__
+    from subsymbolic.io import read_limited
 
     if max_range_m is not None and not (math.isfinite(max_range_m) and max_range_m > 0):
         raise InputError(f"max_range_m must be a positive number, got {max_range_m}", path)
-    if not path.exists():
-        raise InputError("file not found", path)
-    if not path.is_file():
-        raise InputError("not a regular file", path)
-    if path.stat().st_size > MAX_CSV_BYTES:
-        raise InputError(f"file is larger than the limit of {MAX_CSV_BYTES} bytes", path)
     try:
-        text = path.read_bytes().decode("utf-8-sig")
+        text = read_limited(path, MAX_CSV_BYTES).decode("utf-8-sig")
     except UnicodeDecodeError as e:
         raise InputError(f"not UTF-8 text ({e})", path) from None
-    except OSError as e:
-        raise InputError(f"cannot read the file ({e.strerror or e})", path) from None
 
     header: tuple[list[int], int, list[int] | None, int | None, int | None] | None = None
     n_columns = 0

@@ -261,13 +261,17 @@ def read_limited(path: str | os.PathLike[str], max_bytes: int) -> bytes:
     try:
         if p.stat().st_size > max_bytes:
             raise InputError(too_big, p)
+        chunks: list[bytes] = []
+        left = max_bytes + 1
         with open(p, "rb") as fh:
-            data = fh.read(max_bytes + 1)
+            while left > 0 and (chunk := fh.read(min(left, 1 << 20))):
+                chunks.append(chunk)
+                left -= len(chunk)
     except OSError as e:
         raise InputError(f"cannot read the file ({e.strerror or e})", p) from None
-    if len(data) > max_bytes:
+    if left <= 0:
         raise InputError(too_big, p)
-    return data
+    return b"".join(chunks)
 
 
 def parse_json(data: bytes | str, path: str | os.PathLike[str] | None = None) -> Any:

@@ -21,7 +21,14 @@ from subsymbolic import __version__
 from subsymbolic.config import Config, PlannerConfig, config_from_dict
 from subsymbolic.errors import InputError
 from subsymbolic.exploration import Experience
-from subsymbolic.io import atomic_directory, atomic_save_npz, atomic_write_json, load_json, load_npz
+from subsymbolic.io import (
+    atomic_directory,
+    atomic_save_npz,
+    atomic_write_json,
+    file_kind,
+    load_json,
+    load_npz,
+)
 from subsymbolic.perception.som import SelfOrganisingMap
 from subsymbolic.planning.links import ActionLinks
 from subsymbolic.planning.planners import Planner, make_planner
@@ -105,8 +112,11 @@ class Model:
     def load(cls, path: str | os.PathLike[str]) -> Model:
         """Load and validate a model directory written by :meth:`save`."""
         root = Path(path)
-        if not root.is_dir():
+        kind = file_kind(root)
+        if kind == "missing":
             raise InputError("model directory not found", root)
+        if kind != "directory":
+            raise InputError("not a directory (a model is a directory)", root)
         meta_path = root / "model.json"
         meta = load_json(meta_path)
         if not isinstance(meta, dict) or meta.get("format") != MODEL_FORMAT:
@@ -119,9 +129,17 @@ class Model:
             )
         if not isinstance(meta.get("config"), dict):
             raise InputError("missing 'config' section", meta_path)
+        if not isinstance(meta.get("has_rbf", True), bool):
+            raise InputError("'has_rbf' must be true or false", meta_path)
         config = config_from_dict(meta["config"], meta_path)
         experience = Experience.load(root / "dataset.npz")
         som = SelfOrganisingMap.from_arrays(load_npz(root / "som.npz"), path=root / "som.npz")
+        if (som.rows, som.cols) != (config.som.rows, config.som.cols):
+            raise InputError(
+                f"map is {som.rows}x{som.cols} but model.json's configuration says "
+                f"{config.som.rows}x{config.som.cols}",
+                root / "som.npz",
+            )
         n_features = som.weights_.shape[1]
         if n_features != experience.n_sensors:
             raise InputError(

@@ -289,10 +289,10 @@ class RunDirectory:
         """Run every missing run, committing each to ``results.sqlite``; returns runs made now."""
         from subsymbolic.experiment.runner import RunContext, run_experiment
 
-        model = self.train()
-        tasks = self.tasks()
-        context = RunContext(self.config, model, tuple(tasks), arena=self.arena())
         with acquire_lock(self.path):
+            model = self.train()
+            tasks = self.tasks()
+            context = RunContext(self.config, model, tuple(tasks), arena=self.arena())
             config_json = json.dumps(self.config.model_dump(mode="json"), sort_keys=True)
             with ResultsStore(self.store_path, self.config.fingerprint(), config_json) as store:
                 t0 = time.perf_counter()
@@ -305,13 +305,12 @@ class RunDirectory:
                     progress=progress,
                 )
                 elapsed = time.perf_counter() - t0
-                results = store.results()
+                runs, sim = store.count(), store.total("sim_time_s")
         if made:
-            sim = sum(float(r["sim_time_s"]) for r in results)
             prev = self.timings()
             self._record(
                 experiment_s=float(prev.get("experiment_s", 0.0)) + elapsed,
-                runs=len(results),
+                runs=runs,
                 sim_time_s=sim,
                 executor=executor or ("dask" if scheduler else "processes"),
                 workers=workers,

@@ -210,6 +210,22 @@ def kill_when(
     return Kill(met, delay, proc.wait())
 
 
+def wait_until(condition: Callable[[], bool], what: str, timeout_s: float = 60.0) -> None:
+    """Poll ``condition`` until it holds; AssertionError naming ``what`` after ``timeout_s``.
+
+    The timeout is a guard against hanging, not a timing requirement.
+
+    Examples
+    --------
+    >>> wait_until(lambda: True, "nothing")
+    """
+    deadline = time.monotonic() + timeout_s
+    while not condition():
+        if time.monotonic() > deadline:
+            raise AssertionError(f"gave up waiting for {what} after {timeout_s} s")
+        time.sleep(0.01)
+
+
 def descendants(pid: int) -> list[psutil.Process]:
     """Every live descendant process of ``pid`` (empty if ``pid`` is gone).
 

@@ -9,11 +9,13 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import shutil
 import signal
 import subprocess
 import sys
 import time
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -29,6 +31,7 @@ from fault_helpers import (
     time_reached,
     tree_digest,
     wait_gone,
+    wait_until,
 )
 from typer.testing import CliRunner
 
@@ -64,12 +67,13 @@ def comparable(results: list[dict[str, Any]]) -> list[dict[str, Any]]:
 
 
 @pytest.fixture(scope="module")
-def previous_model(tmp_path_factory: pytest.TempPathFactory, tiny_model_dir: Path) -> Path:
+def previous_model(
+    tmp_path_factory: pytest.TempPathFactory, tiny_model_dir: Path, tiny_config: Config
+) -> Path:
     """A complete model that differs from the tiny one (other seed, no RBF networks)."""
-    config = load_config(overrides=TINY_OVERRIDES)
     experience = Experience.load(tiny_model_dir / "dataset.npz")
     path = tmp_path_factory.mktemp("previous") / "model"
-    train_model(experience, config, seed=99, with_rbf=False).save(path)
+    train_model(experience, tiny_config, seed=99, with_rbf=False).save(path)
     return path
 
 
@@ -135,7 +139,7 @@ def check_steps(
     name: str,
     before: str | None,
     new: str,
-    load: Any,
+    load: Callable[[Path], object],
 ) -> list[str | None]:
     """Each kill left the state before the save or the new one, loadable; returns the digests."""
     digests = []
@@ -276,6 +280,7 @@ def test_dask_worker_killed_mid_experiment_every_run_once(
 ) -> None:
     distributed = pytest.importorskip("distributed")
     rd = prepared_copy(serial_reference, tmp_path / "run")
+    run_key = re.compile(r"^t\d+-\w+-r\d+-")  # the keys of the experiment's runs
     killed: dict[str, Any] = {}
     with (
         distributed.LocalCluster(
@@ -284,17 +289,30 @@ def test_dask_worker_killed_mid_experiment_every_run_once(
         distributed.Client(cluster) as client,
     ):
 
+        def results_held(address: str) -> int:
+            """Finished runs whose results are on the worker, not fetched yet."""
+            return sum(bool(run_key.match(str(k))) for k in client.has_what().get(address, ()))
+
+        def workers() -> set[str]:
+            return set(client.scheduler_info()["workers"])
+
         def progress(done: int, total: int) -> None:
-            if done == 20 and not killed:
-                pids = client.run(os.getpid)
-                address = sorted(pids)[0]
-                busy = client.processing()[address]
-                killed.update(address=address, pid=pids[address], busy=len(busy), total=total)
-                os.kill(pids[address], signal.SIGKILL)
+            if done != 20 or killed:
+                return
+            pids = client.run(os.getpid)
+            address = sorted(pids)[0]
+            # While this callback runs nothing is fetched, so finished runs pile up on the worker:
+            # the kill loses results as well as the runs it is computing.
+            wait_until(lambda: results_held(address) >= 5, "results to pile up on a worker")
+            busy = len(client.processing()[address])
+            killed.update(pid=pids[address], busy=busy, held=results_held(address))
+            os.kill(pids[address], signal.SIGKILL)
+            # Go on as soon as the scheduler knows, while it computes the lost runs again.
+            wait_until(lambda: address not in workers(), "the scheduler to drop the worker")
 
         made = rd.experiment(scheduler=cluster.scheduler_address, progress=progress)
         survivors = client.run(os.getpid)
-    assert killed["busy"] > 0, "the worker was to be killed with runs in its hands"
+    assert killed["busy"] > 0 and killed["held"] >= 5, killed
     assert killed["pid"] not in survivors.values()
     assert made == TOTAL_RUNS == len(rd.results())  # the store refuses a run stored twice
     assert comparable(rd.results()) == comparable(serial_reference.results())

@@ -8,6 +8,7 @@ from typing import Any, TypeVar
 
 import typer
 from rich.console import Console
+from rich.text import Text
 
 from subsymbolic.errors import InputError, SubsymbolicError
 
@@ -18,8 +19,14 @@ F = TypeVar("F", bound=Callable[..., Any])
 
 
 def print_error(error: BaseException) -> None:
-    """Print one clear line for the user, no traceback."""
-    err_console.print(f"[bold red]error:[/] {error}", highlight=False, markup=True, soft_wrap=True)
+    """Print one clear line for the user, no traceback.
+
+    The message is printed literally: brackets in it (a file name ``[/x].toml``) are not read as
+    markup, and line breaks in it (a TOML key ``"a\\nb"``) are shown as ``\\n``.
+    """
+    message = str(error).replace("\r", "\\r").replace("\n", "\\n")
+    line = Text.assemble(("error:", "bold red"), " ", message)
+    err_console.print(line, highlight=False, soft_wrap=True)
 
 
 def handle_input_errors(fn: F) -> F:

@@ -522,6 +522,20 @@ class ResultsStore:
         """Number of stored runs."""
         return int(self._query("SELECT COUNT(*) FROM runs")[0][0])
 
+    def total(self, field: str) -> float:
+        """Sum of a numeric field over the stored runs (NaN/NULL count as 0), without reading them.
+
+        Examples
+        --------
+        >>> import tempfile
+        >>> with ResultsStore(tempfile.mkdtemp(), fingerprint="f") as store:
+        ...     store.total("sim_time_s")
+        0.0
+        """
+        if field not in (*INT_FIELDS, *FLOAT_FIELDS):
+            raise ValueError(f"not a numeric field: {field!r}")
+        return float(self._query(f"SELECT TOTAL({field}) FROM runs")[0][0])
+
     def results(self) -> list[dict[str, Any]]:
         """All stored results as dicts, ordered by ``(task, planner, run)``."""
         rows = self._query("SELECT * FROM runs ORDER BY task, planner, run")

@@ -66,9 +66,12 @@ def _as_index_array(
         raise InputError(f"{name} must be a 1-D array, got shape {arr.shape}", path)
     if arr.size == 0:
         return np.zeros(0, dtype=np.int64)
-    if arr.dtype == np.bool_ or not np.issubdtype(arr.dtype, np.integer):
-        if np.issubdtype(arr.dtype, np.floating) and np.all(np.isfinite(arr)) and np.all(
-            arr == np.round(arr)
+    if arr.dtype.kind not in "iu":  # (timedelta64 counts as an integer to np.issubdtype)
+        if (
+            arr.dtype.kind == "f"
+            and np.all(np.isfinite(arr))
+            and np.all(arr == np.round(arr))
+            and np.all(np.abs(arr) < 2.0**63)
         ):
             return arr.astype(np.int64)
         raise InputError(f"{name} must hold integers, got dtype {arr.dtype}", path)

@@ -892,6 +892,7 @@ class PerceptionPredictor:
         from pydantic import ValidationError
 
         from subsymbolic.errors import format_validation_error
+        from subsymbolic.io import parse_json
 
         def need(key: str) -> np.ndarray:
             if key not in arrays:
@@ -905,9 +906,11 @@ class PerceptionPredictor:
         if raw.dtype != np.uint8 or raw.ndim != 1:
             raise InputError("array 'rbf_config_json' must be 1-D uint8", path)
         try:
-            config = RbfConfig.model_validate(json.loads(raw.tobytes().decode("utf-8")))
-        except (UnicodeDecodeError, json.JSONDecodeError) as e:
-            raise InputError(f"array 'rbf_config_json' is not valid JSON ({e})", path) from None
+            config = RbfConfig.model_validate(parse_json(raw.tobytes(), path))
+        except InputError as e:
+            raise InputError(
+                f"array 'rbf_config_json' is not valid JSON ({e.message})", path
+            ) from None
         except ValidationError as e:
             raise InputError(
                 f"invalid RBF configuration: {format_validation_error(e)}", path

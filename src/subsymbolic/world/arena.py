@@ -32,6 +32,7 @@ into an :class:`~subsymbolic.errors.InputError` naming the file.
 
 from __future__ import annotations
 
+import contextlib
 import math
 import os
 from pathlib import Path
@@ -46,16 +47,26 @@ from pydantic import (
     ValidationError,
     ValidationInfo,
     field_validator,
+    model_validator,
 )
 from pydantic_core import PydanticCustomError
 
 from subsymbolic.config import data_path
 from subsymbolic.errors import InputError, format_validation_error
+from subsymbolic.io import file_kind
 
 #: Largest absolute coordinate accepted (metres).
 MAX_COORDINATE_M = 1.0e4
 #: Largest number of vertices in one polyline or polygon.
 MAX_VERTICES = 10_000
+#: Largest number of vertices of one polygon (object, task area, exploration region): validating
+#: a polygon compares every pair of its edges.
+MAX_POLYGON_VERTICES = 1_000
+#: Largest number of points of the whole arena (walls, objects, regions; a circle counts one), so
+#: that validating a hostile file takes bounded time and memory.
+MAX_TOTAL_VERTICES = 10_000
+#: Segment pairs tested at once during validation (bounds its memory to a few MB).
+_PAIR_BLOCK = 1 << 16
 #: Directions tried when checking that the task area is enclosed by walls.
 _ENCLOSURE_RAYS = 32
 
@@ -123,8 +134,37 @@ def _segments_intersect(p: np.ndarray, q: np.ndarray, eps: float = 1e-12) -> np.
     return result
 
 
+def _first_crossing(
+    p: np.ndarray, q: np.ndarray, ring_edges: bool = False
+) -> tuple[int, int] | None:
+    """The first ``(i, j)`` for which segments ``p[i]`` and ``q[j]`` intersect or touch, or None.
+
+    Tested block by block, so memory stays bounded. With ``ring_edges`` (``p`` and ``q`` both the
+    edges of one closed ring) an edge meeting itself or a neighbour does not count.
+    """
+    n = len(q)
+    if len(p) == 0 or n == 0:
+        return None
+    step = max(1, _PAIR_BLOCK // n)
+    j = np.arange(n)[None, :]
+    for start in range(0, len(p), step):
+        hits = _segments_intersect(p[start : start + step], q)
+        if ring_edges:
+            i = np.arange(start, start + len(hits))[:, None]
+            hits &= ~((i == j) | ((i + 1) % n == j) | ((j + 1) % n == i))
+        bad = np.argwhere(hits)
+        if len(bad):
+            return start + int(bad[0, 0]), int(bad[0, 1])
+    return None
+
+
 def _points_in_ring(xy: np.ndarray, ring: np.ndarray) -> np.ndarray:
-    """Even-odd point-in-polygon for many points (plain NumPy; used at validation time)."""
+    """Even-odd point-in-polygon for many points (plain NumPy, block by block; validation)."""
+    step = max(1, _PAIR_BLOCK // max(1, len(ring)))
+    if len(xy) > step:
+        return np.concatenate(
+            [_points_in_ring(xy[k : k + step], ring) for k in range(0, len(xy), step)]
+        )
     x = xy[:, 0][:, None]
     y = xy[:, 1][:, None]
     xi, yi = ring[:, 0][None, :], ring[:, 1][None, :]
@@ -154,23 +194,16 @@ def _check_simple_polygon(points: tuple[Point, ...]) -> tuple[Point, ...]:
     ring = _open_ring(points)
     if len(ring) < 3:
         raise _error("polygon", "a polygon needs at least 3 distinct points")
-    if len(ring) > MAX_VERTICES:
-        raise _error("polygon", f"a polygon may have at most {MAX_VERTICES} points")
+    if len(ring) > MAX_POLYGON_VERTICES:
+        raise _error("polygon", f"a polygon may have at most {MAX_POLYGON_VERTICES} points")
     if np.any(np.all(ring == np.roll(ring, -1, axis=0), axis=1)):
         raise _error("polygon", "a polygon has two consecutive identical points")
     edges = _ring_edges(ring)
     n = len(edges)
     if n > 3:
-        hits = _segments_intersect(edges, edges)
-        idx = np.arange(n)
-        adjacent = (
-            (idx[:, None] == idx[None, :])
-            | ((idx[:, None] + 1) % n == idx[None, :])
-            | ((idx[None, :] + 1) % n == idx[:, None])
-        )
-        bad = np.argwhere(hits & ~adjacent)
-        if len(bad):
-            i, j = (int(v) for v in bad[0])
+        bad = _first_crossing(edges, edges, ring_edges=True)
+        if bad is not None:
+            i, j = bad
             raise _error(
                 "polygon",
                 f"the polygon crosses itself (edge {i} meets edge {j}); give its points in order "
@@ -209,7 +242,7 @@ class PolygonObject(_Model):
 
     kind: Literal["polygon"]
     name: str = ""
-    points: tuple[Point, ...] = Field(min_length=3, max_length=MAX_VERTICES)
+    points: tuple[Point, ...] = Field(min_length=3, max_length=MAX_POLYGON_VERTICES)
 
     @field_validator("points")
     @classmethod
@@ -236,7 +269,7 @@ ArenaObject = Annotated[PolygonObject | CircleObject, Field(discriminator="kind"
 class Region(_Model):
     """A simple polygon of at least three points."""
 
-    points: tuple[Point, ...] = Field(min_length=3, max_length=MAX_VERTICES)
+    points: tuple[Point, ...] = Field(min_length=3, max_length=MAX_POLYGON_VERTICES)
 
     @field_validator("points")
     @classmethod
@@ -246,6 +279,17 @@ class Region(_Model):
     def ring(self) -> np.ndarray:
         """The outline as an open ``(n, 2)`` vertex array."""
         return _open_ring(self.points)
+
+
+def _raw_point_count(item: Any, many: bool = False) -> int:
+    """Points in an unvalidated wall, object or region (a list of them with ``many``); 1 for an
+    entry without a list of points (a circle), 0 for anything malformed."""
+    if many:
+        return sum(_raw_point_count(i) for i in item) if isinstance(item, list | tuple) else 0
+    if not isinstance(item, dict):
+        return 0
+    points = item.get("points")
+    return len(points) if isinstance(points, list | tuple) else 1
 
 
 def _object_label(i: int, obj: PolygonObject | CircleObject) -> str:
@@ -278,6 +322,20 @@ class Arena(_Model):
 
     _source: str | None = PrivateAttr(None)
 
+    @model_validator(mode="before")
+    @classmethod
+    def _size_budget(cls, data: Any) -> Any:
+        """Refuse an arena too large to validate in bounded time and memory, before any geometry."""
+        if isinstance(data, dict):
+            total = sum(_raw_point_count(data.get(k), many=True) for k in ("walls", "objects"))
+            total += sum(_raw_point_count(data.get(k)) for k in ("task_area", "exploration_region"))
+            if total > MAX_TOTAL_VERTICES:
+                raise ValueError(
+                    f"the arena has {total} points in all, more than the limit of "
+                    f"{MAX_TOTAL_VERTICES}"
+                )
+        return data
+
     @field_validator("task_area")
     @classmethod
     def _task_area_in_free_space(cls, area: Region, info: ValidationInfo) -> Region:
@@ -289,9 +347,7 @@ class Arena(_Model):
         edges = _ring_edges(ring)
         for wi, wall in enumerate(walls):
             segs = wall.segment_array()
-            hit = _segments_intersect(edges, segs)
-            inside = _points_in_ring(segs[:, :2], ring)
-            if hit.any() or inside.any():
+            if _first_crossing(edges, segs) is not None or _points_in_ring(segs[:, :2], ring).any():
                 label = f"wall {wi}" + (f" ({wall.name!r})" if wall.name else "")
                 raise _error("task_area", f"the task area must lie in free space but {label} "
                              "crosses or lies inside it")
@@ -300,7 +356,7 @@ class Arena(_Model):
             if isinstance(obj, PolygonObject):
                 oring = obj.ring()
                 overlap = bool(
-                    _segments_intersect(edges, _ring_edges(oring)).any()
+                    _first_crossing(edges, _ring_edges(oring)) is not None
                     or _points_in_ring(oring[:1], ring).any()
                     or _points_in_ring(ring[:1], oring).any()
                 )
@@ -336,7 +392,7 @@ class Arena(_Model):
         task = area.ring()
         if (
             not _points_in_ring(task, ring).all()
-            or _segments_intersect(_ring_edges(task), _ring_edges(ring)).any()
+            or _first_crossing(_ring_edges(task), _ring_edges(ring)) is not None
         ):
             raise _error("exploration_region", "the exploration region must contain the task area")
         return region
@@ -450,10 +506,11 @@ def _resolve(name_or_path: str | os.PathLike[str]) -> Path:
     if looks_like_path:
         return Path(text)
     candidate = data_path("arenas", text + ".toml")
-    if candidate.is_file():
-        return candidate
-    if Path(text).is_file():
-        return Path(text)
+    with contextlib.suppress(InputError):  # e.g. a name too long for a file name: unknown
+        if file_kind(candidate) == "file":
+            return candidate
+        if file_kind(text) == "file":
+            return Path(text)
     shipped = ", ".join(list_arenas()) or "none"
     raise InputError(
         f"unknown arena {text!r}; shipped arenas are: {shipped} (or give a path to a .toml file)",
