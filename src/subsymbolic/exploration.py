@@ -56,8 +56,9 @@ ARRAY_NAMES: tuple[str, ...] = (
 )
 #: Where a dataset can come from.
 SOURCES: tuple[str, ...] = ("simulation", "csv")
-#: Largest CSV log we agree to read (bytes).
-MAX_CSV_BYTES = 1 << 30
+#: Largest CSV log we agree to read (bytes): 64 MiB, about half a million rows of 16 ranges,
+#: which the csv parser reads in about a minute.
+MAX_CSV_BYTES = 64 << 20
 
 _FLOAT_ARRAYS = ("before", "after", "pose_before", "pose_after", "duration_s")
 

@@ -317,6 +317,13 @@ class RunDirectory:
             )
         return made
 
+    def count(self) -> int:
+        """How many runs are in the results store."""
+        if not self.store_path.exists():
+            return 0
+        with ResultsStore.open_readonly(self.store_path) as store:
+            return store.count()
+
     def results(self) -> list[dict[str, Any]]:
         """Every finished run (read only)."""
         if not self.store_path.exists():

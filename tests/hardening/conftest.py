@@ -98,25 +98,37 @@ def targets(
 
     map_cli = ["map", "show", model, "--out", cli_out / "map.png"]
     made = [
-        Target("arena.toml", arena, lambda: load_arena(arena),
-               ["explore", "--arena", arena, "--steps", "1", "--out", cli_out / "e.npz"]),
+        Target(
+            "arena.toml",
+            arena,
+            lambda: load_arena(arena),
+            ["explore", "--arena", arena, "--steps", "1", "--out", cli_out / "e.npz"],
+        ),
         Target("config.toml", config, lambda: load_config(config), ["config", "show", config]),
-        Target("dataset.npz", dataset, lambda: Experience.load(dataset),
-               ["dataset", "info", dataset]),
-        Target("log.csv", log, lambda: Experience.from_csv(log),
-               ["import-log", log, "--out", cli_out / "log.npz"]),
+        Target(
+            "dataset.npz", dataset, lambda: Experience.load(dataset), ["dataset", "info", dataset]
+        ),
+        Target(
+            "log.csv",
+            log,
+            lambda: Experience.from_csv(log),
+            ["import-log", log, "--out", cli_out / "log.npz"],
+        ),
         *(
             Target(f"model/{name}", model / name, lambda: Model.load(model), map_cli)
             for name in ("model.json", "dataset.npz", "som.npz", "links.npz", "rbf.npz")
         ),
-        Target("run/config.toml", run / "config.toml", lambda: RunDirectory(run),
-               ["report", run]),
-        Target("run/tasks.json", run / "tasks.json", lambda: RunDirectory(run).tasks(),
-               ["report", run]),
+        Target("run/config.toml", run / "config.toml", lambda: RunDirectory(run), ["report", run]),
+        Target(
+            "run/tasks.json", run / "tasks.json", lambda: RunDirectory(run).tasks(), ["report", run]
+        ),
         Target("run/timings.json", run / "timings.json", lambda: RunDirectory(run).timings()),
-        Target("run/results.sqlite", store_dir / "results.sqlite",
-               lambda: _read_store(store_dir / "results.sqlite", fingerprint),
-               ["export", store_dir, "--out", cli_out / "results.csv"]),
+        Target(
+            "run/results.sqlite",
+            store_dir / "results.sqlite",
+            lambda: _read_store(store_dir / "results.sqlite", fingerprint),
+            ["export", store_dir, "--out", cli_out / "results.csv"],
+        ),
     ]
     for t in made:  # the base files are valid
         t.load()
@@ -129,12 +141,14 @@ def pytest_terminal_summary(terminalreporter: pytest.TerminalReporter) -> None:
         return
     terminalreporter.section("hardening: corrupted and hostile cases tried")
     grand = 0
-    for kind, outcomes in totals().items():
+    for kind, outcomes in sorted(
+        totals().items(), key=lambda kv: (kv[0].startswith("hostile"), kv[0])
+    ):
         n = outcomes.get("refused", 0) + outcomes.get("accepted", 0)
         grand += n
         parts = ", ".join(f"{k} {v}" for k, v in sorted(outcomes.items()))
-        terminalreporter.write_line(f"{kind:<22} {n:>5} cases ({parts})")
-    terminalreporter.write_line(f"{'all':<22} {grand:>5} cases")
+        terminalreporter.write_line(f"{kind:<36} {n:>5} cases ({parts})")
+    terminalreporter.write_line(f"{'all':<36} {grand:>5} cases")
     terminalreporter.write_line(
         "refused: InputError (CLI: exit 2, one line); accepted: the corruption left a valid file"
     )

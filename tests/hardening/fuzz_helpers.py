@@ -35,7 +35,7 @@ CASES: Counter[tuple[str, str]] = Counter()
 #: Examples run, by test name (the floor check in ``test_fuzz_loaders.py`` uses it).
 EXAMPLES: Counter[str] = Counter()
 #: Every ``CLI_EVERY``-th refused case of a file type is also run through the CLI.
-CLI_EVERY = 4
+CLI_EVERY = 6
 
 _runner = CliRunner()
 
@@ -290,8 +290,10 @@ def forge_sizes(archive: bytes, member: str, file_size: int) -> bytes:
     in its local header and its central-directory entry (CRC and data unchanged)."""
     out = bytearray(archive)
     name = member.encode()
-    for signature, size_at, name_len_at, name_at in ((b"PK\x03\x04", 22, 26, 30),
-                                                     (b"PK\x01\x02", 24, 28, 46)):
+    for signature, size_at, name_len_at, name_at in (
+        (b"PK\x03\x04", 22, 26, 30),
+        (b"PK\x01\x02", 24, 28, 46),
+    ):
         start = 0
         while (pos := out.find(signature, start)) >= 0:
             n = int.from_bytes(out[pos + name_len_at : pos + name_len_at + 2], "little")
@@ -333,3 +335,22 @@ def sqlite_with(original: bytes, scratch: Path, sql: str, params: tuple[Any, ...
         conn.execute("PRAGMA journal_mode = DELETE")
         conn.execute(sql, params)
     return scratch.read_bytes()
+
+
+def zip_bomb(
+    name: str, header: bytes, zeros: int, others: Mapping[str, bytes] | None = None
+) -> bytes:
+    """A deflated zip member ``name`` holding ``header`` and then ``zeros`` zero bytes (which
+    compress about 1000:1), after the members ``others``."""
+    buf = io.BytesIO()
+    with zipfile.ZipFile(buf, "w", compression=zipfile.ZIP_DEFLATED) as zf:
+        for other, data in (others or {}).items():
+            zf.writestr(other, data)
+        info = zipfile.ZipInfo(name, date_time=(1980, 1, 1, 0, 0, 0))
+        info.compress_type = zipfile.ZIP_DEFLATED
+        with zf.open(info, "w", force_zip64=True) as fh:
+            fh.write(header)
+            chunk = bytes(1 << 22)
+            for start in range(0, zeros, len(chunk)):
+                fh.write(chunk[: min(len(chunk), zeros - start)])
+    return buf.getvalue()

@@ -316,6 +316,7 @@ def test_sweep_table_skips_sizes_larger_than_the_training_subset(triples: Triple
         config=cfg,
         random_state=1,
         progress=lambda d, t, s: calls.append((d, t, s)),
+        n_jobs=1,
     )
     assert len({len(v) for v in table.values()}) == 1 and len(table["action"]) == 12
     assert table["action"].tolist() == [0, 0, 0, 1, 1, 1, 2, 2, 2, 3, 3, 3]
@@ -338,3 +339,34 @@ def test_sweep_rejects_bad_sizes(triples: Triples) -> None:
         sweep_hidden_units(b, a, p, sizes=(0, 5))
     with pytest.raises(InputError, match="sizes"):
         sweep_hidden_units(b, a, p, sizes=())
+
+
+def test_parallel_training_gives_the_sequential_results(triples: Triples) -> None:
+    cfg = small_config(max_iterations=40)
+    b, a, p = triples
+    one = PerceptionPredictor(cfg, random_state=5, n_jobs=1).fit(b, a, p)
+    two = PerceptionPredictor(cfg, random_state=5, n_jobs=2).fit(b, a, p)
+    for n1, n2 in zip(one.networks_, two.networks_, strict=True):
+        np.testing.assert_array_equal(n1.weights_, n2.weights_)
+        np.testing.assert_array_equal(n1.history_["val_rms"], n2.history_["val_rms"])
+    s1 = sweep_hidden_units(b, a, p, sizes=(3, 6), config=cfg, random_state=2, n_jobs=1)
+    s2 = sweep_hidden_units(b, a, p, sizes=(3, 6), config=cfg, random_state=2, n_jobs=3)
+    for key in s1:
+        np.testing.assert_array_equal(s1[key], s2[key])
+
+
+def test_without_training_curve_the_weights_and_stopping_are_the_same(triples: Triples) -> None:
+    from subsymbolic.prediction.rbf import RBFNetwork
+
+    b, a, p = triples
+    X, Y = p[a == 0], b[a == 0]
+    n_val = max(2, len(X) // 10)
+    args = (X[n_val:], Y[n_val:], X[:n_val], Y[:n_val])
+    full = RBFNetwork(6, max_iterations=60, random_state=3).fit(*args)
+    lean = RBFNetwork(6, max_iterations=60, training_curve=False, random_state=3).fit(*args)
+    np.testing.assert_array_equal(full.weights_, lean.weights_)
+    np.testing.assert_array_equal(full.history_["val_rms"], lean.history_["val_rms"])
+    assert full.best_iteration_ == lean.best_iteration_
+    best = lean.best_iteration_
+    assert lean.history_["train_rms"][best] == pytest.approx(full.history_["train_rms"][best])
+    assert np.isnan(lean.history_["train_rms"][1:]).sum() >= len(lean.history_["train_rms"]) - 2

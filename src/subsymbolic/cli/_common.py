@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import functools
+import re
 from collections.abc import Callable
 from typing import Any, TypeVar
 
@@ -17,14 +18,18 @@ err_console = Console(stderr=True)
 
 F = TypeVar("F", bound=Callable[..., Any])
 
+#: Characters that would break the one-line error or act on the terminal (all but tab).
+_CONTROL = re.compile("[\x00-\x08\x0a-\x1f\x7f-\x9f\u2028\u2029]")
+
 
 def print_error(error: BaseException) -> None:
     """Print one clear line for the user, no traceback.
 
     The message is printed literally: brackets in it (a file name ``[/x].toml``) are not read as
-    markup, and line breaks in it (a TOML key ``"a\\nb"``) are shown as ``\\n``.
+    markup, and line breaks and other control characters in it (a TOML key ``"a\\nb"``, an
+    escape sequence in a file name) are shown escaped, as ``\\n`` or ``\\x1b``.
     """
-    message = str(error).replace("\r", "\\r").replace("\n", "\\n")
+    message = _CONTROL.sub(lambda m: repr(m.group())[1:-1], str(error))
     line = Text.assemble(("error:", "bold red"), " ", message)
     err_console.print(line, highlight=False, soft_wrap=True)
 

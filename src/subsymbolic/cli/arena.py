@@ -6,6 +6,7 @@ from pathlib import Path
 from typing import Annotated
 
 import typer
+from rich.markup import escape
 
 from subsymbolic.cli._common import command, console
 
@@ -54,7 +55,7 @@ def show_command(
         trajectory = Experience.load(dataset).pose_before
     fig = arena_figure(world_arena, trajectory=trajectory)
     png, pdf = save_figure(fig, out)
-    console.print(f"wrote {png} and {pdf}", highlight=False)
+    console.print(f"wrote {escape(str(png))} and {escape(str(pdf))}", highlight=False)
 
 
 def register(app: typer.Typer) -> None:

@@ -9,6 +9,7 @@ from pathlib import Path
 from typing import Annotated
 
 import typer
+from rich.markup import escape
 from rich.progress import (
     BarColumn,
     MofNCompleteColumn,
@@ -107,7 +108,8 @@ def _run_phases(
     cfg = rd.config
     exp = cfg.experiment
     console.print(
-        f"run directory [bold]{rd.path}[/]: arena {cfg.arena}, seed {cfg.seed}, "
+        f"run directory [bold]{escape(str(rd.path))}[/]: arena {escape(cfg.arena)}, "
+        f"seed {cfg.seed}, "
         f"{exp.tasks} tasks x {exp.runs} runs x {len(exp.planners)} planners"
     )
     with _bars() as progress:
@@ -134,10 +136,10 @@ def _run_phases(
         f"map {summary['map']}: quantisation error {summary['quantisation_error_m']:.3f} m, "
         f"{summary['links']} links"
     )
-    console.print(f"experiment: {made} runs made now, {len(rd.results())} of {total} in the store")
+    console.print(f"experiment: {made} runs made now, {rd.count()} of {total} in the store")
     if report:
         md, html = rd.report()
-        console.print(f"report: [bold]{html}[/] (and {md.name})")
+        console.print(f"report: [bold]{escape(str(html))}[/] (and {escape(md.name)})")
     console.print(f"done in {time.perf_counter() - t0:.1f} s")
 
 
@@ -199,7 +201,7 @@ def report(
     from subsymbolic.pipeline import RunDirectory
 
     md, html = RunDirectory(run_dir).report()
-    console.print(f"report: {html} (and {md.name})")
+    console.print(f"report: {escape(str(html))} (and {escape(md.name)})")
 
 
 def export(
@@ -212,8 +214,10 @@ def export(
 
     if format_ not in ("csv", "parquet"):
         raise InputError(f"unknown format {format_!r}; choose csv or parquet", "--format")
+    from subsymbolic.io import file_kind
+
     store_path = run_dir / "results.sqlite"
-    if not store_path.exists():
+    if file_kind(store_path) != "file":
         raise InputError("no results.sqlite here; run `subsymbolic experiment` first", run_dir)
     target = out or run_dir / f"results.{format_}"
     with ResultsStore.open_readonly(store_path) as store:
@@ -222,7 +226,7 @@ def export(
         else:
             store.to_parquet(target)
         n = store.count()
-    console.print(f"{n} runs written to {target}")
+    console.print(f"{n} runs written to {escape(str(target))}")
 
 
 def register(app: typer.Typer) -> None:

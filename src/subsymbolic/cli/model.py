@@ -7,6 +7,7 @@ from typing import Annotated
 
 import numpy as np
 import typer
+from rich.markup import escape
 from rich.table import Table
 
 from subsymbolic.cli._common import command, console, parse_pose
@@ -83,7 +84,7 @@ def train(
         )
     model.save(out)
     _print_summary(model.summary())
-    console.print(f"model written to {out}")
+    console.print(f"model written to {escape(str(out))}")
 
 
 def plan(
@@ -138,7 +139,7 @@ def plan(
         from subsymbolic.report.figures import plot_run
 
         plot_run(world.arena, record, start_pose, goal_pose, plot)
-        console.print(f"plot written to {plot}")
+        console.print(f"plot written to {escape(str(plot))}")
 
 
 def map_show(
@@ -151,7 +152,7 @@ def map_show(
 
     model = Model.load(model_dir)
     plot_map(model.som, model.links, out)
-    console.print(f"map written to {out}")
+    console.print(f"map written to {escape(str(out))}")
 
 
 def register(app: typer.Typer) -> None:

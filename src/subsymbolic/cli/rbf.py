@@ -6,6 +6,7 @@ from pathlib import Path
 from typing import Annotated
 
 import typer
+from rich.markup import escape
 
 from subsymbolic.cli._common import command, console
 from subsymbolic.errors import InputError
@@ -54,7 +55,7 @@ def sweep(
             progress=lambda done, total, _label: progress.update(task, completed=done, total=total),
         )
     plot_sweep(table, out)
-    console.print(f"Fig. 6 written to {out} (PDF and CSV beside it)")
+    console.print(f"Fig. 6 written to {escape(str(out))} (PDF and CSV beside it)")
 
 
 def curves(
@@ -69,7 +70,7 @@ def curves(
     if model.predictor is None:
         raise InputError("this model has no RBF networks (trained with --no-rbf)", model_dir)
     plot_curves(model.predictor.histories(), out)
-    console.print(f"Fig. 7 written to {out} (PDF and CSV beside it)")
+    console.print(f"Fig. 7 written to {escape(str(out))} (PDF and CSV beside it)")
 
 
 def register(app: typer.Typer) -> None:

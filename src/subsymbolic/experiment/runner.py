@@ -57,6 +57,26 @@ class RunContext:
             self._planners[name] = self.model.planner(name, self.config.planner)
         return self._planners[name]
 
+    def warm_up(self) -> None:
+        """Compile (or load from Numba's cache) every kernel a run uses, here and now.
+
+        Called before local worker processes start, so that with an empty cache the kernels are
+        compiled once and cached, instead of by every worker at the same time.
+        """
+        import numpy as np
+
+        rng = np.random.default_rng(0)
+        world = self.world()
+        task = self.tasks[0]
+        world.set_pose(task.start)
+        perception = world.sense(rng)
+        world.step(0, rng)
+        world.set_pose(task.start)
+        for name in self.config.experiment.planners:
+            self.planner(name).plan(perception, perception, rng)
+            n = self.model.som.n_units
+            self.planner(name).plan_units(0, min(1, n - 1), rng)
+
     def specs(self) -> list[RunSpec]:
         """All runs of the experiment, in the paper's order."""
         exp = self.config.experiment
@@ -103,6 +123,8 @@ def run_experiment(
     """
     specs = context.specs()
     todo = pending_specs(specs, store.completed_keys())
+    if todo and (executor != "serial" or scheduler is not None):
+        context.warm_up()
     already = len(specs) - len(todo)
     made = 0
     for _, result in run_all(

@@ -34,7 +34,7 @@ import numpy as np
 
 from subsymbolic.errors import InputError, SubsymbolicError
 from subsymbolic.experiment.specs import RunSpec
-from subsymbolic.io import atomic_write_bytes, atomic_write_text
+from subsymbolic.io import atomic_write_bytes, atomic_write_text, file_kind
 
 #: File name of the database inside a run directory.
 DEFAULT_FILENAME: Final = "results.sqlite"
@@ -237,7 +237,8 @@ def _result_from_row(row: sqlite3.Row) -> dict[str, Any]:
 def _db_path(path: str | os.PathLike[str]) -> Path:
     """The database file of ``path``: itself, or ``results.sqlite`` inside a run directory."""
     p = Path(path)
-    if p.is_dir() or (not p.exists() and not p.suffix):
+    kind = file_kind(p)  # (an inaccessible path is an InputError, not an OSError)
+    if kind == "directory" or (kind == "missing" and not p.suffix):
         return p / DEFAULT_FILENAME
     return p
 
@@ -284,6 +285,9 @@ class ResultsStore:
         p = _db_path(path)
         self.path: Path = p
         self.readonly: bool = False
+        if p.is_symlink() and file_kind(p) == "missing":
+            # SQLite would create the database wherever the link points, outside the run directory
+            raise InputError("results store is a dangling symbolic link; remove it", p)
         meta = self._inspect(p) if p.exists() else None
         if meta is not None:
             stored = meta.get("fingerprint")

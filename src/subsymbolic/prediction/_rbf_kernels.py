@@ -34,7 +34,7 @@ I_RISING, I_SINCE_BEST, I_CODE, I_BEST_ITER, I_EPOCH = 0, 1, 2, 3, 4
 F_PREV_VAL, F_BEST_VAL = 0, 1
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, nogil=True)
 def competitive_learning(
     centres: np.ndarray, X: np.ndarray, orders: np.ndarray, etas: np.ndarray
 ) -> None:
@@ -74,7 +74,7 @@ def competitive_learning(
                 centres[winner, j] += eta * (X[i, j] - centres[winner, j])
 
 
-@numba.njit(cache=True, fastmath=_FASTMATH)
+@numba.njit(cache=True, nogil=True, fastmath=_FASTMATH)
 def rms_error(phi: np.ndarray, Y: np.ndarray, WT: np.ndarray) -> float:
     """RMS of ``phi @ WT.T - Y`` over all samples and outputs.
 
@@ -94,7 +94,7 @@ def rms_error(phi: np.ndarray, Y: np.ndarray, WT: np.ndarray) -> float:
     return float(np.sqrt(total / (n * m)))
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, nogil=True)
 def stop_step(
     val: float,
     prev_val: float,
@@ -126,7 +126,7 @@ def stop_step(
     return improved, rising, since_best, code
 
 
-@numba.njit(cache=True, fastmath=_FASTMATH)
+@numba.njit(cache=True, nogil=True, fastmath=_FASTMATH)
 def _delta_epoch(
     phi: np.ndarray, Y: np.ndarray, WT: np.ndarray, order: np.ndarray, eta_o: float, err: np.ndarray
 ) -> None:
@@ -164,7 +164,7 @@ def _delta_epoch(
             WT[j, k] += ej * phi[i, k]
 
 
-@numba.njit(cache=True, fastmath=_FASTMATH)
+@numba.njit(cache=True, nogil=True, fastmath=_FASTMATH)
 def delta_rule_epochs(
     phi_train: np.ndarray,
     Y_train: np.ndarray,
@@ -181,6 +181,7 @@ def delta_rule_epochs(
     fstate: np.ndarray,
     train_rms: np.ndarray,
     val_rms: np.ndarray,
+    track_train: bool = True,
 ) -> int:
     """Run up to ``len(orders)`` delta-rule epochs (paper, eq. 2), stopping by the paper's rule.
 
@@ -194,7 +195,9 @@ def delta_rule_epochs(
 
     ``istate`` (int64: rising, since_best, code, best_iter, epoch) and ``fstate`` (float64:
     prev_val, best_val) carry the stopping rule across calls, so a caller can draw the orders in
-    chunks. Returns the number of epochs run in this call.
+    chunks. With ``track_train`` false the training RMS is not computed (left as it is in
+    ``train_rms``), which saves a third of an epoch's work when only the stopping rule matters.
+    Returns the number of epochs run in this call.
     """
     err = np.empty(Y_train.shape[1])
     done = 0
@@ -208,9 +211,9 @@ def delta_rule_epochs(
         done += 1
         epoch = istate[I_EPOCH] + 1
         istate[I_EPOCH] = epoch
-        tr = rms_error(phi_train, Y_train, WT)
+        if track_train:
+            train_rms[epoch] = rms_error(phi_train, Y_train, WT)
         va = rms_error(phi_val, Y_val, WT)
-        train_rms[epoch] = tr
         val_rms[epoch] = va
         improved, rising, since_best, code = stop_step(
             va,

@@ -40,7 +40,7 @@ from __future__ import annotations
 import json
 import math
 import os
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from typing import Any, Literal, Self
 
 import numpy as np
@@ -211,6 +211,10 @@ class RBFNetwork:
         Add a constant hidden unit (``phi_0 = 1``) feeding every output; the paper names none.
     ridge
         Ridge penalty of ``solver="lstsq"`` (0: plain least squares); ignored by the delta rule.
+    training_curve
+        Compute the training RMS after every epoch (``history_["train_rms"]``, Fig. 7). When
+        false only the kept weights' training RMS is computed (the rest is NaN): the weights,
+        the validation curve and the stopping are the same, and an epoch costs a third less.
     random_state
         Generator (or seed) for the centre draw, the presentation orders and the initial weights.
 
@@ -256,9 +260,11 @@ class RBFNetwork:
         solver: Literal["delta", "lstsq"] = "delta",
         bias: bool = False,
         ridge: float = 0.0,
+        training_curve: bool = True,
         random_state: RandomState = None,
     ) -> None:
         self.n_hidden = n_hidden
+        self.training_curve = training_curve
         self.competitive_iterations = competitive_iterations
         self.eta_c_start = eta_c_start
         self.eta_c_step = eta_c_step
@@ -272,6 +278,11 @@ class RBFNetwork:
         self.bias = bias
         self.ridge = ridge
         self.random_state = random_state
+
+    def set_training_curve(self, record: bool) -> Self:
+        """Record the training RMS after every epoch (Fig. 7) or only for the kept weights."""
+        self.training_curve = bool(record)
+        return self
 
     @classmethod
     def from_config(
@@ -449,15 +460,19 @@ class RBFNetwork:
                 fstate,
                 train_rms,
                 val_rms,
+                bool(self.training_curve),
             )
         epochs = int(istate[kern.I_EPOCH])
+        best = int(istate[kern.I_BEST_ITER])
+        if not self.training_curve:  # only the kept weights' training error
+            train_rms[best] = kern.rms_error(phi_train, Y, WT_best)
         self.weights_ = np.ascontiguousarray(WT_best.T)
         self.history_ = {
             "train_rms": train_rms[: epochs + 1].copy(),
             "val_rms": val_rms[: epochs + 1].copy(),
         }
         self.n_iterations_ = epochs
-        self.best_iteration_ = int(istate[kern.I_BEST_ITER])
+        self.best_iteration_ = best
         self.stop_reason_ = _STOP_NAMES[int(istate[kern.I_CODE])]
 
     def _fit_lstsq(
@@ -716,6 +731,52 @@ def _subsets(
     return subsets, net_rngs, b.shape[1]
 
 
+def _usable_cores() -> int:
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except AttributeError:  # pragma: no cover - not Linux
+        return max(1, os.cpu_count() or 1)
+
+
+def _fit_all(
+    jobs: Sequence[tuple[RBFNetwork, _Subset]],
+    n_jobs: int | None,
+    done: Callable[[int], None] | None = None,
+) -> Iterator[RBFNetwork]:
+    """Fit independent networks, several at once in threads; yields them in ``jobs`` order.
+
+    Each network has its own Generator and data, and the Numba kernels release the GIL, so the
+    fits run in parallel and give exactly the weights of fitting one after another. ``done(i)``
+    is called as job ``i`` finishes.
+    """
+    workers = _usable_cores() if n_jobs is None else int(n_jobs)
+    if workers < 1:
+        raise InputError(f"n_jobs must be at least 1, got {n_jobs}", "n_jobs")
+
+    def fit(i: int) -> RBFNetwork:
+        net, sub = jobs[i]
+        net.fit(sub.X_train, sub.Y_train, sub.X_val, sub.Y_val)
+        return net
+
+    if workers == 1 or len(jobs) <= 1:
+        for i in range(len(jobs)):
+            net = fit(i)
+            if done is not None:
+                done(i)
+            yield net
+        return
+    from concurrent.futures import ThreadPoolExecutor, as_completed
+
+    with ThreadPoolExecutor(max_workers=min(workers, len(jobs))) as pool:
+        futures = {pool.submit(fit, i): i for i in range(len(jobs))}
+        if done is not None:
+            for future in as_completed(futures):
+                future.result()
+                done(futures[future])
+        results = [f.result() for f in sorted(futures, key=futures.__getitem__)]
+    yield from results
+
+
 class PerceptionPredictor:
     """Four RBF networks, one per motor action, predicting perceptions (paper, Fig. 3).
 
@@ -727,6 +788,9 @@ class PerceptionPredictor:
         action to the one *before* it; ``"forward"`` maps before to after.
     random_state
         Generator or seed; each action gets its own child stream (split, then network).
+    n_jobs
+        Networks trained at the same time, in threads (the Numba kernels release the GIL);
+        ``None`` uses every usable core. Results do not depend on it.
 
     Attributes
     ----------
@@ -751,9 +815,15 @@ class PerceptionPredictor:
     (4, 16)
     """
 
-    def __init__(self, config: RbfConfig | None = None, random_state: RandomState = None) -> None:
+    def __init__(
+        self,
+        config: RbfConfig | None = None,
+        random_state: RandomState = None,
+        n_jobs: int | None = None,
+    ) -> None:
         self.config = config
         self.random_state = random_state
+        self.n_jobs = n_jobs
 
     @property
     def _config(self) -> RbfConfig:
@@ -778,11 +848,11 @@ class PerceptionPredictor:
         hidden = cfg.hidden_units()
         for sub in subsets:
             sub.require_hidden(hidden[sub.action])
-        networks = []
-        for sub, rng in zip(subsets, net_rngs, strict=True):
-            net = RBFNetwork.from_config(hidden[sub.action], cfg, random_state=rng)
-            networks.append(net.fit(sub.X_train, sub.Y_train, sub.X_val, sub.Y_val))
-        self.networks_ = networks
+        jobs = [
+            (RBFNetwork.from_config(hidden[sub.action], cfg, random_state=rng), sub)
+            for sub, rng in zip(subsets, net_rngs, strict=True)
+        ]
+        self.networks_ = list(_fit_all(jobs, self.n_jobs))
         self.n_features_in_ = n_features
         self.split_sizes_ = np.array([[s.n_train, s.n_val] for s in subsets], dtype=np.int64)
         self.mean_val_rms_ = np.array([s.mean_val_rms for s in subsets])
@@ -990,6 +1060,7 @@ def sweep_hidden_units(
     config: RbfConfig | None = None,
     random_state: RandomState = None,
     progress: Callable[[int, int, str], None] | None = None,
+    n_jobs: int | None = None,
 ) -> dict[str, np.ndarray]:
     """Train one network per action and size; the table behind the paper's Fig. 6.
 
@@ -1010,6 +1081,9 @@ def sweep_hidden_units(
         Generator or seed.
     progress
         Called as ``progress(done, total, label)`` after each (action, size) pair.
+    n_jobs
+        Networks trained at the same time, in threads; ``None`` uses every usable core. The
+        table does not depend on it.
 
     Returns
     -------
@@ -1049,38 +1123,58 @@ def sweep_hidden_units(
             "mean_val_rms",
         )
     }
-    total = len(subsets) * len(size_list)
-    done = 0
-    for sub, base_rng in zip(subsets, net_rngs, strict=True):
-        for size, rng in zip(size_list, base_rng.spawn(len(size_list)), strict=True):
-            skipped = size > sub.n_train
-            val = train = math.nan
-            iters = best = -1
-            if not skipped:
-                net = RBFNetwork.from_config(size, cfg, random_state=rng)
-                net.fit(sub.X_train, sub.Y_train, sub.X_val, sub.Y_val)
-                best = net.best_iteration_
-                val = float(net.history_["val_rms"][best])
-                train = float(net.history_["train_rms"][best])
-                iters = net.n_iterations_
-            for key, value in (
-                ("action", sub.action),
-                ("action_name", ACTION_NAMES[sub.action]),
-                ("n_hidden", size),
-                ("n_train", sub.n_train),
-                ("n_val", sub.n_val),
-                ("skipped", skipped),
-                ("val_rms", val),
-                ("train_rms", train),
-                ("iterations", iters),
-                ("best_iteration", best),
-                ("mean_val_rms", sub.mean_val_rms),
-            ):
-                rows[key].append(value)
-            done += 1
-            if progress is not None:
-                state = "skipped" if skipped else f"val RMS {val:.3f} m"
-                progress(done, total, f"{ACTION_NAMES[sub.action]} {size} units: {state}")
+    cells = [
+        (sub, size, rng)
+        for sub, base_rng in zip(subsets, net_rngs, strict=True)
+        for size, rng in zip(size_list, base_rng.spawn(len(size_list)), strict=True)
+    ]
+    jobs = [
+        (RBFNetwork.from_config(size, cfg, random_state=rng).set_training_curve(False), sub)
+        for sub, size, rng in cells
+        if size <= sub.n_train
+    ]
+    finished = [0]
+
+    def report(label: str) -> None:
+        finished[0] += 1
+        if progress is not None:
+            progress(finished[0], len(cells), label)
+
+    def done(i: int) -> None:
+        net, sub = jobs[i]
+        best = net.best_iteration_
+        report(
+            f"{ACTION_NAMES[sub.action]} {net.n_hidden} units: "
+            f"val RMS {net.history_['val_rms'][best]:.3f} m"
+        )
+
+    fitted = iter(_fit_all(jobs, n_jobs, done))
+    for sub, size, _rng in cells:
+        skipped = size > sub.n_train
+        val = train = math.nan
+        iters = best = -1
+        if skipped:
+            report(f"{ACTION_NAMES[sub.action]} {size} units: skipped")
+        else:
+            net = next(fitted)
+            best = net.best_iteration_
+            val = float(net.history_["val_rms"][best])
+            train = float(net.history_["train_rms"][best])
+            iters = net.n_iterations_
+        for key, value in (
+            ("action", sub.action),
+            ("action_name", ACTION_NAMES[sub.action]),
+            ("n_hidden", size),
+            ("n_train", sub.n_train),
+            ("n_val", sub.n_val),
+            ("skipped", skipped),
+            ("val_rms", val),
+            ("train_rms", train),
+            ("iterations", iters),
+            ("best_iteration", best),
+            ("mean_val_rms", sub.mean_val_rms),
+        ):
+            rows[key].append(value)
     return {
         "action": np.array(rows["action"], dtype=np.int64),
         "action_name": np.array(rows["action_name"], dtype="U16"),

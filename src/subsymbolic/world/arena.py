@@ -57,7 +57,7 @@ from subsymbolic.io import file_kind
 
 #: Largest absolute coordinate accepted (metres).
 MAX_COORDINATE_M = 1.0e4
-#: Largest number of vertices in one polyline or polygon.
+#: Largest number of points of one wall (a polyline), and of walls or objects in an arena.
 MAX_VERTICES = 10_000
 #: Largest number of vertices of one polygon (object, task area, exploration region): validating
 #: a polygon compares every pair of its edges.
