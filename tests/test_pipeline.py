@@ -15,6 +15,7 @@ import pytest
 
 from subsymbolic.config import Config, load_config
 from subsymbolic.errors import InputError
+from subsymbolic.experiment.store import ResultsStore
 from subsymbolic.pipeline import RunDirectory
 from tiny_setup import TINY_OVERRIDES
 
@@ -101,7 +102,8 @@ def test_sigkill_midway_then_resume_gives_every_run_once(
         time.sleep(0.005)
     os.kill(child.pid, signal.SIGKILL)
     child.wait()
-    killed_at = len(rd.results())  # reopened: sees every committed transaction
+    with ResultsStore(rd.store_path, tiny_config.fingerprint()) as store:
+        killed_at = store.count()  # what the restarted experiment will find
     assert 0 < killed_at < 12, f"the child was killed after {killed_at} runs; expected midway"
     resumed = RunDirectory(run_dir, tiny_config)
     assert resumed.experiment(executor="serial") == 12 - killed_at
