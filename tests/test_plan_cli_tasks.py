@@ -28,6 +28,11 @@ NOISE_FREE = [
     "som.epochs=10",
     "som.learning_rate_step=0.1",
     "som.radius_start=8",
+    "rbf.hidden_forward=15",
+    "rbf.hidden_backward=15",
+    "rbf.hidden_left=15",
+    "rbf.hidden_right=15",
+    "rbf.max_iterations=100",
 ]
 
 
@@ -38,7 +43,7 @@ def exact_model(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, Model]:
         "lab", cfg.exploration.steps, seed=5, robot=cfg.robot, config=cfg.exploration
     )
     path = tmp_path_factory.mktemp("exact") / "model"
-    model = train_model(exp, cfg, with_rbf=False)
+    model = train_model(exp, cfg)
     model.save(path)
     return path, model
 
@@ -109,3 +114,32 @@ def test_goal_the_links_cannot_reach_gives_no_plan(
     record = _plan(model_dir, exp.pose_before[start_index], goal, tmp_path)
     assert record["complete"] is False and record["reason"] == "no-plan"
     assert record["actions"] == 0
+
+
+def test_unreachable_goal_neighbourhood_and_rbf_still_plan(exact_model: tuple[Path, Model]) -> None:
+    """The paper's point (section 2.3): a goal the links cannot reach stops the original
+    planner, while the neighbourhood and RBF planners still produce a plan towards it."""
+    from subsymbolic.world import World, load_arena
+
+    _, model = exact_model
+    exp, som, links = model.experience, model.som, model.links
+    before_u = som.bmu(exp.before)
+    goals = [
+        i
+        for i in range(exp.n_samples)
+        if (i == 0 or exp.reset[i]) and links.in_degree[int(before_u[i])] == 0
+    ]
+    assert goals
+    world = World(load_arena("lab"), model.config.robot)
+    rng = np.random.default_rng(0)
+    world.set_pose(exp.pose_before[goals[0]])
+    goal_perception = world.sense(rng)
+    planners = {name: model.planner(name) for name in ("original", "neighbourhood", "rbf")}
+    planned = {name: 0 for name in planners}
+    starts = [i for i in range(0, exp.n_samples, 25) if int(before_u[i]) != int(before_u[goals[0]])]
+    for i in starts:
+        for name, planner in planners.items():
+            planned[name] += planner.plan(exp.before[i], goal_perception, rng) is not None
+    assert planned["original"] == 0
+    assert planned["neighbourhood"] == len(starts)
+    assert planned["rbf"] > 0
