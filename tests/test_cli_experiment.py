@@ -9,6 +9,7 @@ from pathlib import Path
 import pytest
 from typer.testing import CliRunner
 
+from cli_helpers import invoke_bad, invoke_ok
 from subsymbolic.cli import app
 from tiny_setup import TINY_OVERRIDES
 
@@ -22,20 +23,8 @@ def _sets(overrides: list[str]) -> list[str]:
     return out
 
 
-def _ok(args: list[str]) -> str:
-    result = runner.invoke(app, args)
-    assert result.exit_code == 0, result.output
-    return result.output
-
-
-def _bad(args: list[str], *fragments: str) -> str:
-    result = runner.invoke(app, args)
-    assert result.exit_code == 2, result.output
-    assert "Traceback" not in result.output
-    text = " ".join(result.output.split())
-    for fragment in fragments:
-        assert fragment in text, result.output
-    return result.output
+_ok = invoke_ok
+_bad = invoke_bad
 
 
 @pytest.fixture(scope="module")

@@ -9,24 +9,13 @@ from pathlib import Path
 import pytest
 from typer.testing import CliRunner
 
-from subsymbolic.cli import app
+from cli_helpers import invoke_bad, invoke_ok
 
 runner = CliRunner()
 
 
-def _ok(args: list[str]) -> str:
-    result = runner.invoke(app, args)
-    assert result.exit_code == 0, result.output
-    return result.output
-
-
-def _bad(args: list[str], *fragments: str) -> str:
-    result = runner.invoke(app, args)
-    assert result.exit_code == 2, result.output
-    assert "Traceback" not in result.output
-    for fragment in fragments:
-        assert fragment in result.output.replace("\n", " "), result.output
-    return result.output
+_ok = invoke_ok
+_bad = invoke_bad
 
 
 def test_train_prints_map_and_link_figures(tmp_path: Path, tiny_model_dir: Path) -> None:

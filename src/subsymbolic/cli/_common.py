@@ -5,7 +5,8 @@ from __future__ import annotations
 import functools
 import re
 from collections.abc import Callable
-from typing import Any, TypeVar
+from pathlib import Path
+from typing import Annotated, Any, TypeVar
 
 import typer
 from rich.console import Console
@@ -17,6 +18,18 @@ console = Console()
 err_console = Console(stderr=True)
 
 F = TypeVar("F", bound=Callable[..., Any])
+
+#: ``--config FILE``: a user's TOML on top of the paper's defaults.
+ConfigOpt = Annotated[
+    Path | None,
+    typer.Option("--config", "-c", help="A TOML configuration (defaults: the paper's)."),
+]
+#: ``--set section.key=value``, repeatable: overrides applied last.
+SetOpt = Annotated[
+    list[str] | None,
+    typer.Option("--set", help="Override a configuration value: section.key=value (repeatable)."),
+]
+
 
 #: Characters that would break the one-line error or act on the terminal (all but tab).
 _CONTROL = re.compile("[\x00-\x08\x0a-\x1f\x7f-\x9f\u2028\u2029]")

@@ -19,20 +19,12 @@ from rich.progress import (
     TimeElapsedColumn,
 )
 
-from subsymbolic.cli._common import command, console
+from subsymbolic.cli._common import ConfigOpt, SetOpt, command, console
 from subsymbolic.config import Config
 from subsymbolic.errors import InputError
 
 config_app = typer.Typer(help="Show the resolved configuration.", no_args_is_help=True)
 
-ConfigOpt = Annotated[
-    Path | None,
-    typer.Option("--config", "-c", help="A TOML configuration (defaults: the paper's)."),
-]
-SetOpt = Annotated[
-    list[str] | None,
-    typer.Option("--set", help="Override a configuration value: section.key=value (repeatable)."),
-]
 ExecutorOpt = Annotated[
     str | None,
     typer.Option(help="serial | processes | dask (default: processes, or dask with --scheduler)."),

@@ -10,19 +10,11 @@ import typer
 from rich.markup import escape
 from rich.table import Table
 
-from subsymbolic.cli._common import command, console, parse_pose
+from subsymbolic.cli._common import ConfigOpt, SetOpt, command, console, parse_pose
 from subsymbolic.errors import InputError
 
 map_app = typer.Typer(help="Inspect a trained map.", no_args_is_help=True)
 
-ConfigOpt = Annotated[
-    Path | None,
-    typer.Option("--config", "-c", help="A TOML configuration (defaults: the paper's)."),
-]
-SetOpt = Annotated[
-    list[str] | None,
-    typer.Option("--set", help="Override a configuration value: section.key=value (repeatable)."),
-]
 
 
 def _print_summary(summary: dict[str, object]) -> None:
