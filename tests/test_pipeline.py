@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import shutil
 import signal
 import sqlite3
 import subprocess
@@ -108,3 +109,44 @@ def test_sigkill_midway_then_resume_gives_every_run_once(
     resumed = RunDirectory(run_dir, tiny_config)
     assert resumed.experiment(executor="serial") == 12 - killed_at
     assert _comparable(resumed.results()) == _comparable(serial_run.results())
+
+
+@pytest.mark.slow
+def test_paper_experiment_killed_midway_ends_with_exactly_330_runs(
+    tmp_path_factory: pytest.TempPathFactory,
+) -> None:
+    """The paper's configuration: SIGKILL during the 330 runs, start again, compare."""
+    paper = Config()
+    whole = RunDirectory(tmp_path_factory.mktemp("paper") / "whole", paper)
+    whole.train()
+    whole.tasks()
+    killed_dir = tmp_path_factory.mktemp("paper") / "killed"
+    killed_dir.mkdir()
+    # same exploration, model and tasks: copy the prepared files, then let a child run
+    for name in ("config.toml", "arena.toml", "dataset.npz", "tasks.json"):
+        shutil.copy2(whole.path / name, killed_dir / name)
+    shutil.copytree(whole.model_dir, killed_dir / "model")
+    args = [
+        sys.executable,
+        "-m",
+        "subsymbolic",
+        "experiment",
+        str(killed_dir),
+        "--executor",
+        "serial",
+    ]
+    child = subprocess.Popen(args, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    store = killed_dir / "results.sqlite"
+    deadline = time.monotonic() + 300
+    while _count(store) < 100 and child.poll() is None and time.monotonic() < deadline:
+        time.sleep(0.005)
+    os.kill(child.pid, signal.SIGKILL)
+    child.wait()
+    with ResultsStore(store, paper.fingerprint()) as s:
+        killed_at = s.count()
+    assert 0 < killed_at < 330, f"killed after {killed_at} of 330 runs; expected midway"
+    resumed = RunDirectory(killed_dir, paper)
+    assert resumed.experiment(executor="serial") == 330 - killed_at
+    assert whole.experiment(executor="serial") == 330
+    assert len(resumed.results()) == 330
+    assert _comparable(resumed.results()) == _comparable(whole.results())

@@ -187,9 +187,10 @@ def save_figure(fig: Figure, path: str | os.PathLike[str], dpi: int = 150) -> tu
     blobs = {}
     for target, fmt in ((png, "png"), (pdf, "pdf")):
         buf = io.BytesIO()
-        # no creation date in the PDF, so the same figure gives the same bytes
+        # no creation date in the PDF, so the same figure gives the same bytes; the figures use
+        # constrained layout, so no bbox_inches="tight" (which draws every figure twice)
         metadata = {"CreationDate": None} if fmt == "pdf" else None
-        fig.savefig(buf, format=fmt, dpi=dpi, metadata=metadata, bbox_inches="tight")
+        fig.savefig(buf, format=fmt, dpi=dpi, metadata=metadata)
         blobs[target] = buf.getvalue()
     for target, data in blobs.items():
         atomic_write_bytes(target, data)
