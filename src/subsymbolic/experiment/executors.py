@@ -33,7 +33,6 @@ from __future__ import annotations
 import logging
 import multiprocessing
 import os
-import pickle
 import threading
 import time
 import uuid
@@ -41,6 +40,7 @@ from collections import Counter, deque
 from collections.abc import Callable, Generator, Sequence
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
+from multiprocessing.reduction import ForkingPickler
 from typing import TYPE_CHECKING, Any, Literal
 
 from subsymbolic.errors import InputError, SubsymbolicError
@@ -97,15 +97,15 @@ def default_start_method() -> str:
 _PAYLOAD: Any = None
 
 
-def _init_worker(payload_bytes: bytes, parent_pid: int | None = None) -> None:
-    """Process-pool initializer: unpickle the shared payload once per worker.
+def _init_worker(payload: Any, parent_pid: int | None = None) -> None:
+    """Process-pool initializer: keep the shared payload (sent once per worker) for every run.
 
     With ``parent_pid``, a watchdog thread ends the worker once that process (the one running
     :func:`run_all`) is gone: a parent killed with SIGKILL cannot shut its pool down, and its
     workers would otherwise wait for work forever.
     """
     global _PAYLOAD
-    _PAYLOAD = pickle.loads(payload_bytes)
+    _PAYLOAD = payload
     if parent_pid is not None:
         threading.Thread(
             target=_exit_without_parent, args=(parent_pid,), name="parent-watchdog", daemon=True
@@ -298,9 +298,14 @@ def _run_serial(
 # -- local processes ------------------------------------------------------------------------------
 
 
-def _pickled(obj: Any, what: str) -> bytes:
+def _check_picklable(obj: Any, what: str) -> None:
+    """Fail early, with a clear message, for what multiprocessing could not send to a worker.
+
+    (The payload is our own in-memory object, serialised by multiprocessing for its own worker
+    processes; no file is ever unpickled.)
+    """
     try:
-        return pickle.dumps(obj, protocol=pickle.HIGHEST_PROTOCOL)
+        ForkingPickler.dumps(obj)
     except Exception as e:
         raise TypeError(
             f"the {what} cannot be pickled for worker processes ({type(e).__name__}: {e}); "
@@ -318,8 +323,8 @@ def _run_processes(
 ) -> Generator[tuple[RunSpec, dict[str, Any]], None, None]:
     if not specs:
         return
-    _pickled(fn, "run function")
-    payload_bytes = _pickled(payload, "payload")
+    _check_picklable(fn, "run function")
+    _check_picklable(payload, "payload")
     n_workers = min(workers or default_workers(), len(specs))
     context = multiprocessing.get_context(default_start_method())
 
@@ -328,7 +333,7 @@ def _run_processes(
             max_workers=n_workers,
             mp_context=context,
             initializer=_init_worker,
-            initargs=(payload_bytes, os.getpid()),
+            initargs=(payload, os.getpid()),
         )
 
     total = len(specs)

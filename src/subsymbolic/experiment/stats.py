@@ -22,6 +22,7 @@ from __future__ import annotations
 import itertools
 import math
 import warnings
+from abc import abstractmethod
 from collections.abc import Iterable, Iterator, Mapping, Sequence
 from dataclasses import asdict, dataclass
 from typing import Any, Generic, TypeVar
@@ -83,8 +84,9 @@ class _Table(Sequence[Row], Generic[Row]):
         """The rows as plain dicts (for JSON, pandas)."""
         return [asdict(r) for r in self.rows]  # type: ignore[call-overload]
 
-    def to_markdown(self) -> str:  # pragma: no cover - overridden
-        raise NotImplementedError
+    @abstractmethod
+    def to_markdown(self) -> str:
+        """The table as Markdown, our values beside the paper's."""
 
 
 def _fmt(value: float | None, digits: int = 1) -> str:
