@@ -15,9 +15,91 @@ try:
 except PackageNotFoundError:  # pragma: no cover - running from a source tree
     __version__ = "0.0.0+unknown"
 
+from typing import TYPE_CHECKING, Any
+
 from subsymbolic import world as world  # registers the Gymnasium environment (cheap import)
 from subsymbolic.actions import ACTION_NAMES, Action
 from subsymbolic.config import Config, load_config
 from subsymbolic.errors import InputError
 
-__all__ = ["ACTION_NAMES", "Action", "Config", "InputError", "__version__", "load_config"]
+#: The names a script or notebook needs, loaded on first use so that ``import subsymbolic`` stays
+#: cheap (no Numba, SciPy or Matplotlib until they are needed).
+_LAZY: dict[str, str] = {
+    "Arena": "subsymbolic.world.arena",
+    "load_arena": "subsymbolic.world.arena",
+    "list_arenas": "subsymbolic.world.arena",
+    "World": "subsymbolic.world.robot",
+    "SonarRobotEnv": "subsymbolic.world.env",
+    "Experience": "subsymbolic.exploration",
+    "explore": "subsymbolic.exploration",
+    "explore_arena": "subsymbolic.exploration",
+    "SelfOrganisingMap": "subsymbolic.perception.som",
+    "PerceptionPredictor": "subsymbolic.prediction",
+    "ActionLinks": "subsymbolic.planning",
+    "Plan": "subsymbolic.planning.planners",
+    "make_planner": "subsymbolic.planning.planners",
+    "Model": "subsymbolic.model",
+    "train_model": "subsymbolic.model",
+    "RunRecord": "subsymbolic.agent",
+    "run_task": "subsymbolic.agent",
+    "RunDirectory": "subsymbolic.pipeline",
+    "ResultsStore": "subsymbolic.experiment.store",
+}
+
+if TYPE_CHECKING:
+    from subsymbolic.agent import RunRecord, run_task
+    from subsymbolic.experiment.store import ResultsStore
+    from subsymbolic.exploration import Experience, explore, explore_arena
+    from subsymbolic.model import Model, train_model
+    from subsymbolic.perception.som import SelfOrganisingMap
+    from subsymbolic.pipeline import RunDirectory
+    from subsymbolic.planning import ActionLinks
+    from subsymbolic.planning.planners import Plan, make_planner
+    from subsymbolic.prediction import PerceptionPredictor
+    from subsymbolic.world.arena import Arena, list_arenas, load_arena
+    from subsymbolic.world.env import SonarRobotEnv
+    from subsymbolic.world.robot import World
+
+
+def __getattr__(name: str) -> Any:
+    module = _LAZY.get(name)
+    if module is None:
+        raise AttributeError(f"module 'subsymbolic' has no attribute {name!r}")
+    import importlib
+
+    value = getattr(importlib.import_module(module), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(_LAZY))
+
+
+__all__ = [
+    "ACTION_NAMES",
+    "Action",
+    "ActionLinks",
+    "Arena",
+    "Config",
+    "Experience",
+    "InputError",
+    "Model",
+    "PerceptionPredictor",
+    "Plan",
+    "ResultsStore",
+    "RunDirectory",
+    "RunRecord",
+    "SelfOrganisingMap",
+    "SonarRobotEnv",
+    "World",
+    "__version__",
+    "explore",
+    "explore_arena",
+    "list_arenas",
+    "load_arena",
+    "load_config",
+    "make_planner",
+    "run_task",
+    "train_model",
+]
