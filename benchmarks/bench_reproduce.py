@@ -23,12 +23,20 @@ shared between processes (the Python, NumPy, LLVM libraries) once per process, s
 bound; the summed PSS (each shared page divided among its sharers, sampled every 200 ms) is shown
 beside it as the better estimate of what the job really occupies. The target is checked on RSS.
 
-Targets: cold ``reproduce`` at most 60 s on the project's 2-core machine, at least 1000 simulated
-robot-seconds per wall-second in the experiment phase, peak memory of the tree under 1 GiB.
+Targets: cold ``reproduce`` at most 20 s and warm at most 12 s on the project's 2-core machine
+(issue 13; it was 60 s), its report phase at most 3 s, at least 1000 simulated robot-seconds per
+wall-second in the experiment phase, peak memory of the tree under 1 GiB.
+
+With ``--base DIR`` (a checkout of an earlier commit, e.g. ``/tmp/base``) the same cold and warm
+jobs run the earlier code too (``PYTHONPATH=DIR/src``, its own Numba cache), interleaved with
+ours (earlier cold, ours cold, earlier warm, ours warm) so both see the same load, and a table
+shows both side by side per phase with the load average at the start of each job. Byte-code for
+both trees goes to one fresh ``PYTHONPYCACHEPREFIX``, filled by a ``--help`` first.
 
 Usage::
 
     python benchmarks/bench_reproduce.py [--quick] [--no-sweep] [--repeats 3] [--json out.json]
+    python benchmarks/bench_reproduce.py --base /tmp/base --no-scaling
 
 ``--quick`` times ``reproduce --quick`` (a small smoke configuration): a check that the benchmark
 works, not a measurement against the targets, which are for the paper's defaults.
@@ -53,7 +61,9 @@ import psutil
 
 from subsymbolic.io import atomic_write_json, load_json
 
-TARGET_COLD_S = 60.0
+TARGET_COLD_S = 20.0
+TARGET_WARM_S = 12.0
+TARGET_REPORT_S = 3.0
 TARGET_SIM_RATE = 1000.0
 TARGET_PEAK_BYTES = 1 << 30
 SAMPLE_INTERVAL_S = 0.05
@@ -142,6 +152,7 @@ class Job:
     peak_processes: int
     samples: int
     timings: dict[str, Any] = field(default_factory=dict)
+    cpu_s: float | None = None
 
     @property
     def ok(self) -> bool:
@@ -179,13 +190,19 @@ def run_cli(
     cache_dir: Path,
     log_path: Path,
     timeout_s: float,
+    env_extra: dict[str, str] | None = None,
 ) -> Job:
     """Run ``python -m subsymbolic *cli_args`` in a subprocess, sampling its tree's memory.
 
-    The output goes to ``log_path``; ``NUMBA_CACHE_DIR`` is ``cache_dir``.
+    The output goes to ``log_path``; ``NUMBA_CACHE_DIR`` is ``cache_dir``; ``env_extra`` is
+    added to the environment (``PYTHONPATH`` of an earlier checkout).
     """
-    env = {**os.environ, "NUMBA_CACHE_DIR": str(cache_dir), "COLUMNS": "120"}
+    env = {**os.environ, "NUMBA_CACHE_DIR": str(cache_dir), "COLUMNS": "120",
+           **(env_extra or {})}
     command = [sys.executable, "-m", "subsymbolic", *cli_args]
+    import resource
+
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
     with log_path.open("wb") as log:
         t0 = time.perf_counter()
         proc = subprocess.Popen(command, stdout=log, stderr=subprocess.STDOUT, env=env)
@@ -198,6 +215,10 @@ def run_cli(
             returncode = proc.wait()
         wall_s = time.perf_counter() - t0
         sampler.stop()
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    # CPU seconds of the job and of every descendant that was waited for (workers, renderers):
+    # far less moved by other load on a shared machine than the wall clock
+    cpu_s = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
     timings_path = run_dir / "timings.json"
     timings = load_json(timings_path) if timings_path.exists() else {}
     return Job(
@@ -211,6 +232,7 @@ def run_cli(
         peak_processes=sampler.peak_processes,
         samples=sampler.samples,
         timings=dict(timings) if isinstance(timings, dict) else {},
+        cpu_s=cpu_s,
     )
 
 
@@ -317,9 +339,15 @@ def main(argv: list[str] | None = None) -> int:
         help="tries of each experiment-phase job (serial, 1 and 2 workers); the fastest is kept",
     )
     parser.add_argument("--json", type=Path, default=None, help="also write the figures here")
+    parser.add_argument("--base", type=Path, default=None,
+                        help="a checkout of an earlier commit: time its reproduce beside ours")
+    parser.add_argument("--no-scaling", action="store_true",
+                        help="skip the experiment-phase jobs (serial, 1 and 2 workers)")
     args = parser.parse_args(argv)
     if args.timeout <= 0 or args.repeats < 1:
         parser.error("--timeout must be positive and --repeats at least 1")
+    if args.base is not None and not (args.base / "src" / "subsymbolic").is_dir():
+        parser.error(f"--base {args.base}: no src/subsymbolic there")
 
     load_start = os.getloadavg()
     mode = "quick" if args.quick else "paper"
@@ -335,24 +363,42 @@ def main(argv: list[str] | None = None) -> int:
         cache = work / "numba_cache"
         cache.mkdir()
         jobs: dict[str, Job] = {}
+        base_jobs: dict[str, Job] = {}
+        loads: dict[str, float] = {}
+        trees: list[tuple[str, dict[str, str] | None]] = [("ours", None)]
+        if args.base is not None:
+            prefix = work / "pycache"
+            base_env = {"PYTHONPATH": str(args.base.resolve() / "src"),
+                        "PYTHONPYCACHEPREFIX": str(prefix)}
+            ours_env = {"PYTHONPYCACHEPREFIX": str(prefix)}
+            trees = [("base", base_env), ("ours", ours_env)]
+            for _tree, env_extra in trees:  # byte-code of both trees, before any timing
+                subprocess.run([sys.executable, "-m", "subsymbolic", "--help"], check=False,
+                               env={**os.environ, **env_extra}, stdout=subprocess.DEVNULL)
         for name in ("cold", "warm"):
-            run_dir = work / f"run_{name}"
-            log = work / f"{name}.log"
-            print(f"  {name} reproduce ...", flush=True)
-            job = run_cli(
-                f"reproduce ({name})",
-                ["reproduce", "--out", str(run_dir), *extra],
-                run_dir,
-                cache,
-                log,
-                args.timeout,
-            )
-            if not job.ok:
-                _fail(job, log)
-                return 1
-            jobs[name] = job
+            for tree, env_extra in trees:
+                run_dir = work / f"run_{tree}_{name}"
+                log = work / f"{tree}_{name}.log"
+                tree_cache = cache if tree == "ours" else work / "numba_cache_base"
+                tree_cache.mkdir(exist_ok=True)
+                loads[f"{tree}_{name}"] = os.getloadavg()[0]
+                print(f"  {name} reproduce ({tree}), load average {os.getloadavg()[0]:.2f} ...",
+                      flush=True)
+                job = run_cli(
+                    f"reproduce ({name}, {tree})",
+                    ["reproduce", "--out", str(run_dir), *extra],
+                    run_dir,
+                    tree_cache,
+                    log,
+                    args.timeout,
+                    env_extra,
+                )
+                if not job.ok:
+                    _fail(job, log)
+                    return 1
+                (jobs if tree == "ours" else base_jobs)[name] = job
         scaling: dict[str, dict[str, Any]] = {}
-        for workers in ("serial", "1", "2"):
+        for workers in () if args.no_scaling else ("serial", "1", "2"):
             print(
                 f"  experiment phase alone, {workers} worker(s), best of {args.repeats} ...",
                 flush=True,
@@ -363,7 +409,7 @@ def main(argv: list[str] | None = None) -> int:
     load_end = os.getloadavg()
 
     cold, warm = jobs["cold"].summary(), jobs["warm"].summary()
-    serial, one, two = scaling["serial"], scaling["1"], scaling["2"]
+    serial, one, two = (scaling.get(k, {}) for k in ("serial", "1", "2"))
     speedup = (
         two["runs_per_s"] / one["runs_per_s"]
         if one.get("runs_per_s") and two.get("runs_per_s")
@@ -371,7 +417,11 @@ def main(argv: list[str] | None = None) -> int:
     )
     peak = max(cold["peak_rss_bytes"], warm["peak_rss_bytes"])
     checks: dict[str, bool | None] = {
-        "cold_s<=60": cold["wall_s"] <= TARGET_COLD_S,
+        "cold_s<=20": cold["wall_s"] <= TARGET_COLD_S,
+        "warm_s<=12": warm["wall_s"] <= TARGET_WARM_S,
+        "report_s<=3": None
+        if "report_s" not in warm["phases"]
+        else warm["phases"]["report_s"] <= TARGET_REPORT_S,
         "sim_rate_cold>=1000": None
         if cold["sim_rate_experiment"] is None
         else cold["sim_rate_experiment"] >= TARGET_SIM_RATE,
@@ -395,9 +445,20 @@ def main(argv: list[str] | None = None) -> int:
             "reproduce cold (empty Numba cache), s",
             f"{cold['wall_s']:.1f}",
             f"<= {TARGET_COLD_S:g}",
-            _verdict(checks["cold_s<=60"]),
+            _verdict(checks["cold_s<=20"]),
         ),
-        ("reproduce warm (Numba cache filled), s", f"{warm['wall_s']:.1f}", "-", "info"),
+        (
+            "reproduce warm (Numba cache filled), s",
+            f"{warm['wall_s']:.1f}",
+            f"<= {TARGET_WARM_S:g}",
+            _verdict(checks["warm_s<=12"]),
+        ),
+        (
+            "report phase (warm), s",
+            _fmt(warm["phases"].get("report_s"), ".1f"),
+            f"<= {TARGET_REPORT_S:g}",
+            _verdict(checks["report_s<=3"]),
+        ),
         (
             "sim robot-s / wall-s, experiment phase (cold)",
             _fmt(cold["sim_rate_experiment"], ".0f"),
@@ -452,6 +513,25 @@ def main(argv: list[str] | None = None) -> int:
         )
     dominant = max((p for p in cold["phases"] if p != "other_s"), key=cold["phases"].__getitem__)
     print(f"slowest phase (cold): {dominant.removesuffix('_s')}")
+    base_summary: dict[str, Any] = {}
+    if base_jobs:
+        bc, bw = base_jobs["cold"].summary(), base_jobs["warm"].summary()
+        base_summary = {"cold": bc, "warm": bw, "path": str(args.base)}
+        print(f"\nside by side, the same run (earlier code: {args.base}); seconds")
+        print(f"{'phase':<14}{'base cold':>11}{'ours cold':>11}{'base warm':>11}"
+              f"{'ours warm':>11}")
+        for phase in (*PHASES, "other_s"):
+            vals = [d["phases"].get(phase) for d in (bc, cold, bw, warm)]
+            print(f"{phase.removesuffix('_s'):<14}" + "".join(_fmt(v, "11.1f") for v in vals))
+        vals = [d["wall_s"] for d in (bc, cold, bw, warm)]
+        print(f"{'total (wall)':<14}" + "".join(_fmt(v, "11.1f") for v in vals))
+        vals = [d.get("cpu_s") for d in (bc, cold, bw, warm)]
+        print(f"{'CPU (tree)':<14}" + "".join(_fmt(v, "11.1f") for v in vals))
+        print(f"{'load at start':<14}" + "".join(
+            _fmt(loads.get(k), "11.2f") for k in ("base_cold", "ours_cold", "base_warm",
+                                                   "ours_warm")))
+        print(f"speed-up: cold {bc['wall_s'] / cold['wall_s']:.2f}x, "
+              f"warm {bw['wall_s'] / warm['wall_s']:.2f}x")
 
     failing = [k for k, v in checks.items() if v is False]
     print("targets: " + ("all met" if not failing else "MISSED: " + ", ".join(failing)))
@@ -467,12 +547,16 @@ def main(argv: list[str] | None = None) -> int:
                 "sweep": not args.no_sweep,
                 "cold": cold,
                 "warm": warm,
+                "base": base_summary,
+                "load_average_at_job_start": loads,
                 "workers": scaling,
                 "speedup_2_over_1_workers": speedup,
                 "peak_rss_bytes": peak,
                 "slowest_phase": dominant,
                 "targets": {
                     "cold_s": TARGET_COLD_S,
+                    "warm_s": TARGET_WARM_S,
+                    "report_s": TARGET_REPORT_S,
                     "sim_rate_experiment": TARGET_SIM_RATE,
                     "peak_rss_bytes": TARGET_PEAK_BYTES,
                 },

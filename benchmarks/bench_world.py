@@ -12,6 +12,11 @@ Usage::
     python benchmarks/bench_world.py [--steps 2000] [--repeats 15] [--json results.json]
 
 Target: at most 20 us per step for the package implementation.
+
+The second table (:func:`bench_full_suite`) times one step with the full sensor suite (16 sonars,
+16 infrared sensors and the 8-column colour camera, ``robot.sensors.modalities = ["sonar", "ir",
+"camera"]``) in the ``rich`` arena against the NumPy reference extended the same way
+(:class:`FullSuiteReference`). Target: at most 40 us per step.
 """
 
 from __future__ import annotations
@@ -30,6 +35,7 @@ from subsymbolic.world import geometry as g
 from subsymbolic.world.robot import wrap_angle
 
 TARGET_US = 20.0
+FULL_SUITE_TARGET_US = 40.0
 
 
 class NumpyReference:
@@ -203,6 +209,263 @@ class NumpyReference:
         return np.array([x, y, wrap_angle(h1)]), dt, reflex
 
 
+class FullSuiteReference(NumpyReference):
+    """:class:`NumpyReference` plus the infrared ring and the camera, one ray at a time."""
+
+    def __init__(self, world: World) -> None:
+        super().__init__(world)
+        geo = world.geometry
+        # the IR ring and the camera see every panel (look_segments); the sonar and the motion
+        # use the joined walls (segments) of the parent class
+        ls = geo.look_segments
+        self.lax, self.lay = ls[:, 0], ls[:, 1]
+        self.lex, self.ley = ls[:, 2] - ls[:, 0], ls[:, 3] - ls[:, 1]
+        self.lelen = np.hypot(self.lex, self.ley)
+        self.seg_look = geo.segment_look
+        self.circ_look = geo.circle_look
+        cfg = world.robot.sensors
+        self.ir_cfg = cfg.ir
+        self.cam_cfg = cfg.camera
+        self.ir_mount = np.arange(cfg.ir.count) * (2 * math.pi / cfg.ir.count)
+        half = math.radians(cfg.ir.beam_width_deg) / 2
+        self.ir_offsets = (np.zeros(1) if cfg.ir.rays_per_beam == 1
+                           else np.linspace(-half, half, cfg.ir.rays_per_beam))
+        fov = math.radians(cfg.camera.fov_deg)
+        self.cam_angles = fov / 2 - (np.arange(cfg.camera.columns) + 0.5) * fov / cfg.camera.columns
+
+    def ray_id(self, ox: float, oy: float, dx: float, dy: float) -> tuple[float, float, np.ndarray]:
+        """Nearest hit, cosine of incidence and the look (r, g, b, ir) of what was hit."""
+        den = dx * self.ley - dy * self.lex
+        wx, wy = self.lax - ox, self.lay - oy
+        with np.errstate(divide="ignore", invalid="ignore"):
+            t = (wx * self.ley - wy * self.lex) / den
+            u = (wx * dy - wy * dx) / den
+        t = np.where((den != 0) & (t >= 0) & (u >= 0) & (u <= 1), t, np.inf)
+        i = int(np.argmin(t))
+        best = float(t[i])
+        cos_inc = abs(dx * self.ley[i] - dy * self.lex[i]) / self.lelen[i]
+        look = self.seg_look[i]
+        if len(self.circles):
+            tc = self._ray_circles(ox, oy, dx, dy, self.circles[:, 0], self.circles[:, 1],
+                                   self.circles[:, 2])
+            k = int(np.argmin(tc))
+            if tc[k] < best:
+                best = float(tc[k])
+                hx = ox + best * dx - self.circles[k, 0]
+                hy = oy + best * dy - self.circles[k, 1]
+                cos_inc = abs(dx * hx + dy * hy) / math.hypot(hx, hy)
+                look = self.circ_look[k]
+        return best, cos_inc, look
+
+    def sense_ir(self, pose: np.ndarray, z: np.ndarray | None) -> np.ndarray:
+        c = self.ir_cfg
+        x, y, h = (float(v) for v in pose)
+        out = np.empty(len(self.ir_mount))
+        for i, m in enumerate(self.ir_mount):
+            a = h + m
+            ox, oy = x + self.radius * math.cos(a), y + self.radius * math.sin(a)
+            best = math.inf
+            for off in self.ir_offsets:
+                t, cos_inc, look = self.ray_id(ox, oy, math.cos(a + off), math.sin(a + off))
+                signal = look[3] * cos_inc
+                if math.isfinite(t) and signal > 0:
+                    best = min(best, t / math.sqrt(signal))
+            if best >= c.max_range_m:
+                out[i] = c.max_range_m * c.scale
+                continue
+            r = best if z is None else best + z[i] * (c.range_noise_sd_m
+                                                      + c.range_noise_fraction * best)
+            out[i] = min(max(r, c.min_range_m), c.max_range_m) * c.scale
+        return out
+
+    def sense_camera(self, pose: np.ndarray, z: np.ndarray | None) -> np.ndarray:
+        c = self.cam_cfg
+        x, y, h = (float(v) for v in pose)
+        ox, oy = x + self.radius * math.cos(h), y + self.radius * math.sin(h)
+        out = np.zeros(3 * len(self.cam_angles))
+        for k, ang in enumerate(self.cam_angles):
+            t, _, look = self.ray_id(ox, oy, math.cos(h + ang), math.sin(h + ang))
+            if t >= c.max_range_m:
+                continue
+            v = look[:3] / (1.0 + t / c.shading_m)
+            if z is not None:
+                v = v + c.noise_sd * z[3 * k : 3 * k + 3]
+            out[3 * k : 3 * k + 3] = np.clip(v, 0.0, 1.0) * c.scale
+        return out
+
+    def sense_all(self, pose: np.ndarray, z: np.ndarray | None) -> np.ndarray:
+        n_s, n_i = len(self.mount), len(self.ir_mount)
+        parts = [
+            self.sense(pose, None if z is None else z[:n_s]),
+            self.sense_ir(pose, None if z is None else z[n_s : n_s + n_i]),
+            self.sense_camera(pose, None if z is None else z[n_s + n_i :]),
+        ]
+        return np.concatenate(parts)
+
+
+def bench_full_suite(args: argparse.Namespace) -> dict[str, object]:
+    """Time one step with the full suite in ``rich``: ours against :class:`FullSuiteReference`."""
+    from subsymbolic.config import RobotConfig
+
+    robot = RobotConfig.model_validate({"sensors": {"modalities": ["sonar", "ir", "camera"]}})
+    world = World(load_arena("rich"), robot)
+    ref = FullSuiteReference(world)
+    rng = np.random.default_rng(0)
+    start = world.random_pose_in_task_area(rng)
+    actions = rng.integers(0, 4, max(args.steps, args.reference_steps))
+    worst = 0.0
+    check = np.random.default_rng(54321)
+    for _ in range(300):
+        pose = world.random_pose_near_wall(check, 0.2, 1.5)
+        world.set_pose(pose)
+        worst = max(worst, float(np.abs(world.true_perception() - ref.sense_all(pose, None)).max()))
+
+    def ours(seed: int, n: int) -> tuple[float, float]:
+        r = np.random.default_rng(seed)
+        world.set_pose(start)
+        t0, c0 = time.perf_counter(), time.process_time()
+        for a in actions[:n]:
+            world.step(int(a), r)
+            world.sense(r)
+        return (time.perf_counter() - t0) / n * 1e6, (time.process_time() - c0) / n * 1e6
+
+    def theirs(seed: int, n: int) -> tuple[float, float]:
+        r = np.random.default_rng(seed)
+        pose = start.copy()
+        t0, c0 = time.perf_counter(), time.process_time()
+        for a in actions[:n]:
+            pose, _, _ = ref.step(pose, int(a), r.standard_normal(3))
+            ref.sense_all(pose, r.standard_normal(world.n_sensors))
+        return (time.perf_counter() - t0) / n * 1e6, (time.process_time() - c0) / n * 1e6
+
+    ours(1, 200)
+    theirs(1, 20)
+    o = np.array([ours(k, args.steps) for k in range(args.repeats)])
+    t = np.array([theirs(k, args.reference_steps) for k in range(args.repeats)])
+    ours_us, ref_us = float(np.median(o[:, 0])), float(np.median(t[:, 0]))
+    print()
+    print(f"one robot step with the full suite ({world.n_sensors} readings: 16 sonars, "
+          f"16 IR, 8x3 camera), rich arena ({world.geometry.look_segments.shape[0]} panels and "
+          f"edges, {world.geometry.segments.shape[0]} segments once collinear panels are joined, "
+          f"{world.geometry.circles.shape[0]} circles)")
+    print(f"{'implementation':<26}{'median us/step':>16}{'min us/step':>14}{'CPU us/step':>14}")
+    print(f"{'numba (subsymbolic)':<26}{ours_us:>16.2f}{o[:, 0].min():>14.2f}"
+          f"{np.median(o[:, 1]):>14.2f}")
+    print(f"{'numpy per-ray reference':<26}{ref_us:>16.2f}{t[:, 0].min():>14.2f}"
+          f"{np.median(t[:, 1]):>14.2f}")
+    print(f"{'speed-up (reference/ours)':<26}{ref_us / ours_us:>16.1f}")
+    met = ours_us <= FULL_SUITE_TARGET_US
+    print(f"target <= {FULL_SUITE_TARGET_US:g} us/step: {'met' if met else 'NOT met'}")
+    print(f"cross-check: max perception difference {worst:.2e} (map units)")
+    return {
+        "full_suite_arena": "rich",
+        "full_suite_readings": int(world.n_sensors),
+        "full_suite_numba_us_per_step": ours_us,
+        "full_suite_numba_cpu_us_per_step": float(np.median(o[:, 1])),
+        "full_suite_numpy_reference_us_per_step": ref_us,
+        "full_suite_speedup": ref_us / ours_us,
+        "full_suite_target_us_per_step": FULL_SUITE_TARGET_US,
+        "full_suite_meets_target": met,
+        "full_suite_max_perception_difference": worst,
+    }
+
+
+class VectorisedReference(NumpyReference):
+    """The fair NumPy peer: every ray of a reading against every segment and circle at once.
+
+    The sonar reading is one broadcast over ``(rays, segments)`` and ``(rays, circles)`` arrays
+    (16 sonars x 7 rays = 112 rays in the paper's set-up), with no Python loop over rays; the
+    motion is :class:`NumpyReference`'s (already vectorised over the segments).
+    """
+
+    def __init__(self, world: World) -> None:
+        super().__init__(world)
+        angles = self.mount[:, None] + self.offsets[None, :]  # (sonars, rays) relative to h
+        self.rel = angles.ravel()
+        self.owner = np.repeat(np.arange(len(self.mount)), len(self.offsets))
+
+    def sense(self, pose: np.ndarray, z: np.ndarray | None) -> np.ndarray:
+        x, y, h = (float(v) for v in pose)
+        mount = h + self.mount[self.owner]
+        ox = (x + self.radius * np.cos(mount))[:, None]
+        oy = (y + self.radius * np.sin(mount))[:, None]
+        a = h + self.rel
+        dx, dy = np.cos(a)[:, None], np.sin(a)[:, None]
+        den = dx * self.ey - dy * self.ex  # (rays, segments)
+        wx, wy = self.ax - ox, self.ay - oy
+        with np.errstate(divide="ignore", invalid="ignore"):
+            t = (wx * self.ey - wy * self.ex) / den
+            u = (wx * dy - wy * dx) / den
+        t = np.where((den != 0) & (t >= 0) & (u >= 0) & (u <= 1), t, np.inf)
+        i = np.argmin(t, axis=1)
+        rows = np.arange(len(a))
+        best = t[rows, i]
+        cos_inc = np.abs(dx[:, 0] * self.ey[i] - dy[:, 0] * self.ex[i]) / self.elen[i]
+        if len(self.circles):
+            px, py = ox - self.circles[:, 0], oy - self.circles[:, 1]  # (rays, circles)
+            b = px * dx + py * dy
+            c = px * px + py * py - self.circles[:, 2] ** 2
+            disc = b * b - c
+            with np.errstate(invalid="ignore"):
+                tc = np.where((c > 0) & (b < 0) & (disc >= 0), -b - np.sqrt(disc), np.inf)
+            k = np.argmin(tc, axis=1)
+            tk = tc[rows, k]
+            closer = tk < best
+            hx = ox[:, 0] + tk * dx[:, 0] - self.circles[k, 0]
+            hy = oy[:, 0] + tk * dy[:, 0] - self.circles[k, 1]
+            with np.errstate(invalid="ignore", divide="ignore"):
+                cc = np.abs(dx[:, 0] * hx + dy[:, 0] * hy) / np.hypot(hx, hy)
+            best = np.where(closer, tk, best)
+            cos_inc = np.where(closer, cc, cos_inc)
+        seen = np.where(cos_inc >= self.cos_lim, best, np.inf).reshape(len(self.mount), -1)
+        nearest = seen.min(axis=1)
+        far = nearest > self.rmax
+        r = nearest if z is None else nearest + z * (self.sd + self.frac * nearest)
+        with np.errstate(invalid="ignore"):
+            out = np.clip(r, self.rmin, self.rmax)
+        return np.where(far, self.rmax, out)
+
+
+def bench_vectorised_peer(
+    world: World, start: np.ndarray, actions: np.ndarray, ours_us: float,
+    args: argparse.Namespace,
+) -> dict[str, object]:
+    """Time the step against :class:`VectorisedReference` (the fair peer); print its rows."""
+    ref = NumpyReference(world)
+    vec = VectorisedReference(world)
+    rng = np.random.default_rng(777)
+    worst = 0.0
+    for _ in range(300):  # the broadcast peer must read what the per-ray reference reads
+        pose = world.random_pose_near_wall(rng, 0.2, 1.5)
+        worst = max(worst, float(np.abs(vec.sense(pose, None) - ref.sense(pose, None)).max()))
+    steps = max(args.reference_steps, min(args.steps, 1000))
+    _time_reference(vec, start, actions[:50], 1)
+    t = np.array([_time_reference(vec, start, actions[:steps], k) for k in range(args.repeats)])
+    sense_t = []
+    for _ in range(args.repeats):  # the reading alone, the figure quoted in issue 13
+        pose = start.copy()
+        t0 = time.perf_counter()
+        for _ in range(steps):
+            vec.sense(pose, None)
+        sense_t.append((time.perf_counter() - t0) / steps * 1e6)
+    vec_us = float(np.median(t[:, 0]))
+    n_rays = len(vec.rel)
+    print(f"{'numpy vectorised (fair)':<26}{vec_us:>16.2f}{t[:, 0].min():>14.2f}"
+          f"{np.median(t[:, 1]):>14.2f}")
+    print(f"  its {n_rays}-ray x {len(vec.ax)}-segment reading alone: "
+          f"{float(np.median(sense_t)):.1f} us")
+    print(f"{'speed-up (vectorised/ours)':<26}{vec_us / ours_us:>16.1f}  (target >= 4)")
+    print(f"cross-check: vectorised vs per-ray readings differ by at most {worst:.2e} m")
+    return {
+        "numpy_vectorised_us_per_step": vec_us,
+        "numpy_vectorised_us_per_step_min": float(t[:, 0].min()),
+        "numpy_vectorised_sense_us": float(np.median(sense_t)),
+        "speedup_vs_vectorised": vec_us / ours_us,
+        "meets_vectorised_ratio": vec_us / ours_us >= 4.0,
+        "max_vectorised_reading_difference_m": worst,
+    }
+
+
 def _time_ours(
     world: World, start: np.ndarray, actions: np.ndarray, seed: int
 ) -> tuple[float, float]:
@@ -314,9 +577,11 @@ def main(argv: list[str] | None = None) -> int:
     print(f"{'numpy per-ray reference':<26}{ref_us:>16.2f}{np.min(theirs):>14.2f}"
           f"{np.median(theirs_cpu):>14.2f}")
     print(f"{'speed-up (reference/ours)':<26}{ref_us / ours_us:>16.1f}")
+    results.update(bench_vectorised_peer(world, start, actions, ours_us, args))
     print(f"target <= {TARGET_US:g} us/step: {'met' if results['meets_target'] else 'NOT met'}")
     print(f"cross-check: max reading difference {worst_r:.2e} m, "
           f"max step difference {worst_p:.2e}")
+    results.update(bench_full_suite(args))
     if args.json is not None:
         from subsymbolic.io import atomic_write_json
 

@@ -154,6 +154,17 @@ def rows_world(d: dict[str, Any]) -> list[Row]:
             _at_most(ours, target),
         ),
         Row("world", "world step, fastest repeat", _num(d.get("numba_us_per_step_min")), "us"),
+        Row(
+            "world",
+            "world step against the vectorised NumPy peer",
+            ours,
+            "us",
+            "NumPy, all rays x all segments",
+            _num(d.get("numpy_vectorised_us_per_step")),
+            _ratio(_num(d.get("numpy_vectorised_us_per_step")), ours),
+            ">= 4x",
+            _at_least(_ratio(_num(d.get("numpy_vectorised_us_per_step")), ours), 4.0),
+        ),
     ]
 
 
@@ -288,7 +299,13 @@ def rows_rbf(d: dict[str, Any]) -> list[Row]:
 def rows_reproduce(d: dict[str, Any]) -> list[Row]:
     cold, warm, workers = d.get("cold", {}), d.get("warm", {}), d.get("workers", {})
     targets = d.get("targets", {})
-    t_cold = _num(targets.get("cold_s")) or 60.0
+    t_cold = _num(targets.get("cold_s")) or 20.0
+    t_warm = _num(targets.get("warm_s")) or 12.0
+    t_report = _num(targets.get("report_s")) or 3.0
+    base = d.get("base") or {}
+    base_cold = _num((base.get("cold") or {}).get("wall_s"))
+    base_warm = _num((base.get("warm") or {}).get("wall_s"))
+    peer = "pre-round commit" if base else ""
     t_rate = _num(targets.get("sim_rate_experiment")) or 1000.0
     t_mem = (_num(targets.get("peak_rss_bytes")) or float(1 << 30)) / (1 << 20)
     label = "reproduce" if d.get("mode") == "paper" else f"reproduce --{d.get('mode')}"
@@ -301,13 +318,35 @@ def rows_reproduce(d: dict[str, Any]) -> list[Row]:
             f"{label}, cold (empty Numba cache)",
             cold_s,
             "s",
-            "",
-            None,
-            None,
+            peer,
+            base_cold,
+            _ratio(base_cold, cold_s),
             f"<= {t_cold:g} s",
             _at_most(cold_s, t_cold),
         ),
-        Row("reproduce", f"{label}, warm (Numba cache filled)", _num(warm.get("wall_s")), "s"),
+        Row(
+            "reproduce",
+            f"{label}, warm (Numba cache filled)",
+            _num(warm.get("wall_s")),
+            "s",
+            peer,
+            base_warm,
+            _ratio(base_warm, _num(warm.get("wall_s"))),
+            f"<= {t_warm:g} s",
+            _at_most(_num(warm.get("wall_s")), t_warm),
+        ),
+        Row(
+            "reproduce",
+            f"{label}, report phase (warm)",
+            _num((warm.get("phases") or {}).get("report_s")),
+            "s",
+            peer,
+            _num(((base.get("warm") or {}).get("phases") or {}).get("report_s")),
+            _ratio(_num(((base.get("warm") or {}).get("phases") or {}).get("report_s")),
+                   _num((warm.get("phases") or {}).get("report_s"))),
+            f"<= {t_report:g} s",
+            _at_most(_num((warm.get("phases") or {}).get("report_s")), t_report),
+        ),
     ]
     phases, shares = cold.get("phases", {}), cold.get("shares", {})
     for phase in ("explore_s", "train_s", "sweep_s", "experiment_s", "report_s", "other_s"):

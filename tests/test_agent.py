@@ -8,7 +8,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from subsymbolic.agent import heading_error_deg, run_task
+from subsymbolic.agent import run_task
+from subsymbolic.angles import heading_difference_deg, wrap_angle
 from subsymbolic.model import Model
 from subsymbolic.planning.planners import Plan
 from subsymbolic.world import World, load_arena
@@ -117,5 +118,71 @@ def test_same_seed_same_run(model: Model, world: World) -> None:
 
 
 def test_heading_error_wraps() -> None:
-    assert heading_error_deg(math.radians(179), math.radians(-179)) == pytest.approx(2.0)
-    assert heading_error_deg(0.0, math.pi) == pytest.approx(180.0)
+    assert heading_difference_deg(math.radians(179), math.radians(-179)) == pytest.approx(2.0)
+    assert heading_difference_deg(0.0, math.pi) == pytest.approx(180.0)
+    assert heading_difference_deg(0.25, 0.25 + 4 * math.pi) == pytest.approx(0.0, abs=1e-9)
+    assert wrap_angle(math.pi) == -math.pi and wrap_angle(-math.pi) == -math.pi
+    assert wrap_angle(3 * math.pi / 2) == pytest.approx(-math.pi / 2)
+
+
+class _ScriptedUnits:
+    """A map that answers a fixed sequence of units (the first is the goal perception's)."""
+
+    def __init__(self, units: list[int]) -> None:
+        self.units = list(units)
+
+    def bmu(self, x: np.ndarray) -> int:
+        return self.units.pop(0)
+
+
+class _Scripted:
+    """Plans from a script: each entry is one plan (or None), whatever the perception."""
+
+    name = "scripted"
+
+    def __init__(self, plans: list[Plan | None]) -> None:
+        self.plans = list(plans)
+
+    def plan(self, start: np.ndarray, goal: np.ndarray, rng: np.random.Generator) -> Plan | None:
+        return self.plans.pop(0)
+
+
+def test_guesses_plans_and_link_reliability_are_counted(world: World) -> None:
+    from subsymbolic.planning.planners import PlanStep
+
+    known = Plan((PlanStep(3, 0, 4, False), PlanStep(4, 2, 9, False)), 3, 9)
+    guess_later = Plan((PlanStep(4, 1, 5, False), PlanStep(5, 3, 9, True)), 4, 9,
+                       guess_stages=1)
+    guess_now = Plan((PlanStep(6, 2, 7, True), PlanStep(7, 0, 9, False)), 6, 9, guess_stages=2)
+    planner = _Scripted([known, guess_later, guess_now, guess_now, None])
+    # goal perception 9; then the robot is at 3, 4 (as planned), 6 (not 5), 7 (as guessed), 8
+    som = _ScriptedUnits([9, 3, 4, 6, 7, 8])
+    record = run_task(world, som, planner, (3.0, 1.0, 0.0), (3.8, 1.5, 0.0),
+                      np.random.default_rng(0))
+    assert record.reason == "no-plan" and record.actions == 4 and record.plans == 5
+    assert record.units == [3, 4, 6, 7, 8] and len(record.units) == len(record.trajectory)
+    assert record.guesses == 2  # the executed link itself was a guess: both guess_now
+    assert record.guess_plans == 3  # guess_later used a guess further on
+    assert record.missing_paths == 4  # three plans beyond the known links, and the None
+    assert record.link_predictions == 4
+    assert record.link_matches == 2  # 3 -> 4 and 6 -> 7 held; 4 -> 5 and 7 -> 7 did not
+    assert record.guess_link_matches == 1
+    assert record.actions_taken == [0, 1, 2, 2]
+
+
+def test_the_counts_go_through_the_results_store(world: World, tmp_path: Path) -> None:
+    from subsymbolic.experiment.store import COUNT_FIELDS, ResultsStore
+
+    record = run_task(world, _NeverGoal(), _AlwaysLeft(), (3.0, 1.0, 0.0), (3.8, 1.5, 0.0),
+                      np.random.default_rng(0), time_limit_s=10.0)
+    row = {"task": 1, "run": 1, **record.to_dict()}
+    with ResultsStore(tmp_path, fingerprint="f") as store:
+        store.add(row)
+        back = store.results()[0]
+        for name in (*COUNT_FIELDS, "units"):
+            assert back[name] == row[name], name
+        assert back["guess_plans"] == back["guesses"] == record.actions > 0
+        with pytest.raises(ValueError, match="guess_plans"):
+            store.add({**row, "run": 2, "guess_plans": -1})
+        with pytest.raises(TypeError, match="link_matches"):
+            store.add({**row, "run": 3, "link_matches": 1.5})

@@ -108,7 +108,7 @@ def test_import_log_missing_file(tmp_path: Path) -> None:
 
 def test_output_that_is_a_directory(tmp_path: Path) -> None:
     code, _, stderr = run("import-log", LOG, "--out", tmp_path)
-    assert_one_line_error(code, stderr, "not a regular file")
+    assert_one_line_error(code, stderr, "is a directory")
 
 
 # --------------------------------------------------------------------------------------------

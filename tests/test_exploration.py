@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import dataclasses
-import importlib
 import io
 import math
 import pickle
@@ -697,22 +696,8 @@ def test_explore_rejects_inconsistent_sensor_count() -> None:
 
 
 # --------------------------------------------------------------------------------------------
-# explore() on the real world (subsymbolic.world), once it exists
+# explore() on the real world (subsymbolic.world): a broken import fails these, never skips them
 # --------------------------------------------------------------------------------------------
-
-
-
-def _world_available() -> bool:
-    try:
-        importlib.import_module("subsymbolic.world.robot")
-        world = importlib.import_module("subsymbolic.world")
-    except ImportError:
-        return False
-    return hasattr(world, "World") and hasattr(world, "load_arena")
-
-
-HAVE_WORLD = _world_available()
-needs_world = pytest.mark.skipif(not HAVE_WORLD, reason="subsymbolic.world not available yet")
 
 
 @pytest.fixture(scope="module")
@@ -722,7 +707,6 @@ def lab_experience() -> Experience:
     return explore_arena("lab", 2823, seed=1)
 
 
-@needs_world
 def test_lab_exploration_like_the_paper(lab_experience: Experience) -> None:
     exp = lab_experience
     robot = DEFAULT_ROBOT
@@ -739,7 +723,6 @@ def test_lab_exploration_like_the_paper(lab_experience: Experience) -> None:
     np.testing.assert_array_equal(exp.before[1:][chained], exp.after[:-1][chained])
 
 
-@needs_world
 def test_lab_exploration_is_byte_identical(lab_experience: Experience, tmp_path: Path) -> None:
     from subsymbolic.exploration import explore_arena
 
@@ -748,7 +731,6 @@ def test_lab_exploration_is_byte_identical(lab_experience: Experience, tmp_path:
         tmp_path / "b.npz").read_bytes()
 
 
-@needs_world
 def test_real_world_explore_reset_rule() -> None:
     from subsymbolic.world import World, load_arena
 

@@ -12,36 +12,13 @@ import math
 import time
 from collections.abc import Sequence
 from dataclasses import asdict, dataclass, field
-from typing import Any, Protocol
+from typing import Any
 
 import numpy as np
 
-from subsymbolic.planning.planners import Plan
-
-
-class _World(Protocol):
-    @property
-    def pose(self) -> np.ndarray: ...
-
-    def set_pose(self, pose: Sequence[float]) -> None: ...
-
-    def sense(self, rng: np.random.Generator) -> np.ndarray: ...
-
-    def step(self, action: int, rng: np.random.Generator) -> Any: ...
-
-
-class _Map(Protocol):
-    def bmu(self, x: np.ndarray) -> Any: ...
-
-
-class _Planner(Protocol):
-    @property
-    def name(self) -> str: ...
-
-    def plan(
-        self, start_perception: np.ndarray, goal_perception: np.ndarray, rng: np.random.Generator
-    ) -> Plan | None: ...
-
+from subsymbolic.angles import heading_difference_deg
+from subsymbolic.planning.planners import Planner
+from subsymbolic.protocols import PerceptionMap, RobotWorld
 
 #: Why a run ended.
 REASONS = ("goal", "no-plan", "timeout")
@@ -52,11 +29,26 @@ class RunRecord:
     """What one run of one planner on one task did.
 
     ``complete`` is true when the robot's perception reached the goal's map unit. ``reason`` is
-    one of :data:`REASONS`. ``guesses`` counts executed actions that came from a guess (a
-    neighbourhood path that did not start at the robot's own unit, or a guessed RBF link).
-    ``final_distance_m`` and ``final_heading_error_deg`` compare the true final pose with the
-    goal pose: a complete run that ends far from the goal pose reached a perceptually aliased
-    place.
+    one of :data:`REASONS`. ``final_distance_m`` and ``final_heading_error_deg`` compare the true
+    final pose with the goal pose: a complete run that ends far from the goal pose reached a
+    perceptually aliased place.
+
+    The guess counts (one plan per executed action; the last plan of a no-plan run is ``None``):
+
+    ``guesses``
+        Executed actions whose own link was a guess (a neighbourhood path that did not start at
+        the robot's unit, or a guessed RBF link leaving it).
+    ``guess_plans``
+        Executed actions whose plan used a guess anywhere (so ``guesses <= guess_plans``).
+    ``missing_paths``
+        Plans made when the observed links held no path between the exact units (the planner
+        had to guess, or gave up).
+    ``link_predictions``, ``link_matches``
+        Executed actions, and those after which the robot's perception fell on the unit the
+        plan's first link leads to (link reliability); ``guess_link_matches`` counts the
+        matches among the ``guesses``.
+    ``units``
+        The best matching unit of every perception, one per pose of ``trajectory``.
     """
 
     planner: str
@@ -76,22 +68,22 @@ class RunRecord:
     radii: list[int] = field(default_factory=list)
     reflexes: int = 0
     wall_s: float = 0.0
+    guess_plans: int = 0
+    missing_paths: int = 0
+    link_predictions: int = 0
+    link_matches: int = 0
+    guess_link_matches: int = 0
+    units: list[int] = field(default_factory=list)
 
     def to_dict(self) -> dict[str, Any]:
         """A plain JSON-able dict (the results store's row)."""
         return asdict(self)
 
 
-def heading_error_deg(a_rad: float, b_rad: float) -> float:
-    """Absolute smallest angle between two headings, in degrees (0..180)."""
-    d = (a_rad - b_rad + math.pi) % (2 * math.pi) - math.pi
-    return abs(math.degrees(d))
-
-
 def run_task(
-    world: _World,
-    som: _Map,
-    planner: _Planner,
+    world: RobotWorld,
+    som: PerceptionMap,
+    planner: Planner,
     start_pose: Sequence[float],
     goal_pose: Sequence[float],
     rng: np.random.Generator,
@@ -107,7 +99,8 @@ def run_task(
     som
         The trained map used to tell when the goal unit is reached.
     planner
-        Any planner with ``plan(start_perception, goal_perception, rng)``.
+        A :class:`~subsymbolic.planning.planners.Planner`: ``name`` and
+        ``plan(start_perception, goal_perception, rng)``.
     start_pose, goal_pose
         ``(x_m, y_m, heading_rad)``.
     rng
@@ -132,15 +125,23 @@ def run_task(
     sim_time_s = 0.0
     actions: list[int] = []
     radii: list[int] = []
-    guesses = plans = reflexes = 0
+    guesses = plans = reflexes = guess_plans = missing_paths = 0
+    link_matches = guess_link_matches = 0
     trajectory = [[float(v) for v in world.pose]]
+    units: list[int] = []
     start_unit = -1
+    expected = -1  # the unit the last executed link leads to
+    expected_guess = False
     reason = "goal"
     while True:
         perception = world.sense(rng)
         unit = int(som.bmu(perception))
+        units.append(unit)
         if start_unit < 0:
             start_unit = unit
+        if expected >= 0 and unit == expected:
+            link_matches += 1
+            guess_link_matches += int(expected_guess)
         if unit == goal_unit and sim_time_s <= time_limit_s:
             reason = "goal"
             break
@@ -149,12 +150,16 @@ def run_task(
             break
         plan = planner.plan(perception, goal_perception, rng)
         plans += 1
+        if plan is None or not plan.known_path:
+            missing_paths += 1
         if plan is None or plan.first_action is None:
             reason = "no-plan"
             break
         radii.append(int(plan.radius))
-        if plan.first_is_guess:
-            guesses += 1
+        expected_guess = plan.first_is_guess
+        guesses += int(expected_guess)
+        guess_plans += int(plan.used_guess)
+        expected = int(plan.steps[0].target)
         action = int(plan.first_action)
         outcome = world.step(action, rng)
         sim_time_s += float(outcome.duration_s)
@@ -171,7 +176,7 @@ def run_task(
         actions=len(actions),
         sim_time_s=sim_time_s,
         final_distance_m=float(math.hypot(final[0] - gx, final[1] - gy)),
-        final_heading_error_deg=heading_error_deg(float(final[2]), gh),
+        final_heading_error_deg=heading_difference_deg(float(final[2]), gh),
         plans=plans,
         guesses=guesses,
         max_radius=max(radii, default=0),
@@ -182,4 +187,10 @@ def run_task(
         radii=radii,
         reflexes=reflexes,
         wall_s=time.perf_counter() - t0,
+        guess_plans=guess_plans,
+        missing_paths=missing_paths,
+        link_predictions=len(actions),
+        link_matches=link_matches,
+        guess_link_matches=guess_link_matches,
+        units=units,
     )

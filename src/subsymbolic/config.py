@@ -17,15 +17,37 @@ import os
 from pathlib import Path
 from typing import Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+from pydantic import (
+    BaseModel,
+    ConfigDict,
+    Field,
+    ValidationError,
+    field_validator,
+    model_validator,
+)
 
 from subsymbolic.errors import InputError, format_validation_error
 
 
+def _tuples(value: Any) -> Any:
+    """Lists (as TOML and JSON give them), nested too, as tuples."""
+    if isinstance(value, list):
+        return tuple(_tuples(v) for v in value)
+    return value
+
+
 class _Section(BaseModel):
+    # strict: "4.5" is not a number, true is not 1, "3" is not 3 (no silent coercion)
     model_config = ConfigDict(
-        extra="forbid", frozen=True, validate_default=True, allow_inf_nan=False
+        extra="forbid", frozen=True, validate_default=True, allow_inf_nan=False, strict=True
     )
+
+    @model_validator(mode="before")
+    @classmethod
+    def _lists_as_tuples(cls, data: Any) -> Any:
+        if isinstance(data, dict):
+            return {k: _tuples(v) for k, v in data.items()}
+        return data
 
 
 class SonarConfig(_Section):
@@ -76,12 +98,68 @@ class MotionConfig(_Section):
     )
 
 
+class InfraredConfig(_Section):
+    """The ring of short-range infrared distance sensors (intensity model, docs/robot-model.md)."""
+
+    count: int = Field(16, ge=1, le=360, description="paper, Fig. 4: 16 IR sensors")
+    beam_width_deg: float = Field(6.0, gt=0, le=90, description="chosen: narrow IR beam")
+    rays_per_beam: int = Field(3, ge=1, le=64, description="chosen: rays sampling each beam")
+    min_range_m: float = Field(0.05, ge=0, description="chosen: nearest reported distance")
+    max_range_m: float = Field(0.8, gt=0, description="chosen: farthest reported distance")
+    range_noise_sd_m: float = Field(0.005, ge=0, description="chosen: additive Gaussian noise")
+    range_noise_fraction: float = Field(0.03, ge=0, description="chosen: noise SD per metre")
+    scale: float = Field(
+        6.25, gt=0, description="chosen: map units per metre (0.8 m span -> the sonar's 5)"
+    )
+
+    @model_validator(mode="after")
+    def _ranges(self) -> InfraredConfig:
+        if self.min_range_m >= self.max_range_m:
+            raise ValueError("min_range_m must be smaller than max_range_m")
+        return self
+
+
+class CameraConfig(_Section):
+    """The forward colour camera: one RGB value per column of its field of view."""
+
+    fov_deg: float = Field(60.0, gt=0, lt=360, description="chosen: horizontal field of view")
+    columns: int = Field(8, ge=1, le=256, description="chosen: columns across the field")
+    max_range_m: float = Field(10.0, gt=0, description="chosen: farther surfaces are not seen")
+    shading_m: float = Field(
+        2.0, gt=0, description="chosen: brightness 1 / (1 + d / shading_m) at distance d"
+    )
+    noise_sd: float = Field(0.02, ge=0, description="chosen: Gaussian noise per channel (0-1)")
+    scale: float = Field(5.0, gt=0, description="chosen: map units per full channel (the 5 m)")
+
+
+#: The modalities a suite may contain, in the order their readings are concatenated.
+MODALITIES: tuple[str, ...] = ("sonar", "ir", "camera")
+
+
+class SensorsConfig(_Section):
+    """Which sensors make up a perception, concatenated in :data:`MODALITIES` order."""
+
+    modalities: tuple[Literal["sonar", "ir", "camera"], ...] = Field(
+        ("sonar",), min_length=1, description="paper: the sonar ring alone"
+    )
+    ir: InfraredConfig = InfraredConfig()
+    camera: CameraConfig = CameraConfig()
+
+    @field_validator("modalities")
+    @classmethod
+    def _canonical(cls, value: tuple[str, ...]) -> tuple[str, ...]:
+        if len(set(value)) != len(value):
+            raise ValueError("a modality is listed twice")
+        return tuple(m for m in MODALITIES if m in value)
+
+
 class RobotConfig(_Section):
     """A disc robot after the Magellan Pro."""
 
     radius_m: float = Field(0.2, gt=0, description="chosen: Magellan Pro is ~40 cm across")
     sonar: SonarConfig = SonarConfig()
     motion: MotionConfig = MotionConfig()
+    sensors: SensorsConfig = SensorsConfig()
 
 
 class ExplorationConfig(_Section):
@@ -167,6 +245,39 @@ class PlannerConfig(_Section):
         description="paper, Fig. 3 caption: the RBF networks complete missing links only when "
         "there is no known path from start to goal",
     )
+    rbf_guess_units: Literal["scented", "no-incoming"] = Field(
+        "scented",
+        description="chosen reading of section 3.2 (docs/paper-reading.md): 'scented' guesses "
+        "four links into every unit the scent has reached once it stalls, stage by stage; "
+        "'no-incoming' guesses only into units no link points to (the literal reading, whose "
+        "guesses the scent can use only when the goal is such a unit)",
+    )
+    counted_prior: float = Field(
+        1.0,
+        ge=0,
+        description="chosen (not paper): Dirichlet pseudo-count of the 'no progress' outcome of "
+        "every (unit, action) pair of the counted planners (docs/planners.md)",
+    )
+    counted_unobserved: Literal["rbf", "omit"] = Field(
+        "rbf",
+        description="chosen (not paper): (unit, action) pairs never observed are filled from the "
+        "RBF predictors ('rbf') or left out ('omit'); the counted_known planner always omits",
+    )
+    counted_guess_weight: float = Field(
+        1.0, gt=0, description="chosen (not paper): observations one RBF-guessed outcome is worth"
+    )
+    counted_dead_end_cost: float = Field(
+        100.0,
+        gt=0,
+        description="chosen (not paper): expected actions charged for a unit from which the "
+        "model knows no way to the goal (about the actions of the 5-minute limit)",
+    )
+    counted_tolerance: float = Field(
+        1e-6, gt=0, description="chosen: value iteration stops when no value moves by more"
+    )
+    counted_max_sweeps: int = Field(
+        10_000, ge=1, description="chosen: cap on value-iteration sweeps per goal"
+    )
 
 
 class ExperimentConfig(_Section):
@@ -174,8 +285,11 @@ class ExperimentConfig(_Section):
 
     tasks: int = Field(5, ge=1, le=10_000, description="paper: five tasks")
     runs: int = Field(22, ge=1, le=100_000, description="paper: 22 runs per planner and task")
-    planners: tuple[Literal["original", "neighbourhood", "rbf"], ...] = Field(
-        ("original", "neighbourhood", "rbf"), min_length=1, description="paper: three planners"
+    planners: tuple[str, ...] = Field(
+        ("original", "neighbourhood", "rbf"),
+        min_length=1,
+        description="paper: three planners; any name `subsymbolic planners` lists (built-in or "
+        "plug-in) may be added",
     )
     time_limit_s: float = Field(300.0, gt=0, description="paper: 5 minutes")
     min_task_separation_m: float = Field(
@@ -195,11 +309,37 @@ class ExperimentConfig(_Section):
         )
     )
 
+    @field_validator("planners")
+    @classmethod
+    def _registered_planners(cls, names: tuple[str, ...]) -> tuple[str, ...]:
+        if set(names) <= {"original", "neighbourhood", "rbf"}:
+            return names  # the paper's: no need to load the planner registry
+        from subsymbolic.planning.registry import planner_names
+
+        known = planner_names()
+        unknown = [n for n in names if n not in known]
+        if unknown:
+            raise ValueError(
+                f"unknown planner(s) {', '.join(map(repr, unknown))}; choose from "
+                f"{', '.join(known)} (`subsymbolic planners` lists built-ins and plug-ins)"
+            )
+        return names
+
+    @field_validator("planners")
+    @classmethod
+    def _distinct_planners(cls, names: tuple[str, ...]) -> tuple[str, ...]:
+        twice = sorted({n for n in names if names.count(n) > 1})
+        if twice:
+            raise ValueError(f"a planner is listed twice: {', '.join(twice)}")
+        return names
+
 
 class Config(_Section):
     """The whole configuration of an experiment."""
 
-    seed: int = Field(20031, ge=0, description="chosen: root seed of everything")
+    seed: int = Field(
+        20031, ge=0, le=2**128 - 1, description="chosen: root seed of everything"
+    )
     arena: str = Field("lab", min_length=1, description="arena name or path to a TOML file")
     robot: RobotConfig = RobotConfig()
     exploration: ExplorationConfig = ExplorationConfig()
@@ -209,8 +349,22 @@ class Config(_Section):
     experiment: ExperimentConfig = ExperimentConfig()
 
     def fingerprint(self) -> str:
-        """A stable hash of the resolved configuration (used to refuse mixing run directories)."""
-        text = json.dumps(self.model_dump(mode="json"), sort_keys=True)
+        """A stable hash of the resolved configuration (used to refuse mixing run directories).
+
+        The default sensor suite (``robot.sensors``) is left out of the hash, so a configuration
+        that does not use the wider suite keeps the fingerprint it had before the suite existed
+        (and run directories made then stay usable).
+
+        Examples
+        --------
+        >>> wide = load_config(overrides=['robot.sensors.modalities=["sonar", "ir"]'])
+        >>> Config().fingerprint() == wide.fingerprint()
+        False
+        """
+        data = self.model_dump(mode="json")
+        if self.robot.sensors == SensorsConfig():
+            del data["robot"]["sensors"]
+        text = json.dumps(data, sort_keys=True)
         return hashlib.sha256(text.encode()).hexdigest()[:16]
 
 
@@ -238,6 +392,9 @@ def parse_override(text: str) -> tuple[str, Any]:
         value = tomllib.loads(f"v = {raw}")["v"]
     except tomllib.TOMLDecodeError:
         value = raw  # a bare word such as rbf or lab
+    except (ValueError, RecursionError) as e:  # an integer of more than 4300 digits, deep nesting
+        why = "a number with too many digits" if "digits" in str(e) else "nested too deeply"
+        raise InputError(f"override {key!r}: the value cannot be read ({why})", "--set") from None
     return key, value
 
 
@@ -269,6 +426,7 @@ def load_config(
         source = str(path)
     for item in overrides or []:
         key, value = parse_override(item)
+        check_key(key, f"--set {item}")
         _set_path(data, key, value)
     label = source if not overrides else f"{source or 'configuration'} (with overrides)"
     return config_from_dict(data, label)
@@ -289,3 +447,90 @@ def config_to_toml(config: Config) -> str:
 def data_path(*parts: str) -> Path:
     """Path of a file shipped inside the package (``data/arenas/lab.toml``, ...)."""
     return Path(__file__).parent.joinpath("data", *parts)
+
+
+def check_key(dotted: str, what: str | None = None) -> None:
+    """Refuse a dotted key that names no configuration field, suggesting the nearest one.
+
+    Raises
+    ------
+    InputError
+        ``unknown key 'experiment.run' (did you mean 'experiment.runs'?)``, naming ``what``.
+
+    Examples
+    --------
+    >>> check_key("experiment.runs")
+    >>> check_key("experiment.run")
+    Traceback (most recent call last):
+    ...
+    subsymbolic.errors.InputError: unknown configuration key 'experiment.run' (did you mean 'experiment.runs'?)
+    """  # noqa: E501
+    import difflib
+
+    model: type[BaseModel] = Config
+    parts = dotted.split(".")
+    for depth, part in enumerate(parts):
+        fields = model.model_fields
+        here = ".".join(parts[:depth])
+        if part not in fields:
+            names = [f"{here}.{name}" if here else name for name in fields]
+            close = difflib.get_close_matches(dotted, _all_keys(model, here), n=1, cutoff=0.6)
+            close = close or difflib.get_close_matches(
+                ".".join(parts[: depth + 1]), names, n=1, cutoff=0.6
+            )
+            hint = f" (did you mean {close[0]!r}?)" if close else (
+                f" ({here or 'the top level'} has: {', '.join(sorted(fields))})"
+            )
+            raise InputError(f"unknown configuration key {dotted!r}{hint}", what)
+        annotation = fields[part].annotation
+        is_section = isinstance(annotation, type) and issubclass(annotation, BaseModel)
+        if depth < len(parts) - 1:
+            if not is_section:
+                raise InputError(
+                    f"unknown configuration key {dotted!r} "
+                    f"({'.'.join(parts[: depth + 1])!r} is a value, not a section)",
+                    what,
+                )
+            model = annotation  # type: ignore[assignment]
+        elif is_section:
+            raise InputError(
+                f"{dotted!r} is a section, not a value; set one of its keys "
+                f"({', '.join(sorted(annotation.model_fields))})",  # type: ignore[union-attr]
+                what,
+            )
+
+
+def _all_keys(model: type[BaseModel], prefix: str = "") -> list[str]:
+    """Every dotted value key below ``model`` (sections expanded)."""
+    keys: list[str] = []
+    for name, field in model.model_fields.items():
+        dotted = f"{prefix}.{name}" if prefix else name
+        annotation = field.annotation
+        if isinstance(annotation, type) and issubclass(annotation, BaseModel):
+            keys.extend(_all_keys(annotation, dotted))
+        else:
+            keys.append(dotted)
+    return keys
+
+
+def config_differences(old: Config, new: Config) -> list[tuple[str, Any, Any]]:
+    """The value keys whose values differ, as ``(dotted key, old value, new value)``, sorted.
+
+    Examples
+    --------
+    >>> a = Config(); b = load_config(overrides=["experiment.runs=10"])
+    >>> config_differences(a, b)
+    [('experiment.runs', 22, 10)]
+    """
+
+    def flatten(tree: Any, prefix: str, out: dict[str, Any]) -> dict[str, Any]:
+        if isinstance(tree, dict):
+            for key, value in tree.items():
+                flatten(value, f"{prefix}.{key}" if prefix else str(key), out)
+        else:
+            out[prefix] = tree
+        return out
+
+    a = flatten(old.model_dump(mode="json"), "", {})
+    b = flatten(new.model_dump(mode="json"), "", {})
+    return [(k, a.get(k), b.get(k)) for k in sorted(set(a) | set(b)) if a.get(k) != b.get(k)]

@@ -378,7 +378,11 @@ class Experience:
         """Import a real robot's log (format in ``docs/dataset-format.md``).
 
         Each data row holds the ranges ``r0, r1, ...`` (metres) sensed *before* the row's action
-        and the action (``forward``/``backward``/``left``/``right`` or id ``0..3``). Consecutive
+        and the action (``forward``/``backward``/``left``/``right`` or id ``0..3``). A robot with
+        the wider sensor suite adds infrared columns ``ir0, ir1, ...`` (metres) and camera columns
+        ``cam0_r, cam0_g, cam0_b, cam1_r, ...`` (0..1); they follow the sonar ranges in the
+        perception, scaled as the simulated suite's defaults scale them (``robot.sensors``), and
+        ``metadata["modalities"]`` records the layout. Consecutive
         rows form triples: before = row ``i``, after = row ``i + 1``. Optional columns:
         ``x_m, y_m, heading_deg`` (all three; the true pose, empty = unknown), ``episode`` (a
         change of value marks a reset: no triple spans it) and ``duration_s`` (time the row's
@@ -417,6 +421,29 @@ class Experience:
 _POSE_COLUMNS = ("x_m", "y_m", "heading_deg")
 _ACTION_IDS = tuple(str(i) for i in range(N_ACTIONS))
 _RANGE_COLUMN = re.compile(r"r(0|[1-9][0-9]*)")
+_IR_COLUMN = re.compile(r"ir(0|[1-9][0-9]*)")
+_CAMERA_COLUMN = re.compile(r"cam(0|[1-9][0-9]*)_([rgb])")
+_Header = tuple[list[int], int, list[int] | None, int | None, int | None, list[str]]
+
+
+def _log_scales() -> dict[str, float]:
+    """Map units per physical unit of each modality in an imported log (the suite's defaults)."""
+    from subsymbolic.config import CameraConfig, InfraredConfig
+
+    return {"sonar": 1.0, "ir": InfraredConfig().scale, "camera": CameraConfig().scale}
+
+
+def _log_modalities(kinds: list[str]) -> list[dict[str, Any]]:
+    """The ``modalities`` metadata of an imported log whose sensor columns are ``kinds``."""
+    scales = _log_scales()
+    units = {"sonar": "m", "ir": "m", "camera": "intensity"}
+    out: list[dict[str, Any]] = []
+    for name in ("sonar", "ir", "camera"):
+        idx = [i for i, k in enumerate(kinds) if k == name]
+        if idx:
+            out.append({"name": name, "start": idx[0], "stop": idx[-1] + 1,
+                        "unit": units[name], "scale": scales[name]})
+    return out
 
 
 def _parse_action(text: str) -> int | None:
@@ -428,9 +455,7 @@ def _parse_action(text: str) -> int | None:
     return None
 
 
-def _parse_header(
-    fields: list[str], path: Path, line: int
-) -> tuple[list[int], int, list[int] | None, int | None, int | None]:
+def _parse_header(fields: list[str], path: Path, line: int) -> _Header:
     names = [f.strip() for f in fields]
     seen: set[str] = set()
     for name in names:
@@ -438,16 +463,35 @@ def _parse_header(
             raise InputError(f"line {line}: column {name!r} appears twice in the header", path)
         seen.add(name)
     range_cols: dict[int, int] = {}
+    ir_cols: dict[int, int] = {}
+    cam_cols: dict[tuple[int, str], int] = {}
     known = {"action", "episode", "duration_s", *_POSE_COLUMNS}
     for col, name in enumerate(names):
+        cam = _CAMERA_COLUMN.fullmatch(name)
         if _RANGE_COLUMN.fullmatch(name):
             range_cols[int(name[1:])] = col
+        elif _IR_COLUMN.fullmatch(name):
+            ir_cols[int(name[2:])] = col
+        elif cam is not None:
+            cam_cols[(int(cam.group(1)), cam.group(2))] = col
         elif name not in known:
             raise InputError(
                 f"line {line}: unknown column {name!r} in the header (expected r0, r1, ..., "
-                "action and optionally x_m, y_m, heading_deg, episode, duration_s)",
+                "action and optionally ir0, ir1, ..., cam0_r, cam0_g, cam0_b, ..., x_m, y_m, "
+                "heading_deg, episode, duration_s)",
                 path,
             )
+    if ir_cols and sorted(ir_cols) != list(range(len(ir_cols))):
+        raise InputError(
+            f"line {line}: infrared columns must be ir0..ir{len(ir_cols) - 1} without gaps", path
+        )
+    n_cam = len({k for k, _ in cam_cols})
+    if cam_cols and set(cam_cols) != {(k, c) for k in range(n_cam) for c in "rgb"}:
+        raise InputError(
+            f"line {line}: camera columns must be cam0_r, cam0_g, cam0_b .. "
+            f"cam{n_cam - 1}_b, all three channels of every column without gaps",
+            path,
+        )
     if not range_cols:
         raise InputError(f"line {line}: the header names no range columns r0, r1, ...", path)
     n_sensors = len(range_cols)
@@ -465,12 +509,17 @@ def _parse_header(
             path,
         )
     pose_cols = [names.index(c) for c in _POSE_COLUMNS] if present else None
+    sensor_cols = [range_cols[i] for i in range(n_sensors)]
+    sensor_cols += [ir_cols[i] for i in range(len(ir_cols))]
+    sensor_cols += [cam_cols[(k, c)] for k in range(n_cam) for c in "rgb"]
+    kinds = ["sonar"] * n_sensors + ["ir"] * len(ir_cols) + ["camera"] * (3 * n_cam)
     return (
-        [range_cols[i] for i in range(n_sensors)],
+        sensor_cols,
         names.index("action"),
         pose_cols,
         names.index("episode") if "episode" in seen else None,
         names.index("duration_s") if "duration_s" in seen else None,
+        kinds,
     )
 
 
@@ -495,7 +544,7 @@ def _read_csv_log(path: Path, max_range_m: float | None) -> Experience:
     except UnicodeDecodeError as e:
         raise InputError(f"not UTF-8 text ({e})", path) from None
 
-    header: tuple[list[int], int, list[int] | None, int | None, int | None] | None = None
+    header: _Header | None = None
     n_columns = 0
     ranges: list[list[float]] = []
     actions: list[int | None] = []
@@ -504,6 +553,8 @@ def _read_csv_log(path: Path, max_range_m: float | None) -> Experience:
     durations: list[float] = []
     lines: list[int] = []
     clipped = 0
+    header_names: list[str] = []
+    scales = _log_scales()
     for lineno, raw_line in enumerate(text.splitlines(), start=1):
         stripped = raw_line.strip()
         if not stripped or stripped.startswith("#"):
@@ -515,21 +566,24 @@ def _read_csv_log(path: Path, max_range_m: float | None) -> Experience:
         if header is None:
             header = _parse_header(fields, path, lineno)
             n_columns = len(fields)
+            header_names = [fields[c].strip() for c in header[0]]
             continue
         if len(fields) != n_columns:
             raise InputError(
                 f"line {lineno}: expected {n_columns} columns, found {len(fields)}", path
             )
-        range_cols, action_col, pose_cols, episode_col, duration_col = header
+        range_cols, action_col, pose_cols, episode_col, duration_col, kinds = header
         row: list[float] = []
         for sensor, col in enumerate(range_cols):
-            value = _number(fields[col], f"range r{sensor}", path, lineno)
+            kind = kinds[sensor]
+            label = ("range " if kind == "sonar" else "reading ") + header_names[sensor]
+            value = _number(fields[col], label, path, lineno)
             if value < 0:
-                raise InputError(f"line {lineno}: range r{sensor} is negative ({value})", path)
-            if max_range_m is not None and value > max_range_m:
+                raise InputError(f"line {lineno}: {label} is negative ({value})", path)
+            if kind == "sonar" and max_range_m is not None and value > max_range_m:
                 value = max_range_m
                 clipped += 1
-            row.append(value)
+            row.append(value * scales[kind])
         ranges.append(row)
         action_text = fields[action_col].strip()
         action = _parse_action(action_text) if action_text else None
@@ -600,6 +654,7 @@ def _read_csv_log(path: Path, max_range_m: float | None) -> Experience:
         "episodes": len(dict.fromkeys(episodes)),
         "rows": len(ranges),
         "n_sensors": int(r.shape[1]),
+        "modalities": _log_modalities(header[5]),
         "max_range_m": max_range_m,
         "clipped_readings": clipped,
         "poses_known": header[2] is not None,
@@ -798,6 +853,9 @@ def explore(
         "n_sensors": n_sensors,
         "version": __version__,
     }
+    suite = getattr(world, "sensors", None)
+    if suite is not None and hasattr(suite, "modalities"):
+        metadata["modalities"] = [m.as_dict() for m in suite.modalities]
     return Experience(
         before=np.stack(before),
         action=action,

@@ -30,6 +30,8 @@ from subsymbolic.errors import InputError
 
 #: Largest total size of the arrays in one ``.npz`` file we agree to load (bytes).
 MAX_NPZ_BYTES = 1 << 30
+#: Most arrays in one ``.npz`` file we agree to load (ours hold a few dozen).
+MAX_NPZ_MEMBERS = 4096
 #: Largest JSON file we agree to read (bytes).
 MAX_JSON_BYTES = 64 << 20
 
@@ -53,21 +55,123 @@ def _fsync_dir(path: Path) -> None:
             os.close(fd)
 
 
+class WriteError(InputError):
+    """An output could not be written (read-only, no space, in the way, ...); nothing changed.
+
+    Raised by the atomic writers of this module for any ``OSError``; the message names the
+    output the caller gave (never a temporary file) and says why in plain words
+    (:func:`subsymbolic.outputs.os_error_message`). The original error is ``__cause__``.
+    """
+
+    def __init__(self, error: OSError, path: str | os.PathLike[str]) -> None:
+        from subsymbolic.outputs import os_error_message
+
+        self.errno = error.errno
+        super().__init__(f"cannot write ({os_error_message(error)})", path)
+
+
+def _make_parent(target: Path) -> None:
+    try:
+        target.parent.mkdir(parents=True, exist_ok=True)
+    except FileExistsError:  # a regular file where a folder should be
+        raise WriteError(
+            OSError(errno.ENOTDIR, "Not a directory", str(target.parent)), target
+        ) from None
+
+
+#: Writes deferred by :func:`write_group`: ``(temporary file, target)`` pairs, or None.
+_GROUP: list[tuple[str, Path]] | None = None
+
+
+@contextlib.contextmanager
+def write_group() -> Iterator[None]:
+    """Make the atomic writes inside the block all happen, or none.
+
+    :func:`atomic_write_bytes` (and the functions built on it) called inside the block write and
+    sync their temporary files as usual but rename them over their targets only when the block
+    ends without an error; on an error every temporary file is removed and no target changes
+    (a figure's PNG, PDF and CSV are replaced together or not at all). Code inside the block must
+    not read back what it wrote there.
+
+    Examples
+    --------
+    >>> import tempfile, pathlib
+    >>> d = pathlib.Path(tempfile.mkdtemp())
+    >>> try:
+    ...     with write_group():
+    ...         _ = atomic_write_text(d / "a.txt", "a")
+    ...         raise RuntimeError("disk trouble")
+    ... except RuntimeError:
+    ...     pass
+    >>> (d / "a.txt").exists()
+    False
+    """
+    global _GROUP
+    if _GROUP is not None:  # nested: the outer group decides
+        yield
+        return
+    group: list[tuple[str, Path]] = []
+    _GROUP = group
+    try:
+        yield
+    except BaseException:
+        _GROUP = None
+        for tmp, _ in group:
+            with contextlib.suppress(OSError):
+                os.unlink(tmp)
+        raise
+    _GROUP = None
+    for i, (tmp, target) in enumerate(group):
+        try:
+            os.replace(tmp, target)
+        except OSError as e:
+            for later, _ in group[i:]:
+                with contextlib.suppress(OSError):
+                    os.unlink(later)
+            raise WriteError(e, target) from e
+        _fsync_dir(target.parent)
+
+
+def _forget_group_in_child() -> None:
+    """A forked child (a figure renderer) renames its own files: it is in no group."""
+    global _GROUP
+    _GROUP = None
+
+
+if hasattr(os, "register_at_fork"):
+    os.register_at_fork(after_in_child=_forget_group_in_child)
+
+
 def atomic_write_bytes(path: str | os.PathLike[str], data: bytes) -> Path:
-    """Write ``data`` to ``path`` atomically (temporary file, fsync, rename)."""
+    """Write ``data`` to ``path`` atomically (temporary file, fsync, rename).
+
+    Raises
+    ------
+    WriteError
+        For any ``OSError`` (an :class:`~subsymbolic.errors.InputError` naming ``path``); the
+        target is unchanged and no temporary file is left.
+    """
     target = Path(path)
-    target.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=target.parent)
+    _make_parent(target)
+    try:
+        fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=target.parent)
+    except OSError as e:
+        raise WriteError(e, target) from e
     try:
         with os.fdopen(fd, "wb") as fh:
             os.fchmod(fh.fileno(), _FILE_MODE)
             fh.write(data)
             fh.flush()
             os.fsync(fh.fileno())
+        if _GROUP is not None:
+            _GROUP.append((tmp, target))
+            return target
         os.replace(tmp, target)
-    except BaseException:
-        with contextlib.suppress(FileNotFoundError):
+    except BaseException as e:
+        with contextlib.suppress(OSError):
             os.unlink(tmp)
+        if isinstance(e, OSError):
+            raise WriteError(e, target) from e
         raise
     _fsync_dir(target.parent)
     return target
@@ -179,9 +283,14 @@ def atomic_directory(path: str | os.PathLike[str]) -> Iterator[Path]:
     moment in which ``path`` is missing.
     """
     target = Path(path)
-    target.parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{target.name}.", suffix=".tmp", dir=target.parent))
-    os.chmod(tmp, 0o777 & ~_current_umask())
+    _make_parent(target)
+    try:
+        tmp = Path(tempfile.mkdtemp(prefix=f".{target.name}.", suffix=".tmp", dir=target.parent))
+        os.chmod(tmp, 0o777 & ~_current_umask())
+    except OSError as e:
+        raise WriteError(e, target) from e
+    global _GROUP
+    outer, _GROUP = _GROUP, None  # the files inside are renamed into the folder at once
     try:
         yield tmp
         if target.exists() and _exchange(tmp, target):
@@ -202,9 +311,13 @@ def atomic_directory(path: str | os.PathLike[str]) -> Iterator[Path]:
         _fsync_dir(target.parent)
         if old is not None:
             shutil.rmtree(old, ignore_errors=True)
-    except BaseException:
+    except BaseException as e:
         shutil.rmtree(tmp, ignore_errors=True)
+        if isinstance(e, OSError):
+            raise WriteError(e, target) from e
         raise
+    finally:
+        _GROUP = outer
 
 
 def file_kind(path: str | os.PathLike[str]) -> str:
@@ -343,6 +456,27 @@ def _check_member_size(
         )
 
 
+def _zip_entry_count(p: Path) -> int | None:
+    """The entry count an archive's end record declares, read before its directory is parsed.
+
+    None where it cannot be read this cheaply (no end record in the last 64 KiB, ZIP64): the
+    full parse then checks the count.
+    """
+    try:
+        with open(p, "rb") as fh:
+            fh.seek(0, os.SEEK_END)
+            size = fh.tell()
+            fh.seek(max(0, size - (1 << 16) - 22))
+            tail = fh.read()
+    except OSError:
+        return None
+    at = tail.rfind(b"PK\x05\x06")
+    if at < 0 or len(tail) < at + 22:
+        return None
+    count = int.from_bytes(tail[at + 10 : at + 12], "little")
+    return None if count == 0xFFFF else count
+
+
 def load_npz(path: str | os.PathLike[str], max_bytes: int = MAX_NPZ_BYTES) -> dict[str, np.ndarray]:
     """Load every array of an ``.npz`` file safely.
 
@@ -352,11 +486,21 @@ def load_npz(path: str | os.PathLike[str], max_bytes: int = MAX_NPZ_BYTES) -> di
     """
     p = Path(path)
     _check_file(p)
+    declared = _zip_entry_count(p)
+    if declared is not None and declared > MAX_NPZ_MEMBERS:
+        raise InputError(
+            f"{declared} members, more than the {MAX_NPZ_MEMBERS} arrays a file may hold", p
+        )
     try:
         with zipfile.ZipFile(p) as zf:
             infos = zf.infolist()
             if not infos:
                 raise InputError("not an .npz archive (no arrays in it)", p)
+            if len(infos) > MAX_NPZ_MEMBERS:
+                raise InputError(
+                    f"{len(infos)} members, more than the {MAX_NPZ_MEMBERS} arrays a file may hold",
+                    p,
+                )
             total = 0
             for info in infos:
                 if not info.filename.endswith(".npy"):

@@ -65,7 +65,9 @@ class Model:
     predictor: PerceptionPredictor | None
 
     def planner(self, name: str, config: PlannerConfig | None = None) -> Planner:
-        """Build the planner ``name`` ("original", "neighbourhood" or "rbf") over this model."""
+        """Build the planner ``name`` over this model: the paper's "original", "neighbourhood" or
+        "rbf", or any name of :func:`subsymbolic.planning.registry.planner_names` (the planners
+        beyond the paper such as "counted", and plug-ins)."""
         return make_planner(
             name, self.som, self.links, self.predictor, config=config or self.config.planner
         )
@@ -118,6 +120,12 @@ class Model:
         if kind != "directory":
             raise InputError("not a directory (a model is a directory)", root)
         meta_path = root / "model.json"
+        if file_kind(meta_path) == "missing" and file_kind(root / "model" / "model.json") == "file":
+            raise InputError(
+                f"not a model directory (no model.json); it looks like a run directory: its "
+                f"model is {root / 'model'}",
+                root,
+            )
         meta = load_json(meta_path)
         if not isinstance(meta, dict) or meta.get("format") != MODEL_FORMAT:
             raise InputError("not a subsymbolic model description", meta_path)

@@ -24,17 +24,18 @@ Examples
 
 from __future__ import annotations
 
+import contextlib
 import json
 import math
 import os
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import Any
 
 from subsymbolic.config import Config, config_from_dict, config_to_toml
 from subsymbolic.errors import InputError
-from subsymbolic.experiment.store import ResultsStore, acquire_lock
+from subsymbolic.experiment.store import ResultsStore, RunDirLock, acquire_lock
 from subsymbolic.experiment.tasks import Task, draw_tasks
 from subsymbolic.exploration import Experience, explore_arena
 from subsymbolic.io import (
@@ -74,6 +75,64 @@ QUICK_SWEEP_SIZES: tuple[int, ...] = (5, 10, 20, 40)
 Progress = Callable[[int, int], None]
 
 
+def mismatch_message(
+    saved: Config, wanted: Config, shown: int = 4, directory: str | os.PathLike[str] = "DIR"
+) -> str:
+    """Why a run directory refuses a configuration: the keys that differ, and what to do.
+
+    Examples
+    --------
+    >>> from subsymbolic.config import load_config
+    >>> print(mismatch_message(load_config(overrides=["experiment.runs=10"]), Config()))
+    ... # doctest: +NORMALIZE_WHITESPACE
+    run directory belongs to a different configuration: experiment.runs 10 (directory) -> 22
+    (now); use a new directory (e.g. --out runs/other), or repeat the settings the directory was
+    made with (its config.toml: --config DIR/config.toml)
+    """
+    from subsymbolic.config import config_differences
+
+    diffs = config_differences(saved, wanted)
+    parts = [f"{key} {old!r} (directory) -> {new!r} (now)" for key, old, new in diffs[:shown]]
+    if len(diffs) > shown:
+        parts.append(f"and {len(diffs) - shown} more")
+    listed = ", ".join(parts) if parts else "the fingerprints differ"
+    return (
+        f"run directory belongs to a different configuration: {listed}; use a new directory "
+        "(e.g. --out runs/other), or repeat the settings the directory was made with "
+        f"(its config.toml: --config {Path(directory) / 'config.toml'})"
+    )
+
+
+def model_content_hash(model_dir: str | os.PathLike[str]) -> str:
+    """SHA-256 over the names and bytes of a model directory's files, in name order.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> len(model_content_hash(tempfile.mkdtemp()))
+    64
+    """
+    import hashlib
+
+    from subsymbolic.outputs import MODEL_FILES
+
+    root = Path(model_dir)
+    h = hashlib.sha256()
+    for name in MODEL_FILES:
+        path = root / name
+        if file_kind(path) != "file":
+            continue
+        h.update(name.encode() + b"\0")
+        try:
+            with open(path, "rb") as fh:
+                while chunk := fh.read(1 << 20):
+                    h.update(chunk)
+        except OSError as e:
+            raise InputError(f"cannot read the model file ({e.strerror or e})", path) from None
+        h.update(b"\0")
+    return h.hexdigest()
+
+
 class RunDirectory:
     """The files of one experiment, and the phases that make them.
 
@@ -100,12 +159,10 @@ class RunDirectory:
                 )
             config = saved
         elif saved is not None and saved.fingerprint() != config.fingerprint():
-            raise InputError(
-                "run directory belongs to a different configuration (its config.toml differs); "
-                "use a new directory or the same configuration",
-                self.path,
-            )
+            raise InputError(mismatch_message(saved, config, directory=self.path), self.path)
         self.config = config
+        self._lock: RunDirLock | None = None
+        self._precompiler: Any = None  # kernels compiled beside exploration (cold cache only)
         arena = load_arena(config.arena) if not self.arena_path.exists() else None
         self.path.mkdir(parents=True, exist_ok=True)
         if arena is not None and arena.source is not None:
@@ -156,6 +213,37 @@ class RunDirectory:
             return None
         return config_from_dict(read_toml(self.config_path), self.config_path)
 
+    # -- the lock and the model's identity -------------------------------------------------------
+    @contextlib.contextmanager
+    def locked(self) -> Iterator[RunDirLock]:
+        """Hold the run directory's lock for the block (re-entrant within this object).
+
+        Take it before the phases that write (explore, train, sweep, experiment): a second
+        experiment on the same directory is then refused at once, before it does any work.
+
+        Raises
+        ------
+        InputError
+            If another experiment holds the directory.
+        """
+        if self._lock is not None and self._lock.held:
+            yield self._lock
+            return
+        with acquire_lock(self.path) as lock:
+            self._lock = lock
+            try:
+                yield lock
+            finally:
+                self._lock = None
+
+    def model_hash(self) -> str:
+        """SHA-256 of the model directory's files (names and bytes): the model's identity.
+
+        Two model directories have the same hash exactly when their files are byte-identical
+        (saving is deterministic, so the same training gives the same hash).
+        """
+        return model_content_hash(self.model_dir)
+
     # -- timings ---------------------------------------------------------------------------------
     def timings(self) -> dict[str, Any]:
         """Seconds per phase recorded so far (``{}`` if none)."""
@@ -190,9 +278,16 @@ class RunDirectory:
     def explore(self, progress: Progress | None = None) -> Experience:
         """Explore (or load the dataset already explored)."""
         if self.dataset_path.exists():
-            return Experience.load(self.dataset_path)
+            kept = Experience.load(self.dataset_path)
+            if progress:  # a kept phase shows as done, not as a bar frozen at 0
+                progress(kept.n_samples, kept.n_samples)
+            return kept
         cfg = self.config
         t0 = time.perf_counter()
+        from subsymbolic import _precompile
+
+        # with a cold Numba cache, compile the training kernels on the other core meanwhile
+        self._precompiler = _precompile.start()
         done = [0]
 
         def advance(n: int) -> None:
@@ -218,6 +313,9 @@ class RunDirectory:
             return Model.load(self.model_dir)
         experience = self.explore()
         t0 = time.perf_counter()
+        if self._precompiler is not None:  # let it finish: training then loads its kernels
+            self._precompiler.wait()
+            self._precompiler = None
         model = train_model(experience, self.config, progress=progress)
         model.save(self.model_dir)
         self._record(train_s=time.perf_counter() - t0)
@@ -226,9 +324,11 @@ class RunDirectory:
     def sweep(self, sizes: tuple[int, ...] = SWEEP_SIZES, progress: Progress | None = None) -> Path:
         """Fig. 6's data: validation RMS of networks of several sizes, per action."""
         if self.sweep_path.exists():
+            if progress:  # kept: shown as done
+                progress(len(sizes) * 4, len(sizes) * 4)
             return self.sweep_path
         from subsymbolic.prediction.rbf import sweep_hidden_units
-        from subsymbolic.report.rbf_figures import plot_sweep
+        from subsymbolic.report.rbf_figures import sweep_csv_text
 
         experience = self.explore()
         t0 = time.perf_counter()
@@ -243,10 +343,8 @@ class RunDirectory:
             if progress is None
             else (lambda done, total, _label: progress(done, total)),
         )
-        self.figures_dir.mkdir(parents=True, exist_ok=True)
-        plot_sweep(table, self.figures_dir / "fig6_rbf_sweep.png")
-        csv_beside = self.figures_dir / "fig6_rbf_sweep.csv"
-        atomic_write_text(self.sweep_path, csv_beside.read_text(encoding="utf-8"))
+        # the table only: the report draws Fig. 6 from it (drawing it here too was work twice)
+        atomic_write_text(self.sweep_path, sweep_csv_text(table))
         self._record(sweep_s=time.perf_counter() - t0)
         return self.sweep_path
 
@@ -265,6 +363,7 @@ class RunDirectory:
                 raise InputError(
                     f"malformed tasks file ({type(e).__name__}: {e})", self.tasks_path
                 ) from None
+            self._check_task_poses(tasks)
             numbers = sorted(t.number for t in tasks)
             if numbers != list(range(1, len(tasks) + 1)):
                 raise InputError(
@@ -278,6 +377,18 @@ class RunDirectory:
         atomic_write_json(self.tasks_path, [t.to_dict() for t in tasks])
         return tasks
 
+    def _check_task_poses(self, tasks: list[Task]) -> None:
+        """Refuse a task whose start or goal the robot cannot stand on (as for the config's)."""
+        world = self.world()
+        for t in tasks:
+            for what, (x, y, _) in (("start", t.start), ("goal", t.goal)):
+                if not (world.inside_arena(x, y) and world.is_free(x, y)):
+                    raise InputError(
+                        f"task {t.number}: {what} ({x}, {y}) is outside the arena or the robot "
+                        "does not fit there",
+                        self.tasks_path,
+                    )
+
     def experiment(
         self,
         *,
@@ -289,12 +400,16 @@ class RunDirectory:
         """Run every missing run, committing each to ``results.sqlite``; returns runs made now."""
         from subsymbolic.experiment.runner import RunContext, run_experiment
 
-        with acquire_lock(self.path):
+        with self.locked():
             model = self.train()
+            model_hash = self.model_hash()
             tasks = self.tasks()
             context = RunContext(self.config, model, tuple(tasks), arena=self.arena())
             config_json = json.dumps(self.config.model_dump(mode="json"), sort_keys=True)
             with ResultsStore(self.store_path, self.config.fingerprint(), config_json) as store:
+                store.bind_model(model_hash)
+                if progress:  # runs already in the store show as done, also when none is left
+                    progress(store.count(), len(context.specs()))
                 t0 = time.perf_counter()
                 made = run_experiment(
                     store,
@@ -331,11 +446,14 @@ class RunDirectory:
         with ResultsStore.open_readonly(self.store_path) as store:
             return store.results()
 
-    def report(self) -> tuple[Path, Path]:
-        """Write ``report.md`` and ``report.html`` with every table and figure."""
+    def report(self, progress: Callable[[str], None] | None = None) -> tuple[Path, Path]:
+        """Write ``report.md`` and ``report.html`` with every table and figure.
+
+        ``progress(step)`` is told the name of each step as it starts.
+        """
         from subsymbolic.report.report import write_report
 
         t0 = time.perf_counter()
-        paths = write_report(self.path)
+        paths = write_report(self.path, progress=progress)
         self._record(report_s=time.perf_counter() - t0)
         return paths

@@ -1,9 +1,21 @@
-"""One root seed decides everything.
+"""One root seed decides everything: every seed of the package is derived here.
 
-Exploration draws from ``SeedSequence(root)`` itself (so ``subsymbolic explore --seed S`` makes the
-same dataset as an experiment with seed ``S``); every later phase draws from its own
-``SeedSequence(root, spawn_key=(phase,))``, and each
-run from ``SeedSequence(root, spawn_key=(task, planner_index, run))`` (see
+The spawn keys of :class:`numpy.random.SeedSequence` are the namespace; their lengths keep the
+families apart, so no two derivations can meet:
+
+============================  =========================================  ======================
+what                          seed                                       function
+============================  =========================================  ======================
+exploration                   ``SeedSequence(root)`` (no spawn key)      :func:`exploration_rng`
+a phase (som, rbf, tasks)     ``SeedSequence(root, spawn_key=(phase,))``  :func:`phase_rng`
+a study's seed ``i >= 1``     first 32-bit word of                       :func:`study_seed`
+                              ``SeedSequence(root, spawn_key=(9, i))``
+a run                         ``SeedSequence(root, spawn_key=``          :func:`run_seed`
+                              ``(task, planner_index, run))``
+============================  =========================================  ======================
+
+Exploration draws from the root itself, so ``subsymbolic explore --seed S`` makes the same
+dataset as an experiment with seed ``S``. A run's seed depends on its identity only (see
 :meth:`subsymbolic.experiment.specs.RunSpec.seed_sequence`), so no result depends on the order in
 which work is done or on which worker does it.
 """
@@ -12,12 +24,55 @@ from __future__ import annotations
 
 import numpy as np
 
-#: Spawn keys of the phases (one-element keys never collide with the three-element run keys).
+__all__ = [
+    "PHASES",
+    "STUDY_SPAWN_KEY",
+    "exploration_rng",
+    "exploration_seed",
+    "phase_rng",
+    "phase_seed",
+    "run_seed",
+    "study_seed",
+]
+
+#: Spawn keys of the phases (one-element keys never collide with the longer keys below).
 PHASES: dict[str, int] = {"som": 1, "rbf": 2, "tasks": 3}
+#: First element of the two-element spawn keys that derive a study's seeds.
+STUDY_SPAWN_KEY = 9
+
+assert STUDY_SPAWN_KEY not in PHASES.values()
+
+
+def exploration_seed(root_seed: int) -> np.random.SeedSequence:
+    """The SeedSequence of the exploration: the root seed itself, without a spawn key.
+
+    Examples
+    --------
+    >>> exploration_seed(5).spawn_key
+    ()
+    """
+    return np.random.SeedSequence(int(root_seed))
+
+
+def exploration_rng(root_seed: int) -> np.random.Generator:
+    """A fresh Generator for the exploration (:func:`exploration_seed`).
+
+    Examples
+    --------
+    >>> exploration_rng(3).random() == np.random.default_rng(np.random.SeedSequence(3)).random()
+    True
+    """
+    return np.random.default_rng(exploration_seed(root_seed))
 
 
 def phase_seed(root_seed: int, phase: str) -> np.random.SeedSequence:
-    """The SeedSequence of one phase of the experiment rooted at ``root_seed``."""
+    """The SeedSequence of one phase of the experiment rooted at ``root_seed``.
+
+    Examples
+    --------
+    >>> phase_seed(1, "tasks").spawn_key
+    (3,)
+    """
     return np.random.SeedSequence(int(root_seed), spawn_key=(PHASES[phase],))
 
 
@@ -31,3 +86,30 @@ def phase_rng(root_seed: int, phase: str) -> np.random.Generator:
     True
     """
     return np.random.default_rng(phase_seed(root_seed, phase))
+
+
+def run_seed(root_seed: int, task: int, planner_index: int, run: int) -> np.random.SeedSequence:
+    """The SeedSequence of one run: ``SeedSequence(root, spawn_key=(task, planner_index, run))``.
+
+    Examples
+    --------
+    >>> run_seed(20031, 2, 1, 5).spawn_key
+    (2, 1, 5)
+    """
+    key = (int(task), int(planner_index), int(run))
+    return np.random.SeedSequence(int(root_seed), spawn_key=key)
+
+
+def study_seed(root_seed: int, i: int) -> int:
+    """Candidate ``i >= 1`` for a study's seeds: the first 32-bit word of ``(STUDY_SPAWN_KEY, i)``.
+
+    :func:`subsymbolic.experiment.study.study_seeds` takes the root seed itself first, then
+    these in order, skipping repeats.
+
+    Examples
+    --------
+    >>> study_seed(20031, 1) == study_seed(20031, 1) != study_seed(20031, 2)
+    True
+    """
+    ss = np.random.SeedSequence(int(root_seed), spawn_key=(STUDY_SPAWN_KEY, int(i)))
+    return int(ss.generate_state(1, dtype=np.uint32)[0])

@@ -19,10 +19,24 @@ from subsymbolic.experiment.stats import (
     Z_95,
     actions_table,
     aliasing_summary,
+    claim_table,
+    diagnostics_table,
     failure_table,
     fisher_tests,
+    reversal_counts,
+    verdict,
     welch_tests,
     wilson_interval,
+)
+from subsymbolic.report.tables import (
+    actions_block,
+    aliasing_block,
+    claims_block,
+    diagnostics_block,
+    failure_block,
+    fisher_block,
+    markdown_table,
+    welch_block,
 )
 
 PLANNERS = ("original", "neighbourhood", "rbf")
@@ -133,10 +147,10 @@ def test_failure_table_hand_counts() -> None:
 
 def test_failure_table_markdown_puts_paper_beside_ours() -> None:
     results = [run(1, "original", i, complete=i > 8) for i in range(1, 23)]
-    text = failure_table(results, ("original", "rbf"), 1).to_markdown()
+    text = markdown_table(failure_block(failure_table(results, ("original", "rbf"), 1)))
     lines = text.strip().splitlines()
     assert lines[0] == (
-        "| Task | original (%) | 95 % CI | paper (%) | rbf (%) | 95 % CI | paper (%) |"
+        "| task | original (%) | 95 % CI (%) | paper (%) | rbf (%) | 95 % CI (%) | paper (%) |"
     )
     assert lines[2] == "| 1 | 36.4 (8/22) | 19.7–57.0 | 36 | n/a (0/0) | n/a | 14 |"
 
@@ -144,7 +158,7 @@ def test_failure_table_markdown_puts_paper_beside_ours() -> None:
 def test_paper_value_absent_beyond_paper_tasks() -> None:
     table = failure_table([run(6, "rbf", 1, complete=True)], ("rbf",), 6)
     assert table[5].paper_pct is None
-    assert "| 6 | 0.0 (0/1) |" in table.to_markdown()
+    assert "| 6 | 0.0 (0/1) |" in markdown_table(failure_block(table))
 
 
 # -- Table 2 --------------------------------------------------------------------------------------
@@ -163,11 +177,11 @@ def test_actions_table_against_statistics_module() -> None:
     assert (cells["rbf"].paper_mean, cells["rbf"].paper_sd) == (10.4, 5.8)
     assert cells["original"].mean == 4 and math.isnan(cells["original"].sd)
     assert cells["neighbourhood"].n_complete == 0 and math.isnan(cells["neighbourhood"].mean)
-    text = table.to_markdown()
-    assert "| 1 | Mean | 4.0 | 10.1 | n/a | 14.3 | 10.0 | 10.4 |" in text
+    text = markdown_table(actions_block(table))
+    assert "| 1 | mean | 4.0 | 10.1 | n/a | 14.3 | 10.0 | 10.4 |" in text
     # SD: deviations -7, -3, -2, 2, 10; (49 + 9 + 4 + 4 + 100) / 4 = 41.5; sqrt = 6.44
     assert "|  | SD | n/a | 5.3 | n/a | 11.6 | 6.4 | 5.8 |" in text
-    assert "|  | n complete | 1 |  | 0 |  | 5 |  |" in text
+    assert "|  | complete runs | 1 |  | 0 |  | 5 |  |" in text
 
 
 # -- Welch t-tests --------------------------------------------------------------------------------
@@ -210,9 +224,9 @@ def test_welch_pairs_and_small_samples() -> None:
     assert pairs == [("original", "neighbourhood"), ("original", "rbf"), ("neighbourhood", "rbf")]
     assert math.isnan(table[0].p_value) and table[0].significant is None
     assert table[1].significant is True and table[1].p_value < 0.05
-    text = table.to_markdown()
+    text = markdown_table(welch_block(table, table[0].alpha))
     assert "| 1 | original | neighbourhood | 5 | 1 | 8.0 | 30.0 | n/a | n/a | n/a |" in text
-    assert "alpha = 0.05" in text
+    assert "| significant at 0.05 |" in text.splitlines()[0]
 
 
 # -- Fisher exact tests ---------------------------------------------------------------------------
@@ -254,7 +268,7 @@ def test_fisher_paper_task4_original_vs_neighbourhood() -> None:
     assert row.significant is True
     assert (
         "| 4 | original | neighbourhood | 20/22 | 7/22 | 21.43 |"
-        in fisher_tests(results, PLANNERS, 4).to_markdown()
+        in markdown_table(fisher_block(fisher_tests(results, PLANNERS, 4), 0.05))
     )
 
 
@@ -280,7 +294,7 @@ def test_aliasing_summary() -> None:
     assert (r.n_complete, r.n_far, r.max_distance_m) == (2, 1, 1.5)
     assert cells[(1, "original")].n_complete == 0 and math.isnan(cells[(1, "original")].fraction)
     assert table.total_far == 2
-    assert "t1-rbf-r02" in table.to_markdown()
+    assert "t1-rbf-r02" in markdown_table(aliasing_block(table))
     assert len(aliasing_summary([], 0.5)) == 0
 
 
@@ -295,3 +309,186 @@ def test_tables_accept_numpy_bools_and_ints() -> None:
         }
     ]
     assert failure_table(results, ("rbf",), 1)[0].failures == 1
+
+
+# ------------------------------------------------------------------------------ did it reproduce?
+
+
+def grid(
+    fail: dict[str, list[int]],
+    reason: dict[str, str] | None = None,
+    actions: dict[str, list[int]] | None = None,
+    n: int = 10,
+) -> list[dict[str, Any]]:
+    """``n`` runs per task and planner, ``fail[p][t - 1]`` of them failed (first ones)."""
+    reason = reason or {}
+    out = []
+    for p, per_task in fail.items():
+        for t, k in enumerate(per_task, start=1):
+            for i in range(1, n + 1):
+                failed = i <= k
+                a = (actions or {}).get(p, [5] * len(per_task))[t - 1] + (i % 2)
+                out.append({
+                    "task": t, "planner": p, "run": i, "complete": not failed,
+                    "reason": reason.get(p, "timeout") if failed else "goal", "actions": a,
+                    "final_distance_m": 0.1,
+                })
+    return out
+
+
+PAPERLIKE = grid(
+    {"original": [8, 7, 9, 9, 6], "neighbourhood": [2, 3, 3, 4, 1], "rbf": [4, 5, 5, 6, 4]},
+    reason={"original": "no-plan", "neighbourhood": "timeout", "rbf": "timeout"},
+    actions={"original": [5, 5, 5, 5, 5], "neighbourhood": [20, 20, 20, 20, 20],
+             "rbf": [10, 10, 10, 10, 10]},
+)
+
+
+def test_verdict_wording() -> None:
+    assert verdict(5, 5) == "holds" and verdict(4, 5) == "holds in 4 of 5 tasks"
+    assert verdict(3, 5, "most") == "holds" and verdict(2, 5, "most") == "holds in 2 of 5 tasks"
+    assert verdict(0, 5, "most") == "does not hold" and verdict(0, 0) == "not testable"
+    assert verdict(3, 15, unit="values") == "holds in 3 of 15 values"
+    with pytest.raises(ValueError, match="quantifier"):
+        verdict(1, 2, "some")
+    with pytest.raises(ValueError, match="k <= n"):
+        verdict(3, 2)
+
+
+def test_every_claim_holds_on_paperlike_runs() -> None:
+    claims = claim_table(PAPERLIKE, PLANNERS, 5).by_key()
+    for key in ("original_fails_most", "neighbourhood_fails_less", "rbf_fails_less",
+                "rbf_fails_more_than_neighbourhood", "neighbourhood_failures_timeouts",
+                "original_failures_no_plan", "original_fewest_actions",
+                "neighbourhood_most_actions", "rbf_actions_between"):
+        assert claims[key].verdict == "holds", key
+        assert (claims[key].holds_in, claims[key].out_of) == (5, 5), key
+    # the paper's own tables, tested the same way
+    assert claims["original_fails_most"].paper_holds_in == 5  # the task-5 tie counts
+    assert claims["rbf_fails_less"].paper_holds_in == 4  # task 5: 14 % against 14 %
+    assert claims["rbf_fails_more_than_neighbourhood"].paper_holds_in == 4  # task 2: 18 = 18
+    assert claims["rbf_actions_between"].paper_holds_in == 5
+    assert claims["original_failures_no_plan"].ours == "5 of 5 tasks; 39 of 39 failures"
+
+
+def test_claims_that_fail_say_so() -> None:
+    runs = grid(
+        # rbf fails *more* than original in tasks 1-3, neighbourhood more in task 4
+        {"original": [5, 5, 5, 5, 5], "neighbourhood": [1, 1, 1, 6, 1], "rbf": [7, 7, 7, 1, 1]},
+        reason={"original": "timeout", "neighbourhood": "no-plan"},
+        actions={"original": [30, 30, 30, 30, 30], "neighbourhood": [20, 20, 20, 20, 20],
+                 "rbf": [10, 10, 10, 10, 10]},
+    )
+    claims = claim_table(runs, PLANNERS, 5).by_key()
+    assert claims["original_fails_most"].verdict == "holds in 1 of 5 tasks"  # task 5 only
+    assert claims["neighbourhood_fails_less"].verdict == "holds in 4 of 5 tasks"
+    assert claims["rbf_fails_less"].verdict == "holds in 2 of 5 tasks"  # most: needs 3
+    assert claims["rbf_fails_more_than_neighbourhood"].verdict == "holds"  # 3 of 5
+    assert claims["neighbourhood_failures_timeouts"].verdict == "does not hold"
+    assert claims["original_failures_no_plan"].verdict == "does not hold"
+    assert claims["original_fewest_actions"].verdict == "does not hold"
+    assert claims["neighbourhood_most_actions"].verdict == "does not hold"
+    assert claims["rbf_actions_between"].verdict == "does not hold"
+
+
+def test_table1_interval_claim_counts_paper_values_inside() -> None:
+    # 22 runs per cell with exactly the paper's failure counts: every value lies inside
+    counts = {p: [round(PAPER_FAILURE_RATE[t][p] * 22 / 100) for t in range(1, 6)]
+              for p in PLANNERS}
+    claims = claim_table(grid(counts, n=22), PLANNERS, 5).by_key()
+    row = claims["table1_in_intervals"]
+    assert (row.holds_in, row.out_of, row.verdict) == (15, 15, "holds")
+    # every run failed: the Wilson interval of 22/22 is [84.6 %, 100 %], so only the paper's
+    # 91 % (task 4, original) lies inside
+    everything = grid({p: [10] * 5 for p in PLANNERS}, n=22)
+    everything = [dict(r, complete=False, reason="timeout") for r in everything]
+    row = claim_table(everything, PLANNERS, 5).by_key()["table1_in_intervals"]
+    lo, _ = wilson_interval(22, 22)
+    inside = sum(PAPER_FAILURE_RATE[t][p] >= 100 * lo for t in range(1, 6) for p in PLANNERS)
+    assert inside == 1 and (row.holds_in, row.verdict) == (1, "holds in 1 of 15 values")
+
+
+def test_claims_on_planners_not_run_are_not_testable() -> None:
+    runs = [r for r in PAPERLIKE if r["planner"] != "rbf"]
+    claims = claim_table(runs, ("original", "neighbourhood"), 5).by_key()
+    for key in ("rbf_fails_less", "rbf_fails_more_than_neighbourhood", "rbf_actions_between"):
+        assert claims[key].verdict == "not testable" and claims[key].ours == "not run: rbf"
+    assert claims["original_fails_most"].verdict == "holds"
+    md = markdown_table(claims_block(claim_table(runs, ("original", "neighbourhood"), 5)))
+    assert md.count("not testable") == 3
+    assert md.startswith("| claim (where the paper makes it) |")
+
+
+def test_action_claims_skip_tasks_without_complete_runs() -> None:
+    runs = grid({p: [0, 0, 0, 0, 0] for p in PLANNERS},
+                actions={"original": [5] * 5, "neighbourhood": [20] * 5, "rbf": [10] * 5})
+    runs = [dict(r, complete=False, reason="no-plan")
+            if r["planner"] == "original" and r["task"] in (2, 5) else r for r in runs]
+    row = claim_table(runs, PLANNERS, 5).by_key()["rbf_actions_between"]
+    assert (row.holds_in, row.out_of, row.verdict) == (3, 3, "holds")
+    assert "original 5.5 / – / 5.5 / 5.5 / –" in row.ours
+
+
+# ------------------------------------------------------------------------------ why runs fail
+
+
+def test_reversal_counts() -> None:
+    assert reversal_counts([]) == (0, 0) and reversal_counts([2]) == (0, 0)
+    assert reversal_counts([0, 1, 1, 0, 2, 3, 2, 0]) == (4, 7)  # 0-1, 1-0, 2-3, 3-2
+    assert reversal_counts([0, 0, 2, 2]) == (0, 3)
+
+
+def test_diagnostics_by_hand() -> None:
+    base = {"task": 1, "planner": "rbf", "final_distance_m": 0.2, "final_heading_error_deg": 0}
+    runs = [
+        dict(base, run=1, complete=True, reason="goal", actions=4, sim_time_s=10.0,
+             actions_taken=[0, 1, 2, 3], units=[3, 4, 3, 99, 7], link_predictions=4,
+             link_matches=2, guesses=2, guess_link_matches=1, missing_paths=2,
+             final_distance_m=0.9),
+        dict(base, run=2, complete=False, reason="no-plan", actions=2, sim_time_s=5.0,
+             actions_taken=[2, 2], units=[3, 4, 99], link_predictions=2, link_matches=0,
+             guesses=0, guess_link_matches=0, missing_paths=1),
+        dict(base, run=3, complete=False, reason="timeout", actions=4, sim_time_s=11.0,
+             actions_taken=[0, 0, 0, 1], units=[3, 3, 3, 3, 4], link_predictions=4,
+             link_matches=4, guesses=1, guess_link_matches=1, missing_paths=1),
+    ]
+    table = diagnostics_table(runs, ("rbf",), 1, mapped_units=[3, 4, 7], far_from_goal_m=0.5,
+                              time_limit_s=100.0)
+    row = table.overall("rbf")
+    assert table[0].task == 1 and row.task == 0 and len(table) == 2
+    assert (row.runs, row.goal, row.no_plan, row.timeout, row.other_end) == (3, 1, 1, 1, 0)
+    assert row.unmapped_share == pytest.approx(2 / 13)
+    assert row.no_plan_unmapped == 1
+    assert row.link_reliability == pytest.approx(6 / 10)
+    assert row.guess_reliability == pytest.approx(2 / 3)
+    assert row.reversal_rate == pytest.approx(3 / 7)  # 0-1, 2-3 and 0-1 of 7 pairs
+    assert row.aliasing_share == 1.0
+    assert row.seconds_per_action == pytest.approx(2.6)
+    assert row.budget_actions == pytest.approx(100 / 2.6)
+    assert (row.runs_missing_path, row.runs_guessing) == (3, 2)
+    assert (row.runs_past_gap, row.runs_past_gap_guessing) == (2, 2)
+    md = markdown_table(diagnostics_block(table))
+    assert "| all | rbf | 3 | 1 | 1 | 1 | 3 / 2 | 15.4 | 60.0 | 66.7 | 42.9 | 100.0 |" in md
+
+
+def test_diagnostics_of_old_stores_are_nan_not_zero() -> None:
+    runs = [run(1, "original", i, complete=i % 2 == 0) for i in range(1, 5)]
+    for r in runs:
+        r.update(reason="goal" if r["complete"] else "no-plan", sim_time_s=3.0,
+                 actions_taken=[0, 1, 0])
+    row = diagnostics_table(runs, ("original",), 1, [1, 2], 0.5, 300.0).overall("original")
+    assert math.isnan(row.unmapped_share) and math.isnan(row.link_reliability)
+    assert row.reversal_rate == 1.0 and row.no_plan == 2
+    with pytest.raises(KeyError):
+        diagnostics_table(runs, ("original",), 1, [1], 0.5, 300.0).overall("rbf")
+
+
+def test_planners_beyond_the_paper_do_not_change_the_claims() -> None:
+    """An extra planner (the extended experiment's ``counted``) stays out of the paper's claims."""
+    extra = [dict(r, planner="counted", complete=False, reason="timeout")
+             for r in PAPERLIKE if r["planner"] == "rbf"]
+    plain = claim_table(PAPERLIKE, PLANNERS, 5).by_key()
+    wider = claim_table([*PAPERLIKE, *extra], (*PLANNERS, "counted"), 5).by_key()
+    assert wider.keys() == plain.keys()
+    for key, row in plain.items():
+        assert (wider[key].verdict, wider[key].ours) == (row.verdict, row.ours), key

@@ -637,12 +637,14 @@ def _holds_free_text(annotation: Any) -> bool:
 
 def test_no_configuration_key_names_an_output_path() -> None:
     """The run directory's layout is fixed (``subsymbolic.pipeline``): no configuration value is
-    a path that is written to. The only value that can hold free text is ``arena``, an arena name
-    or a TOML file that is read."""
+    a path that is written to. The only values that can hold free text are ``arena``, an arena
+    name or a TOML file that is read, and ``experiment.planners``, names looked up in the planner
+    registry (an unknown one is refused)."""
     fields = dict(_fields(Config))
     assert len(fields) > 50
     assert {name for name, annotation in fields.items() if _holds_free_text(annotation)} == {
-        "arena"
+        "arena",
+        "experiment.planners",
     }
 
 
@@ -682,7 +684,9 @@ def test_output_keys_are_refused(tmp_path: Path, tiny_config: Config, key: str, 
     refused("output key", lambda: RunDirectory(run), "Extra inputs are not permitted")
     assert sorted(p.name for p in run.iterdir()) == ["config.toml"]
     cli_refused("output key", ["config", "show", str(path)], "Extra inputs")
-    cli_refused("output key", ["config", "show", "--set", f'{key}="{value}"'], "Extra inputs")
+    cli_refused(
+        "output key", ["config", "show", "--set", f'{key}="{value}"'], "unknown configuration key"
+    )
 
 
 def _listing(root: Path) -> dict[str, bytes | None]:

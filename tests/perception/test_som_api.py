@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 from som_reference import sonar_like
 
+from subsymbolic.config import SomConfig
 from subsymbolic.errors import InputError
 from subsymbolic.perception import NotFittedError, SelfOrganisingMap
 
@@ -122,9 +123,10 @@ def test_methods_validate_their_inputs(fitted: SelfOrganisingMap) -> None:
 
 def test_unfitted_map_refuses_but_knows_its_grid() -> None:
     som = SelfOrganisingMap(rows=4, cols=4)
-    for call in (lambda: som.bmu(np.ones(16)), som.u_matrix, som.to_arrays,
-                 lambda: som.quantisation_error(np.ones((1, 16)))):  # fmt: skip
-        with pytest.raises(NotFittedError):
+    for call in (lambda: som.bmu(np.ones(16)), lambda: som.bmu2(np.ones(16)), som.u_matrix,
+                 som.to_arrays, lambda: som.quantisation_error(np.ones((1, 16))),
+                 lambda: som.topographic_error(np.ones((2, 16)))):  # fmt: skip
+        with pytest.raises(NotFittedError, match="not fitted"):
             call()
     assert som.grid_distance(0, 15) == 1
     assert len(som.neighbourhood(5, 1)) == 9
@@ -135,3 +137,43 @@ def test_repr_and_params() -> None:
     assert "rows=3" in repr(som) and "neighbourhood='gaussian'" in repr(som)
     assert SelfOrganisingMap(**som.get_params()).get_params() == som.get_params()
     assert som.neighbourhood_function == "gaussian"
+
+
+def test_constructor_parameters_are_the_config_fields_with_its_defaults() -> None:
+    import inspect
+
+    sig = inspect.signature(SelfOrganisingMap)
+    assert list(sig.parameters) == [*SomConfig.model_fields, "random_state"]
+    defaults = {k: p.default for k, p in sig.parameters.items() if k != "random_state"}
+    assert defaults == SomConfig().model_dump()
+    cfg = SomConfig(rows=4, cols=9, epochs=3, neighbourhood="gaussian", toroidal=False)
+    som = SelfOrganisingMap.from_config(cfg, random_state=3)
+    assert som.get_params() == {**cfg.model_dump(), "random_state": 3}
+
+
+def test_set_params_is_symmetric_with_get_params(data: np.ndarray) -> None:
+    som = SelfOrganisingMap(rows=3, cols=3, epochs=2, random_state=0)
+    params = {**som.get_params(), "rows": 4, "neighbourhood": "gaussian", "init": "uniform"}
+    assert som.set_params(**params) is som
+    assert som.get_params() == params
+    assert som.neighbourhood_function == "gaussian"  # the attribute behind ``neighbourhood``
+    assert callable(som.neighbourhood) and len(som.neighbourhood(0, 1)) == 9  # still the method
+    # set_params then fit gives the same map as constructing with those parameters
+    same = SelfOrganisingMap(**params).fit(data)
+    assert np.array_equal(som.fit(data).weights_, same.weights_)
+    assert som.set_params() is som and som.get_params() == params
+
+
+def test_set_params_refuses_unknown_names_and_sets_nothing() -> None:
+    som = SelfOrganisingMap(rows=3)
+    with pytest.raises(ValueError, match=r"'neighbourhood_function'.*valid parameters: rows"):
+        som.set_params(rows=5, neighbourhood_function="gaussian")
+    assert som.rows == 3 and som.get_params()["neighbourhood"] == "bubble"
+    with pytest.raises(ValueError, match="'weights_'"):
+        som.set_params(weights_=np.ones((9, 16)))
+
+
+def test_set_params_values_are_checked_when_used(data: np.ndarray) -> None:
+    som = SelfOrganisingMap(rows=3, cols=3, epochs=1).set_params(neighbourhood="hexagonal")
+    with pytest.raises(InputError, match="neighbourhood must be one of"):
+        som.fit(data)

@@ -273,3 +273,41 @@ def test_input_validation() -> None:
     # a length the scent does not support gives no path
     assert climb(steps, links.out_indptr, links.out_target, links.out_action, 0,
                  np.random.default_rng(0), length=3) is None
+
+
+# ------------------------------------------------------------------------------ staged search
+
+
+def test_staged_searcher_validates_and_leaves_its_buffers_clean() -> None:
+    from subsymbolic.planning.diffusion import StagedSearcher
+
+    known = ActionLinks.from_units([0, 2, 3], [0, 0, 1], [1, 3, 4], n_units=5)
+    links = known.with_extra([[1, 1, 2], [4, 3, 0]])
+    guess = np.full((5, 4), -1)
+    guess[2, 1] = 1  # 1 -> 2 (backward)
+    guess[0, 3] = 4  # 4 -> 0 (right)
+    s = StagedSearcher(links, guess)
+    for seed in range(3):  # repeated searches: the same plan, one draw each
+        rng = np.random.default_rng(seed)
+        ids = s.path(0, 4, rng)
+        assert ids is not None and s.last_stages == 1
+        assert [(int(links.source[j]), int(links.target[j])) for j in ids] == [
+            (0, 1), (1, 2), (2, 3), (3, 4)]
+        assert rng.bit_generator.state == _after_one_draw(seed)
+    assert s.path(4, 0, np.random.default_rng(0)).tolist() == [int(np.flatnonzero(
+        (links.source == 4) & (links.target == 0))[0])]
+    assert s.path(4, 4, np.random.default_rng(0)).size == 0 and s.last_stages == 0
+    with pytest.raises(InputError, match="shape"):
+        StagedSearcher(links, guess[:3])
+    with pytest.raises(InputError, match="outside"):
+        StagedSearcher(links, np.full((5, 4), 7))
+    with pytest.raises(InputError, match="integers"):
+        StagedSearcher(links, np.zeros((5, 4)))
+    with pytest.raises(InputError, match="outside"):
+        s.path(0, 5, np.random.default_rng(0))
+
+
+def _after_one_draw(seed: int) -> dict:
+    rng = np.random.default_rng(seed)
+    rng.random()
+    return rng.bit_generator.state

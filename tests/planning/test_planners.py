@@ -72,15 +72,18 @@ def test_unexplored_goal_original_fails_the_others_plan() -> None:
     assert plan.start_unit == 0 and plan.goal_unit == 4
 
 
-def test_rbf_guesses_once_at_construction_and_skips_self_links() -> None:
+@pytest.mark.parametrize("guess_units", ["no-incoming", "scented"])
+def test_rbf_guesses_once_at_construction_and_skips_self_links(guess_units: str) -> None:
     som, links = gap_world()
     no_incoming = links.units_without_incoming()
     table = np.tile(np.arange(8), (4, 1))
     table[1, 4] = 6  # backward at 6 leads to 4
     table[2, 0] = 5  # left at 5 leads to 0
+    table[3, 2] = 7  # turning right at 7 leads to 2 (unit 2 has an incoming link)
     predictor = TablePredictor(som, table)
-    rbf = RbfPlanner(som, links, predictor)
-    assert predictor.calls == [no_incoming.size] * 4  # one batched call per action
+    rbf = RbfPlanner(som, links, predictor, guess_units=guess_units)
+    n_guessing = no_incoming.size if guess_units == "no-incoming" else links.n_units
+    assert predictor.calls == [n_guessing] * 4  # one batched call per action
     guessed = rbf.links_.guessed
     rows = set(
         zip(
@@ -90,8 +93,12 @@ def test_rbf_guesses_once_at_construction_and_skips_self_links() -> None:
             strict=True,
         )
     )
-    assert rows == {(6, 1, 4), (5, 2, 0)}  # identity predictions would be self-links: skipped
-    assert rbf.links_.n_links == links.n_links + 2
+    expected = {(6, 1, 4), (5, 2, 0)}  # identity predictions would be self-links: skipped
+    if guess_units == "scented":
+        expected.add((7, 3, 2))
+    assert rows == expected
+    assert rbf.links_.n_links == links.n_links + len(expected)
+    assert int((rbf.guess_sources_ >= 0).sum()) == len(expected)
     assert rbf.links is links and links.n_guessed == 0
     for seed in range(3):
         rbf.plan_units(6, 3, rng(seed))
@@ -284,9 +291,9 @@ def test_rbf_matches_guessing_on_demand(
         )
     )
     predictor = TablePredictor(som, table)
-    plan = RbfPlanner(som, links, predictor, only_without_known_path=False).plan_units(
-        start, goal, rng()
-    )
+    plan = RbfPlanner(
+        som, links, predictor, only_without_known_path=False, guess_units="no-incoming"
+    ).plan_units(start, goal, rng())
     expected = lazy_rbf_distance(links, table, start, goal)
     if expected is None:
         assert plan is None
@@ -302,14 +309,48 @@ def test_rbf_matches_guessing_on_demand(
     assert plan.first_is_guess == (plan.length > 0 and plan.steps[0].guessed)
 
 
-@settings(max_examples=100, deadline=None)
-@given(worlds(), st.data())
-def test_rbf_uses_known_path_when_there_is_one(
-    world: tuple[SelfOrganisingMap, ActionLinks, int, int], data: st.DataObject
-) -> None:
-    som, links, start, goal = world
-    n = links.n_units
-    table = np.array(
+def staged_rbf_distance(
+    links: ActionLinks, table: np.ndarray, start: int, goal: int
+) -> tuple[int, int] | None:
+    """The default reading, stage by stage: ``(distance, stages)`` or ``None``.
+
+    Each stage is a Dijkstra search over the known links from the seeds of that stage; at a
+    stall every unit scented so far and not yet guessing gets the links ``table[a][u] -> u``.
+    """
+    import heapq
+
+    real_in: dict[int, list[int]] = {u: [] for u in range(links.n_units)}
+    for s, t in zip(links.source.tolist(), links.target.tolist(), strict=True):
+        real_in[t].append(s)
+    dist: dict[int, int] = {}
+    guessing: set[int] = set()
+    heap = [(0, goal)]
+    stages = 0
+    while True:
+        while heap:
+            d, u = heapq.heappop(heap)
+            if u in dist:
+                continue
+            dist[u] = d
+            for s in real_in[u]:
+                if s not in dist:
+                    heapq.heappush(heap, (d + 1, s))
+        if start in dist:
+            return dist[start], stages
+        new = [u for u in dist if u not in guessing]
+        guessing.update(new)
+        for u in new:
+            for a in range(table.shape[0]):
+                s = int(table[a][u])
+                if s != u and s not in dist:
+                    heapq.heappush(heap, (dist[u] + 1, s))
+        if not heap:
+            return None
+        stages += 1
+
+
+def random_table(data: st.DataObject, n: int) -> np.ndarray:
+    return np.array(
         data.draw(
             st.lists(
                 st.lists(st.integers(0, n - 1), min_size=n, max_size=n), min_size=4, max_size=4
@@ -317,7 +358,50 @@ def test_rbf_uses_known_path_when_there_is_one(
             label="table",
         )
     )
-    plan = RbfPlanner(som, links, TablePredictor(som, table)).plan_units(start, goal, rng())
+
+
+@settings(max_examples=150, deadline=None)
+@given(worlds(), st.data())
+def test_rbf_default_reading_matches_a_staged_oracle(
+    world: tuple[SelfOrganisingMap, ActionLinks, int, int], data: st.DataObject
+) -> None:
+    som, links, start, goal = world
+    table = random_table(data, links.n_units)
+    seed = data.draw(st.integers(0, 2**16), label="seed")
+    plan = RbfPlanner(som, links, TablePredictor(som, table)).plan_units(start, goal, rng(seed))
+    known = nx.single_source_shortest_path_length(nx_graph(links), start)
+    real = real_links(links)
+    if goal in known:  # Fig. 3: the networks are employed only without a known path
+        assert plan is not None and plan.length == known[goal] and plan.n_guessed == 0
+        assert plan.guess_stages == 0 and plan.known_path
+        return
+    expected = staged_rbf_distance(links, table, start, goal)
+    if expected is None:
+        assert plan is None
+        return
+    assert plan is not None and (plan.length, plan.guess_stages) == expected
+    assert plan.n_guessed >= 1 and plan.used_guess and not plan.known_path
+    assert plan.steps[0].source == start and plan.steps[-1].target == goal
+    for i, step in enumerate(plan.steps):
+        if i + 1 < plan.length:
+            assert step.target == plan.steps[i + 1].source
+        if step.guessed:
+            assert table[step.action][step.target] == step.source
+            assert (step.source, step.action, step.target) not in real
+        else:
+            assert (step.source, step.action, step.target) in real
+
+
+@settings(max_examples=100, deadline=None)
+@given(worlds(), st.data())
+def test_rbf_no_incoming_reading_uses_known_path_when_there_is_one(
+    world: tuple[SelfOrganisingMap, ActionLinks, int, int], data: st.DataObject
+) -> None:
+    som, links, start, goal = world
+    table = random_table(data, links.n_units)
+    plan = RbfPlanner(
+        som, links, TablePredictor(som, table), guess_units="no-incoming"
+    ).plan_units(start, goal, rng())
     known = nx.single_source_shortest_path_length(nx_graph(links), start)
     if goal in known:  # Fig. 3: the networks are employed only without a known path
         assert plan is not None and plan.length == known[goal] and plan.n_guessed == 0
@@ -327,6 +411,78 @@ def test_rbf_uses_known_path_when_there_is_one(
             assert plan is None
         else:
             assert plan is not None and plan.length == expected and plan.n_guessed >= 1
+
+
+def staged_world() -> tuple[SelfOrganisingMap, ActionLinks, np.ndarray]:
+    """A 1x10 ring: the goal 9 is reached from 7 -> 8 -> 9, the start 0 leads to 0 -> 1 -> 2 -> 3.
+
+    Known links also 5 -> 3. The guessed links: 3 -> 8 (into a unit *with* an incoming link),
+    6 -> 5 and 4 -> 0 (into units no link points to, which the scent from 9 never reaches).
+    """
+    som = grid_som(1, 10)
+    links = ring_links(10, [(7, 0, 8), (8, 0, 9), (0, 0, 1), (1, 0, 2), (2, 0, 3), (5, 1, 3)])
+    table = np.tile(np.arange(10), (4, 1))
+    table[2, 8] = 3
+    table[1, 5] = 6
+    table[3, 0] = 4
+    return som, links, table
+
+
+def test_only_the_default_reading_plans_into_a_unit_with_incoming_links() -> None:
+    som, links, table = staged_world()
+    predictor = TablePredictor(som, table)
+    literal = RbfPlanner(som, links, predictor, guess_units="no-incoming")
+    assert literal.plan_units(0, 9, rng()) is None  # 3 -> 8 is never guessed: 8 has a link in
+    plan = RbfPlanner(som, links, predictor).plan_units(0, 9, rng())
+    assert plan is not None and plan.guess_stages == 1
+    # the scent {9, 8, 7} stalls; 8's guess 3 -> 8 carries it on over the known 2 -> 3 etc.
+    assert plan.steps == (
+        PlanStep(0, 0, 1, False),
+        PlanStep(1, 0, 2, False),
+        PlanStep(2, 0, 3, False),
+        PlanStep(3, 2, 8, True),
+        PlanStep(8, 0, 9, False),
+    )
+
+
+def test_both_readings_agree_on_a_goal_without_incoming_links() -> None:
+    som, links = gap_world()
+    table = np.tile(np.arange(8), (4, 1))
+    table[3, 4] = 3
+    plans = [
+        RbfPlanner(som, links, TablePredictor(som, table), guess_units=g).plan_units(0, 4, rng())
+        for g in ("no-incoming", "scented")
+    ]
+    assert plans[0] is not None and plans[1] is not None
+    assert plans[0].steps == plans[1].steps and plans[0].n_guessed == 1
+    assert [p.guess_stages for p in plans] == [1, 1]
+
+
+def test_known_links_are_preferred_until_the_scent_stalls() -> None:
+    som = grid_som(1, 10)
+    # known: 0 -> 1 -> 2 -> 3 -> 4 (the goal). guessed: 0 -> 4 would be one step
+    links = ring_links(10, [(0, 0, 1), (1, 0, 2), (2, 0, 3), (3, 0, 4), (6, 0, 7)])
+    table = np.tile(np.arange(10), (4, 1))
+    table[1, 4] = 0
+    rbf = RbfPlanner(som, links, TablePredictor(som, table))
+    plan = rbf.plan_units(0, 4, rng())
+    assert plan is not None and plan.length == 4 and plan.n_guessed == 0 and plan.known_path
+    # without a known path: stage 0 scents 4, 3, 2, 1, 0 and stalls; all of them guess, so
+    # 7 -> 0 and 9 -> 0 (left/right) carry the scent on, and 6 -> 7 is known
+    table[2, 0] = 7
+    table[3, 0] = 9
+    table[1, 7] = 5  # a guess into 7, which is scented only in stage 1
+    rbf = RbfPlanner(som, links, TablePredictor(som, table))
+    plan = rbf.plan_units(6, 4, rng())
+    assert plan is not None and plan.guess_stages == 1
+    assert plan.steps[:2] == (PlanStep(6, 0, 7, False), PlanStep(7, 2, 0, True))
+    assert plan.actions[2:] == (0, 0, 0, 0) and plan.n_guessed == 1
+    # the known 0 -> 1 -> ... -> 4 is climbed, not the guessed 0 -> 4 (scent 4 steps, not 0)
+    assert all(not step.guessed for step in plan.steps[2:])
+    # 7 was scented in stage 1, so its guess 5 -> 7 enters only at the second stall
+    plan = rbf.plan_units(5, 4, rng())
+    assert plan is not None and plan.guess_stages == 2
+    assert plan.steps[:2] == (PlanStep(5, 1, 7, True), PlanStep(7, 2, 0, True))
 
 
 @settings(max_examples=100, deadline=None)
@@ -387,7 +543,14 @@ def test_make_planner() -> None:
         "neighbourhood", som, links, config=PlannerConfig(neighbourhood_max_radius=2)
     )
     assert isinstance(hood, NeighbourhoodPlanner) and hood.max_radius == 2
-    assert isinstance(make_planner("rbf", som, links, predictor), RbfPlanner)
+    rbf = make_planner("rbf", som, links, predictor)
+    assert isinstance(rbf, RbfPlanner) and rbf.guess_units == "scented"
+    literal = make_planner(
+        "rbf", som, links, predictor, config=PlannerConfig(rbf_guess_units="no-incoming")
+    )
+    assert isinstance(literal, RbfPlanner) and literal.guess_units == "no-incoming"
+    with pytest.raises(InputError, match="guess_units"):
+        RbfPlanner(som, links, predictor, guess_units="everywhere")
     assert [make_planner(n, som, links, predictor).name for n in ("original", "rbf")] == [
         "original",
         "rbf",

@@ -74,6 +74,13 @@ def synthetic_result(task: Task, planner_index: int, run: int) -> dict[str, Any]
         "goal_unit": 1,
         "start_unit": 2,
         "reflexes": 0,
+        "guess_plans": planner_index * (run + 1),
+        "missing_paths": planner_index * (run + 2),
+        "link_predictions": actions,
+        "link_matches": actions // 3,
+        "guess_link_matches": planner_index * (run // 2),
+        # unit 10_000 lies on no map: a perception no exploration perception maps to
+        "units": [10_000 if k % 5 == 0 else 1 for k in range(actions + 1)],
     }
 
 

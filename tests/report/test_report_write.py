@@ -11,7 +11,16 @@ from typing import Any
 
 import numpy as np
 import pytest
-from report_rundir import FAR_M, N_RUNS, N_TASKS, PLANNERS, TASKS, build_run_dir, synthetic_results
+from report_rundir import (
+    FAR_M,
+    N_RUNS,
+    N_TASKS,
+    PLANNERS,
+    TASKS,
+    build_run_dir,
+    report_config,
+    synthetic_results,
+)
 
 from subsymbolic.experiment.stats import PAPER_ACTIONS, PAPER_FAILURE_RATE, Z_95
 from subsymbolic.model import Model
@@ -59,15 +68,16 @@ def test_writes_both_reports_and_reports_progress(written: dict[str, Any]) -> No
 
 def test_markdown_has_every_section(written: dict[str, Any]) -> None:
     text = written["md_text"]
-    for heading in ("What was run", "Summary", "Tasks", "The map and the action-links",
-                    "RBF perception predictors", "Table 1 and Figure 8", "Table 2 and Figure 9",
-                    "Statistical tests", "Perceptual aliasing", "Why runs ended",
+    for heading in ("Did it reproduce?", "What was run", "Summary", "Tasks",
+                    "The map and the action-links", "RBF perception predictors",
+                    "Table 1 and Figure 8", "Table 2 and Figure 9", "Statistical tests",
+                    "Perceptual aliasing", "Why runs ended", "Why runs fail",
                     "Example trajectories", "Timings", "How to read this"):
         assert re.search(rf"^## {re.escape(heading)}", text, re.M), heading
     assert "Welch t-tests" in text and "Fisher exact tests" in text
     # every figure is linked relative to the run directory and exists
     links = re.findall(r"!\[[^\]]*\]\(([^)]+)\)", text)
-    assert len(links) == 6 + N_TASKS * len(PLANNERS)
+    assert len(links) == 7 + N_TASKS * len(PLANNERS)
     for link in links:
         assert (written["run"] / link).is_file()
 
@@ -126,6 +136,70 @@ def test_aliasing_and_reasons_counts(written: dict[str, Any]) -> None:
         assert f"| all | {p} | {len(mine)} | {' | '.join(map(str, counts))} |" in text
 
 
+def test_the_verdict_comes_first_and_reads_the_runs(written: dict[str, Any]) -> None:
+    text = written["md_text"]
+    headings = re.findall(r"^## (.+)$", text, re.M)
+    assert headings[0] == "Did it reproduce?"
+    section = text.split("## Did it reproduce?")[1].split("\n## ")[0]
+    results = synthetic_results()
+
+    def rate(t: int, p: str) -> float:
+        cell = _cells(results, t, p)
+        return sum(not r["complete"] for r in cell) / len(cell)
+
+    wins = sum(rate(t, "original") >= rate(t, "rbf") for t in range(1, N_TASKS + 1))
+    line = next(ln for ln in section.splitlines() if ln.startswith("| The original planner fails"))
+    expected = "holds" if wins == N_TASKS else (
+        "does not hold" if wins == 0 else f"holds in {wins} of {N_TASKS} tasks")
+    assert line.rstrip(" |").endswith(expected)
+    assert f"| {wins} of {N_TASKS} tasks;" in line
+    # the neighbourhood planner was not run: its claims cannot be tested
+    hood = next(ln for ln in section.splitlines()
+                if ln.startswith("| The neighbourhood planner fails less"))
+    assert "not run: neighbourhood" in hood and hood.rstrip(" |").endswith("not testable")
+    # with one other planner the RBF planner cannot lie between others: nothing may say so
+    assert len(PLANNERS) == 2 and "lies between" not in text and "in between" not in text
+    assert "In this run the RBF planner's failure rate" in text
+
+
+def test_why_runs_fail_counts_the_mechanisms(written: dict[str, Any]) -> None:
+    text = written["md_text"]
+    section = text.split("## Why runs fail")[1].split("\n## ")[0]
+    results = synthetic_results()
+    for p in PLANNERS:
+        mine = [r for r in results if r["planner"] == p]
+        units = [u for r in mine for u in r["units"]]
+        unmapped = 100 * sum(u == 10_000 for u in units) / len(units)
+        held = 100 * sum(r["link_matches"] for r in mine) / sum(r["actions"] for r in mine)
+        pairs = [(a, b) for r in mine
+                 for a, b in zip(r["actions_taken"][:-1], r["actions_taken"][1:], strict=True)]
+        reversals = 100 * sum(b == a ^ 1 for a, b in pairs) / len(pairs)
+        complete = [r for r in mine if r["complete"]]
+        aliased = 100 * sum(r["final_distance_m"] > FAR_M for r in complete) / len(complete)
+        per_action = sum(r["sim_time_s"] for r in mine) / sum(r["actions"] for r in mine)
+        line = next(ln for ln in section.splitlines() if ln.startswith(f"| all | {p} |"))
+        cells = [c.strip() for c in line.strip().strip("|").split("|")]
+        assert cells[7] == f"{unmapped:.1f}" and cells[8] == f"{held:.1f}"
+        assert cells[10] == f"{reversals:.1f}" and cells[11] == f"{aliased:.1f}"
+        limit = report_config().experiment.time_limit_s
+        assert cells[12] == f"{per_action:.2f}" and cells[13] == f"{limit / per_action:.0f}"
+        failed = len(mine) - len(complete)
+        assert f"{p} failed {failed} times" in section
+    assert "(figures/diagnostics.png)" in section
+    assert (written["run"] / "figures" / "diagnostics.csv").is_file()
+
+
+def test_why_runs_ended_counts_the_guesses(written: dict[str, Any]) -> None:
+    text = written["md_text"]
+    for p in PLANNERS:
+        mine = [r for r in synthetic_results() if r["planner"] == p]
+        guessed = sum(r["guesses"] for r in mine)
+        on_plans = sum(r["guess_plans"] for r in mine)
+        missing = sum(r["missing_paths"] for r in mine)
+        runs = sum(r["guesses"] > 0 for r in mine)
+        assert f"| {guessed} | {on_plans} | {missing} | {runs} of {len(mine)} |" in text
+
+
 def test_timings_and_simulated_speed(written: dict[str, Any]) -> None:
     text = written["md_text"]
     results = synthetic_results()
@@ -142,7 +216,7 @@ def test_timings_and_simulated_speed(written: dict[str, Any]) -> None:
 def test_html_is_self_contained_with_embedded_pngs(written: dict[str, Any]) -> None:
     page = written["html_text"]
     uris = re.findall(r'src="data:image/png;base64,([A-Za-z0-9+/=]+)"', page)
-    assert len(uris) == 6 + N_TASKS * len(PLANNERS)
+    assert len(uris) == 7 + N_TASKS * len(PLANNERS)
     assert all(base64.b64decode(u)[:8] == b"\x89PNG\r\n\x1a\n" for u in uris)
     assert 'src="figures/' not in page and "<link" not in page
     md_tables = sum(ln.startswith("|---") for ln in written["md_text"].splitlines())

@@ -7,7 +7,16 @@ import sys
 import typer
 
 from subsymbolic import __version__
-from subsymbolic.cli import arena, data, experiment, model, rbf
+from subsymbolic.cli import (
+    arena,
+    data,
+    experiment,
+    hypothesis,
+    model,
+    planners,
+    rbf,
+    study,
+)
 from subsymbolic.cli._common import print_error
 from subsymbolic.errors import InputError
 
@@ -35,7 +44,7 @@ def _root(
     """Subsymbolic action planning for mobile robots (Pisokas & Nehmzow)."""
 
 
-for _module in (arena, data, model, rbf, experiment):
+for _module in (arena, data, model, rbf, experiment, study, planners, hypothesis):
     _module.register(app)
 
 
@@ -46,5 +55,6 @@ def main() -> None:
     except InputError as e:  # a command outside handle_input_errors
         print_error(e)
         sys.exit(2)
-    except KeyboardInterrupt:
+    except KeyboardInterrupt:  # Ctrl-C outside a command (while the command line is read)
+        print_error(KeyboardInterrupt("interrupted"))
         sys.exit(130)

@@ -2,9 +2,13 @@
 
 from __future__ import annotations
 
+import contextlib
 import functools
 import re
-from collections.abc import Callable
+import signal
+import sys
+import threading
+from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import Annotated, Any, TypeVar
 
@@ -14,8 +18,9 @@ from rich.text import Text
 
 from subsymbolic.errors import InputError, SubsymbolicError
 
-console = Console()
-err_console = Console(stderr=True)
+# soft_wrap: a long line stays one line when the output is a file or a pipe (logs, grep)
+console = Console(soft_wrap=True)
+err_console = Console(stderr=True, soft_wrap=True)
 
 F = TypeVar("F", bound=Callable[..., Any])
 
@@ -27,8 +32,52 @@ ConfigOpt = Annotated[
 #: ``--set section.key=value``, repeatable: overrides applied last.
 SetOpt = Annotated[
     list[str] | None,
-    typer.Option("--set", help="Override a configuration value: section.key=value (repeatable)."),
+    typer.Option("--set", metavar="KEY=VALUE",
+                 help="Override a configuration value: section.key=value (repeatable)."),
 ]
+
+
+def _plain_help() -> None:
+    """Show ``--help`` in click's plain style: no type beside a flag (Typer prints ``<bool>``
+    beside ``--help``), ``<str>...`` for a repeatable option (not ``<list[str]>``), and an
+    argument as ``MODEL_DIR`` / ``[FILE]`` in the usage line (not ``{model_dir}``).
+
+    Typer's help renderer is patched in place, once; a Typer without these hooks is left as it is.
+    """
+    from typer import core
+
+    option = getattr(core, "TyperOption", None)
+    shown = getattr(option, "display_type_rich", None)
+    if option is not None and callable(shown) and not getattr(shown, "_plain", False):
+
+        def display_type_rich(self: Any, ctx: Any) -> str | None:
+            if getattr(self, "is_flag", False) or getattr(self, "count", False):
+                return None
+            text = shown(self, ctx)
+            match = re.fullmatch(r"<list\[(.+)\]>", text or "")
+            return f"<{match.group(1)}>..." if match else text
+
+        display_type_rich._plain = True  # type: ignore[attr-defined]
+        option.display_type_rich = display_type_rich
+    argument = getattr(core, "TyperArgument", None)
+    if argument is not None and hasattr(argument, "_usage_display_name"):
+
+        def usage_name(self: Any) -> str:
+            name = str(self.metavar or (self.name or "arg").upper())
+            name = name if self.required else f"[{name}]"
+            return name + ("..." if self.nargs != 1 else "")
+
+        argument._usage_display_name = usage_name
+    if argument is not None and hasattr(argument, "_rich_display_name"):
+
+        def rich_name(self: Any) -> str:
+            name = str(self.metavar or (self.name or "arg").upper())
+            return name + ("..." if self.metavar is None and self.nargs != 1 else "")
+
+        argument._rich_display_name = rich_name
+
+
+_plain_help()
 
 
 #: Characters that would break the one-line error or act on the terminal (all but tab).
@@ -42,36 +91,144 @@ def print_error(error: BaseException) -> None:
     markup, and line breaks and other control characters in it (a TOML key ``"a\\nb"``, an
     escape sequence in a file name) are shown escaped, as ``\\n`` or ``\\x1b``.
     """
-    message = _CONTROL.sub(lambda m: repr(m.group())[1:-1], str(error))
+    message = printable(error)
     line = Text.assemble(("error:", "bold red"), " ", message)
     err_console.print(line, highlight=False, soft_wrap=True)
 
 
-def handle_input_errors(fn: F) -> F:
-    """Decorate a command so that :class:`InputError` ends it with one line and exit code 2."""
+#: ``--force``: replace an existing output of another kind (see :mod:`subsymbolic.outputs`).
+ForceOpt = Annotated[
+    bool,
+    typer.Option(
+        "--force",
+        help="Replace an existing output even if it is not one this program wrote (never a "
+        "directory holding other files, a device or the working directory).",
+    ),
+]
+
+#: The one line printed when Ctrl-C stops a resumable command.
+INTERRUPTED_RESUME = "interrupted; run again to resume"
+#: The one line printed when Ctrl-C stops any other command.
+INTERRUPTED = "interrupted; nothing was written"
+#: Exit code after Ctrl-C (128 + SIGINT), as shells report it.
+EXIT_INTERRUPTED = 130
+
+
+def handle_input_errors(fn: F, interrupted: str = INTERRUPTED) -> F:
+    """Decorate a command so that its failures end it with one line and no traceback.
+
+    :class:`InputError` and any ``OSError`` (read-only file system, disk full, a path in the way:
+    :func:`subsymbolic.outputs.write_error` words it, naming the path) give exit code 2; another
+    :class:`SubsymbolicError` exit code 1; Ctrl-C prints ``interrupted`` and gives exit code 130.
+    """
 
     @functools.wraps(fn)
     def wrapper(*args: Any, **kwargs: Any) -> Any:
-        try:
-            return fn(*args, **kwargs)
-        except InputError as e:
-            print_error(e)
-            raise typer.Exit(2) from None
-        except SubsymbolicError as e:  # a failure that is not the user's input (e.g. a run)
-            print_error(e)
-            raise typer.Exit(1) from None
+        from subsymbolic.outputs import write_error
+
+        with _watch_interrupts() as interrupts:
+            try:
+                result = fn(*args, **kwargs)
+            except KeyboardInterrupt:
+                _stop(interrupted)
+            except typer.Exit:
+                raise
+            except BaseException as e:
+                if interrupts:  # the failure followed a Ctrl-C that a library swallowed
+                    _stop(interrupted)
+                if isinstance(e, InputError):
+                    print_error(e)
+                    raise typer.Exit(2) from None
+                if isinstance(e, SubsymbolicError):  # not the user's input (e.g. a run)
+                    print_error(e)
+                    raise typer.Exit(1) from None
+                if isinstance(e, OSError):
+                    print_error(write_error(e, action="file-system error"))
+                    raise typer.Exit(2) from None
+                raise
+            if interrupts:  # a Ctrl-C that a library swallowed: stop as if it had not been
+                _stop(interrupted)
+            return result
 
     return wrapper  # type: ignore[return-value]
 
 
-def command(app: typer.Typer, name: str | None = None, **kwargs: Any) -> Callable[[F], F]:
-    """Register ``fn`` as a command of ``app`` with :func:`handle_input_errors` applied."""
+def _stop(message: str) -> None:
+    """End the command after Ctrl-C: ``message`` on stderr, exit code 130."""
+    err_console.print(message, highlight=False, markup=False, soft_wrap=True)
+    raise typer.Exit(EXIT_INTERRUPTED) from None
+
+
+@contextlib.contextmanager
+def _watch_interrupts() -> Iterator[list[int]]:
+    """Count the Ctrl-Cs of the block, and keep them from printing tracebacks.
+
+    A Ctrl-C that arrives while Python runs a callback whose exceptions it only reports (an
+    ``os.fork`` hook, a finaliser) is printed as "Exception ignored in ..." with a traceback and
+    otherwise lost; here it is counted instead (the command then ends as interrupted), and such
+    reports of a ``KeyboardInterrupt`` are dropped.
+    """
+    seen: list[int] = []
+    previous = signal.getsignal(signal.SIGINT)
+    if (
+        threading.current_thread() is not threading.main_thread()
+        or previous is not signal.default_int_handler  # ignored, or handled by the caller
+    ):
+        yield seen
+        return
+
+    def on_sigint(signum: int, frame: Any) -> None:
+        seen.append(signum)
+        raise KeyboardInterrupt
+
+    previous_hook = sys.unraisablehook
+
+    def unraisable(info: Any) -> None:
+        if not isinstance(info.exc_value, KeyboardInterrupt):
+            previous_hook(info)
+
+    signal.signal(signal.SIGINT, on_sigint)
+    sys.unraisablehook = unraisable
+    try:
+        yield seen
+    finally:
+        signal.signal(signal.SIGINT, previous)
+        sys.unraisablehook = previous_hook
+
+
+def command(
+    app: typer.Typer, name: str | None = None, *, resumable: bool = False, **kwargs: Any
+) -> Callable[[F], F]:
+    """Register ``fn`` as a command of ``app`` with :func:`handle_input_errors` applied.
+
+    ``resumable`` commands say "interrupted; run again to resume" after Ctrl-C.
+    """
 
     def deco(fn: F) -> F:
-        app.command(name, **kwargs)(handle_input_errors(fn))
+        message = INTERRUPTED_RESUME if resumable else INTERRUPTED
+        app.command(name, **kwargs)(handle_input_errors(fn, message))
         return fn
 
     return deco
+
+
+def printable(text: object) -> str:
+    """``text`` with line breaks, escape sequences and other control characters shown escaped.
+
+    For values read from a user's files (dataset metadata, names) before they reach the
+    terminal: an ``ESC`` in a file cannot move the cursor or recolour the screen.
+
+    Examples
+    --------
+    >>> print(printable("lab\x1b[2J"))
+    lab\\x1b[2J
+    """
+    return _CONTROL.sub(lambda m: repr(m.group())[1:-1], str(text))
+
+
+def say(text: object) -> None:
+    """Print one line of ordinary output literally (no markup), control characters escaped."""
+    console.print(printable(text), highlight=False, markup=False, soft_wrap=True)
 
 
 def parse_pose(text: str, what: str = "pose") -> tuple[float, float, float]:
@@ -88,3 +245,35 @@ def parse_pose(text: str, what: str = "pose") -> tuple[float, float, float]:
     if not all(math.isfinite(v) for v in (x, y, deg)):
         raise InputError(f"{what} {text!r} must be finite numbers", f"--{what}")
     return x, y, math.radians(deg)
+
+
+#: Largest root seed accepted on the command line (NumPy seeds are unbounded; 128 bits is plenty).
+MAX_SEED = 2**128 - 1
+
+
+def check_seed(value: int | None, option: str = "--seed") -> int | None:
+    """Refuse a negative or absurdly large seed with one line naming ``option``.
+
+    Examples
+    --------
+    >>> check_seed(7)
+    7
+    """
+    if value is not None and not 0 <= value <= MAX_SEED:
+        raise InputError(f"must be a non-negative integer below 2**128 (got {value})", option)
+    return value
+
+
+def check_count(value: int | None, option: str, maximum: int, minimum: int = 1) -> int | None:
+    """Refuse an integer option outside ``minimum..maximum`` with one line naming ``option``.
+
+    Examples
+    --------
+    >>> check_count(5, "--steps", 10)
+    5
+    """
+    if value is not None and value < minimum:
+        raise InputError(f"must be at least {minimum} (got {value})", option)
+    if value is not None and value > maximum:
+        raise InputError(f"must be at most {maximum} (got {value})", option)
+    return value

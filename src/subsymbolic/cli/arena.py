@@ -8,7 +8,7 @@ from typing import Annotated
 import typer
 from rich.markup import escape
 
-from subsymbolic.cli._common import command, console
+from subsymbolic.cli._common import ForceOpt, command, console, printable
 
 arena_app = typer.Typer(
     name="arena",
@@ -26,7 +26,7 @@ def list_command() -> None:
 
     table = Table("name", "description", box=None, header_style="bold")
     for name in list_arenas():
-        table.add_row(name, load_arena(name).description)
+        table.add_row(escape(printable(name)), escape(printable(load_arena(name).description)))
     console.print(table)
 
 
@@ -42,11 +42,15 @@ def show_command(
         Path | None,
         typer.Option("--dataset", help="An exploration dataset (.npz) whose trajectory is drawn."),
     ] = None,
+    force: ForceOpt = False,
 ) -> None:
     """Draw an arena: walls, objects, task area (grey), exploration region (dashed)."""
+    from subsymbolic.io import write_group
+    from subsymbolic.outputs import check_output
     from subsymbolic.report.arena_plot import arena_figure, save_figure
     from subsymbolic.world.arena import load_arena
 
+    check_output(out, "figure", force=force, beside=(".png", ".pdf"))
     world_arena = load_arena(arena)
     trajectory = None
     if dataset is not None:
@@ -54,8 +58,11 @@ def show_command(
 
         trajectory = Experience.load(dataset).pose_before
     fig = arena_figure(world_arena, trajectory=trajectory)
-    png, pdf = save_figure(fig, out)
-    console.print(f"wrote {escape(str(png))} and {escape(str(pdf))}", highlight=False)
+    with write_group():
+        png, pdf = save_figure(fig, out)
+    console.print(
+        f"wrote {escape(printable(png))} and {escape(printable(pdf))}", highlight=False
+    )
 
 
 def register(app: typer.Typer) -> None:

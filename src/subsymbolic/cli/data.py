@@ -15,21 +15,39 @@ import typer
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
 
 from subsymbolic.actions import ACTION_NAMES
-from subsymbolic.cli._common import command, console, err_console
+from subsymbolic.cli._common import (
+    ForceOpt,
+    check_count,
+    check_seed,
+    command,
+    err_console,
+    printable,
+    say,
+)
+from subsymbolic.cli.env import EnvArgOpt, EnvOpt, parse_env_args
 from subsymbolic.errors import InputError
 from subsymbolic.exploration import Experience, explore_arena
+from subsymbolic.outputs import check_output
+
+#: Largest ``--steps`` (the configuration's limit of ``exploration.steps``).
+MAX_STEPS = 10_000_000
 
 
-def _check_out(out: Path) -> None:
-    if out.exists() and not out.is_file():
-        raise InputError("output exists and is not a regular file", out)
+def _check_out(out: Path, force: bool) -> None:
+    check_output(out, "dataset", force=force)
 
 
 def _save(exp: Experience, out: Path) -> None:
-    try:
-        exp.save(out)
-    except OSError as e:
-        raise InputError(f"cannot write the dataset ({e.strerror or e})", out) from None
+    exp.save(out)  # atomic; a failure is a WriteError naming ``out``
+
+
+def _save_saying_folders(exp: Experience, out: Path) -> None:
+    """Save, and say which folders that made, so a mistyped path does not go unseen."""
+    missing = [d for d in (out.parent, *out.parent.parents) if not d.exists()]
+    _save(exp, out)
+    if missing:
+        _say(f"created {len(missing)} new folder{'s' if len(missing) > 1 else ''} for it: "
+             f"{missing[0]}")
 
 
 def _counts_text(exp: Experience) -> str:
@@ -42,7 +60,7 @@ def _counts_text(exp: Experience) -> str:
 
 
 def _say(text: str) -> None:
-    console.print(text, highlight=False, markup=False, soft_wrap=True)
+    say(text)
 
 
 def _summary_lines(exp: Experience) -> list[str]:
@@ -84,15 +102,20 @@ def register(app: typer.Typer) -> None:
             list[str] | None,
             typer.Option("--set", help="Override a configuration value: section.key=value."),
         ] = None,
+        force: ForceOpt = False,
+        env: EnvOpt = None,
+        env_arg: EnvArgOpt = None,
     ) -> None:
-        """Explore an arena with random actions and save the triples as a dataset."""
+        """Explore an arena (or with --env a Gymnasium environment) with random actions and
+        save the triples as a dataset."""
         from subsymbolic.config import load_config
 
-        if steps is not None and steps < 1:
-            raise InputError(f"must be at least 1 (got {steps})", "--steps")
-        if seed is not None and seed < 0:
-            raise InputError(f"must be a non-negative integer (got {seed})", "--seed")
-        _check_out(out)
+        if env is not None and arena is not None:
+            raise InputError("give --arena or --env, not both", "--arena")
+
+        check_count(steps, "--steps", MAX_STEPS)
+        check_seed(seed)
+        _check_out(out, force)
         cfg = load_config(config, set_)
         n_steps = steps if steps is not None else cfg.exploration.steps
         with Progress(
@@ -102,17 +125,29 @@ def register(app: typer.Typer) -> None:
             TimeRemainingColumn(),
             console=err_console,
             transient=True,
+            disable=not err_console.is_terminal,  # no bar (and no stray blank line) in a log
         ) as bar:
             task = bar.add_task("explore", total=n_steps)
-            exp = explore_arena(
-                arena if arena is not None else cfg.arena,
-                n_steps,
-                seed if seed is not None else cfg.seed,
-                robot=cfg.robot,
-                config=cfg.exploration,
-                progress=lambda n: bar.advance(task, n),
-            )
-        _save(exp, out)
+            if env is not None:
+                from subsymbolic.gym_method import explore_env
+
+                exp = explore_env(
+                    env,
+                    n_steps,
+                    seed if seed is not None else cfg.seed,
+                    env_kwargs=parse_env_args(env_arg),
+                    progress=lambda n: bar.advance(task, n),
+                )
+            else:
+                exp = explore_arena(
+                    arena if arena is not None else cfg.arena,
+                    n_steps,
+                    seed if seed is not None else cfg.seed,
+                    robot=cfg.robot,
+                    config=cfg.exploration,
+                    progress=lambda n: bar.advance(task, n),
+                )
+        _save_saying_folders(exp, out)
         _say(f"wrote {out}")
         for line in _summary_lines(exp):
             _say(line)
@@ -124,11 +159,12 @@ def register(app: typer.Typer) -> None:
         max_range_m: Annotated[
             float | None, typer.Option("--max-range-m", help="Clip ranges above this (metres).")
         ] = None,
+        force: ForceOpt = False,
     ) -> None:
         """Convert a real robot's CSV log into a dataset."""
         if max_range_m is not None and not (np.isfinite(max_range_m) and max_range_m > 0):
             raise InputError(f"must be a positive number (got {max_range_m})", "--max-range-m")
-        _check_out(out)
+        _check_out(out, force)
         exp = Experience.from_csv(log, max_range_m=max_range_m)
         _save(exp, out)
         _say(f"wrote {out}")
@@ -163,6 +199,6 @@ def register(app: typer.Typer) -> None:
         for key in sorted(exp.metadata):
             value: Any = exp.metadata[key]
             text = json.dumps(value, sort_keys=True) if isinstance(value, dict | list) else value
-            _say(f"  {key}: {text}")
+            _say(f"  {printable(key)}: {printable(text)}")
 
     app.add_typer(dataset_app, name="dataset")

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable, Iterator
-from contextlib import contextmanager
+from contextlib import contextmanager, suppress
 from pathlib import Path
 from typing import Annotated
 
@@ -17,9 +17,10 @@ from rich.progress import (
     SpinnerColumn,
     TextColumn,
     TimeElapsedColumn,
+    TimeRemainingColumn,
 )
 
-from subsymbolic.cli._common import ConfigOpt, SetOpt, command, console
+from subsymbolic.cli._common import ConfigOpt, ForceOpt, SetOpt, command, console
 from subsymbolic.config import Config
 from subsymbolic.errors import InputError
 
@@ -46,10 +47,36 @@ def _bars() -> Iterator[Progress]:
         BarColumn(),
         MofNCompleteColumn(),
         TimeElapsedColumn(),
+        TextColumn("[dim]eta"),
+        TimeRemainingColumn(),
         console=console,
         transient=False,
     ) as progress:
         yield progress
+
+
+#: Steps the report announces (its figures, tables and files); the bar grows if there are more.
+_REPORT_STEPS = 11
+
+
+class _ReportBar:
+    """A bar over the steps the report announces (``write_report``'s ``progress``)."""
+
+    def __init__(self, progress: Progress) -> None:
+        self.progress = progress
+        self.task = progress.add_task("report", total=_REPORT_STEPS)
+        self.seen = 0
+
+    def __call__(self, step: str) -> None:
+        done = self.seen
+        self.seen += 1
+        total = max(_REPORT_STEPS, done + 1)
+        self.progress.update(self.task, completed=done, total=total,
+                             description=f"report {escape(step)}")
+
+    def finish(self) -> None:
+        total = max(self.seen, _REPORT_STEPS)
+        self.progress.update(self.task, completed=total, total=total, description="report")
 
 
 def _bar(progress: Progress, name: str, total: int | None = None) -> Callable[[int, int], None]:
@@ -59,6 +86,19 @@ def _bar(progress: Progress, name: str, total: int | None = None) -> Callable[[i
         progress.update(task, completed=done, total=total_now)
 
     return update
+
+
+@contextmanager
+def _tidy_on_failure(folder: Path) -> Iterator[None]:
+    """Remove ``folder`` again if the block made it and failed before putting anything in it."""
+    existed = folder.exists()
+    try:
+        yield
+    except BaseException:
+        if not existed:
+            with suppress(OSError):
+                folder.rmdir()  # only if empty
+        raise
 
 
 def _resolve(config: Path | None, set_: list[str] | None, quick: bool = False) -> Config:
@@ -93,10 +133,13 @@ def _run_phases(
     scheduler: str | None,
     report: bool,
 ) -> None:
+    from subsymbolic.outputs import check_run_directory
     from subsymbolic.pipeline import QUICK_SWEEP_SIZES, SWEEP_SIZES, RunDirectory
 
     t0 = time.perf_counter()
-    rd = RunDirectory(run_dir, _resolve(config, set_, quick))
+    cfg_now = _resolve(config, set_, quick)
+    check_run_directory(run_dir)
+    rd = RunDirectory(run_dir, cfg_now)
     cfg = rd.config
     exp = cfg.experiment
     console.print(
@@ -104,23 +147,42 @@ def _run_phases(
         f"seed {cfg.seed}, "
         f"{exp.tasks} tasks x {exp.runs} runs x {len(exp.planners)} planners"
     )
-    with _bars() as progress:
+    # the lock is taken before any phase: a second experiment on this directory is refused at
+    # once, not after it explored, trained and swept
+    with rd.locked(), _bars() as progress:
         experience = rd.explore(_bar(progress, "explore", cfg.exploration.steps))
         phase = progress.add_task("train", total=3)
+        stages = iter(range(3))  # a stage is announced as it starts: done = announced - 1
         model = rd.train(
-            lambda name: progress.update(phase, advance=1, description=f"train {name}")
+            lambda name: progress.update(phase, completed=next(stages, 2),
+                                         description=f"train {name}")
         )
         progress.update(phase, completed=3, description="train")
         if sweep:
             rd.sweep(QUICK_SWEEP_SIZES if quick else SWEEP_SIZES, _bar(progress, "rbf sweep"))
         tasks = rd.tasks()
         total = len(tasks) * exp.runs * len(exp.planners)
-        made = rd.experiment(
-            executor=executor,
-            workers=workers,
-            scheduler=scheduler,
-            progress=_bar(progress, "experiment", total),
-        )
+        bar = _bar(progress, "experiment", total)
+        if scheduler is not None:  # say what it waits for, so a slow connection is not a freeze
+            waiting = progress.add_task(f"  connecting to {escape(scheduler)}", total=None)
+            first, calls = bar, [0]
+
+            def bar(done: int, total_now: int) -> None:
+                calls[0] += 1
+                if calls[0] > 1:  # the first call only shows the runs already stored
+                    progress.update(waiting, visible=False)
+                first(done, total_now)
+
+        try:
+            made = rd.experiment(
+                executor=executor,
+                workers=workers,
+                scheduler=scheduler,
+                progress=bar,
+            )
+        finally:
+            if scheduler is not None:
+                progress.update(waiting, visible=False)
     summary = model.summary()
     console.print(
         f"exploration: {experience.n_samples} triples, "
@@ -130,7 +192,10 @@ def _run_phases(
     )
     console.print(f"experiment: {made} runs made now, {rd.count()} of {total} in the store")
     if report:
-        md, html = rd.report()
+        with _tidy_on_failure(rd.figures_dir), _bars() as progress:
+            report_bar = _ReportBar(progress)
+            md, html = rd.report(report_bar)
+            report_bar.finish()
         console.print(f"report: [bold]{escape(str(html))}[/] (and {escape(md.name)})")
     console.print(f"done in {time.perf_counter() - t0:.1f} s")
 
@@ -192,7 +257,9 @@ def report(
     """Write report.md and a self-contained report.html for a run directory."""
     from subsymbolic.pipeline import RunDirectory
 
-    md, html = RunDirectory(run_dir).report()
+    rd = RunDirectory(run_dir)
+    with _tidy_on_failure(rd.figures_dir):
+        md, html = rd.report()
     console.print(f"report: {escape(str(html))} (and {escape(md.name)})")
 
 
@@ -200,9 +267,11 @@ def export(
     run_dir: Annotated[Path, typer.Argument(help="Run directory of an experiment.")],
     format_: Annotated[str, typer.Option("--format", "-f", help="csv | parquet")] = "csv",
     out: Annotated[Path | None, typer.Option("--out", "-o", help="Output file.")] = None,
+    force: ForceOpt = False,
 ) -> None:
     """Export the results store as CSV or Parquet."""
     from subsymbolic.experiment.store import ResultsStore
+    from subsymbolic.outputs import check_output
 
     if format_ not in ("csv", "parquet"):
         raise InputError(f"unknown format {format_!r}; choose csv or parquet", "--format")
@@ -212,6 +281,7 @@ def export(
     if file_kind(store_path) != "file":
         raise InputError("no results.sqlite here; run `subsymbolic experiment` first", run_dir)
     target = out or run_dir / f"results.{format_}"
+    check_output(target, "csv" if format_ == "csv" else "parquet", force=force, busy_ok=out is None)
     with ResultsStore.open_readonly(store_path) as store:
         if format_ == "csv":
             store.to_csv(target)
@@ -223,8 +293,8 @@ def export(
 
 def register(app: typer.Typer) -> None:
     """Add the experiment commands."""
-    command(app, "reproduce")(reproduce)
-    command(app, "experiment")(experiment)
+    command(app, "reproduce", resumable=True)(reproduce)
+    command(app, "experiment", resumable=True)(experiment)
     command(app, "report")(report)
     command(app, "export")(export)
     command(config_app, "show")(config_show)

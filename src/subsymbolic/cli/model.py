@@ -10,8 +10,19 @@ import typer
 from rich.markup import escape
 from rich.table import Table
 
-from subsymbolic.cli._common import ConfigOpt, SetOpt, command, console, parse_pose
+from subsymbolic.cli._common import (
+    ConfigOpt,
+    ForceOpt,
+    SetOpt,
+    check_seed,
+    command,
+    console,
+    parse_pose,
+)
+from subsymbolic.cli.env import EnvArgOpt, EnvOpt, check_dataset_env, plan_env
 from subsymbolic.errors import InputError
+from subsymbolic.io import write_group
+from subsymbolic.outputs import check_output
 
 map_app = typer.Typer(help="Inspect a trained map.", no_args_is_help=True)
 
@@ -58,14 +69,27 @@ def train(
     set_: SetOpt = None,
     seed: Annotated[int | None, typer.Option(help="Root seed (default: the config's).")] = None,
     no_rbf: Annotated[bool, typer.Option("--no-rbf", help="Skip the RBF networks.")] = False,
+    force: ForceOpt = False,
+    env: EnvOpt = None,
 ) -> None:
-    """Train the map, the action-links and the four RBF networks; save them as a model directory."""
+    """Train the map, the action-links and the four RBF networks; save them as a model directory.
+
+    With ``--env ID`` the dataset must come from ``subsymbolic explore --env ID``; an environment
+    with fewer than four actions is trained without the RBF networks (they need all four).
+
+    An existing model directory at ``--out`` is replaced atomically; anything else there is
+    refused (see ``--force``).
+    """
     from subsymbolic.config import load_config
     from subsymbolic.exploration import Experience
     from subsymbolic.model import train_model
 
+    check_seed(seed)
+    check_output(out, "model", force=force)
     cfg = load_config(config, set_)
     experience = Experience.load(dataset)
+    if env is not None:
+        no_rbf = check_dataset_env(experience, env, no_rbf, dataset)
     with console.status("training") as status:
         model = train_model(
             experience,
@@ -74,6 +98,7 @@ def train(
             with_rbf=not no_rbf,
             progress=lambda phase: status.update(f"training: {phase}"),
         )
+    check_output(out, "model", force=force)  # again: the path may have changed meanwhile
     model.save(out)
     _print_summary(model.summary())
     console.print(f"model written to {escape(str(out))}")
@@ -81,9 +106,25 @@ def train(
 
 def plan(
     model_dir: Annotated[Path, typer.Argument(help="Model directory from `subsymbolic train`.")],
-    start: Annotated[str, typer.Option(help="Start pose x,y,deg (metres, degrees).")],
-    goal: Annotated[str, typer.Option(help="Goal pose x,y,deg (metres, degrees).")],
-    planner: Annotated[str, typer.Option(help="original | neighbourhood | rbf")] = "original",
+    goal: Annotated[
+        str,
+        typer.Option(
+            help="Goal pose x,y,deg (metres, degrees); with --env an observation v1,v2,... "
+            "(a pose for subsymbolic/SonarRobot-v0)."
+        ),
+    ],
+    start: Annotated[
+        str | None,
+        typer.Option(
+            help="Start pose x,y,deg (metres, degrees); optional with --env (default: the "
+            "environment's reset)."
+        ),
+    ] = None,
+    planner: Annotated[
+        str,
+        typer.Option(help="A planner name: original | neighbourhood | rbf | counted | ... "
+                     "(`subsymbolic planners` lists all, plug-ins included)."),
+    ] = "original",
     seed: Annotated[int, typer.Option(help="Seed of this run's Generator.")] = 0,
     arena: Annotated[
         str | None, typer.Option(help="Arena name or file (default: the model's).")
@@ -95,13 +136,50 @@ def plan(
     json_out: Annotated[
         Path | None, typer.Option("--json", help="Also write the run record as JSON.")
     ] = None,
+    force: ForceOpt = False,
+    env: EnvOpt = None,
+    env_arg: EnvArgOpt = None,
+    episodes: Annotated[
+        int, typer.Option(help="With --env: episodes of the planner and of random actions.")
+    ] = 20,
+    max_actions: Annotated[
+        int | None,
+        typer.Option(help="With --env: actions per episode (default: the env's time limit)."),
+    ] = None,
 ) -> None:
-    """Run one task with one planner and print the run record."""
+    """Run one task with one planner and print the run record.
+
+    With ``--env ID`` the model (trained on ``subsymbolic explore --env ID``) plans in that
+    Gymnasium environment: ``--episodes`` episodes of the planner and of random actions from the
+    same start states, reported as success rates (the goal's map unit reached) and actions.
+    """
+    import math
+
     from subsymbolic.agent import run_task
     from subsymbolic.io import atomic_write_json
     from subsymbolic.model import Model
     from subsymbolic.world import World, load_arena
 
+    check_seed(seed)
+    if time_limit_s is not None and not (math.isfinite(time_limit_s) and time_limit_s > 0):
+        raise InputError(
+            f"must be a positive number of seconds (got {time_limit_s})", "--time-limit-s"
+        )
+    if json_out is not None:
+        check_output(json_out, "json", force=force)
+    if plot is not None:
+        check_output(plot, "figure", force=force, beside=(".png", ".pdf", ".csv"))
+    if env is not None:
+        unused = (("--arena", arena), ("--plot", plot), ("--time-limit-s", time_limit_s))
+        for option, value in unused:
+            if value is not None:
+                raise InputError("is not used with --env (see --env-arg, --max-actions)", option)
+        plan_env(
+            model_dir, env, env_arg, planner, start, goal, seed, episodes, max_actions, json_out
+        )
+        return
+    if start is None:
+        raise InputError("a start pose is needed (x,y,deg)", "--start")
     start_pose = parse_pose(start, "start")
     goal_pose = parse_pose(goal, "goal")
     model = Model.load(model_dir)
@@ -120,30 +198,39 @@ def plan(
     status = "[green]complete[/]" if record.complete else "[red]incomplete[/]"
     console.print(
         f"{record.planner}: {status} ({record.reason}) after {record.actions} actions, "
-        f"{record.sim_time_s:.1f} simulated s, {record.plans} plans, {record.guesses} guessed "
-        f"first actions; units {record.start_unit} -> {record.goal_unit}; "
-        f"ended {record.final_distance_m:.2f} m and {record.final_heading_error_deg:.0f} deg "
-        "from the goal pose"
+        f"{record.sim_time_s:.1f} simulated s, {record.plans} plans; units "
+        f"{record.start_unit} -> {record.goal_unit}; ended {record.final_distance_m:.2f} m and "
+        f"{record.final_heading_error_deg:.0f} deg from the goal pose"
+    )
+    console.print(
+        f"guesses: {record.guesses} of {record.actions} actions executed a guessed link, "
+        f"{record.guess_plans} followed a plan with a guess; {record.missing_paths} of "
+        f"{record.plans} plans found no known path; links held {record.link_matches} of "
+        f"{record.link_predictions} times (the robot reached the unit the plan predicted)"
     )
     if json_out is not None:
         atomic_write_json(json_out, record.to_dict())
     if plot is not None:
         from subsymbolic.report.figures import plot_run
 
-        plot_run(world.arena, record, start_pose, goal_pose, plot)
+        with write_group():
+            plot_run(world.arena, record, start_pose, goal_pose, plot)
         console.print(f"plot written to {escape(str(plot))}")
 
 
 def map_show(
     model_dir: Annotated[Path, typer.Argument(help="Model directory from `subsymbolic train`.")],
     out: Annotated[Path, typer.Option("--out", "-o", help="Figure to write (PNG; PDF beside).")],
+    force: ForceOpt = False,
 ) -> None:
     """Draw the map's U-matrix with the action-links and per-unit link counts."""
     from subsymbolic.model import Model
     from subsymbolic.report.figures import plot_map
 
+    check_output(out, "figure", force=force, beside=(".png", ".pdf", ".csv"))
     model = Model.load(model_dir)
-    plot_map(model.som, model.links, out)
+    with write_group():
+        plot_map(model.som, model.links, out)
     console.print(f"map written to {escape(str(out))}")
 
 

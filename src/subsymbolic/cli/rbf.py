@@ -8,8 +8,13 @@ from typing import Annotated
 import typer
 from rich.markup import escape
 
-from subsymbolic.cli._common import command, console
+from subsymbolic.cli._common import ForceOpt, check_seed, command, console
 from subsymbolic.errors import InputError
+from subsymbolic.io import write_group
+from subsymbolic.outputs import check_output
+
+#: Largest hidden-unit count ``--sizes`` accepts.
+MAX_HIDDEN = 100_000
 
 rbf_app = typer.Typer(help="The RBF perception predictors: Figures 6 and 7.", no_args_is_help=True)
 
@@ -23,6 +28,8 @@ def _parse_sizes(text: str) -> tuple[int, ...]:
         raise InputError(f"sizes {text!r} must be comma-separated integers", "--sizes") from None
     if not sizes or any(s < 1 for s in sizes):
         raise InputError(f"sizes {text!r} must be positive integers", "--sizes")
+    if any(s > MAX_HIDDEN for s in sizes):
+        raise InputError(f"sizes {text!r}: at most {MAX_HIDDEN} hidden units", "--sizes")
     return sizes
 
 
@@ -31,6 +38,7 @@ def sweep(
     out: Annotated[Path, typer.Option("--out", "-o", help="Figure (PNG; PDF and CSV beside).")],
     sizes: Annotated[str, typer.Option(help="Hidden-unit counts to try.")] = DEFAULT_SIZES,
     seed: Annotated[int | None, typer.Option(help="Seed (default: the model's).")] = None,
+    force: ForceOpt = False,
 ) -> None:
     """Fig. 6: validation RMS against the number of hidden units, one panel per action."""
     from rich.progress import Progress
@@ -41,6 +49,8 @@ def sweep(
     from subsymbolic.seeding import phase_rng
 
     size_list = _parse_sizes(sizes)
+    check_seed(seed)
+    check_output(out, "figure", force=force, beside=(".png", ".pdf", ".csv"))
     model = Model.load(model_dir)
     exp = model.experience
     with Progress(console=console) as progress:
@@ -54,22 +64,26 @@ def sweep(
             random_state=phase_rng(model.config.seed if seed is None else seed, "rbf"),
             progress=lambda done, total, _label: progress.update(task, completed=done, total=total),
         )
-    plot_sweep(table, out)
+    with write_group():
+        plot_sweep(table, out)
     console.print(f"Fig. 6 written to {escape(str(out))} (PDF and CSV beside it)")
 
 
 def curves(
     model_dir: Annotated[Path, typer.Argument(help="Model directory from `subsymbolic train`.")],
     out: Annotated[Path, typer.Option("--out", "-o", help="Figure (PNG; PDF and CSV beside).")],
+    force: ForceOpt = False,
 ) -> None:
     """Fig. 7: training and validation RMS against iteration, one panel per action."""
     from subsymbolic.model import Model
     from subsymbolic.report.rbf_figures import plot_curves
 
+    check_output(out, "figure", force=force, beside=(".png", ".pdf", ".csv"))
     model = Model.load(model_dir)
     if model.predictor is None:
         raise InputError("this model has no RBF networks (trained with --no-rbf)", model_dir)
-    plot_curves(model.predictor.histories(), out)
+    with write_group():
+        plot_curves(model.predictor.histories(), out)
     console.print(f"Fig. 7 written to {escape(str(out))} (PDF and CSV beside it)")
 
 

@@ -23,16 +23,22 @@ A run that raises is retried up to ``retries`` times (it is deterministic, so a 
 the same result; retries are for transient trouble such as a lost worker). A local worker process
 that dies (segfault, out of memory) breaks the pool: the pool is restarted and every run that was
 in flight counts one attempt. Workers end by themselves when the process that started them is
-killed (no orphans are left behind). On Dask, the scheduler reruns the runs of a worker that dies
-(also finished runs whose results had not been fetched yet). A run that still fails raises
+killed (no orphans are left behind), and quietly: once the parent is gone a worker writes nothing
+to stderr. Workers ignore Ctrl-C (SIGINT reaches the whole process group); the parent, on Ctrl-C,
+stops its workers at once and lets the ``KeyboardInterrupt`` through. On Dask, the scheduler
+reruns the runs of a worker that dies (also finished runs whose results had not been fetched
+yet). A run that still fails raises
 :class:`RunFailedError` naming it.
 """
 
 from __future__ import annotations
 
+import contextlib
 import logging
 import multiprocessing
 import os
+import signal
+import sys
 import threading
 import time
 import uuid
@@ -106,10 +112,49 @@ def _init_worker(payload: Any, parent_pid: int | None = None) -> None:
     """
     global _PAYLOAD
     _PAYLOAD = payload
+    # Ctrl-C reaches the whole process group: the parent stops the runs and ends the workers,
+    # so a worker ignores it (else each would print its own KeyboardInterrupt traceback).
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
     if parent_pid is not None:
+        sys.stderr = _QuietWhenOrphaned(sys.stderr, parent_pid)
         threading.Thread(
             target=_exit_without_parent, args=(parent_pid,), name="parent-watchdog", daemon=True
         ).start()
+
+
+def _parent_alive(parent_pid: int) -> bool:
+    import psutil
+
+    try:
+        parent = psutil.Process(parent_pid)
+        return parent.is_running() and parent.status() != psutil.STATUS_ZOMBIE
+    except psutil.Error:
+        return False
+
+
+class _QuietWhenOrphaned:
+    """A worker's stderr that stays silent once the parent is gone.
+
+    A parent killed with SIGKILL leaves its workers reading a broken task pipe; before the
+    watchdog ends them they would print a traceback (``UnpicklingError``, ``EOFError``) about
+    it. What a worker writes to stderr while its parent lives is passed on unchanged.
+    """
+
+    def __init__(self, stream: Any, parent_pid: int) -> None:
+        self._stream = stream
+        self._parent_pid = parent_pid
+
+    def write(self, text: str) -> int:
+        if _parent_alive(self._parent_pid):
+            return int(self._stream.write(text))
+        return len(text)
+
+    def flush(self) -> None:
+        with contextlib.suppress(Exception):
+            self._stream.flush()
+
+    def __getattr__(self, name: str) -> Any:
+        return getattr(self._stream, name)
 
 
 def _exit_without_parent(parent_pid: int, interval_s: float = 0.5) -> None:
@@ -327,6 +372,7 @@ def _run_processes(
     _check_picklable(payload, "payload")
     n_workers = min(workers or default_workers(), len(specs))
     context = multiprocessing.get_context(default_start_method())
+    _quiet_resource_tracker()
 
     def new_pool() -> ProcessPoolExecutor:
         return ProcessPoolExecutor(
@@ -384,8 +430,34 @@ def _run_processes(
                         yield spec, fut.result()
                     else:
                         failed(spec, BrokenProcessPool("a worker process died"))
+    except BaseException:
+        # Ctrl-C, a run that failed for good, or the generator closed early: the runs in
+        # flight are not wanted any more, so end the workers now instead of waiting for them.
+        _terminate_workers(pool)
+        raise
     finally:
         pool.shutdown(wait=True, cancel_futures=True)
+
+
+def _terminate_workers(pool: ProcessPoolExecutor) -> None:
+    """SIGTERM every worker process of ``pool`` (they hold no state worth keeping)."""
+    processes = getattr(pool, "_processes", None) or {}
+    for proc in list(processes.values()):
+        with contextlib.suppress(Exception):
+            proc.terminate()
+
+
+def _quiet_resource_tracker() -> None:
+    """Keep multiprocessing's resource tracker from warning about "leaked" semaphores.
+
+    When the parent is killed (SIGKILL) the tracker, a separate process, removes the pool's
+    semaphores itself and warns that it did so; the warning is noise, not a fault. The tracker
+    takes its warning filters from this process's ``-W`` options when it starts, so the filter
+    is added there before the first pool starts it.
+    """
+    rule = "ignore:resource_tracker:UserWarning"
+    if rule not in sys.warnoptions:
+        sys.warnoptions.append(rule)
 
 
 # -- Dask -----------------------------------------------------------------------------------------

@@ -25,6 +25,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from subsymbolic.seeding import run_seed
+
 _KEY_RE = re.compile(r"^t(?P<task>[0-9]+)-(?P<planner>.+)-r(?P<run>[0-9]+)$")
 _PLANNER_RE = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
 
@@ -123,9 +125,7 @@ class RunSpec:
             raise TypeError(f"root_seed must be an int, got {type(root_seed).__name__}")
         if root_seed < 0:
             raise ValueError(f"root_seed must be non-negative, got {root_seed}")
-        return np.random.SeedSequence(
-            int(root_seed), spawn_key=(self.task, self.planner_index(planners), self.run)
-        )
+        return run_seed(root_seed, self.task, self.planner_index(planners), self.run)
 
     def rng(self, root_seed: int, planners: Sequence[str]) -> np.random.Generator:
         """A fresh ``numpy.random.Generator`` seeded by :meth:`seed_sequence`.

@@ -19,12 +19,14 @@ from __future__ import annotations
 import contextlib
 import csv
 import datetime as _dt
+import errno
 import io
 import json
 import math
 import os
 import socket
 import sqlite3
+import stat
 import types
 from collections.abc import Iterator, Mapping, Sequence
 from pathlib import Path
@@ -52,6 +54,17 @@ INT_FIELDS: Final = ("actions", "guesses", "plans", "max_radius")
 FLOAT_FIELDS: Final = ("sim_time_s", "final_distance_m", "final_heading_error_deg", "wall_s")
 #: List-valued fields, stored as JSON text.
 LIST_FIELDS: Final = ("trajectory", "actions_taken", "radii")
+#: Optional field (and column) of a run: the content hash of the model that made it.
+MODEL_HASH_FIELD: Final = "model_hash"
+#: Optional non-negative counts of a run (kept in ``extra``, so exported as columns; absent in
+#: stores made before runs recorded them): see :class:`subsymbolic.agent.RunRecord`.
+COUNT_FIELDS: Final = (
+    "guess_plans",
+    "missing_paths",
+    "link_predictions",
+    "link_matches",
+    "guess_link_matches",
+)
 #: Every field a run result must have, in column order.
 RESULT_FIELDS: Final = (
     "task",
@@ -92,6 +105,7 @@ CREATE TABLE runs (
     trajectory              TEXT    NOT NULL,
     actions_taken           TEXT    NOT NULL,
     radii                   TEXT    NOT NULL,
+    model_hash              TEXT    NOT NULL DEFAULT '',
     extra                   TEXT    NOT NULL DEFAULT '{}',
     committed_utc           TEXT    NOT NULL,
     PRIMARY KEY (task, planner, run)
@@ -192,7 +206,18 @@ def _row_from_result(result: Mapping[str, Any]) -> dict[str, Any]:
     row["trajectory"] = _dumps(_trajectory(key, result["trajectory"]))
     row["actions_taken"] = _dumps(_int_list(key, "actions_taken", result["actions_taken"]))
     row["radii"] = _dumps(_int_list(key, "radii", result["radii"]))
-    extra = {k: _plain(v) for k, v in result.items() if k not in RESULT_FIELDS}
+    model_hash = result.get(MODEL_HASH_FIELD, "")
+    if not isinstance(model_hash, str):
+        raise TypeError(f"run {key}: field {MODEL_HASH_FIELD!r} must be a string")
+    row[MODEL_HASH_FIELD] = model_hash
+    for name in COUNT_FIELDS:
+        if name in result:
+            _as_int(key, name, result[name], 0)
+    extra = {
+        k: _plain(v)
+        for k, v in result.items()
+        if k not in RESULT_FIELDS and k != MODEL_HASH_FIELD
+    }
     try:
         row["extra"] = _dumps(extra)
     except (TypeError, ValueError) as e:
@@ -227,9 +252,11 @@ def _result_from_row(row: sqlite3.Row) -> dict[str, Any]:
     for name in LIST_FIELDS:
         out[name] = json.loads(row[name])
     extra = json.loads(row["extra"])
-    if not isinstance(extra, dict) or not set(extra).isdisjoint(RESULT_FIELDS):
+    if not isinstance(extra, dict) or not set(extra).isdisjoint((*RESULT_FIELDS, MODEL_HASH_FIELD)):
         raise ValueError("column 'extra' must be a JSON object of further fields only")
     out.update(extra)
+    if MODEL_HASH_FIELD in row.keys() and row[MODEL_HASH_FIELD]:
+        out[MODEL_HASH_FIELD] = row[MODEL_HASH_FIELD]
     _row_from_result(out)
     return out
 
@@ -309,6 +336,17 @@ class ResultsStore:
             self._conn.close()
             raise
         self._meta: dict[str, str] = meta
+        self._model_hash: str | None = None
+        self._add_model_hash_column()
+
+    def _add_model_hash_column(self) -> None:
+        """Give a store made before runs recorded their model the (empty) ``model_hash`` column."""
+        columns = {str(r[1]) for r in self._query("PRAGMA table_info(runs)")}
+        if MODEL_HASH_FIELD not in columns:
+            with self._transaction() as conn:
+                conn.execute(
+                    f"ALTER TABLE runs ADD COLUMN {MODEL_HASH_FIELD} TEXT NOT NULL DEFAULT ''"
+                )
 
     # -- opening -------------------------------------------------------------------------------
 
@@ -337,6 +375,7 @@ class ResultsStore:
         self.readonly = True
         self._conn = cls._connect(p, readonly=True)
         self._meta = meta
+        self._model_hash = None
         return self
 
     @staticmethod
@@ -492,6 +531,8 @@ class ResultsStore:
         """
         self._writable()
         row = _row_from_result(result)
+        if not row[MODEL_HASH_FIELD] and self._model_hash is not None:
+            row[MODEL_HASH_FIELD] = self._model_hash
         row["committed_utc"] = _utc_now()
         columns = ", ".join(row)
         marks = ", ".join("?" for _ in row)
@@ -503,6 +544,54 @@ class ResultsStore:
             raise DuplicateRunError(
                 f"run {key} is already in the results store {self.path}; runs are never repeated"
             ) from None
+
+    @property
+    def model_hash(self) -> str | None:
+        """The content hash of the model the store's runs were made with (None if unrecorded)."""
+        return self._meta.get(MODEL_HASH_FIELD)
+
+    def bind_model(self, model_hash: str) -> None:
+        """Record the model the coming runs use; refuse a model other than the recorded one.
+
+        The first call on a store records ``model_hash`` (its ``meta`` table); later calls, in
+        this or a resumed experiment, must give the same hash, and every run added is stored
+        with it. So runs of two different models are never mixed in one store.
+
+        Raises
+        ------
+        InputError
+            If the store's runs were made with another model; nothing is changed.
+
+        Examples
+        --------
+        >>> import tempfile
+        >>> d = tempfile.mkdtemp()
+        >>> with ResultsStore(d, fingerprint="f") as store:
+        ...     store.bind_model("a" * 64)
+        >>> with ResultsStore(d, fingerprint="f") as store:
+        ...     store.bind_model("b" * 64)
+        Traceback (most recent call last):
+        ...
+        subsymbolic.errors.InputError: ...
+        """
+        self._writable()
+        if not isinstance(model_hash, str) or not model_hash:
+            raise ValueError("model_hash must be a non-empty string")
+        stored = self._meta.get(MODEL_HASH_FIELD)
+        if stored is not None and stored != model_hash:
+            raise InputError(
+                f"the runs stored here were made with another model (content hash "
+                f"{stored[:12]}..., the run directory's model now {model_hash[:12]}...); the "
+                "model directory was replaced: put the original back or use a new run directory",
+                self.path,
+            )
+        if stored is None:
+            with self._transaction() as conn:
+                conn.execute(
+                    "INSERT INTO meta (key, value) VALUES (?, ?)", (MODEL_HASH_FIELD, model_hash)
+                )
+            self._meta[MODEL_HASH_FIELD] = model_hash
+        self._model_hash = model_hash
 
     def _writable(self) -> None:
         if self.readonly:
@@ -654,6 +743,11 @@ class ResultsStore:
         """Close the database connection (idempotent)."""
         conn = getattr(self, "_conn", None)
         if conn is not None:
+            if not getattr(self, "readonly", False):
+                # back to a rollback journal: the write-ahead log is merged and its -wal / -shm
+                # files removed, so a finished store is one file (the next writer turns WAL on)
+                with contextlib.suppress(sqlite3.DatabaseError):
+                    conn.execute("PRAGMA journal_mode = DELETE")
             conn.close()
             self._conn = None  # type: ignore[assignment]
 
@@ -728,6 +822,9 @@ class RunDirLock:
         if info is not None and info.get("pid") == self.pid and info.get("host") == self.host:
             with contextlib.suppress(FileNotFoundError):
                 self.path.unlink()
+            # leave no guard file behind (taken, so no one is between its checks)
+            with contextlib.suppress(InputError, OSError), _guard(self.path.parent, remove=True):
+                pass
 
     def __enter__(self) -> RunDirLock:
         return self
@@ -744,33 +841,120 @@ class RunDirLock:
         return f"RunDirLock({str(self.path)!r}, pid={self.pid}, host={self.host!r})"
 
 
+#: Largest lock file read (bytes): a lock is a short JSON object.
+_MAX_LOCK_BYTES: Final = 4096
+
+
 def _read_lock(path: Path) -> dict[str, Any] | None:
-    """The lock file's content; None if it is missing; ``{}`` if it is unreadable."""
+    """The lock file's content; None if it is missing; ``{}`` if it is unreadable.
+
+    The lock is opened without following a symbolic link and without blocking (a FIFO), and
+    only a regular file of at most 4 KiB is read: a link to an endless device or a FIFO in its
+    place is "unreadable", never read or waited on.
+    """
+    flags = os.O_RDONLY | os.O_NONBLOCK | getattr(os, "O_NOFOLLOW", 0)
     try:
-        text = path.read_text(encoding="utf-8")
+        fd = os.open(path, flags)
     except FileNotFoundError:
         return None
-    except (OSError, UnicodeDecodeError):
+    except OSError:
         return {}
     try:
-        info = json.loads(text)
-    except json.JSONDecodeError:
+        if not stat.S_ISREG(os.fstat(fd).st_mode):
+            return {}
+        data = os.read(fd, _MAX_LOCK_BYTES + 1)
+    except OSError:
+        return {}
+    finally:
+        os.close(fd)
+    if len(data) > _MAX_LOCK_BYTES:
+        return {}
+    try:
+        info = json.loads(data.decode("utf-8"))
+    except (UnicodeDecodeError, ValueError, RecursionError):
         return {}
     return info if isinstance(info, dict) else {}
 
 
+def lock_holder(path: str | os.PathLike[str]) -> dict[str, Any] | None:
+    """Who holds the lock file ``path``: its content, ``{}`` if unreadable, None if free.
+
+    A lock left by a process that no longer runs on this host counts as free.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> d = tempfile.mkdtemp()
+    >>> with acquire_lock(d):
+    ...     lock_holder(Path(d) / LOCK_FILENAME)["pid"] == os.getpid()
+    True
+    >>> lock_holder(Path(d) / LOCK_FILENAME) is None
+    True
+    """
+    info = _read_lock(Path(path))
+    if info is None or (info and _is_stale(info, socket.gethostname())):
+        return None
+    return info
+
+
 @contextlib.contextmanager
-def _guard(run_dir: Path) -> Iterator[None]:
-    """Serialise lock acquisition between processes (so two never both recover a stale lock)."""
+def _guard(run_dir: Path, remove: bool = False) -> Iterator[None]:
+    """Serialise lock acquisition between processes (so two never both recover a stale lock).
+
+    With ``remove`` the guard file is deleted while still held (the releasing experiment tidies
+    up). A process that was waiting on a deleted guard notices that the path no longer names the
+    file it holds and takes the guard again, so two processes never hold it at once.
+    """
     try:
         import fcntl
     except ImportError:  # pragma: no cover - Windows: O_EXCL alone
         yield
         return
-    fd = os.open(run_dir / f".{LOCK_FILENAME}.guard", os.O_CREAT | os.O_RDWR, 0o644)
+    guard = run_dir / f".{LOCK_FILENAME}.guard"
+    for _ in range(100):
+        with _guard_once(fcntl, guard) as current:
+            if not current:
+                continue  # deleted (and perhaps made anew) while we waited: take it again
+            try:
+                yield
+            finally:
+                if remove:
+                    with contextlib.suppress(OSError):
+                        guard.unlink()
+            return
+    raise InputError("the lock guard keeps being replaced; is another program deleting it?", guard)
+
+
+@contextlib.contextmanager
+def _guard_once(fcntl: Any, guard: Path) -> Iterator[bool]:
+    """Open and flock ``guard``; yields whether the path still names the file locked."""
+    flags = os.O_CREAT | os.O_RDWR | os.O_NONBLOCK | getattr(os, "O_NOFOLLOW", 0)
     try:
+        fd = os.open(guard, flags, 0o644)
+    except OSError as e:
+        from subsymbolic.outputs import os_error_message, write_error
+
+        if e.errno in (errno.EISDIR, errno.ELOOP, errno.ENXIO, errno.EEXIST):
+            raise InputError(
+                f"the lock guard is in the way ({os_error_message(e)}); remove it if no "
+                "experiment is running in this run directory",
+                guard,
+            ) from None
+        raise write_error(e, guard, "cannot create the lock guard") from None
+    try:
+        if not stat.S_ISREG(os.fstat(fd).st_mode):
+            raise InputError(
+                "the lock guard is not a regular file; remove it if no experiment is running in "
+                "this run directory",
+                guard,
+            )
         fcntl.flock(fd, fcntl.LOCK_EX)
-        yield
+        try:
+            now = os.stat(guard, follow_symlinks=False)
+        except FileNotFoundError:
+            now = None
+        held = os.fstat(fd)
+        yield now is not None and (now.st_ino, now.st_dev) == (held.st_ino, held.st_dev)
     finally:
         os.close(fd)  # closing releases the flock
 
@@ -828,13 +1012,19 @@ def acquire_lock(run_dir: str | os.PathLike[str]) -> RunDirLock:
             try:
                 fd = os.open(path, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o644)
             except FileExistsError:
+                fd = -1
+            except OSError as e:  # a read-only file system, no space for the entry, ...
+                from subsymbolic.outputs import write_error
+
+                raise write_error(e, path, "cannot create the lock file") from None
+            if fd < 0:
                 info = _read_lock(path)
                 if info is None:  # removed meanwhile
                     continue
                 if not info:
                     raise InputError(
-                        "unreadable lock file; remove it if no experiment is running in this "
-                        "run directory",
+                        "unreadable lock file (not a short regular file of JSON); remove it if "
+                        "no experiment is running in this run directory",
                         path,
                     ) from None
                 if _is_stale(info, host):
@@ -849,9 +1039,18 @@ def acquire_lock(run_dir: str | os.PathLike[str]) -> RunDirLock:
                     "or remove the lock file if that process is gone",
                     path,
                 ) from None
-            with os.fdopen(fd, "w", encoding="utf-8") as fh:
-                fh.write(json.dumps(me))
-                fh.flush()
-                os.fsync(fh.fileno())
+            try:
+                with os.fdopen(fd, "w", encoding="utf-8") as fh:
+                    fh.write(json.dumps(me))
+                    fh.flush()
+                    os.fsync(fh.fileno())
+            except BaseException as e:  # e.g. no space left: leave no empty lock behind
+                with contextlib.suppress(OSError):
+                    path.unlink()
+                if isinstance(e, OSError):
+                    from subsymbolic.outputs import write_error
+
+                    raise write_error(e, path, "cannot write the lock file") from None
+                raise
             return RunDirLock(path, pid, host)
     raise InputError("could not create the lock file (it keeps reappearing)", path)

@@ -4,20 +4,14 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Any, Protocol
+from typing import Any
 
 import numpy as np
 
+from subsymbolic.angles import heading_difference_deg
 from subsymbolic.config import ExperimentConfig
 from subsymbolic.errors import InputError
-
-
-class _TaskWorld(Protocol):
-    def is_free(self, x: float, y: float) -> bool: ...
-
-    def random_pose_in_task_area(self, rng: np.random.Generator) -> np.ndarray: ...
-
-    def in_task_area(self, x: float, y: float) -> bool: ...
+from subsymbolic.protocols import RobotWorld
 
 
 @dataclass(frozen=True)
@@ -57,12 +51,8 @@ class Task:
         return task
 
 
-def _turn_deg(a: float, b: float) -> float:
-    return abs(math.degrees((a - b + math.pi) % (2 * math.pi) - math.pi))
-
-
 def draw_tasks(
-    world: _TaskWorld,
+    world: RobotWorld,
     config: ExperimentConfig,
     rng: np.random.Generator,
     *,
@@ -109,7 +99,7 @@ def draw_tasks(
             start = (float(s[0]), float(s[1]), float(s[2]))
             goal = (float(g[0]), float(g[1]), float(g[2]))
             far = math.hypot(start[0] - goal[0], start[1] - goal[1]) >= config.min_task_separation_m
-            if far and _turn_deg(start[2], goal[2]) >= config.min_task_turn_deg:
+            if far and heading_difference_deg(start[2], goal[2]) >= config.min_task_turn_deg:
                 tasks.append(Task(number, start, goal))
                 break
         else:

@@ -43,7 +43,8 @@ import numpy as np
 import numpy.typing as npt
 
 from subsymbolic.config import SomConfig
-from subsymbolic.errors import InputError, SubsymbolicError
+from subsymbolic.errors import InputError
+from subsymbolic.estimator import NotFittedError, check_is_fitted
 from subsymbolic.perception import _som_kernels as kernels
 
 __all__ = ["NotFittedError", "SelfOrganisingMap"]
@@ -58,8 +59,15 @@ _INITS = ("samples", "uniform")
 _MAX_ORDER_ENTRIES = 1 << 24
 
 
-class NotFittedError(SubsymbolicError, ValueError, AttributeError):
-    """A method that needs learned weights was called before :meth:`SelfOrganisingMap.fit`."""
+#: The defaults of every parameter: :class:`~subsymbolic.config.SomConfig` is their only owner.
+_DEFAULTS = SomConfig()
+#: The constructor's parameters: the configuration's fields, then ``random_state``.
+_PARAM_NAMES: tuple[str, ...] = (*SomConfig.model_fields, "random_state")
+#: Parameters stored under another attribute name. ``neighbourhood`` is the configuration's name
+#: (TOML key, fingerprint) and the constructor's, but ``som.neighbourhood(unit, radius)`` is the
+#: method listing a unit's grid neighbours, so the value lives in ``neighbourhood_function``.
+#: :meth:`SelfOrganisingMap.get_params` and :meth:`~SelfOrganisingMap.set_params` map it back.
+_ATTRIBUTE_OF: dict[str, str] = {"neighbourhood": "neighbourhood_function"}
 
 
 def _as_float_array(
@@ -91,6 +99,10 @@ def _as_float_array(
 class SelfOrganisingMap:
     """A (toroidal) self-organising feature map trained online with the paper's schedule.
 
+    The parameters are the fields of :class:`~subsymbolic.config.SomConfig`, with its defaults
+    (the only place they are written), plus ``random_state``; :meth:`get_params` and
+    :meth:`set_params` follow scikit-learn.
+
     Parameters
     ----------
     rows, cols
@@ -103,9 +115,10 @@ class SelfOrganisingMap:
         Neighbourhood radius, linear over the epochs (paper: 15 down to 1); rounded half up to
         an integer for the bubble.
     neighbourhood
-        ``"bubble"`` (paper, square Chebyshev neighbourhood) or ``"gaussian"``. Stored as the
-        attribute ``neighbourhood_function``, because :meth:`neighbourhood` is the method that
-        lists a unit's grid neighbours.
+        ``"bubble"`` (paper, square Chebyshev neighbourhood) or ``"gaussian"``. The one
+        parameter stored under another name, the attribute ``neighbourhood_function``, because
+        :meth:`neighbourhood` is the method that lists a unit's grid neighbours;
+        :meth:`get_params` and :meth:`set_params` use the parameter name ``neighbourhood``.
     init
         ``"samples"`` (weights copied from randomly chosen training perceptions) or
         ``"uniform"`` (uniform within each feature's range in the data).
@@ -140,16 +153,16 @@ class SelfOrganisingMap:
 
     def __init__(
         self,
-        rows: int = 30,
-        cols: int = 30,
-        epochs: int = 50,
-        learning_rate_start: float = 1.0,
-        learning_rate_step: float = 0.02,
-        radius_start: float = 15.0,
-        radius_end: float = 1.0,
-        neighbourhood: Literal["bubble", "gaussian"] = "bubble",
-        init: Literal["samples", "uniform"] = "samples",
-        toroidal: bool = True,
+        rows: int = _DEFAULTS.rows,
+        cols: int = _DEFAULTS.cols,
+        epochs: int = _DEFAULTS.epochs,
+        learning_rate_start: float = _DEFAULTS.learning_rate_start,
+        learning_rate_step: float = _DEFAULTS.learning_rate_step,
+        radius_start: float = _DEFAULTS.radius_start,
+        radius_end: float = _DEFAULTS.radius_end,
+        neighbourhood: Literal["bubble", "gaussian"] = _DEFAULTS.neighbourhood,
+        init: Literal["samples", "uniform"] = _DEFAULTS.init,
+        toroidal: bool = _DEFAULTS.toroidal,
         random_state: RandomState = None,
     ) -> None:
         self.rows = rows
@@ -159,8 +172,7 @@ class SelfOrganisingMap:
         self.learning_rate_step = learning_rate_step
         self.radius_start = radius_start
         self.radius_end = radius_end
-        # ``neighbourhood`` is also the name of the method giving a unit's grid neighbourhood,
-        # so the parameter is kept as ``neighbourhood_function`` (get_params maps it back).
+        # The one parameter whose attribute has another name (see _ATTRIBUTE_OF).
         self.neighbourhood_function = neighbourhood
         self.init = init
         self.toroidal = toroidal
@@ -172,47 +184,57 @@ class SelfOrganisingMap:
     def from_config(cls, cfg: SomConfig, random_state: RandomState = None) -> SelfOrganisingMap:
         """An unfitted map with the parameters of a :class:`~subsymbolic.config.SomConfig`.
 
+        The constructor's parameters are the configuration's field names, so this is
+        ``cls(**cfg.model_dump(), random_state=random_state)``.
+
         Examples
         --------
         >>> som = SelfOrganisingMap.from_config(SomConfig(), random_state=0)
         >>> som.rows, som.cols, som.epochs, som.neighbourhood_function
         (30, 30, 50, 'bubble')
         """
-        return cls(
-            rows=cfg.rows,
-            cols=cfg.cols,
-            epochs=cfg.epochs,
-            learning_rate_start=cfg.learning_rate_start,
-            learning_rate_step=cfg.learning_rate_step,
-            radius_start=cfg.radius_start,
-            radius_end=cfg.radius_end,
-            neighbourhood=cfg.neighbourhood,
-            init=cfg.init,
-            toroidal=cfg.toroidal,
-            random_state=random_state,
-        )
+        return cls(**cfg.model_dump(), random_state=random_state)
 
-    def get_params(self) -> dict[str, Any]:
-        """The constructor parameters, as a dictionary (scikit-learn style).
+    def get_params(self, deep: bool = True) -> dict[str, Any]:
+        """The constructor parameters, as a dictionary (scikit-learn semantics).
+
+        ``SelfOrganisingMap(**som.get_params())`` is an unfitted copy of ``som``. ``deep`` is
+        accepted for scikit-learn compatibility (the map holds no nested estimators).
 
         Examples
         --------
         >>> SelfOrganisingMap(rows=4).get_params()["rows"]
         4
         """
-        return {
-            "rows": self.rows,
-            "cols": self.cols,
-            "epochs": self.epochs,
-            "learning_rate_start": self.learning_rate_start,
-            "learning_rate_step": self.learning_rate_step,
-            "radius_start": self.radius_start,
-            "radius_end": self.radius_end,
-            "neighbourhood": self.neighbourhood_function,
-            "init": self.init,
-            "toroidal": self.toroidal,
-            "random_state": self.random_state,
-        }
+        return {name: getattr(self, _ATTRIBUTE_OF.get(name, name)) for name in _PARAM_NAMES}
+
+    def set_params(self, **params: Any) -> SelfOrganisingMap:
+        """Set constructor parameters by name (scikit-learn semantics) and return ``self``.
+
+        Names are checked (all of them before anything is set); values are checked, as for the
+        constructor, when they are used (:meth:`fit`, :meth:`training_schedule`). Learned
+        attributes (``weights_`` ...) are left as they are, as in scikit-learn: refit to update.
+
+        Raises
+        ------
+        ValueError
+            If a name is not a parameter of the map (the message lists the valid ones).
+
+        Examples
+        --------
+        >>> som = SelfOrganisingMap().set_params(rows=4, neighbourhood="gaussian")
+        >>> som.rows, som.get_params()["neighbourhood"]
+        (4, 'gaussian')
+        """
+        unknown = sorted(set(params) - set(_PARAM_NAMES))
+        if unknown:
+            raise ValueError(
+                f"invalid parameter(s) {', '.join(map(repr, unknown))} for "
+                f"{type(self).__name__}; valid parameters: {', '.join(_PARAM_NAMES)}"
+            )
+        for name, value in params.items():
+            setattr(self, _ATTRIBUTE_OF.get(name, name), value)
+        return self
 
     def _check_grid(self) -> None:
         for name in ("rows", "cols"):
@@ -353,11 +375,7 @@ class SelfOrganisingMap:
 
     def _fitted_weights_t(self) -> FloatArray:
         """The weights as the kernels want them: ``(n_features, n_units)``, C-contiguous."""
-        w: FloatArray | None = getattr(self, "weights_", None)
-        if w is None:
-            raise NotFittedError(
-                "this SelfOrganisingMap is not fitted yet: call fit() or from_arrays() first"
-            )
+        w: FloatArray = check_is_fitted(self, "weights_", "fit() or from_arrays()")
         wt = w.T
         if wt.dtype != np.float64 or not wt.flags.c_contiguous:
             wt = np.ascontiguousarray(wt, dtype=np.float64)
@@ -635,8 +653,9 @@ class SelfOrganisingMap:
     ) -> SelfOrganisingMap:
         """A fitted map from the arrays of :meth:`to_arrays` (e.g. read with ``load_npz``).
 
-        Only ``weights`` and ``grid_shape`` are required; ``toroidal`` defaults to ``True`` and
-        the training parameters to the paper's. Keys it does not know are ignored.
+        Only ``weights`` and ``grid_shape`` are required; ``toroidal`` and the training
+        parameters default to :class:`~subsymbolic.config.SomConfig`'s. Keys it does not know
+        are ignored.
 
         Raises
         ------
@@ -708,7 +727,7 @@ class SelfOrganisingMap:
                 f"{weights.shape[0]} rows",
                 path,
             )
-        toroidal = True
+        toroidal = _DEFAULTS.toroidal
         if "toroidal" in d:
             t = get("toroidal")
             if t.shape != () or t.dtype.kind not in "bi" or t.item() not in (0, 1):
@@ -717,13 +736,13 @@ class SelfOrganisingMap:
         som = cls(
             rows=rows,
             cols=cols,
-            epochs=int(number("epochs", 50, integer=True)),
-            learning_rate_start=float(number("learning_rate_start", 1.0)),
-            learning_rate_step=float(number("learning_rate_step", 0.02)),
-            radius_start=float(number("radius_start", 15.0)),
-            radius_end=float(number("radius_end", 1.0)),
-            neighbourhood=word("neighbourhood", "bubble"),  # type: ignore[arg-type]
-            init=word("init", "samples"),  # type: ignore[arg-type]
+            epochs=int(number("epochs", _DEFAULTS.epochs, integer=True)),
+            learning_rate_start=float(number("learning_rate_start", _DEFAULTS.learning_rate_start)),
+            learning_rate_step=float(number("learning_rate_step", _DEFAULTS.learning_rate_step)),
+            radius_start=float(number("radius_start", _DEFAULTS.radius_start)),
+            radius_end=float(number("radius_end", _DEFAULTS.radius_end)),
+            neighbourhood=word("neighbourhood", _DEFAULTS.neighbourhood),  # type: ignore[arg-type]
+            init=word("init", _DEFAULTS.init),  # type: ignore[arg-type]
             toroidal=toroidal,
         )
         try:

@@ -38,7 +38,7 @@ from numpy.typing import ArrayLike, NDArray
 from subsymbolic.errors import InputError
 from subsymbolic.planning.links import ActionLinks
 
-__all__ = ["Searcher", "climb", "scent", "scent_steps"]
+__all__ = ["Searcher", "StagedSearcher", "climb", "scent", "scent_steps"]
 
 _UNSCENTED = np.int32(-1)
 _INT32_MAX = np.iinfo(np.int32).max
@@ -324,6 +324,157 @@ def _path(
         fwd[qf[i]] = -1
         good[qf[i]] = 0
     return d
+
+
+@numba.njit(cache=True)
+def _staged_path(
+    n: int,
+    in_indptr: np.ndarray,
+    in_source: np.ndarray,
+    guess_source: np.ndarray,
+    out_indptr: np.ndarray,
+    out_target: np.ndarray,
+    out_guessed: np.ndarray,
+    work: np.ndarray,
+    goal: int,
+    start: int,
+    u: float,
+) -> tuple[int, int]:  # pragma: no cover - compiled
+    """A staged scent search with guessed links (the RBF planner, see :class:`StagedSearcher`).
+
+    ``in_indptr``/``in_source`` index the known links by target; ``guess_source[w, a]`` is the
+    guessed source of the link labelled ``a`` into ``w`` (-1: none); ``out_*`` index the known
+    and guessed links together by source, ``out_guessed`` marking the guessed ones. ``work``
+    holds ``steps | active | tent | seeds | queue | path`` (int32, ``n`` each); ``steps`` and
+    ``tent`` are all -1 and ``active`` all 0 on entry and on return.
+
+    Stage 0 spreads the scent from the goal over the known links. When it stalls, every scented
+    unit not yet *active* becomes active: each of its guessed sources that is not scented yet is
+    seeded with ``steps`` one more than the unit's. Stage ``k`` spreads from those seeds over the
+    known links, level by level (a seed enters at its own level, so ``steps`` stays the length
+    of the shortest chain of known and active guessed links to the goal); when it stalls, the
+    units it scented become active, and so on, until the start is scented or a stall scents
+    nothing new. The plan climbs from the start to units one step nearer, over known links where
+    there are any, else over guessed links into active units (one SplitMix64 stream seeded by
+    ``u`` picks among equals, in out-index order).
+
+    Returns ``(length, stages)``: the path length (link ids in the path slot) or -1, and how
+    many stalls were bridged by guesses.
+    """
+    steps = work[0:n]
+    active = work[n : 2 * n]
+    tent = work[2 * n : 3 * n]
+    seeds = work[3 * n : 4 * n]
+    queue = work[4 * n : 5 * n]
+    path = work[5 * n : 6 * n]
+    n_actions = guess_source.shape[1]
+
+    nq = 0  # scented units, queue[0:nq]
+    n_active = 0  # queue[0:n_active] are active
+    seeds[0] = goal
+    tent[goal] = 0
+    ns = 1
+    stage = 0
+    found = False
+    while ns > 0:
+        lv = np.empty(ns, dtype=np.int32)
+        for i in range(ns):
+            lv[i] = tent[seeds[i]]
+        order = np.argsort(lv, kind="mergesort")
+        si = 0
+        level = lv[order[0]]
+        lo = nq
+        while True:
+            while si < ns and lv[order[si]] == level:
+                x = seeds[order[si]]
+                si += 1
+                tent[x] = -1
+                if steps[x] < 0:
+                    steps[x] = level
+                    queue[nq] = x
+                    nq += 1
+            hi = nq
+            if steps[start] >= 0:
+                found = True
+                break
+            if hi == lo:
+                if si >= ns:
+                    break
+                level = lv[order[si]]
+                continue
+            for qi in range(lo, hi):
+                x = queue[qi]
+                for j in range(in_indptr[x], in_indptr[x + 1]):
+                    s = in_source[j]
+                    if steps[s] < 0:
+                        steps[s] = level + 1
+                        queue[nq] = s
+                        nq += 1
+            lo = hi
+            level += 1
+        for i in range(si, ns):  # seeds left when the start was found
+            tent[seeds[order[i]]] = -1
+        if found:
+            break
+        # the scent stalled: every newly scented unit gets its guessed links
+        ns = 0
+        for qi in range(n_active, nq):
+            w = queue[qi]
+            active[w] = 1
+            for a in range(n_actions):
+                s = guess_source[w, a]
+                if s >= 0 and steps[s] < 0:
+                    if tent[s] < 0:
+                        seeds[ns] = s
+                        ns += 1
+                        tent[s] = steps[w] + 1
+                    elif steps[w] + 1 < tent[s]:
+                        tent[s] = steps[w] + 1
+        n_active = nq
+        if ns > 0:
+            stage += 1
+
+    d = -1
+    if found:
+        d = steps[start]
+        state = _seed(u)
+        at = start
+        for i in range(d):
+            want = d - i - 1
+            lo = out_indptr[at]
+            hi = out_indptr[at + 1]
+            c = 0
+            for j in range(lo, hi):
+                if out_guessed[j] == 0 and steps[out_target[j]] == want:
+                    c += 1
+            pick_guess = c == 0
+            if pick_guess:
+                for j in range(lo, hi):
+                    t = out_target[j]
+                    if out_guessed[j] != 0 and active[t] == 1 and steps[t] == want:
+                        c += 1
+            if c == 0:  # cannot happen: every scented unit has a link one step nearer
+                d = -1
+                break
+            state, k = _pick(state, c)
+            for j in range(lo, hi):
+                t = out_target[j]
+                ok = steps[t] == want
+                if pick_guess:
+                    ok = ok and out_guessed[j] != 0 and active[t] == 1
+                else:
+                    ok = ok and out_guessed[j] == 0
+                if ok:
+                    if k == 0:
+                        path[i] = j
+                        at = t
+                        break
+                    k -= 1
+    for i in range(nq):
+        x = queue[i]
+        steps[x] = -1
+        active[x] = 0
+    return d, stage
 
 
 # ---------------------------------------------------------------------------------- helpers
@@ -669,3 +820,122 @@ class Searcher:
         ) < 0:
             return None
         return path
+
+
+class StagedSearcher:
+    """The RBF planner's search: known links first, guessed links stage by stage where it stalls.
+
+    The scent spreads from the goal over the known links. When it stalls without reaching the
+    start, every unit it has reached gets its guessed incoming links (one per action, made once
+    by the caller: ``guess_source``), and the scent spreads on from their sources over the
+    known links; when it stalls again, the units it reached in that stage get theirs, and so on,
+    until the start is scented or a stall brings nothing new. So a plan uses a guessed link only
+    where the known links give no way on, and ``steps`` of every unit is its distance to the
+    goal over the known links and the guessed links of the units active at that stage. The
+    plan climbs the scent from the start, over a known link where one leads a step nearer,
+    else over a guessed one (ties: one Generator draw per search, as :class:`Searcher`).
+
+    Parameters
+    ----------
+    links
+        The known and the guessed links together (``links.guessed`` marks the guessed ones);
+        link ids are positions in its out-index.
+    guess_source
+        ``(n_units, n_actions)`` ints: the source of the guessed link labelled ``a`` into unit
+        ``w``, or -1 for none. Every entry ``>= 0`` must be a guessed link of ``links`` (or a
+        known one with the same source, action and target).
+
+    Attributes
+    ----------
+    last_stages : int
+        How many stalls the last :meth:`path` bridged with guesses (0: known links only).
+
+    Examples
+    --------
+    Known links 0->1 and 2->3; unit 2 is guessed to lead to unit 1 with action 1:
+
+    >>> import numpy as np
+    >>> from subsymbolic.planning.links import ActionLinks
+    >>> known = ActionLinks.from_units([0, 2], [0, 0], [1, 3], n_units=4)
+    >>> links = known.with_extra([[2, 1, 1]])
+    >>> guess = np.full((4, 4), -1)
+    >>> guess[1, 1] = 2
+    >>> s = StagedSearcher(links, guess)
+    >>> ids = s.path(2, 1, np.random.default_rng(0))
+    >>> [(int(links.source[j]), int(links.target[j]), bool(links.guessed[j])) for j in ids]
+    [(2, 1, True)]
+    >>> s.last_stages
+    1
+    >>> s.path(0, 3, np.random.default_rng(0)) is None
+    True
+    """
+
+    def __init__(self, links: ActionLinks, guess_source: ArrayLike) -> None:
+        n = self.n_units = int(links.n_units)
+        guess = np.asarray(guess_source)
+        if guess.ndim != 2 or guess.shape[0] != n:
+            raise InputError(
+                f"guess_source must have shape (n_units={n}, n_actions), got {guess.shape}"
+            )
+        if guess.size and not np.issubdtype(guess.dtype, np.integer):
+            raise InputError(f"guess_source must hold integers, got dtype {guess.dtype}")
+        if guess.size and (guess.min() < -1 or guess.max() >= n):
+            raise InputError(f"guess_source holds a unit outside -1..{n - 1}")
+        if 6 * n > _INT32_MAX or links.n_links > _INT32_MAX:
+            raise InputError(f"too large for the int32 search buffers ({n} units)")
+        known = ~np.asarray(links.guessed, dtype=np.bool_)
+        in_ptr = np.zeros(n + 1, dtype=np.int64)
+        order = np.lexsort((links.source[known], links.target[known]))
+        tgt_known = np.asarray(links.target[known], dtype=np.int64)[order]
+        in_src = np.asarray(links.source[known], dtype=np.int32)[order]
+        np.cumsum(np.bincount(tgt_known, minlength=n), out=in_ptr[1:])
+        self._in_indptr = np.ascontiguousarray(in_ptr.astype(np.int32))
+        self._in_source = np.ascontiguousarray(in_src)
+        self._guess = np.ascontiguousarray(guess.astype(np.int32))
+        self._out_indptr = np.ascontiguousarray(np.asarray(links.out_indptr).astype(np.int32))
+        self._out_target = np.ascontiguousarray(np.asarray(links.out_target).astype(np.int32))
+        self._out_guessed = np.ascontiguousarray(np.asarray(links.guessed).astype(np.int8))
+        self._work = np.zeros(6 * n, dtype=np.int32)
+        self._work[0:n] = -1
+        self._work[2 * n : 3 * n] = -1
+        self.last_stages = 0
+
+    def path(self, start: int, goal: int, rng: np.random.Generator) -> NDArray[np.int32] | None:
+        """A plan from ``start`` to ``goal`` as link ids of ``links``, or ``None``.
+
+        Parameters
+        ----------
+        start, goal
+            Units, ``0 <= unit < n_units``.
+        rng
+            The run's Generator; every call takes exactly one ``random()`` draw.
+
+        Returns
+        -------
+        ndarray of int32 or None
+            Link ids (positions in the out-index), empty if ``start == goal``.
+        """
+        u = rng.random()
+        n = self.n_units
+        if not (0 <= start < n and 0 <= goal < n):
+            raise InputError(f"start {start} or goal {goal} is outside 0..{n - 1}")
+        self.last_stages = 0
+        if start == goal:
+            return np.zeros(0, dtype=np.int32)
+        d, stages = _staged_path(
+            n,
+            self._in_indptr,
+            self._in_source,
+            self._guess,
+            self._out_indptr,
+            self._out_target,
+            self._out_guessed,
+            self._work,
+            int(goal),
+            int(start),
+            u,
+        )
+        self.last_stages = int(stages)
+        if d < 0:
+            return None
+        return self._work[5 * n : 5 * n + d].copy()

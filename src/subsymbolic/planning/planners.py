@@ -10,9 +10,10 @@ gaps:
   radius-``r`` toroidal neighbourhoods of the start and of the goal unit, ``r = 1, 2, ...``, relying
   on the map's topology preservation. The first link of the path found may leave a neighbour of the
   start unit rather than the start unit itself: executing its action is an educated guess.
-* :class:`RbfPlanner` (section 3.2, Fig. 3): where the scent reaches a unit no link points to,
-  four RBF networks (one per action) predict the perception *before* each action from the unit's
-  weight vector; the best matching unit of each prediction gets a guessed link to the unit.
+* :class:`RbfPlanner` (section 3.2, Fig. 3): where the known links hold no path, every unit the
+  scent has reached when it stalls gets four guessed links: four RBF networks (one per action)
+  predict the perception *before* each action from the unit's weight vector, and the best
+  matching unit of each prediction gets a guessed link to the unit; the search then goes on.
 
 The agent executes a plan's first action and replans (section 2.2).
 """
@@ -21,15 +22,16 @@ from __future__ import annotations
 
 from abc import ABC, abstractmethod
 from dataclasses import dataclass
-from typing import Any, ClassVar, NamedTuple, Protocol
+from typing import Any, ClassVar, NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from subsymbolic.config import PlannerConfig
 from subsymbolic.errors import InputError
-from subsymbolic.planning.diffusion import Searcher
+from subsymbolic.planning.diffusion import Searcher, StagedSearcher
 from subsymbolic.planning.links import ActionLinks
+from subsymbolic.protocols import PerceptionMap, PerceptionPredictorLike
 
 __all__ = [
     "PLANNER_NAMES",
@@ -44,46 +46,9 @@ __all__ = [
     "make_planner",
 ]
 
-#: The planner names, in the paper's order.
+#: The paper's planner names, in the paper's order (every usable name, plug-ins included:
+#: :func:`subsymbolic.planning.registry.planner_names`).
 PLANNER_NAMES: tuple[str, ...] = ("original", "neighbourhood", "rbf")
-
-
-class PerceptionMap(Protocol):
-    """What a planner needs of the self-organising map (perceptual space layer).
-
-    Units are flat ints ``row * cols + col`` of a toroidal ``rows x cols`` grid.
-    """
-
-    @property
-    def rows(self) -> int: ...
-
-    @property
-    def cols(self) -> int: ...
-
-    @property
-    def weights_(self) -> np.ndarray:
-        """Codebook, shape ``(rows * cols, n_features)``."""
-        ...
-
-    def bmu(self, x: np.ndarray, /) -> Any:
-        """Best matching unit: an int for a 1-D ``x``, an int64 array for a 2-D one."""
-        ...
-
-    def neighbourhood(self, unit: int, radius: int, /) -> np.ndarray:
-        """Sorted units within toroidal Chebyshev distance ``radius`` of ``unit``."""
-        ...
-
-    def grid_distance(self, a: Any, b: Any, /) -> Any:
-        """Toroidal Chebyshev distance between units (vectorised)."""
-        ...
-
-
-class PerceptionPredictorLike(Protocol):
-    """What the RBF planner needs of the perception predictor (backward model, Fig. 3)."""
-
-    def predict(self, action: int, perceptions: np.ndarray, /) -> np.ndarray:
-        """Predict the perceptions *before* ``action`` from those after it, ``(M, F) -> (M, F)``."""
-        ...
 
 
 class PlanStep(NamedTuple):
@@ -109,6 +74,9 @@ class Plan:
         Neighbourhood radius the path was found at (0: between the exact units). A path found
         at ``radius >= 1`` may leave a neighbour of ``start_unit`` (then its first step is
         ``guessed``) and end on a neighbour of ``goal_unit``.
+    guess_stages
+        How many times the RBF planner's scent stalled and was carried on by guessed links
+        (0: the observed links held the path).
 
     Examples
     --------
@@ -121,6 +89,17 @@ class Plan:
     start_unit: int
     goal_unit: int
     radius: int = 0
+    guess_stages: int = 0
+
+    @property
+    def used_guess(self) -> bool:
+        """Whether any step of the plan is a guess."""
+        return any(step.guessed for step in self.steps)
+
+    @property
+    def known_path(self) -> bool:
+        """Whether the observed links held a path between the exact units (no search beyond)."""
+        return self.radius == 0 and self.guess_stages == 0
 
     @property
     def length(self) -> int:
@@ -381,17 +360,27 @@ class NeighbourhoodPlanner(Planner):
 class RbfPlanner(Planner):
     """Complete missing links with RBF perception predictors (paper, section 3.2, Fig. 3).
 
-    During the search, whenever the scent reaches a unit that no link points to, the four
-    networks predict the perception *before* each action from the unit's weight vector; the best
-    matching unit of each prediction gets a guessed link, labelled with that action, to the unit
-    (none where it is the unit itself), and the search goes on.
+    When the observed links hold no path from the start to the goal, the search goes on with
+    guessed links: the four networks (one per action) predict the perception *before* each
+    action from a unit's weight vector, and the best matching unit of each prediction gets a
+    guessed link, labelled with that action, to the unit (none where it is the unit itself).
+    Which units get guesses is the reading of section 3.2 (``guess_units``):
 
-    The guessed links of a unit depend only on the unit (its weight vector), not on the search
-    that reaches it, and a link into a unit is only ever followed by the scent once that unit is
-    scented. So the links are guessed once, at construction, for every unit without incoming
-    links (one batched prediction per action and one batched best-matching-unit call), and the
-    ordinary search runs over the augmented links (:attr:`links_`): the scent and the plans are
-    exactly those of guessing on demand, without calling the networks during a replan.
+    ``"scented"`` (default; ``DESIGN.md``, ``docs/paper-reading.md``)
+        The scent spreads from the goal over the known links; once it stops, none of the units
+        it has reached has a link towards it that the scent has not used, so every one of them
+        gets its four guessed links and the search continues "as usual" from their sources, over
+        the known links; where it stops again, the units reached since get theirs, and so on,
+        until the start is scented or nothing new is (:class:`~subsymbolic.planning.diffusion.
+        StagedSearcher`). A known link is always preferred: a guess enters a plan only where the
+        known links give no way on.
+    ``"no-incoming"``
+        Only units that no link points to get guesses (§3.2 read literally). The scent can enter
+        such a unit only when it is the goal, so the guesses are almost never usable.
+
+    A unit's guesses depend only on its weight vector, so they are made once, at construction
+    (one batched prediction per action and one batched best-matching-unit call); a replan never
+    calls the networks.
 
     Parameters
     ----------
@@ -403,16 +392,18 @@ class RbfPlanner(Planner):
         The backward perception predictor (one network per action).
     only_without_known_path
         Employ the networks only when the observed links hold no path from start to goal (the
-        caption of the paper's Fig. 3: "When there is no known path from start to goal RBF
-        networks are employed to complete missing links"); a known path is then planned exactly
-        as the original planner does. ``False`` searches the augmented links every time, so a
-        guessed link may shorten a plan that the known links could make (section 3.2 read
-        alone).
+        caption of the paper's Fig. 3); a known path is then planned exactly as the original
+        planner does. ``False`` searches the known and all guessed links together every time,
+        so a guessed link may shorten a plan that the known links could make.
+    guess_units
+        ``"scented"`` or ``"no-incoming"`` (see above).
 
     Attributes
     ----------
     links_ : ActionLinks
-        The observed links plus the guessed ones (``links_.guessed``).
+        The observed links plus every guessed one (``links_.guessed``).
+    guess_sources_ : ndarray of int64, shape (n_units, n_actions)
+        The guessed source of the link labelled ``a`` into unit ``w`` (-1: none).
 
     Examples
     --------
@@ -427,11 +418,14 @@ class RbfPlanner(Planner):
     ...         return perceptions - 1.0
     >>> links = ActionLinks.from_units([0, 1], [0, 0], [1, 2], n_units=4)  # nothing reaches 3
     >>> plan = RbfPlanner(Line(), links, MinusOne()).plan_units(0, 3, np.random.default_rng(0))
-    >>> [(s.source, s.target, s.guessed) for s in plan.steps]
-    [(0, 1, False), (1, 2, False), (2, 3, True)]
+    >>> [(s.source, s.target, s.guessed) for s in plan.steps], plan.guess_stages
+    ([(0, 1, False), (1, 2, False), (2, 3, True)], 1)
     """
 
     name = "rbf"
+
+    #: The readings of section 3.2 (``guess_units``).
+    GUESS_UNITS: ClassVar[tuple[str, ...]] = ("scented", "no-incoming")
 
     def __init__(
         self,
@@ -439,23 +433,37 @@ class RbfPlanner(Planner):
         links: ActionLinks,
         predictor: PerceptionPredictorLike,
         only_without_known_path: bool = True,
+        guess_units: str = "scented",
     ) -> None:
         super().__init__(som, links)
+        if guess_units not in self.GUESS_UNITS:
+            raise InputError(
+                f"guess_units must be one of {', '.join(self.GUESS_UNITS)}, got {guess_units!r}"
+            )
         self.predictor = predictor
         self.only_without_known_path = bool(only_without_known_path)
-        self.links_ = links.with_extra(self._guess_links())
+        self.guess_units = guess_units
+        units = (
+            np.arange(self.n_units, dtype=np.int64)
+            if guess_units == "scented"
+            else links.units_without_incoming()
+        )
+        self.guess_sources_ = self._guess_sources(units)
+        w, a = np.nonzero(self.guess_sources_ >= 0)
+        rows = np.column_stack([self.guess_sources_[w, a], a, w])
+        self.links_ = links.with_extra(rows)
         self._searcher = Searcher.from_links(self.links_)
         self._steps = _Steps(self.links_)
         self._known_searcher = Searcher.from_links(links)
         self._known_steps = _Steps(links)
+        self._staged = StagedSearcher(self.links_, self.guess_sources_)
 
-    def _guess_links(self) -> NDArray[np.int64]:
-        """Rows ``(bmu(predicted before), action, unit)`` for every unit without incoming links."""
-        units = self.links.units_without_incoming()
+    def _guess_sources(self, units: NDArray[np.int64]) -> NDArray[np.int64]:
+        """The ``(n_units, n_actions)`` table of guessed sources, for ``units`` only."""
+        table = np.full((self.n_units, self.links.n_actions), -1, dtype=np.int64)
         if units.size == 0:
-            return np.zeros((0, 3), dtype=np.int64)
+            return table
         weights = np.asarray(self.som.weights_, dtype=np.float64)[units]
-        rows = []
         for action in range(self.links.n_actions):
             before = np.asarray(self.predictor.predict(action, weights), dtype=np.float64)
             if before.shape != weights.shape:
@@ -464,19 +472,26 @@ class RbfPlanner(Planner):
                     f"(action {action})"
                 )
             sources = np.asarray(self.som.bmu(before), dtype=np.int64).reshape(-1)
-            rows.append(np.column_stack([sources, np.full(units.size, action), units]))
-        guesses = np.concatenate(rows)
-        return guesses[guesses[:, 0] != guesses[:, 2]]
+            table[units, action] = np.where(sources != units, sources, -1)
+        return table
 
     def _plan_units(self, start: int, goal: int, rng: np.random.Generator) -> Plan | None:
         if self.only_without_known_path:
             known = self._known_searcher.path(start, goal, rng)
             if known is not None:
                 return Plan(self._known_steps(known, start), start, goal, 0)
+            if self.guess_units == "scented":
+                ids = self._staged.path(start, goal, rng)
+                if ids is None:
+                    return None
+                stages = self._staged.last_stages
+                return Plan(self._steps(ids, start), start, goal, 0, guess_stages=stages)
         ids = self._searcher.path(start, goal, rng)
         if ids is None:
             return None
-        return Plan(self._steps(ids, start), start, goal, 0)
+        steps = self._steps(ids, start)
+        used = any(step.guessed for step in steps)
+        return Plan(steps, start, goal, 0, guess_stages=int(used))
 
 
 def make_planner(
@@ -491,7 +506,9 @@ def make_planner(
     Parameters
     ----------
     name
-        ``"original"``, ``"neighbourhood"`` or ``"rbf"``.
+        ``"original"``, ``"neighbourhood"``, ``"rbf"``, or any other name of
+        :func:`subsymbolic.planning.registry.planner_names` (built beyond the paper, or a
+        plug-in of the entry-point group ``subsymbolic.planners``).
     som
         The trained self-organising map.
     links
@@ -528,6 +545,13 @@ def make_planner(
         if predictor is None:
             raise InputError("the rbf planner needs a perception predictor")
         return RbfPlanner(
-            som, links, predictor, only_without_known_path=cfg.rbf_only_without_known_path
+            som,
+            links,
+            predictor,
+            only_without_known_path=cfg.rbf_only_without_known_path,
+            guess_units=cfg.rbf_guess_units,
         )
-    raise InputError(f"unknown planner {name!r}; choose one of {', '.join(PLANNER_NAMES)}")
+    # every other name (the planners beyond the paper, plug-ins): the registry
+    from subsymbolic.planning.registry import build_planner
+
+    return build_planner(name, som, links, predictor, cfg)

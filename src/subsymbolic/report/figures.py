@@ -31,6 +31,7 @@ from typing import Any, NamedTuple
 import numpy as np
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
+from matplotlib.legend_handler import HandlerBase
 from matplotlib.lines import Line2D
 from matplotlib.patches import FancyArrow, Patch
 
@@ -44,6 +45,7 @@ __all__ = [
     "PLANNER_COLOURS",
     "WRAP_POLICY",
     "FigureFiles",
+    "full_links_path",
     "link_segments",
     "planner_colour",
     "plot_failure_rates",
@@ -192,15 +194,49 @@ def link_segments(
     return c0, r0, dx, dy, wraps
 
 
-def plot_map(som: Any, links: Any, out: str | os.PathLike[str]) -> FigureFiles:
-    """Draw the map: U-matrix with the action-links, and the links per unit.
+def full_links_path(out: str | os.PathLike[str]) -> Path:
+    """Where :func:`plot_map` writes the full drawing of every link: ``<stem>_links.png``.
+
+    Examples
+    --------
+    >>> full_links_path("figures/map.png").name
+    'map_links.png'
+    """
+    p = Path(out)
+    return p.with_name(p.with_suffix("").name + "_links.png")
+
+
+def _quiver_links(ax: Axes, x: np.ndarray, y: np.ndarray, dx: np.ndarray, dy: np.ndarray,
+                  action: np.ndarray, width: float, alpha: float, headwidth: float = 4.0
+                  ) -> list[Line2D]:
+    handles = []
+    for a in range(len(ACTION_NAMES)):
+        sel = action == a
+        colour = ACTION_COLOURS[a % len(ACTION_COLOURS)]
+        if np.any(sel):
+            ax.quiver(
+                x[sel], y[sel], dx[sel], dy[sel], color=colour, angles="xy", scale_units="xy",
+                scale=1.0, width=width, headwidth=headwidth, headlength=headwidth + 1.0,
+                headaxislength=headwidth + 0.5, alpha=alpha, zorder=3,
+            )
+        handles.append(
+            Line2D([], [], color=colour, lw=2.0, label=f"{ACTION_NAMES[a]} ({int(np.sum(sel))})")
+        )
+    return handles
+
+
+def plot_map(som: Any, links: Any, out: str | os.PathLike[str],
+             unit: int | None = None) -> FigureFiles:
+    """Draw the map: the U-matrix with one unit's action-links, and the links per unit.
 
     The left panel shows the U-matrix (mean weight distance of each unit to its neighbours, in
-    metres of sonar range) as a grey image on the ``rows x cols`` grid, with every action-link
-    drawn as a thin arrow from its source unit to its target unit, coloured by action. Links take
+    metres of sonar range) as a grey image on the ``rows x cols`` grid, with the action-links of
+    one unit -- ``unit``, by default the unit with the most links -- drawn as arrows from source
+    to target, coloured by action (its outgoing links solid, its incoming ones faint). Links take
     the shortest way round the torus; see :data:`WRAP_POLICY`. The right panel shows each unit's
     number of links (in + out, self-links excluded); units that no link points to -- the gaps
-    the RBF planner fills -- are crossed.
+    the RBF planner fills -- are crossed. Every link at once, a dense drawing, is written as its
+    own figure, :func:`full_links_path` (``<stem>_links.png`` and ``.pdf``).
 
     The CSV beside the figure has one row per unit: ``unit, row, col, u_matrix, in_degree,
     out_degree, degree, no_incoming``.
@@ -213,6 +249,8 @@ def plot_map(som: Any, links: Any, out: str | os.PathLike[str]) -> FigureFiles:
         Its :class:`~subsymbolic.planning.links.ActionLinks`.
     out
         Figure path (``.png``; the PDF and CSV are written beside it).
+    unit
+        The unit whose links the left panel draws (default: the one with the most links).
 
     Returns
     -------
@@ -239,42 +277,43 @@ def plot_map(som: Any, links: Any, out: str | os.PathLike[str]) -> FigureFiles:
     target = np.asarray(links.target)
     action = np.asarray(links.action)
     x, y, dx, dy, wraps = link_segments(rows, cols, source, target, toroidal)
+    if unit is None:
+        unit = int(np.argmax(degree)) if n_units else 0
+    if not 0 <= unit < n_units:
+        raise ValueError(f"unit {unit} is not on the {rows}x{cols} map")
+    extent = (-0.5, cols - 0.5, rows - 0.5, -0.5)
+    big = max(rows, cols) > 20
 
+    # -- the overview: one unit's links over the U-matrix, and the counts per unit
     width = 13.0
     height = max(3.5, min(9.0, width / 2.25 * rows / max(cols, 1) + 1.0))
     fig = Figure(figsize=(width, height), layout="constrained")
     ax_u, ax_d = fig.subplots(1, 2)
-    extent = (-0.5, cols - 0.5, rows - 0.5, -0.5)
     im = ax_u.imshow(umat, cmap="Greys", extent=extent, interpolation="nearest")
     fig.colorbar(im, ax=ax_u, shrink=0.85, label="U-matrix: mean distance to neighbours (m)")
-    handles = []
-    arrow_w = 0.0015 if max(rows, cols) > 20 else (0.0025 if max(rows, cols) > 12 else 0.004)
-    # many links make a hairball: fade them so the U-matrix stays readable beneath
-    alpha = float(np.clip(500.0 / max(int(source.size), 1), 0.3, 0.8))
-    for a in range(len(ACTION_NAMES)):
-        sel = action == a
-        colour = ACTION_COLOURS[a % len(ACTION_COLOURS)]
-        if np.any(sel):
-            ax_u.quiver(
-                x[sel], y[sel], dx[sel], dy[sel], color=colour, angles="xy", scale_units="xy",
-                scale=1.0, width=arrow_w, headwidth=4.0, headlength=5.0, headaxislength=4.5,
-                alpha=alpha, zorder=3,
-            )
-        handles.append(
-            Line2D([], [], color=colour, lw=1.5, label=f"{ACTION_NAMES[a]} ({int(np.sum(sel))})")
-        )
+    outgoing = source == unit
+    incoming = (target == unit) & ~outgoing
+    if np.any(incoming):
+        _quiver_links(ax_u, x[incoming], y[incoming], dx[incoming], dy[incoming],
+                      action[incoming], 0.004 if big else 0.006, 0.45)
+    handles = _quiver_links(ax_u, x[outgoing], y[outgoing], dx[outgoing], dy[outgoing],
+                            action[outgoing], 0.006 if big else 0.009, 0.95)
+    ur, uc = divmod(unit, cols)
+    ax_u.scatter([uc], [ur], s=90, facecolor="none", edgecolor="#ff4040", linewidths=1.6,
+                 zorder=4)
     ax_u.set_xlim(-0.5, cols - 0.5)
     ax_u.set_ylim(rows - 0.5, -0.5)
     ax_u.set_xlabel("map column")
     ax_u.set_ylabel("map row")
-    n_wrap = int(np.sum(wraps))
     ax_u.set_title(
-        f"U-matrix and {int(source.size)} action-links\n"
-        f"({n_wrap} cross the torus border: clipped stubs)",
+        f"U-matrix with the links of unit {unit} (row {ur}, column {uc}): "
+        f"{int(outgoing.sum())} out, {int(incoming.sum())} in (faint)\n"
+        f"all {int(source.size)} links: see {full_links_path(out).name}",
         fontsize=10,
     )
-    ax_u.legend(handles=handles, title="action (links)", loc="upper left",
-                bbox_to_anchor=(0.0, -0.08), ncol=4, fontsize=8, title_fontsize=8, frameon=False)
+    ax_u.legend(handles=handles, title="action (links out of the unit)", loc="upper left",
+                bbox_to_anchor=(0.0, -0.08), ncol=4, fontsize=8, title_fontsize=8,
+                frameon=False)
 
     im2 = ax_d.imshow(degree.reshape(rows, cols), cmap="viridis", extent=extent,
                       interpolation="nearest")
@@ -294,6 +333,28 @@ def plot_map(som: Any, links: Any, out: str | os.PathLike[str]) -> FigureFiles:
                 fontsize=8, frameon=False)
     fig.suptitle(f"Self-organising map {rows}x{cols}" + (" (toroidal)" if toroidal else ""))
 
+    # -- every link at once, large, in its own file
+    side = 11.0 if big else 8.0
+    full = Figure(figsize=(side, side * rows / max(cols, 1) + 1.2), layout="constrained")
+    ax_f = full.add_subplot()
+    ax_f.imshow(umat, cmap="Greys", extent=extent, interpolation="nearest")
+    arrow_w = 0.0012 if big else (0.0022 if max(rows, cols) > 12 else 0.004)
+    alpha = float(np.clip(500.0 / max(int(source.size), 1), 0.3, 0.8))
+    full_handles = _quiver_links(ax_f, x, y, dx, dy, action, arrow_w, alpha)
+    ax_f.set_xlim(-0.5, cols - 0.5)
+    ax_f.set_ylim(rows - 0.5, -0.5)
+    ax_f.set_xlabel("map column")
+    ax_f.set_ylabel("map row")
+    ax_f.set_title(
+        f"Every action-link of the {rows}x{cols} map over its U-matrix: {int(source.size)} "
+        f"links, {int(np.sum(wraps))} cross the torus border (clipped stubs)",
+        fontsize=10,
+    )
+    ax_f.legend(handles=full_handles, title="action (links)", loc="upper left",
+                bbox_to_anchor=(0.0, -0.05), ncol=4, fontsize=8, title_fontsize=8,
+                frameon=False)
+    save_figure(full, full_links_path(out))
+
     r_all, c_all = np.divmod(np.arange(n_units), cols)
     table = [
         (u, int(r_all[u]), int(c_all[u]), float(umat.flat[u]), int(in_deg[u]), int(out_deg[u]),
@@ -306,6 +367,29 @@ def plot_map(som: Any, links: Any, out: str | os.PathLike[str]) -> FigureFiles:
 
 
 # ---------------------------------------------------------------------------------------- runs
+
+
+class _PoseHandle(Line2D):
+    """A legend entry drawn like the figure's pose glyph: a dot with a heading arrow."""
+
+
+class _PoseHandler(HandlerBase):
+    """Draws a :class:`_PoseHandle` as a dot with an arrow pointing right."""
+
+    def create_artists(self, legend: Any, orig_handle: Any, xdescent: float, ydescent: float,
+                       width: float, height: float, fontsize: float, trans: Any) -> list[Any]:
+        colour = orig_handle.get_color()
+        y = height / 2 - ydescent
+        x0 = -xdescent + 0.2 * width
+        arrow = FancyArrow(x0, y, 0.75 * width, 0.0, width=0.12 * height,
+                           head_width=0.6 * height, head_length=0.3 * width,
+                           length_includes_head=True, color=colour, transform=trans)
+        dot = Line2D([x0], [y], marker="o", ms=5, color=colour, transform=trans)
+        return [arrow, dot]
+
+
+def _pose_handle(colour: str, label: str) -> _PoseHandle:
+    return _PoseHandle([], [], color=colour, label=label)
 
 
 def _pose_arrow(ax: Axes, pose: Sequence[float], colour: str, label: str,
@@ -367,9 +451,13 @@ def plot_run(
         traj = np.asarray([start_pose], dtype=np.float64)
     if traj.ndim != 2 or traj.shape[1] < 2:
         raise ValueError(f"trajectory must be (N, 2) or (N, 3), got shape {traj.shape}")
-    fig = Figure(figsize=(8.0, 6.0), layout="constrained")
+    fig = Figure(figsize=(7.2, 5.0), layout="constrained")
     ax = fig.add_subplot()
     plot_arena(ax, arena, trajectory=traj, robot_radius_m=robot_radius_m, legend=False)
+    # drawn two to a row in the report: fonts large enough to read there
+    ax.tick_params(labelsize=11)
+    ax.xaxis.label.set_fontsize(12)
+    ax.yaxis.label.set_fontsize(12)
     # the arena helper draws the path thinly; make this run's path stand out
     ax.plot(traj[:, 0], traj[:, 1], "-", color="#d2691e", lw=1.6, zorder=6)
     ax.plot(traj[:, 0], traj[:, 1], ".", color="#d2691e", ms=3, zorder=6)
@@ -382,18 +470,19 @@ def plot_run(
         for pose, colour in ((start_pose, "tab:green"), (goal_pose, "tab:red")):
             ax.add_patch(Circle((float(pose[0]), float(pose[1])), robot_radius_m, fill=False,
                                 edgecolor=colour, lw=1.0, zorder=7))
-    h_start = _pose_arrow(ax, start_pose, "tab:green", "start", length)
-    h_goal = _pose_arrow(ax, goal_pose, "tab:red", "goal", length)
-    h_end = None
+    _pose_arrow(ax, start_pose, "tab:green", "start", length)
+    _pose_arrow(ax, goal_pose, "tab:red", "goal", length)
+    handles: list[Any] = [_pose_handle("tab:green", "start"), _pose_handle("tab:red", "goal")]
     if traj.shape[0] > 1:
         if traj.shape[1] >= 3:
             _pose_arrow(ax, traj[-1], "black", "end", 0.7 * length)
-        (h_end,) = ax.plot([traj[-1, 0]], [traj[-1, 1]], "s", color="black", ms=4, zorder=9,
-                           label="end")
-    h_path = Line2D([], [], color="#d2691e", lw=1.6, marker=".", label="trajectory")
-    handles = [h for h in (h_start, h_goal, h_end, h_path) if h is not None]
-    ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8,
-              frameon=False)
+            handles.append(_pose_handle("black", "end"))
+        else:
+            ax.plot([traj[-1, 0]], [traj[-1, 1]], "o", color="black", ms=5, zorder=9)
+            handles.append(Line2D([], [], color="black", marker="o", ls="", ms=5, label="end"))
+    handles.append(Line2D([], [], color="#d2691e", lw=1.6, marker=".", label="trajectory"))
+    ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=11,
+              frameon=False, handler_map={_PoseHandle: _PoseHandler()})
     planner = str(rec.get("planner", "?"))
     complete = bool(rec.get("complete", False))
     state = "complete" if complete else f"incomplete ({rec.get('reason', '?')})"
@@ -406,7 +495,7 @@ def plot_run(
     dist = rec.get("final_distance_m")
     dist_text = "" if dist is None else f", ends {float(dist):.2f} m from goal"
     ax.set_title(f"{head}\n{state}, {int(rec.get('actions', 0))} actions{sim_text}{dist_text}",
-                 fontsize=10)
+                 fontsize=13, parse_math=False)  # user strings are drawn literally
 
     taken = list(rec.get("actions_taken") or [])
     heading = traj[:, 2] if traj.shape[1] >= 3 else np.full(traj.shape[0], np.nan)
@@ -477,7 +566,8 @@ def plot_tasks(arena: Any, tasks: Sequence[Any], out: str | os.PathLike[str], *,
     for ax in (ax_all, ax_zoom):
         _draw_tasks(ax, arena, ordered, robot_radius_m, legend=ax is ax_all)
     ax_all.set_title(f"{getattr(arena, 'name', '') or 'arena'}: {len(ordered)} tasks "
-                     "(S = start, G = goal; arrows show heading)", fontsize=10)
+                     "(S = start, G = goal; arrows show heading)", fontsize=10,
+                     parse_math=False)  # the arena's name is drawn literally
     # zoom on the poses (plus the robot's footprint and a margin)
     xy = np.array([p[:2] for t in ordered for p in (t.start, t.goal)], dtype=np.float64)
     if xy.size:
@@ -535,16 +625,24 @@ def _grouped_bars(
                 x = t + offset
                 if not math.isfinite(h):
                     if kind == "ours":
-                        ax.text(x, 0.0, "n/a", rotation=90, ha="center", va="bottom",
-                                fontsize=6, color=colour)
+                        ax.annotate("n/a", (x, 0.0), xytext=(0, 3), textcoords="offset points",
+                                    ha="center", va="bottom", fontsize=8, color=colour,
+                                    fontweight="bold", zorder=5)
                     continue
                 xs.append(x)
                 hs.append(h)
                 if h == 0:
-                    ax.plot([x - w / 2, x + w / 2], [0.0, 0.0], color=colour, lw=2.5,
-                            solid_capstyle="butt", zorder=3, clip_on=False)
+                    if kind == "ours":  # a solid stub, like our bars
+                        ax.plot([x - w / 2, x + w / 2], [0.0, 0.0], color=colour, lw=2.5,
+                                solid_capstyle="butt", zorder=3, clip_on=False)
+                    else:  # the paper's: a light dashed stub, like its hatched bars
+                        ax.plot([x - w / 2, x + w / 2], [0.0, 0.0], color=colour, lw=1.5,
+                                ls=(0, (2, 1)), alpha=0.6, solid_capstyle="butt", zorder=3,
+                                clip_on=False)
                     ax.annotate("0", (x, 0.0), xytext=(0, 3), textcoords="offset points",
-                                ha="center", va="bottom", fontsize=7, color=colour, zorder=5,
+                                ha="center", va="bottom", fontsize=7, zorder=5,
+                                color=colour if kind == "ours" else "0.45",
+                                fontstyle="normal" if kind == "ours" else "italic",
                                 bbox={"boxstyle": "square,pad=0.1", "fc": "white", "ec": "none"})
                 if math.isfinite(el) and math.isfinite(eh) and (el > 0 or eh > 0):
                     ex.append(x)

@@ -21,7 +21,8 @@ from matplotlib.figure import Figure
 
 from subsymbolic.actions import ACTION_NAMES, N_ACTIONS
 from subsymbolic.errors import InputError
-from subsymbolic.io import atomic_write_bytes, atomic_write_text
+from subsymbolic.io import atomic_write_text
+from subsymbolic.report.arena_plot import render_figure
 
 _SUFFIXES = (".png", ".pdf", ".csv")
 
@@ -52,12 +53,9 @@ def save_figure(fig: Figure, out_path: str | os.PathLike[str]) -> list[Path]:
     ['.png', '.pdf']
     """
     stem = _stem(out_path)
-    written = []
-    for fmt, meta in (("png", {"Software": None}), ("pdf", {"CreationDate": None})):
-        buf = io.BytesIO()
-        fig.savefig(buf, format=fmt, dpi=150, metadata=meta)
-        written.append(atomic_write_bytes(_with(stem, f".{fmt}"), buf.getvalue()))
-    return written
+    png, pdf = _with(stem, ".png"), _with(stem, ".pdf")
+    render_figure(fig, ((png, "png", {"Software": None}), (pdf, "pdf", {"CreationDate": None})))
+    return [png, pdf]
 
 
 def _write_csv(path: Path, header: Sequence[str], rows: Sequence[Sequence[Any]]) -> Path:
@@ -131,24 +129,27 @@ def plot_sweep(table: Mapping[str, Any], out_path: str | os.PathLike[str]) -> li
     if np.any((action < 0) | (action >= N_ACTIONS)):
         raise InputError(f"sweep table column 'action' must hold ids 0..{N_ACTIONS - 1}")
 
-    fig = Figure(figsize=(9.0, 7.0), layout="constrained")
+    fig = Figure(figsize=(9.0, 7.4), layout="constrained")
     axes = fig.subplots(2, 2, sharey=True).ravel()
+    legend_handles: dict[str, Any] = {}
     for a, ax in enumerate(axes):
         rows = np.flatnonzero((action == a) & ~skipped)
         rows = rows[np.argsort(n_hidden[rows], kind="stable")]
         ax.set_title(f"{ACTION_NAMES[a]}")
         if len(rows):
-            ax.plot(n_hidden[rows], val[rows], "o-", color="C0", label="validation")
+            drawn = ax.plot(n_hidden[rows], val[rows], "o-", color="C0", label="validation")
             if train is not None:
-                ax.plot(n_hidden[rows], train[rows], "s--", color="C1", ms=4, label="training")
+                drawn += ax.plot(n_hidden[rows], train[rows], "s--", color="C1", ms=4,
+                                 label="training")
             if mean is not None:
-                ax.axhline(
+                drawn.append(ax.axhline(
                     float(np.nanmean(mean[rows])),
                     color="0.4",
                     ls=":",
                     label="mean predictor (validation)",
-                )
-            ax.legend(fontsize="small")
+                ))
+            for line in drawn:  # one legend for the four panels, below them, off the curves
+                legend_handles.setdefault(str(line.get_label()), line)
         else:
             ax.text(0.5, 0.5, "no networks", ha="center", va="center", transform=ax.transAxes)
         left_out = sorted(int(h) for h in n_hidden[(action == a) & skipped])
@@ -166,13 +167,33 @@ def plot_sweep(table: Mapping[str, Any], out_path: str | os.PathLike[str]) -> li
         ax.set_ylabel("RMS error (m)")
         ax.grid(alpha=0.3)
     fig.suptitle("Validation RMS error against the number of hidden units (cf. paper Fig. 6)")
+    if legend_handles:
+        fig.legend(handles=list(legend_handles.values()), loc="outside lower center",
+                   ncol=len(legend_handles), fontsize="small", frameon=False)
     written = save_figure(fig, out_path)
+    written.append(atomic_write_text(_with(_stem(out_path), ".csv"), sweep_csv_text(table)))
+    return written
 
+
+def sweep_csv_text(table: Mapping[str, Any]) -> str:
+    """The sweep table as the CSV text :func:`plot_sweep` writes beside Fig. 6.
+
+    Examples
+    --------
+    >>> print(sweep_csv_text({"action": [0, 1], "val_rms": [0.5, float("nan")]}), end="")
+    action,val_rms
+    0,0.5
+    1,
+    """
+    n = len(_column(table, "action", None))
     header = [k for k in table if np.asarray(table[k]).ndim == 1 and len(table[k]) == n]
     columns = [np.asarray(table[k]) for k in header]
-    rows_out = [[c[i] for c in columns] for i in range(n)]
-    written.append(_write_csv(_with(_stem(out_path), ".csv"), header, rows_out))
-    return written
+    buf = io.StringIO()
+    writer = csv.writer(buf, lineterminator="\n")
+    writer.writerow(header)
+    for i in range(n):
+        writer.writerow(_csv_value(c[i]) for c in columns)
+    return buf.getvalue()
 
 
 # --------------------------------------------------------------------------------------------

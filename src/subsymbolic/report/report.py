@@ -3,8 +3,9 @@
 :func:`write_report` reads only the run directory's files -- ``config.toml``, ``model/``,
 ``tasks.json``, ``results.sqlite``, and, if present, ``timings.json`` and ``rbf_sweep.csv`` --
 draws every figure into ``figures/`` (PNG, PDF and the numbers as CSV) and writes
-``report.md`` and ``report.html``. Every number in the report comes from those files; the only
-constants are the paper's reference values of :mod:`subsymbolic.experiment.stats`.
+``report.md`` and ``report.html``. Every number in the report comes from those files, read through
+:class:`subsymbolic.experiment.rundir.RunDirFiles` (the one owner of their names and formats);
+the only constants are the paper's reference values of :mod:`subsymbolic.experiment.stats`.
 
 The report is first built as a list of blocks (headings, paragraphs, tables, figures); the
 Markdown and the HTML are two renderings of the same blocks, so they always say the same. The
@@ -24,27 +25,42 @@ from typing import Any, TypeGuard
 
 from subsymbolic import __version__
 from subsymbolic.actions import ACTION_NAMES
+from subsymbolic.agent import REASONS
 from subsymbolic.config import Config, load_config
 from subsymbolic.errors import InputError
-from subsymbolic.experiment import stats
+from subsymbolic.experiment import rundir, stats
+from subsymbolic.experiment.rundir import RunDirFiles
 from subsymbolic.experiment.tasks import Task
-from subsymbolic.io import atomic_write_text, load_json
+from subsymbolic.io import atomic_write_text
 from subsymbolic.report import figures
+from subsymbolic.report.tables import (
+    Table,
+    actions_block,
+    aliasing_block,
+    claims_block,
+    diagnostics_block,
+    failure_block,
+    fisher_block,
+    html_table,
+    markdown_table,
+    num,
+    welch_block,
+)
 
 __all__ = ["REPORT_FILES", "build_report", "render_html", "render_markdown", "write_report"]
 
 #: Files of a run directory the report reads (``timings.json`` and ``rbf_sweep.csv`` optional).
 REPORT_FILES: tuple[str, ...] = (
-    "config.toml",
-    "model",
-    "tasks.json",
-    "results.sqlite",
-    "timings.json",
-    "rbf_sweep.csv",
+    rundir.CONFIG_FILE,
+    rundir.MODEL_DIR,
+    rundir.TASKS_FILE,
+    rundir.RESULTS_FILE,
+    rundir.TIMINGS_FILE,
+    rundir.SWEEP_FILE,
 )
 
-#: Why a run can end, in table order (``subsymbolic.agent.REASONS``).
-REASON_ORDER: tuple[str, ...] = ("goal", "no-plan", "timeout", "max-actions")
+#: Why a run can end, in table order: :data:`subsymbolic.agent.REASONS` is the one owner.
+REASON_ORDER: tuple[str, ...] = REASONS
 
 
 # ------------------------------------------------------------------------------ report blocks
@@ -70,15 +86,6 @@ class Bullets:
     """A bulleted list of plain-text items."""
 
     items: tuple[str, ...]
-
-
-@dataclass(frozen=True)
-class Table:
-    """A table of text cells, with an optional caption below it."""
-
-    header: tuple[str, ...]
-    rows: tuple[tuple[str, ...], ...]
-    caption: str = ""
 
 
 @dataclass(frozen=True)
@@ -115,24 +122,8 @@ class Report:
 # ----------------------------------------------------------------------------- formatting
 
 
-def _num(value: Any, digits: int = 1) -> str:
-    """A number for a table cell; ``n/a`` for None / NaN."""
-    if value is None:
-        return "n/a"
-    v = float(value)
-    if math.isnan(v):
-        return "n/a"
-    return f"{v:.{digits}f}"
-
-
-def _p(value: float) -> str:
-    if math.isnan(value):
-        return "n/a"
-    return f"{value:.3g}" if value >= 1e-3 else f"{value:.1e}"
-
-
-def _sig(value: bool | None) -> str:
-    return "n/a" if value is None else ("yes" if value else "no")
+# the cell formatter of report.tables, under the name this module's sections use
+_num = num
 
 
 def _pose(pose: Sequence[float]) -> str:
@@ -147,125 +138,51 @@ def _duration(seconds: float) -> str:
     return f"{seconds / 3600:.2f} h"
 
 
-# ------------------------------------------------------------------------------ reading files
-
-
-def _require(path: Path, what: str, hint: str, *, directory: bool = False) -> Path:
-    ok = path.is_dir() if directory else path.is_file()
-    if not ok:
-        raise InputError(f"{what} not found ({hint})", path)
-    return path
-
-
-def _load_tasks(path: Path) -> list[Task]:
-    data = load_json(path)
-    if not isinstance(data, list) or not data:
-        raise InputError("tasks file must be a non-empty JSON list of tasks", path)
-    tasks = []
-    for i, item in enumerate(data):
-        if not isinstance(item, Mapping):
-            raise InputError(f"task entry {i} is not a JSON object", path)
-        try:
-            task = Task.from_dict(dict(item))
-        except (TypeError, KeyError, ValueError, IndexError) as e:
-            raise InputError(f"malformed task entry {i} ({type(e).__name__}: {e})", path) from None
-        if not all(math.isfinite(v) for v in (*task.start, *task.goal)):
-            raise InputError(f"task entry {i} has a pose that is not finite", path)
-        tasks.append(task)
-    numbers = sorted(t.number for t in tasks)
-    if numbers != list(range(1, len(tasks) + 1)):
-        raise InputError(f"tasks must be numbered 1..{len(tasks)}, got {numbers}", path)
-    return sorted(tasks, key=lambda t: t.number)
-
-
-def _load_results(path: Path, config: Config) -> list[dict[str, Any]]:
-    from subsymbolic.experiment.store import ResultsStore
-
-    _require(path, "results store", "run `subsymbolic experiment` on this directory first")
-    # read-only, so that a report never creates, converts or locks the store
-    with ResultsStore.open_readonly(path) as store:
-        if store.fingerprint != config.fingerprint():
-            raise InputError(
-                f"results store belongs to another configuration (fingerprint {store.fingerprint}"
-                f", config.toml gives {config.fingerprint()})",
-                path,
-            )
-        return store.results()
-
-
-def _load_timings(path: Path) -> dict[str, Any] | None:
-    if not path.exists():
-        return None
-    data = load_json(path)
-    if not isinstance(data, dict):
-        raise InputError("timings must be a JSON object", path)
-    return data
-
-
-def _load_model(path: Path) -> Any:
-    from subsymbolic.model import Model
-
-    _require(path, "model directory", "run `subsymbolic experiment` on this directory first",
-             directory=True)
-    try:
-        return Model.load(path)
-    except InputError:
-        raise
-    except (ValueError, KeyError, TypeError, OSError) as e:
-        raise InputError(f"cannot load the model ({type(e).__name__}: {e})", path) from None
-
-
-#: Columns of ``rbf_sweep.csv`` the report needs (written by ``subsymbolic rbf sweep``).
-SWEEP_COLUMNS: tuple[str, ...] = ("action", "n_hidden", "val_rms")
-_SWEEP_INT = ("action", "n_hidden", "n_train", "n_val", "iterations", "best_iteration")
-_SWEEP_FLOAT = ("val_rms", "train_rms", "mean_val_rms")
-_TRUE = ("true", "1", "yes")
-_FALSE = ("false", "0", "no", "")
-
-
-def _load_sweep(path: Path) -> dict[str, Any] | None:
-    """Read ``rbf_sweep.csv`` back into the column table :func:`plot_sweep` takes."""
-    import csv
-
-    import numpy as np
-
-    if not path.exists():
-        return None
-    if not path.is_file():
-        raise InputError("not a regular file", path)
-    try:
-        with open(path, newline="", encoding="utf-8") as fh:
-            rows = list(csv.DictReader(fh))
-    except (OSError, UnicodeDecodeError, csv.Error) as e:
-        raise InputError(f"cannot read the RBF sweep table ({e})", path) from None
-    if not rows:
-        raise InputError("the RBF sweep table has no rows", path)
-    missing = [c for c in SWEEP_COLUMNS if c not in rows[0]]
-    if missing:
-        raise InputError(f"the RBF sweep table lacks column(s) {', '.join(missing)}", path)
-    table: dict[str, Any] = {}
-    for name in rows[0]:
-        cells = [(r.get(name) or "").strip() for r in rows]
-        try:
-            if name in _SWEEP_INT:
-                table[name] = np.array([int(float(c)) for c in cells], dtype=np.int64)
-            elif name in _SWEEP_FLOAT:
-                table[name] = np.array([float(c) if c else math.nan for c in cells])
-            elif name == "skipped":
-                if any(c.lower() not in _TRUE + _FALSE for c in cells):
-                    raise ValueError("'skipped' must be true or false")
-                table[name] = np.array([c.lower() in _TRUE for c in cells], dtype=bool)
-            else:
-                table[name] = np.array(cells)
-        except ValueError as e:
-            raise InputError(f"bad value in column {name!r} of the RBF sweep table ({e})",
-                             path) from None
-    if np.any((table["action"] < 0) | (table["action"] >= len(ACTION_NAMES))):
-        raise InputError(f"column 'action' must hold ids 0..{len(ACTION_NAMES) - 1}", path)
-    return table
-
-
 # ------------------------------------------------------------------------------ the content
+
+
+def smoke_run_kind(config: Config) -> str | None:
+    """``"quick"`` for ``reproduce --quick``'s configuration, ``"reduced"`` for another run
+    smaller than the paper's (fewer tasks, runs, exploration steps or map units), else None.
+
+    Examples
+    --------
+    >>> from subsymbolic.pipeline import QUICK_OVERRIDES
+    >>> smoke_run_kind(Config()), smoke_run_kind(load_config(overrides=list(QUICK_OVERRIDES)))
+    (None, 'quick')
+    """
+    from subsymbolic.pipeline import QUICK_OVERRIDES
+
+    if config.fingerprint() == load_config(overrides=list(QUICK_OVERRIDES)).fingerprint():
+        return "quick"
+    paper = Config()
+    smaller = (
+        config.experiment.tasks < paper.experiment.tasks
+        or config.experiment.runs < paper.experiment.runs
+        or config.exploration.steps < paper.exploration.steps
+        or config.som.rows * config.som.cols < paper.som.rows * paper.som.cols
+    )
+    return "reduced" if smaller else None
+
+
+def _scale_banner(report: Report, config: Config) -> None:
+    kind = smoke_run_kind(config)
+    if kind is None:
+        return
+    exp, som = config.experiment, config.som
+    scale = (f"{exp.tasks} tasks x {exp.runs} runs on a {som.rows}x{som.cols} map after "
+             f"{config.exploration.steps} exploration steps (the paper: 5 x 22 on 30x30 after "
+             "2823)")
+    if kind == "quick":
+        text = (f"**Smoke run (reproduce --quick), not a result:** {scale}. It checks that "
+                "every phase works; its rates and tests say nothing about the paper, and the "
+                "paper's values below are shown only so the layout is the real one. Run "
+                "'subsymbolic reproduce' without --quick for the experiment.")
+    else:
+        text = (f"**Reduced-scale run:** {scale}. Compare it with the paper's values with "
+                "care: fewer runs give wider intervals, a smaller map or exploration a "
+                "different model.")
+    report.add(Paragraph(text))
 
 
 def _what_was_run(report: Report, config: Config, model: Any, tasks: list[Task],
@@ -308,6 +225,7 @@ def _what_was_run(report: Report, config: Config, model: Any, tasks: list[Task],
             f"{exp.time_limit_s:g} s simulated per run",
         ),
         ("aliasing threshold", f"{exp.far_from_goal_m:g} m from the goal position"),
+        ("RBF planner", _rbf_reading(config)),
     ]
     report.add(Heading("What was run"), Table(("item", "value"), tuple(rows)))
     if len(results) < expected:
@@ -315,6 +233,21 @@ def _what_was_run(report: Report, config: Config, model: Any, tasks: list[Task],
             f"**Incomplete experiment:** {expected - len(results)} of {expected} runs are not in "
             "the results store yet; the tables below cover the stored runs only."
         ))
+
+
+def _rbf_reading(config: Config) -> str:
+    planner = config.planner
+    reading = (
+        "guessed links into every unit the scent has reached, at each stall of the search"
+        if planner.rbf_guess_units == "scented"
+        else "guessed links only into units no link points to"
+    )
+    when = (
+        "only when the observed links hold no path"
+        if planner.rbf_only_without_known_path
+        else "searched together with the observed links every time"
+    )
+    return f"{planner.rbf_guess_units}: {reading}; {when}"
 
 
 def _arena_text(arena: Any, configured: str) -> str:
@@ -402,9 +335,11 @@ def _map_section(report: Report, model: Any, fig_dir: Path) -> None:
               "matching unit. Topographic error: share of perceptions whose two best units are "
               "not neighbours on the torus."),
         Image(_rel(files.png),
-              "Left: U-matrix (light: similar neighbours) with every action-link as an arrow, "
-              f"coloured by action; {figures.WRAP_POLICY}. Right: links per unit; crosses mark "
-              "units no link points to (where the original planner's search can dead-end)."),
+              "Left: U-matrix (light: similar neighbours) with the action-links of the unit "
+              "with the most links (ringed), coloured by action; "
+              f"{figures.WRAP_POLICY}. Right: links per unit; crosses mark units no link points "
+              "to (where the original planner's search can dead-end). Every link at once, "
+              f"full size: figures/{figures.full_links_path(files.png).name} (and .pdf)."),
     )
 
 
@@ -465,26 +400,11 @@ def _rbf_section(report: Report, model: Any, sweep: dict[str, Any] | None, fig_d
 def _failure_section(report: Report, results: list[dict[str, Any]], planners: Sequence[str],
                      n_tasks: int, fig_dir: Path) -> None:
     table = stats.failure_table(results, planners, n_tasks)
-    by_cell = {(r.task, r.planner): r for r in table}
-    header = ["task"]
-    for p in planners:
-        header += [f"{p} (%)", "95 % CI (%)", "paper (%)"]
-    rows = []
-    for t in range(1, n_tasks + 1):
-        line = [str(t)]
-        for p in planners:
-            r = by_cell[(t, p)]
-            line += [
-                f"{_num(r.rate_pct)} ({r.failures}/{r.n})",
-                f"{_num(r.ci_low_pct)}–{_num(r.ci_high_pct)}" if r.n else "n/a",
-                _num(r.paper_pct, 0),
-            ]
-        rows.append(tuple(line))
     files = figures.plot_failure_rates(results, planners, n_tasks, fig_dir / "fig8_failure.png")
     report.figures.append(files.png)
     report.add(
         Heading("Table 1 and Figure 8: failure rate"),
-        Table(tuple(header), tuple(rows),
+        failure_block(table,
               "Failure rate = incomplete runs / runs (failures/runs in brackets), with the 95 % "
               "Wilson score interval; paper: Table 1 (22 runs per cell)."),
         Image(_rel(files.png),
@@ -496,26 +416,11 @@ def _failure_section(report: Report, results: list[dict[str, Any]], planners: Se
 def _actions_section(report: Report, results: list[dict[str, Any]], planners: Sequence[str],
                      n_tasks: int, fig_dir: Path) -> None:
     table = stats.actions_table(results, planners, n_tasks)
-    by_cell = {(r.task, r.planner): r for r in table}
-    header = ["task", "statistic"]
-    for p in planners:
-        header += [p, "paper"]
-    rows = []
-    for t in range(1, n_tasks + 1):
-        cells = [by_cell[(t, p)] for p in planners]
-        mean = [str(t), "mean"]
-        sd = ["", "SD"]
-        n = ["", "complete runs"]
-        for r in cells:
-            mean += [_num(r.mean), _num(r.paper_mean)]
-            sd += [_num(r.sd), _num(r.paper_sd)]
-            n += [str(r.n_complete), ""]
-        rows += [tuple(mean), tuple(sd), tuple(n)]
     files = figures.plot_mean_actions(results, planners, n_tasks, fig_dir / "fig9_actions.png")
     report.figures.append(files.png)
     report.add(
         Heading("Table 2 and Figure 9: number of actions"),
-        Table(tuple(header), tuple(rows),
+        actions_block(table,
               "Mean and sample SD (ddof = 1) of the number of motor actions over the complete "
               "runs only, as in the paper's Table 2."),
         Image(_rel(files.png),
@@ -532,11 +437,6 @@ def _tests_section(report: Report, results: list[dict[str, Any]], planners: Sequ
         return
     welch = stats.welch_tests(results, planners, n_tasks)
     alpha = welch[0].alpha if len(welch) else stats.PAPER_ALPHA
-    rows = tuple(
-        (str(r.task), r.planner_a, r.planner_b, str(r.n_a), str(r.n_b), _num(r.mean_a),
-         _num(r.mean_b), _num(r.statistic, 2), _p(r.p_value), _sig(r.significant))
-        for r in welch
-    )
     n_sig = sum(1 for r in welch if r.significant)
     n_tested = sum(1 for r in welch if r.significant is not None)
     report.add(
@@ -545,15 +445,9 @@ def _tests_section(report: Report, results: list[dict[str, Any]], planners: Sequ
             f"{n_tested} testable comparisons differ at p < {alpha:g} (uncorrected). The paper "
             "found no significant difference between the planners (t-test, p = 0.05)."
         ),
-        Table(("task", "A", "B", "n A", "n B", "mean A", "mean B", "t", "p",
-               f"significant at {alpha:g}"), rows),
+        welch_block(welch, alpha),
     )
     fisher = stats.fisher_tests(results, planners, n_tasks)
-    rows2 = tuple(
-        (str(r.task), r.planner_a, r.planner_b, f"{r.failures_a}/{r.n_a}",
-         f"{r.failures_b}/{r.n_b}", _num(r.odds_ratio, 2), _p(r.p_value), _sig(r.significant))
-        for r in fisher
-    )
     n_sig = sum(1 for r in fisher if r.significant)
     n_tested = sum(1 for r in fisher if r.significant is not None)
     report.add(
@@ -562,8 +456,7 @@ def _tests_section(report: Report, results: list[dict[str, Any]], planners: Sequ
             f"differ at p < {alpha:g} (two-sided, uncorrected). The paper reports failure rates "
             "without a test."
         ),
-        Table(("task", "A", "B", "failed A", "failed B", "odds ratio", "p",
-               f"significant at {alpha:g}"), rows2),
+        fisher_block(fisher, alpha),
     )
 
 
@@ -571,11 +464,6 @@ def _aliasing_section(report: Report, results: list[dict[str, Any]], planners: S
                       n_tasks: int, far_m: float) -> None:
     table = stats.aliasing_summary(results, far_m, planners, n_tasks)
     n_complete = sum(r.n_complete for r in table)
-    rows = tuple(
-        (str(r.task), r.planner, str(r.n_complete), str(r.n_far), _num(100 * r.fraction),
-         _num(r.max_distance_m, 2), _run_list(r.far_runs))
-        for r in table
-    )
     report.add(
         Heading("Perceptual aliasing"),
         Paragraph(
@@ -584,16 +472,172 @@ def _aliasing_section(report: Report, results: list[dict[str, Any]], planners: S
             "unit at another place. The paper could judge this only by eye; here the true pose "
             "is known."
         ),
-        Table(("task", "planner", "complete", "far", "far (%)", "largest distance (m)",
-               "far runs"), rows),
+        aliasing_block(table),
     )
 
 
-def _run_list(keys: Sequence[str], limit: int = 6) -> str:
-    if not keys:
-        return "–"
-    shown = ", ".join(keys[:limit])
-    return shown if len(keys) <= limit else f"{shown}, … (+{len(keys) - limit} more)"
+def _verdict_section(report: Report, results: list[dict[str, Any]], planners: Sequence[str],
+                     n_tasks: int) -> stats.ClaimTable:
+    """"Did it reproduce?": one row per claim of the paper, with the verdict the numbers give."""
+    claims = stats.claim_table(results, planners, n_tasks)
+    testable = [r for r in claims if r.verdict != stats.NOT_TESTABLE]
+    holds = [r for r in testable if r.verdict == stats.HOLDS]
+    fails = [r for r in testable if r.verdict == stats.DOES_NOT_HOLD]
+    partly = len(testable) - len(holds) - len(fails)
+    text = (
+        f"Of the paper's {len(claims)} claims tested here, **{len(holds)} hold**, "
+        f"{partly} hold in only some tasks (or values) and {len(fails)} do not hold"
+    )
+    untested = len(claims) - len(testable)
+    text += f"; {untested} cannot be tested with the planners run." if untested else "."
+    report.add(
+        Heading("Did it reproduce?"),
+        Paragraph(text),
+        claims_block(claims,
+              "Each claim is tested task by task on our runs and, with the same test, on the "
+              "paper's Tables 1 and 2 (failure rates in %, mean actions of complete runs; a "
+              "dash: a task without complete runs). A claim the paper makes of every task "
+              "holds only if it holds in every task; one it makes of most tasks, in more than "
+              "half. 'holds in k of n' gives the tasks (or values) where it does. The verdict "
+              "is whatever the numbers say; no default was tuned to the paper."),
+    )
+    return claims
+
+
+def _pct(value: float) -> str:
+    return "n/a" if math.isnan(value) else f"{100.0 * value:.0f} %"
+
+
+def _span(values: Sequence[float], fmt: Callable[[float], str], unit: str = "") -> str:
+    """``lo–hi`` (or one value) of the finite ``values``, ``unit`` once at the end."""
+    finite = [v for v in values if math.isfinite(v)]
+    if not finite:
+        return "n/a"
+    lo, hi = fmt(min(finite)), fmt(max(finite))
+    return (lo if lo == hi else f"{lo}–{hi}") + unit
+
+
+def _share(v: float) -> str:
+    return f"{100.0 * v:.0f}"
+
+
+def _plural(n: int, word: str) -> str:
+    return f"{n} {word}" + ("" if n == 1 else "s")
+
+
+def _diagnostics_prose(table: stats.DiagnosticsTable, time_limit_s: float) -> list[str]:
+    """Conclusions drawn from the diagnostics, as sentences (each only where its numbers exist)."""
+    rows = {p: table.overall(p) for p in table.planners}
+    lines: list[str] = []
+    ends = []
+    for p, r in rows.items():
+        failed = r.runs - r.goal
+        if not failed:
+            ends.append(f"{p} never failed")
+            continue
+        part = (f"{p} failed {failed} times: {_plural(r.no_plan, 'no-plan stop')} and "
+                f"{_plural(r.timeout, 'time-out')}")
+        if r.other_end:
+            part += f" and {r.other_end} other"
+        if r.no_plan and math.isfinite(r.unmapped_share):
+            part += (f" ({r.no_plan_unmapped} of the stops in a unit no exploration perception "
+                     "maps to)")
+        ends.append(part)
+    if ends:
+        lines.append("**End reasons.** " + "; ".join(ends) + ".")
+    gaps = [f"{p} executed a guessed link in {r.runs_past_gap_guessing} of the "
+            f"{r.runs_past_gap} runs that went on past a missing path"
+            for p, r in rows.items() if r.runs_past_gap and r.guessed_actions]
+    if gaps:
+        lines.append("**Guesses.** " + "; ".join(gaps) + " (they timed out, or reached the "
+                     "goal after a replan without a known path).")
+    budget = [r.budget_actions for r in rows.values()]
+    spa = [r.seconds_per_action for r in rows.values()]
+    paper_means = [m for t in range(1, table.n_tasks + 1)
+                   for m, _ in stats.PAPER_ACTIONS.get(t, {}).values()]
+    if any(math.isfinite(v) for v in budget):
+        text = (f"**The time budget.** One action costs {_span(spa, lambda v: f'{v:.2f}')} "
+                f"simulated seconds, so the {time_limit_s:g} s limit holds about "
+                f"{_span(budget, lambda v: f'{v:.0f}')} actions")
+        if paper_means:
+            finite = [v for v in budget if math.isfinite(v)]
+            text += (f"; the paper's complete runs took {min(paper_means):.1f}–"
+                     f"{max(paper_means):.1f} actions on average, so a run times out only "
+                     f"after {min(finite) / max(paper_means):.1f} times the paper's longest "
+                     "mean run")
+        lines.append(text + ".")
+    rel = [r.link_reliability for r in rows.values()]
+    if any(math.isfinite(v) for v in rel):
+        guess = [(p, r.guess_reliability) for p, r in rows.items()
+                 if r.guessed_actions and math.isfinite(r.guess_reliability)]
+        held = _span(rel, _share, " %")
+        text = (f"**Links are unreliable.** After an executed action the robot's perception "
+                f"fell in the unit the plan's link led to in only {held} of the actions")
+        if guess:
+            text += " (guessed links: " + ", ".join(f"{p} {_pct(v)}" for p, v in guess) + ")"
+        lines.append(text + ": a plan is a guess about the next unit at best, and the robot "
+                     "replans after every action.")
+    rev = [r.reversal_rate for r in rows.values()]
+    if any(math.isfinite(v) for v in rev):
+        hi = max(v for v in rev if math.isfinite(v))
+        judged = ("more than a random walk's 25 %" if hi > 0.25
+                  else "no more than a random walk's 25 %")
+        lines.append(f"**The robot oscillates.** {_span(rev, _share, ' %')} of consecutive actions "
+                     f"undo the one before (forward/backward, left/right), {judged}: a plan's "
+                     "next step often leads back to where the last one started.")
+    unm = [r.unmapped_share for r in rows.values()]
+    if any(math.isfinite(v) for v in unm):
+        lines.append(f"**Unexplored perceptions.** {_span(unm, _share, ' %')} of the "
+                     "perceptions fell in units no exploration perception maps to; from such "
+                     "a unit no observed link leads on.")
+    ali = [r.aliasing_share for r in rows.values()]
+    if any(math.isfinite(v) for v in ali):
+        lines.append(f"**Aliasing.** {_span(ali, _share, ' %')} of the complete runs ended "
+                     "far from the goal pose: the goal's unit is reached at other places too, so "
+                     "'complete' overstates success.")
+    return lines
+
+
+def _diagnostics_section(report: Report, results: list[dict[str, Any]],
+                         planners: Sequence[str], n_tasks: int, model: Any, far_m: float,
+                         time_limit_s: float, fig_dir: Path) -> None:
+    """"Why runs fail": the measured mechanisms behind the failure level, per planner and task."""
+    from subsymbolic.report.diagnostics import plot_diagnostics
+
+    links = model.links
+    mapped = sorted({*links.source.tolist(), *links.target.tolist(), *links.self_unit.tolist()})
+    table = stats.diagnostics_table(results, planners, n_tasks, mapped, far_m, time_limit_s)
+    files = plot_diagnostics(table, fig_dir / "diagnostics.png")
+    report.figures.append(files.png)
+    report.add(Heading("Why runs fail"))
+    report.add(*(Paragraph(line) for line in _diagnostics_prose(table, time_limit_s)))
+    report.add(
+        diagnostics_block(table,
+              f"Unmapped: perceptions in units no exploration perception maps to. Links held: "
+              f"executed actions after which the robot's unit was the one the plan's link led "
+              f"to. Reversals: consecutive actions where the second undoes the first. "
+              f"Aliased: complete runs ending more than {far_m:g} m from the goal. Budget: the "
+              f"time limit in actions. n/a: nothing to count (or a store made before runs "
+              f"recorded it)."),
+        Image(_rel(files.png),
+              "The diagnostic shares per planner over all tasks; dashed: the reversals of a "
+              "random walk over the four actions."),
+    )
+
+
+def _study_section(report: Report, root: Path, config: Config) -> None:
+    """Hook for ``subsymbolic study`` (issue 9, item 5): what moves the failure level.
+
+    Studies of the same arena found beside the run directory
+    (:func:`subsymbolic.experiment.study.find_studies`) add their figure, their sentences on where
+    the paper's level is matched and a link to their ``study.html``; without one this adds
+    nothing, and the "How to read this" section points to ``subsymbolic study``.
+    """
+    del config
+    # imported here: study_report builds on this module's blocks
+    from subsymbolic.report.study_report import paper_report_blocks
+
+    report.add(*paper_report_blocks(root))
 
 
 def _reasons_section(report: Report, results: list[dict[str, Any]], planners: Sequence[str],
@@ -604,31 +648,42 @@ def _reasons_section(report: Report, results: list[dict[str, Any]], planners: Se
         reasons = ["goal"]
     rows = []
     totals: dict[str, dict[str, int]] = {p: dict.fromkeys(reasons, 0) for p in planners}
-    guesses: dict[tuple[int, str], list[int]] = {}
     for t in range(1, n_tasks + 1):
         for p in planners:
             cell = [r for r in results if int(r["task"]) == t and r["planner"] == p]
             counts = [sum(1 for r in cell if r["reason"] == x) for x in reasons]
             for x, c in zip(reasons, counts, strict=True):
                 totals[p][x] += c
-            g = [int(r.get("guesses", 0)) for r in cell]
-            guesses[(t, p)] = g
-            mean_g = _num(sum(g) / len(g)) if g else "n/a"
-            rows.append((str(t), p, str(len(cell)), *(str(c) for c in counts), mean_g))
+            rows.append((str(t), p, str(len(cell)), *(str(c) for c in counts),
+                         *_guess_cells(cell)))
     for p in planners:
         cell = [r for r in results if r["planner"] == p and 1 <= int(r["task"]) <= n_tasks]
-        g = [int(r.get("guesses", 0)) for r in cell]
         rows.append(("all", p, str(len(cell)), *(str(totals[p][x]) for x in reasons),
-                     _num(sum(g) / len(g)) if g else "n/a"))
+                     *_guess_cells(cell)))
     report.add(
         Heading("Why runs ended"),
-        Table(("task", "planner", "runs", *reasons, "mean guessed actions"), tuple(rows),
+        Table(("task", "planner", "runs", *reasons, "guessed actions", "actions on guessing "
+               "plans", "plans without a known path", "runs that executed a guess"),
+              tuple(rows),
               "goal: the perception reached the goal's map unit (complete); no-plan: the planner "
-              "found no path; timeout: the simulated time limit passed"
-              + ("; max-actions: the action cap was reached" if "max-actions" in reasons else "")
-              + ". Guessed actions: first actions taken from a neighbourhood path or a guessed "
-              "RBF link."),
+              "found no path; timeout: the simulated time limit passed. Guessed actions: "
+              "executed actions whose own link was a guess (a neighbourhood "
+              "path leaving a neighbour of the robot's unit, or a guessed RBF link); actions on "
+              "guessing plans: those whose plan used a guess anywhere; plans without a known "
+              "path: replans where the observed links held no path between the exact units. "
+              "Sums over the runs; n/a: a store made before runs recorded it."),
     )
+
+
+def _guess_cells(cell: Sequence[Mapping[str, Any]]) -> tuple[str, str, str, str]:
+    """The guess counts of a cell of runs: sums, and how many runs executed a guess."""
+    guessed = sum(int(r.get("guesses", 0)) for r in cell)
+    runs = sum(1 for r in cell if int(r.get("guesses", 0)) > 0)
+    if not all("guess_plans" in r for r in cell):
+        return str(guessed), "n/a", "n/a", f"{runs} of {len(cell)}"
+    on_plans = sum(int(r["guess_plans"]) for r in cell)
+    missing = sum(int(r.get("missing_paths", 0)) for r in cell)
+    return str(guessed), str(on_plans), str(missing), f"{runs} of {len(cell)}"
 
 
 def _example_runs(report: Report, results: list[dict[str, Any]], tasks: list[Task],
@@ -662,26 +717,81 @@ def _example_runs(report: Report, results: list[dict[str, Any]], tasks: list[Tas
 
 #: ``timings.json`` keys that are not phase durations although they end in ``_s``.
 _NOT_PHASES = ("sim_time_s",)
+#: The phases in the order they run, with the names the progress bars give them.
+_PHASE_NAMES = {"explore_s": "explore", "train_s": "train", "sweep_s": "rbf sweep",
+                "experiment_s": "experiment", "report_s": "report"}
+
+
+def _phase_order(key: str) -> tuple[int, str]:
+    order = list(_PHASE_NAMES)
+    return (order.index(key), key) if key in order else (len(order), key)
+
+
+_PHASE_HEADER = ("phase", "wall-clock time")
+
+
+def _phase_table(timings: Mapping[str, Any], report_now_s: float | None = None) -> Table | None:
+    """The phases' seconds in the order they run, and their total (None if none recorded).
+
+    ``report_now_s`` is this write's report phase (drawing, before the files are rendered);
+    without it a ``report_s`` recorded by an earlier write is shown.
+
+    Examples
+    --------
+    >>> _phase_table({"train_s": 2.0, "explore_s": 1.0}, 0.5).rows[-2:]
+    (('report', '0.5 s (this write)'), ('total', '3.5 s'))
+    """
+    phases: list[tuple[str, float, str]] = []
+    for key in sorted(timings, key=_phase_order):
+        value = timings[key]
+        is_number = isinstance(value, int | float) and not isinstance(value, bool)
+        if key.endswith("_s") and key not in _NOT_PHASES and is_number:
+            if key == "report_s" and report_now_s is not None:
+                continue
+            note = " (an earlier write)" if key == "report_s" else ""
+            phases.append((_PHASE_NAMES.get(key, key[:-2]), float(value), note))
+    if report_now_s is not None:
+        phases.append(("report", float(report_now_s), " (this write)"))
+    if not phases:
+        return None
+    rows = [(name, _seconds(v) + note) for name, v, note in phases]
+    rows.append(("total", _seconds(sum(v for _, v, _ in phases))))
+    return Table(_PHASE_HEADER, tuple(rows),
+                 "In the order the phases run, the names the progress bars give them.")
+
+
+def _seconds(value: float) -> str:
+    """A duration as seconds (one decimal), with minutes beside it from a minute up.
+
+    Examples
+    --------
+    >>> _seconds(28.84), _seconds(75.0)
+    ('28.8 s', '75.0 s (1:15)')
+    """
+    if value < 60:
+        return f"{value:.1f} s"
+    minutes, secs = divmod(round(value), 60)
+    hours, minutes = divmod(minutes, 60)
+    clock = f"{hours}:{minutes:02d}:{secs:02d}" if hours else f"{minutes}:{secs:02d}"
+    return f"{value:.1f} s ({clock})"
 
 
 def _timings_section(report: Report, timings: dict[str, Any] | None,
                      results: list[dict[str, Any]]) -> None:
     report.add(Heading("Timings"))
-    rows: list[tuple[str, str]] = []
     other: list[tuple[str, str]] = []
     if timings is None:
         report.add(Paragraph("No timings.json in the run directory; phase times are unknown."))
     else:
-        for key in sorted(timings):
+        for key in sorted(timings, key=_phase_order):
             value = timings[key]
             is_number = isinstance(value, int | float) and not isinstance(value, bool)
-            if key.endswith("_s") and key not in _NOT_PHASES and is_number:
-                rows.append((key[:-2], _duration(float(value))))
-            elif value is not None and key not in _NOT_PHASES:
+            if not (key.endswith("_s") and is_number) and value is not None:
                 text = f"{value:.6g}" if isinstance(value, float) else str(value)
                 other.append((key, text))
-        if rows:
-            report.add(Table(("phase", "wall-clock time"), tuple(rows)))
+        phase_table = _phase_table(timings)
+        if phase_table is not None:
+            report.add(phase_table)
         if other:
             report.add(Table(("recorded", "value"), tuple(other)))
     sim = [float(r["sim_time_s"]) for r in results if _finite(r.get("sim_time_s"))]
@@ -711,7 +821,48 @@ def _finite(value: Any) -> TypeGuard[float]:
     return math.isfinite(float(value))
 
 
-def _how_to_read(report: Report, far_m: float) -> None:
+def _position(name: str, value: float, others: Mapping[str, float], unit: str) -> str:
+    """Where ``value`` lies against the others', in words ("between" only when it is)."""
+    finite = {k: v for k, v in others.items() if math.isfinite(v)}
+    if not math.isfinite(value) or not finite:
+        return ""
+    lo, hi = min(finite.values()), max(finite.values())
+    names = " and ".join(f"{k}'s {v:.1f}{unit}" for k, v in finite.items())
+    if len(finite) >= 2 and lo < value < hi:
+        where = "lies between"
+    elif value <= lo:
+        where = "is at or below"
+    else:
+        where = "is at or above"
+    return f"{name}, {value:.1f}{unit}, {where} {names}"
+
+
+def _pattern_sentence(results: list[dict[str, Any]], planners: Sequence[str],
+                      n_tasks: int) -> str:
+    """The RBF planner's place among the planners in this run, read off the numbers."""
+    if "rbf" not in planners or len(planners) < 2:
+        return ""
+    fail = stats.failure_table(results, planners, n_tasks)
+    acts = stats.actions_table(results, planners, n_tasks)
+    rate: dict[str, float] = {}
+    mean: dict[str, float] = {}
+    for p in planners:
+        cells = [r for r in fail if r.planner == p]
+        n = sum(r.n for r in cells)
+        rate[p] = 100.0 * sum(r.failures for r in cells) / n if n else math.nan
+        means = [r.mean for r in acts if r.planner == p and math.isfinite(r.mean)]
+        mean[p] = sum(means) / len(means) if means else math.nan
+    others_rate = {p: v for p, v in rate.items() if p != "rbf"}
+    others_mean = {p: v for p, v in mean.items() if p != "rbf"}
+    parts = [x for x in (_position("failure rate", rate["rbf"], others_rate, " %"),
+                         _position("mean of task means of actions", mean["rbf"], others_mean,
+                                   "")) if x]
+    if not parts:
+        return ""
+    return "In this run the RBF planner's " + "; its ".join(parts) + " (see the Summary)."
+
+
+def _how_to_read(report: Report, far_m: float, pattern: str = "") -> None:
     report.add(
         Heading("How to read this"),
         Paragraph(
@@ -731,10 +882,13 @@ def _how_to_read(report: Report, far_m: float) -> None:
             "paper value inside our interval is consistent with ours. Table 2 / Figure 9 show "
             "how many actions the complete runs took (lower is more direct). Our simulated arena, "
             "sonar model and random exploration differ from the paper's Magellan Pro lab, so "
-            "expect the pattern (original fails most; neighbourhood fails least but takes more "
-            "actions; RBF in between), not the same numbers; how the failure rates depend on "
-            "the map's size and the exploration's length is measured in the package's "
-            "docs/paper-reading.md ('What moves the results'). 'Complete' means the goal's map "
+            "compare the pattern rather than the numbers: 'Did it reproduce?' at the top tests "
+            "each of the paper's claims on this run and says which hold. "
+            + (pattern + " " if pattern else "")
+            + "'Why runs fail' shows the measured mechanisms behind the failure level; how the "
+            "failure rates depend on the map's size and the exploration's length is measured in "
+            "the package's docs/paper-reading.md ('What moves the results'). 'Complete' means "
+            "the goal's map "
             f"unit was reached; the aliasing section counts complete runs that ended more than "
             f"{far_m:g} m from the goal, where 'complete' was a perceptual, not a physical, "
             "success."
@@ -748,40 +902,38 @@ def _rel(path: Path) -> str:
 
 
 def build_report(
-    run_dir: str | os.PathLike[str], *, progress: Callable[[str], None] | None = None
+    run_dir: str | os.PathLike[str] | RunDirFiles,
+    *,
+    progress: Callable[[str], None] | None = None,
 ) -> Report:
     """Read a run directory, draw its figures into ``run_dir/figures`` and return the content.
 
-    See :func:`write_report` (which also renders and writes the two report files).
+    ``run_dir`` is a :class:`~subsymbolic.experiment.rundir.RunDirFiles` (or its path): every
+    file is read through it. See :func:`write_report` (which also renders and writes the two
+    report files).
 
     Examples
     --------
     >>> # report = build_report("runs/paper"); [b for b in report.blocks][:2]
     """
-    root = Path(run_dir)
-    if not root.is_dir():
-        raise InputError("run directory not found", root)
+    files = RunDirFiles.of(run_dir)
+    root = files.require_directory()
 
     def step(name: str) -> None:
         if progress is not None:
             progress(name)
 
     step("reading the run directory")
-    config = load_config(_require(root / "config.toml", "configuration",
-                                  "not a run directory? make one with `subsymbolic reproduce`"))
-    tasks = _load_tasks(_require(root / "tasks.json", "tasks file",
-                                 "run `subsymbolic experiment` on this directory first"))
-    results = _load_results(root / "results.sqlite", config)
-    timings = _load_timings(root / "timings.json")
-    sweep = _load_sweep(root / "rbf_sweep.csv")
-    model = _load_model(root / "model")
-    from subsymbolic.world import load_arena
-
-    copied = root / "arena.toml"  # the run directory's own copy (see subsymbolic.pipeline)
-    arena = load_arena(copied if copied.exists() else config.arena)
+    config = files.read_config()
+    tasks = files.read_tasks()
+    results = files.read_results(config)
+    timings = files.read_timings()
+    sweep = files.read_sweep()
+    model = files.read_model()
+    arena = files.read_arena(config)
     planners = tuple(config.experiment.planners)
     n_tasks = len(tasks)
-    fig_dir = root / "figures"
+    fig_dir = files.figures_dir
     radius = config.robot.radius_m
     far_m = config.experiment.far_from_goal_m
 
@@ -795,6 +947,8 @@ def build_report(
             "read from the run directory's files; the paper's values are quoted beside ours."
         ),
     )
+    _scale_banner(report, config)
+    _verdict_section(report, results, planners, n_tasks)
     _what_was_run(report, config, model, tasks, results, arena)
     _summary_section(report, results, planners, n_tasks)
     step("tasks")
@@ -811,18 +965,18 @@ def build_report(
     _tests_section(report, results, planners, n_tasks)
     _aliasing_section(report, results, planners, n_tasks, far_m)
     _reasons_section(report, results, planners, n_tasks)
+    step("diagnostics")
+    _diagnostics_section(report, results, planners, n_tasks, model, far_m,
+                         config.experiment.time_limit_s, fig_dir)
+    _study_section(report, root, config)
     step("trajectories")
     _example_runs(report, results, tasks, planners, arena, fig_dir, radius)
     _timings_section(report, timings, results)
-    _how_to_read(report, far_m)
+    _how_to_read(report, far_m, _pattern_sentence(results, planners, n_tasks))
     return report
 
 
 # ------------------------------------------------------------------------------ rendering
-
-
-def _md_inline(text: str) -> str:
-    return text.replace("|", "\\|")
 
 
 def render_markdown(report: Report) -> str:
@@ -848,13 +1002,7 @@ def render_markdown(report: Report) -> str:
         elif isinstance(block, Bullets):
             out.append("\n".join(f"- {item}" for item in block.items) + "\n")
         elif isinstance(block, Table):
-            lines = ["| " + " | ".join(_md_inline(h) for h in block.header) + " |",
-                     "|" + "|".join("---" for _ in block.header) + "|"]
-            lines += ["| " + " | ".join(_md_inline(c) for c in row) + " |" for row in block.rows]
-            text = "\n".join(lines) + "\n"
-            if block.caption:
-                text += f"\n*{block.caption}*\n"
-            out.append(text)
+            out.append(markdown_table(block))
         elif isinstance(block, Image):
             out.append(f"![{block.caption}]({block.path})\n\n*{block.caption}*\n")
         elif isinstance(block, Gallery):
@@ -876,7 +1024,8 @@ caption { caption-side: bottom; text-align: left; font-size: .85em; color: #555;
 figure { margin: 1em 0; }
 figure img { max-width: 100%; border: 1px solid #ddd; }
 figcaption { font-size: .85em; color: #555; }
-.gallery { display: grid; grid-template-columns: repeat(auto-fill, minmax(320px, 1fr));
+.full { white-space: nowrap; }
+.gallery { display: grid; grid-template-columns: repeat(auto-fill, minmax(520px, 1fr));
            gap: .8em; }
 """
 
@@ -908,8 +1057,16 @@ def render_html(report: Report, base: str | os.PathLike[str]) -> str:
     body: list[str] = []
 
     def figure(im: Image) -> str:
-        return (f'<figure><img src="{_data_uri(root / im.path)}" alt="{html.escape(im.caption)}">'
-                f"<figcaption>{_html_inline(im.caption)}</figcaption></figure>")
+        # the page is self-contained; the links open the full-size files beside it
+        png = html.escape(im.path)
+        pdf = html.escape(str(Path(im.path).with_suffix(".pdf")))
+        links = f' <a href="{png}">PNG</a>'
+        if (root / Path(im.path).with_suffix(".pdf")).exists():
+            links += f' · <a href="{pdf}">PDF</a>'
+        return (f'<figure><a href="{png}"><img src="{_data_uri(root / im.path)}" '
+                f'alt="{html.escape(im.caption)}"></a>'
+                f'<figcaption>{_html_inline(im.caption)} <span class="full">full size:{links}'
+                "</span></figcaption></figure>")
 
     for block in report.blocks:
         if isinstance(block, Heading):
@@ -920,14 +1077,7 @@ def render_html(report: Report, base: str | os.PathLike[str]) -> str:
             items = "".join(f"<li>{_html_inline(i)}</li>" for i in block.items)
             body.append(f"<ul>{items}</ul>")
         elif isinstance(block, Table):
-            head = "".join(f"<th>{_html_inline(h)}</th>" for h in block.header)
-            rows = "".join(
-                "<tr>" + "".join(f"<td>{_html_inline(c)}</td>" for c in row) + "</tr>"
-                for row in block.rows
-            )
-            caption = f"<caption>{_html_inline(block.caption)}</caption>" if block.caption else ""
-            body.append(f"<table>{caption}<thead><tr>{head}</tr></thead><tbody>{rows}</tbody>"
-                        "</table>")
+            body.append(html_table(block, _html_inline))
         elif isinstance(block, Image):
             body.append(figure(block))
         elif isinstance(block, Gallery):
@@ -942,7 +1092,9 @@ def render_html(report: Report, base: str | os.PathLike[str]) -> str:
 
 
 def write_report(
-    run_dir: str | os.PathLike[str], *, progress: Callable[[str], None] | None = None
+    run_dir: str | os.PathLike[str] | RunDirFiles,
+    *,
+    progress: Callable[[str], None] | None = None,
 ) -> tuple[Path, Path]:
     """Write ``run_dir/report.md`` and a self-contained ``run_dir/report.html``.
 
@@ -954,7 +1106,8 @@ def write_report(
     Parameters
     ----------
     run_dir
-        A run directory made by ``subsymbolic reproduce`` (or the same files by hand).
+        A run directory made by ``subsymbolic reproduce`` (or the same files by hand): its
+        :class:`~subsymbolic.experiment.rundir.RunDirFiles` or its path.
     progress
         Optional callback told the name of each step as it starts.
 
@@ -973,10 +1126,24 @@ def write_report(
     --------
     >>> # md, html = write_report("runs/paper")
     """
-    root = Path(run_dir)
-    report = build_report(root, progress=progress)
+    import time
+
+    from subsymbolic.report.arena_plot import background_rendering
+
+    files = RunDirFiles.of(run_dir)
+    root = files.path
+    t0 = time.perf_counter()
+    with background_rendering():  # figures render in forked processes while the next is built
+        report = build_report(files, progress=progress)
+        if progress is not None:
+            progress("rendering the figures")
+    timings = files.read_timings()
+    if timings is not None:  # this write's own report phase, in the timings table
+        table = _phase_table(timings, time.perf_counter() - t0)
+        report.blocks = [table if isinstance(b, Table) and b.header == _PHASE_HEADER and table
+                         else b for b in report.blocks]
     if progress is not None:
         progress("writing the report")
-    md = atomic_write_text(root / "report.md", render_markdown(report))
-    page = atomic_write_text(root / "report.html", render_html(report, root))
+    md = atomic_write_text(files.report_md_path, render_markdown(report))
+    page = atomic_write_text(files.report_html_path, render_html(report, root))
     return md, page

@@ -1,8 +1,9 @@
-"""The simulated world: arenas, the disc robot with its sonar ring, and a Gymnasium environment.
+"""The simulated world: arenas, the disc robot with its sensor suite (the sonar ring, optionally an
+infrared ring and a colour camera), and a Gymnasium environment.
 
 Importing this package is cheap (it does not load Numba or the arenas): it registers the
 Gymnasium environment ``subsymbolic/SonarRobot-v0`` and loads the modules behind :class:`World`,
-:class:`Arena`, :class:`SonarRobotEnv` and friends on first use.
+:class:`Arena`, :class:`SensorSuite`, :class:`SonarRobotEnv` and friends on first use.
 
 Examples
 --------
@@ -28,6 +29,7 @@ _EXPORTS = {
     "load_arena": "arena",
     "StepOutcome": "robot",
     "World": "robot",
+    "SensorSuite": "sensors",
     "SonarRobotEnv": "env",
 }
 
@@ -35,6 +37,7 @@ if TYPE_CHECKING:
     from subsymbolic.world.arena import Arena, list_arenas, load_arena
     from subsymbolic.world.env import SonarRobotEnv
     from subsymbolic.world.robot import StepOutcome, World
+    from subsymbolic.world.sensors import SensorSuite
 
 
 def register_env() -> None:
@@ -71,6 +74,7 @@ register_env()
 __all__ = [
     "ENV_ID",
     "Arena",
+    "SensorSuite",
     "SonarRobotEnv",
     "StepOutcome",
     "World",

@@ -8,6 +8,8 @@ The file format is documented in ``docs/arena-format.md``. In short (metres thro
     [[walls]]                       # a polyline; closed = true joins the last point to the first
     points = [[0, 0], [4.5, 0], [4.5, 3.5], [0, 3.5]]
     closed = true
+    colour = "#c8b99a"              # optional, for the camera: one colour or one per segment
+    ir_reflectance = 0.8            # optional, for the infrared ring: 0 absorbing .. 1 white
 
     [[objects]]                     # a solid polygon ...
     kind = "polygon"
@@ -35,6 +37,7 @@ from __future__ import annotations
 import contextlib
 import math
 import os
+import re
 from pathlib import Path
 from typing import Annotated, Any, Literal
 
@@ -65,13 +68,52 @@ MAX_POLYGON_VERTICES = 1_000
 #: Largest number of points of the whole arena (walls, objects, regions; a circle counts one), so
 #: that validating a hostile file takes bounded time and memory.
 MAX_TOTAL_VERTICES = 10_000
+#: Largest arena file read (bytes): 10,000 points take a few hundred kB of TOML.
+MAX_ARENA_BYTES = 4 << 20
 #: Segment pairs tested at once during validation (bounds its memory to a few MB).
 _PAIR_BLOCK = 1 << 16
 #: Directions tried when checking that the task area is enclosed by walls.
 _ENCLOSURE_RAYS = 32
 
-Coordinate = Annotated[float, Field(allow_inf_nan=False, ge=-MAX_COORDINATE_M, le=MAX_COORDINATE_M)]
+#: A coordinate in metres: a TOML number (strict: neither ``"4.5"`` nor ``true``).
+Coordinate = Annotated[
+    float, Field(strict=True, allow_inf_nan=False, ge=-MAX_COORDINATE_M, le=MAX_COORDINATE_M)
+]
 Point = tuple[Coordinate, Coordinate]
+#: A colour channel, 0 (none) to 1 (full).
+Channel = Annotated[float, Field(allow_inf_nan=False, ge=0.0, le=1.0)]
+#: An RGB colour; in TOML ``[r, g, b]`` in 0..1 or a ``"#rrggbb"`` string.
+Colour = tuple[Channel, Channel, Channel]
+#: Fraction of infrared light a surface returns, 0 (absorbing) to 1 (the sensors' white target).
+Reflectance = Annotated[float, Field(allow_inf_nan=False, ge=0.0, le=1.0)]
+#: Colour of a surface that names none: a light grey, like the lab's chipboard panels.
+DEFAULT_COLOUR: tuple[float, float, float] = (0.6, 0.6, 0.6)
+#: Infrared reflectance of a surface that names none: the sensors' calibration target.
+DEFAULT_IR_REFLECTANCE = 1.0
+_HEX_COLOUR = re.compile(r"#([0-9a-fA-F]{6})")
+
+
+def _hex_to_rgb(value: Any) -> Any:
+    """``"#rrggbb"`` -> ``[r, g, b]`` in 0..1; anything else unchanged (validated later)."""
+    if isinstance(value, str):
+        m = _HEX_COLOUR.fullmatch(value.strip())
+        if m is None:
+            raise _error("colour", f"colour {value!r} is not '#rrggbb' or [r, g, b] in 0..1")
+        h = m.group(1)
+        return [int(h[k : k + 2], 16) / 255.0 for k in (0, 2, 4)]
+    return value
+
+
+def _colours_before(value: Any) -> Any:
+    """One colour or a list of them (hex strings or ``[r, g, b]``) as a list of colours."""
+    if isinstance(value, list | tuple) and any(isinstance(v, str | list | tuple) for v in value):
+        return [_hex_to_rgb(v) for v in value]
+    return value if value is None else [_hex_to_rgb(value)]
+
+
+def _numbers_before(value: Any) -> Any:
+    """One number or a list of them as a list."""
+    return value if value is None or isinstance(value, list | tuple) else [value]
 
 
 class _Model(BaseModel):
@@ -215,11 +257,52 @@ def _check_simple_polygon(points: tuple[Point, ...]) -> tuple[Point, ...]:
 
 
 class Wall(_Model):
-    """A wall: a polyline of two or more points (a closed one joins its last point to its first)."""
+    """A wall: a polyline of two or more points (a closed one joins its last point to its first).
 
-    points: tuple[Point, ...] = Field(min_length=2, max_length=MAX_VERTICES)
+    ``colour`` and ``ir_reflectance`` give its appearance: one value for the whole wall or a list
+    with one value per segment (in order; a closed wall's last segment joins the last point to the
+    first).
+    """
+
+    points: tuple[Point, ...] = Field(min_length=2, max_length=MAX_POLYGON_VERTICES)
     closed: bool = False
     name: str = ""
+    #: One colour for the whole wall (a single entry) or one per segment.
+    colour: tuple[Colour, ...] | None = Field(None, max_length=MAX_VERTICES)
+    #: One reflectance for the whole wall (a single entry) or one per segment.
+    ir_reflectance: tuple[Reflectance, ...] | None = Field(None, max_length=MAX_VERTICES)
+
+    @field_validator("colour", mode="before")
+    @classmethod
+    def _colours(cls, value: Any) -> Any:
+        return _colours_before(value)
+
+    @field_validator("ir_reflectance", mode="before")
+    @classmethod
+    def _numbers(cls, value: Any) -> Any:
+        return _numbers_before(value)
+
+    @model_validator(mode="after")
+    def _per_segment(self) -> Wall:
+        n = len(self.points) - 1 + int(self.closed and self.points[0] != self.points[-1])
+        for what, value in (("colour", self.colour), ("ir_reflectance", self.ir_reflectance)):
+            if value is not None and len(value) not in (1, n):
+                raise _error(
+                    "wall",
+                    f"{what} lists {len(value)} values but the wall has {n} segment"
+                    f"{'s' if n != 1 else ''}; give one value or one per segment",
+                )
+        return self
+
+    def segment_looks(self) -> np.ndarray:
+        """``(n, 4)`` float64 per segment: ``r, g, b, ir_reflectance``."""
+        n = len(self.segment_array())
+        looks = np.empty((n, 4), dtype=np.float64)
+        colour = self.colour if self.colour is not None else DEFAULT_COLOUR
+        looks[:, :3] = np.asarray(colour, dtype=np.float64).reshape(-1, 3)
+        ir = self.ir_reflectance if self.ir_reflectance is not None else DEFAULT_IR_REFLECTANCE
+        looks[:, 3] = np.asarray(ir, dtype=np.float64).reshape(-1)
+        return looks
 
     @field_validator("points")
     @classmethod
@@ -243,6 +326,17 @@ class PolygonObject(_Model):
     kind: Literal["polygon"]
     name: str = ""
     points: tuple[Point, ...] = Field(min_length=3, max_length=MAX_POLYGON_VERTICES)
+    colour: Colour | None = None
+    ir_reflectance: Reflectance | None = None
+
+    @field_validator("colour", mode="before")
+    @classmethod
+    def _hex(cls, value: Any) -> Any:
+        return _hex_to_rgb(value)
+
+    def look(self) -> tuple[float, float, float, float]:
+        """``r, g, b, ir_reflectance`` of the whole outline."""
+        return _look(self.colour, self.ir_reflectance)
 
     @field_validator("points")
     @classmethod
@@ -260,7 +354,25 @@ class CircleObject(_Model):
     kind: Literal["circle"]
     name: str = ""
     centre: Point
-    radius_m: float = Field(gt=0, le=MAX_COORDINATE_M, allow_inf_nan=False)
+    radius_m: float = Field(gt=0, le=MAX_COORDINATE_M, allow_inf_nan=False, strict=True)
+    colour: Colour | None = None
+    ir_reflectance: Reflectance | None = None
+
+    @field_validator("colour", mode="before")
+    @classmethod
+    def _hex(cls, value: Any) -> Any:
+        return _hex_to_rgb(value)
+
+    def look(self) -> tuple[float, float, float, float]:
+        """``r, g, b, ir_reflectance`` of the object."""
+        return _look(self.colour, self.ir_reflectance)
+
+
+def _look(
+    colour: tuple[float, float, float] | None, ir: float | None
+) -> tuple[float, float, float, float]:
+    r, g, b = colour if colour is not None else DEFAULT_COLOUR
+    return (r, g, b, DEFAULT_IR_REFLECTANCE if ir is None else ir)
 
 
 ArenaObject = Annotated[PolygonObject | CircleObject, Field(discriminator="kind")]
@@ -412,6 +524,21 @@ class Arena(_Model):
         """All circular objects as ``(K, 3)`` float64: ``cx, cy, radius``."""
         return _arena_circles(self.objects)
 
+    def segment_looks(self) -> np.ndarray:
+        """``(M, 4)`` float64, ``r, g, b, ir_reflectance`` of each row of :meth:`segments`."""
+        parts = [w.segment_looks() for w in self.walls]
+        parts += [
+            np.tile(np.asarray(o.look(), dtype=np.float64), (len(o.ring()), 1))
+            for o in self.objects
+            if isinstance(o, PolygonObject)
+        ]
+        return np.ascontiguousarray(np.vstack(parts), dtype=np.float64)
+
+    def circle_looks(self) -> np.ndarray:
+        """``(K, 4)`` float64, ``r, g, b, ir_reflectance`` of each row of :meth:`circles`."""
+        rows = [o.look() for o in self.objects if isinstance(o, CircleObject)]
+        return np.asarray(rows, dtype=np.float64).reshape(-1, 4)
+
     def object_polygons(self) -> list[np.ndarray]:
         """The outline of every polygon object, each an open ``(n, 2)`` array."""
         return [o.ring() for o in self.objects if isinstance(o, PolygonObject)]
@@ -556,5 +683,5 @@ def load_arena(name_or_path: str | os.PathLike[str]) -> Arena:
     from subsymbolic.io import read_toml
 
     path = _resolve(name_or_path)
-    data = read_toml(path)
+    data = read_toml(path, max_bytes=MAX_ARENA_BYTES)  # refused before a costly parse
     return arena_from_dict(data, path)

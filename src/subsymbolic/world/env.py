@@ -7,7 +7,9 @@
     env = gymnasium.make("subsymbolic/SonarRobot-v0", arena="office")
 
 * Actions: ``Discrete(4)`` — 0 forward 0.5 m, 1 backward 0.5 m, 2 turn left 40 deg, 3 turn right.
-* Observations: the 16 noisy sonar ranges, ``Box(0, max_range_m, (16,), float32)``.
+* Observations: the noisy perception of the robot's sensor suite (``robot.sensors``; by default
+  the 16 sonar ranges, ``Box(0, max_range_m, (16,), float32)``). Each element's upper bound is its
+  modality's largest scaled reading (``World.sensors.high``), the lower bound 0.
 * ``info``: ``pose`` (true ``x_m, y_m, heading_rad``), ``reflex``, ``duration_s`` (of the last
   action, 0 after reset), ``time_s`` (simulated seconds since reset), and with a goal
   ``goal_distance_m``.
@@ -24,6 +26,7 @@ from __future__ import annotations
 
 import math
 import os
+from collections.abc import Sequence
 from typing import Any, Literal
 
 import gymnasium as gym
@@ -40,6 +43,22 @@ __all__ = ["ENV_ID", "SonarRobotEnv", "register_env"]
 
 _OPTION_KEYS = frozenset({"pose", "goal", "start"})
 StartMode = Literal["task_area", "near_wall"]
+
+
+def _with_sensors(robot: RobotConfig, sensors: Sequence[str]) -> RobotConfig:
+    """``robot`` with ``sensors.modalities`` replaced (validated)."""
+    from pydantic import ValidationError
+
+    from subsymbolic.errors import format_validation_error
+
+    if isinstance(sensors, str):
+        sensors = [sensors]
+    tree = robot.model_dump(mode="json")
+    tree["sensors"]["modalities"] = list(sensors)
+    try:
+        return RobotConfig.model_validate(tree)
+    except ValidationError as e:
+        raise InputError(f"invalid sensors: {format_validation_error(e)}", "sensors") from None
 
 
 def _as_pose(value: Any, what: str) -> np.ndarray:
@@ -62,6 +81,9 @@ class SonarRobotEnv(gym.Env[np.ndarray, np.int64]):
         An :class:`Arena`, a shipped arena name or a TOML path.
     robot
         Robot parameters (default: the paper's).
+    sensors
+        If given, the modalities of the robot's sensor suite (``robot.sensors.modalities``),
+        e.g. ``("sonar", "ir", "camera")``; the observation space follows.
     start
         Where :meth:`reset` draws the pose when no ``pose`` option is given.
     near_wall_m
@@ -83,6 +105,8 @@ class SonarRobotEnv(gym.Env[np.ndarray, np.int64]):
     >>> obs, reward, terminated, truncated, info = env.step(0)
     >>> reward, terminated, truncated
     (0.0, False, False)
+    >>> SonarRobotEnv("rich", sensors=("sonar", "ir", "camera")).observation_space.shape
+    (56,)
     """
 
     metadata: dict[str, Any] = {"render_modes": ["rgb_array"], "render_fps": 4}  # noqa: RUF012
@@ -92,6 +116,7 @@ class SonarRobotEnv(gym.Env[np.ndarray, np.int64]):
         arena: Arena | str | os.PathLike[str] = "lab",
         robot: RobotConfig | None = None,
         *,
+        sensors: Sequence[str] | None = None,
         start: StartMode = "task_area",
         near_wall_m: tuple[float, float] | None = None,
         goal_tolerance_m: float = 0.25,
@@ -108,6 +133,8 @@ class SonarRobotEnv(gym.Env[np.ndarray, np.int64]):
                              "time_limit_s")
         if not (goal_tolerance_m > 0 and goal_tolerance_deg > 0):
             raise InputError("goal tolerances must be positive", "goal_tolerance_m")
+        if sensors is not None:
+            robot = _with_sensors(robot if robot is not None else RobotConfig(), sensors)
         self.world = World(arena, robot)
         self.start: StartMode = start
         if near_wall_m is None:
@@ -118,10 +145,10 @@ class SonarRobotEnv(gym.Env[np.ndarray, np.int64]):
         self.goal_tolerance_deg = float(goal_tolerance_deg)
         self.time_limit_s = time_limit_s
         self.render_mode = render_mode
-        max_range = float(self.world.robot.sonar.max_range_m)
+        high = self.world.sensors.high.astype(np.float32)
         self.action_space = spaces.Discrete(4)
         self.observation_space: spaces.Box = spaces.Box(
-            low=0.0, high=max_range, shape=(self.world.n_sonars,), dtype=np.float32
+            low=np.zeros_like(high), high=high, shape=(self.world.n_sensors,), dtype=np.float32
         )
         self.goal: np.ndarray | None = None
         self.time_s = 0.0

@@ -55,6 +55,30 @@ SP_NOISE_SD_M = 4
 SP_NOISE_FRAC = 5
 SP_SIZE = 6
 
+# Layout of the infrared-parameter vector handed to :func:`ir_readings`.
+IP_RADIUS_M = 0
+IP_MIN_M = 1
+IP_MAX_M = 2
+IP_NOISE_SD_M = 3
+IP_NOISE_FRAC = 4
+IP_SCALE = 5
+IP_SIZE = 6
+
+# Layout of the camera-parameter vector handed to :func:`camera_readings`.
+CP_RADIUS_M = 0
+CP_MAX_M = 1
+CP_SHADING_M = 2
+CP_NOISE_SD = 3
+CP_SCALE = 4
+CP_SIZE = 5
+
+# Columns of the appearance arrays ``segment_look`` / ``circle_look``.
+LOOK_R = 0
+LOOK_G = 1
+LOOK_B = 2
+LOOK_IR = 3
+LOOK_SIZE = 4
+
 
 @dataclass(frozen=True)
 class ArenaGeometry:
@@ -74,6 +98,14 @@ class ArenaGeometry:
         ``(T, 2)`` float64, the task-area polygon.
     exploration_region
         ``(E, 2)`` float64, the exploration-region polygon.
+    look_segments, segment_look
+        ``(L, 4)`` the segments as the arena file gives them (each wall panel on its own) and
+        ``(L, 4)`` their ``r, g, b, ir_reflectance`` (``LOOK_*`` columns), for the camera and the
+        infrared sensors. ``segments`` is the same geometry with consecutive collinear segments of
+        a wall joined (the sonar and the motion ignore appearance; fewer segments, same surfaces),
+        so ``M <= L``; an arena without such panels has ``segments == look_segments``.
+    circle_look
+        ``(K, 4)`` float64, ``r, g, b, ir_reflectance`` of each circle.
 
     Examples
     --------
@@ -89,6 +121,33 @@ class ArenaGeometry:
     poly_start: np.ndarray
     task_area: np.ndarray
     exploration_region: np.ndarray
+    look_segments: np.ndarray
+    segment_look: np.ndarray
+    circle_look: np.ndarray
+
+
+def join_collinear(segments: np.ndarray) -> np.ndarray:
+    """Join each run of consecutive segments of one polyline that continue in exactly the same
+    direction (``b`` of one is ``a`` of the next, cross product 0, dot product > 0).
+
+    Examples
+    --------
+    >>> join_collinear(np.array([[0.0, 0, 1, 0], [1, 0, 2, 0], [2, 0, 2, 1]])).tolist()
+    [[0.0, 0.0, 2.0, 0.0], [2.0, 0.0, 2.0, 1.0]]
+    """
+    rows: list[list[float]] = []
+    for seg in segments.tolist():
+        if rows:
+            last = rows[-1]
+            ex, ey = last[2] - last[0], last[3] - last[1]
+            fx, fy = seg[2] - seg[0], seg[3] - seg[1]
+            if (last[2], last[3]) == (seg[0], seg[1]) and ex * fy - ey * fx == 0.0 and (
+                ex * fx + ey * fy > 0.0
+            ):
+                last[2], last[3] = seg[2], seg[3]
+                continue
+        rows.append(list(seg))
+    return np.asarray(rows, dtype=np.float64).reshape(-1, 4)
 
 
 def compile_geometry(arena: object) -> ArenaGeometry:
@@ -112,13 +171,20 @@ def compile_geometry(arena: object) -> ArenaGeometry:
     else:
         poly_xy = np.zeros((0, 2), dtype=np.float64)
         starts = np.zeros(1, dtype=np.int64)
+    look_segments = np.ascontiguousarray(arena.segments(), dtype=np.float64)
+    parts = [join_collinear(w.segment_array()) for w in arena.walls]
+    n_wall = sum(len(w.segment_array()) for w in arena.walls)
+    parts.append(look_segments[n_wall:])  # polygon-object edges as they are
     return ArenaGeometry(
-        segments=np.ascontiguousarray(arena.segments(), dtype=np.float64),
+        segments=np.ascontiguousarray(np.vstack(parts), dtype=np.float64),
         circles=np.ascontiguousarray(arena.circles(), dtype=np.float64),
         poly_xy=poly_xy,
         poly_start=np.ascontiguousarray(starts, dtype=np.int64),
         task_area=np.ascontiguousarray(arena.task_polygon(), dtype=np.float64),
         exploration_region=np.ascontiguousarray(arena.exploration_polygon(), dtype=np.float64),
+        look_segments=look_segments,
+        segment_look=np.ascontiguousarray(arena.segment_looks(), dtype=np.float64),
+        circle_look=np.ascontiguousarray(arena.circle_looks(), dtype=np.float64),
     )
 
 
@@ -198,6 +264,28 @@ def _nearest_hit(
 ) -> tuple[float, float]:
     """:func:`ray_first_hit` restricted to ``segments[seg_idx[:n_seg]]`` and
     ``circles[circ_idx[:n_circ]]``, and to hits nearer than ``t_max`` (``(inf, 0)`` if none)."""
+    t, cos_inc, _, _ = _nearest_hit_id(
+        ox, oy, dx, dy, segments, seg_idx, n_seg, circles, circ_idx, n_circ, t_max
+    )
+    return t, cos_inc
+
+
+@numba.njit(cache=True, inline="always")
+def _nearest_hit_id(
+    ox: float,
+    oy: float,
+    dx: float,
+    dy: float,
+    segments: np.ndarray,
+    seg_idx: np.ndarray,
+    n_seg: int,
+    circles: np.ndarray,
+    circ_idx: np.ndarray,
+    n_circ: int,
+    t_max: float,
+) -> tuple[float, float, int, int]:
+    """:func:`_nearest_hit` that also says what was hit: ``(t, cos_incidence, kind, index)``
+    with kind 0 a segment, 1 a circle, -1 nothing (then ``(inf, 0, -1, -1)``)."""
     best = t_max
     best_kind = -1
     best_idx = -1
@@ -232,7 +320,7 @@ def _nearest_hit(
             best_kind = 1
             best_idx = k
     if best_kind < 0:
-        return np.inf, 0.0
+        return np.inf, 0.0, -1, -1
     if best_kind == 0:
         ex = segments[best_idx, 2] - segments[best_idx, 0]
         ey = segments[best_idx, 3] - segments[best_idx, 1]
@@ -242,7 +330,7 @@ def _nearest_hit(
         hy = oy + best * dy - circles[best_idx, 1]
         norm = math.hypot(hx, hy)
         cos_inc = 1.0 if norm == 0.0 else abs(dx * hx + dy * hy) / norm
-    return best, cos_inc
+    return best, cos_inc, best_kind, best_idx
 
 
 @numba.njit(cache=True)
@@ -387,6 +475,282 @@ def sonar_readings(
         elif r > rmax:
             r = rmax
         out[i] = r
+
+
+# --------------------------------------------------------------------------------------------
+# Infrared ring and colour camera
+# --------------------------------------------------------------------------------------------
+
+
+@numba.njit(cache=True)
+def ir_readings(
+    x: float,
+    y: float,
+    heading: float,
+    mount_dir: np.ndarray,
+    ray_dir: np.ndarray,
+    segments: np.ndarray,
+    circles: np.ndarray,
+    segment_look: np.ndarray,
+    circle_look: np.ndarray,
+    params: np.ndarray,
+    z: np.ndarray,
+    out: np.ndarray,
+) -> None:
+    """Fill ``out`` with the infrared ring's readings at pose ``(x, y, heading)``.
+
+    Geometry as in :func:`sonar_readings` (sensor ``i`` on the body surface at bearing
+    ``heading + mount[i]``, one ray per row of ``ray_dir``). The sensors measure the *intensity*
+    of the returned light, which falls as ``reflectance * cos(incidence) / d**2``, and report the
+    distance ``d / sqrt(reflectance * cos(incidence))`` at which the calibration target (a white
+    surface, reflectance 1, seen head on) would return it. Each ray stops at the first surface it
+    meets; the reading is the smallest apparent distance of the beam. A beam with none within
+    ``params[IP_MAX_M]`` (an absorbing surface, reflectance 0, is never seen) reads exactly the
+    maximum; otherwise Gaussian noise ``z[i] * (sd + frac * d)`` is added (pass an empty ``z``
+    for noise-free readings) and the result clipped to ``[min, max]``. Every reading is then
+    multiplied by ``params[IP_SCALE]``.
+
+    Examples
+    --------
+    >>> segs = np.array([[0.5, -5.0, 0.5, 5.0]])   # 0.3 m ahead of the body surface
+    >>> look = np.array([[0.5, 0.5, 0.5, 0.25]])   # reflectance 1/4: appears twice as far
+    >>> p = np.array([0.2, 0.05, 0.8, 0.0, 0.0, 1.0])
+    >>> ahead = np.array([[1.0, 0.0]])
+    >>> out = np.empty(1)
+    >>> ir_readings(0.0, 0.0, 0.0, ahead, ahead, segs, np.zeros((0, 3)), look,
+    ...             np.zeros((0, 4)), p, np.zeros(0), out)
+    >>> round(float(out[0]), 6)
+    0.6
+    """
+    radius = params[IP_RADIUS_M]
+    rmin = params[IP_MIN_M]
+    rmax = params[IP_MAX_M]
+    sd = params[IP_NOISE_SD_M]
+    frac = params[IP_NOISE_FRAC]
+    scale = params[IP_SCALE]
+    noisy = z.shape[0] == mount_dir.shape[0]
+    n_rays = ray_dir.shape[0]
+    m = segments.shape[0]
+    kc = circles.shape[0]
+    # only primitives within reach of some sensor can return light (apparent distance >= true)
+    reach = radius + rmax
+    seg_idx = np.empty(m, dtype=np.int64)
+    circ_idx = np.empty(kc, dtype=np.int64)
+    n_seg = 0
+    for s in range(m):
+        d = _point_segment_distance(
+            x, y, segments[s, 0], segments[s, 1], segments[s, 2], segments[s, 3]
+        )
+        if d <= reach and segment_look[s, LOOK_IR] > 0.0:
+            seg_idx[n_seg] = s
+            n_seg += 1
+    n_circ = 0
+    for c in range(kc):
+        d = math.hypot(x - circles[c, 0], y - circles[c, 1]) - circles[c, 2]
+        if d <= reach:
+            circ_idx[n_circ] = c
+            n_circ += 1
+    ch = math.cos(heading)
+    sh = math.sin(heading)
+    for i in range(mount_dir.shape[0]):
+        cm = mount_dir[i, 0]
+        sm = mount_dir[i, 1]
+        ca = ch * cm - sh * sm
+        sa = sh * cm + ch * sm
+        ox = x + radius * ca
+        oy = y + radius * sa
+        best = rmax
+        echo = False
+        for j in range(n_rays):
+            dx = ca * ray_dir[j, 0] - sa * ray_dir[j, 1]
+            dy = sa * ray_dir[j, 0] + ca * ray_dir[j, 1]
+            t, cos_inc, kind, idx = _nearest_hit_id(
+                ox, oy, dx, dy, segments, seg_idx, n_seg, circles, circ_idx, n_circ, best
+            )
+            if kind < 0:
+                continue
+            rho = segment_look[idx, LOOK_IR] if kind == 0 else circle_look[idx, LOOK_IR]
+            signal = rho * cos_inc
+            if signal <= 0.0:
+                continue
+            d = t / math.sqrt(signal)
+            if d < best:
+                best = d
+                echo = True
+        if not echo:
+            out[i] = rmax * scale
+            continue
+        r = best
+        if noisy:
+            r = r + z[i] * (sd + frac * r)
+        if r < rmin:
+            r = rmin
+        elif r > rmax:
+            r = rmax
+        out[i] = r * scale
+
+
+@numba.njit(cache=True)
+def camera_readings(
+    x: float,
+    y: float,
+    heading: float,
+    column_dir: np.ndarray,
+    segments: np.ndarray,
+    circles: np.ndarray,
+    segment_look: np.ndarray,
+    circle_look: np.ndarray,
+    params: np.ndarray,
+    z: np.ndarray,
+    out: np.ndarray,
+) -> None:
+    """Fill ``out`` ``(3 * C,)`` with the colour camera's image row at pose ``(x, y, heading)``.
+
+    The camera sits on the body surface straight ahead; column ``k`` looks along
+    ``heading + angle[k]`` (``column_dir`` ``(C, 2)`` holds ``cos, sin`` of each ``angle``) and
+    sees the colour of the first surface its ray meets within ``params[CP_MAX_M]``, darkened by
+    distance: ``colour * 1 / (1 + d / params[CP_SHADING_M])``. Each channel gets Gaussian noise
+    ``z[3k + c] * params[CP_NOISE_SD]`` (an empty ``z``: none), is clipped to ``[0, 1]`` and
+    multiplied by ``params[CP_SCALE]``. A column that sees nothing reads exactly 0 (black).
+    ``out`` holds ``r, g, b`` of column 0, then of column 1, and so on.
+
+    Examples
+    --------
+    >>> segs = np.array([[2.2, -5.0, 2.2, 5.0]])
+    >>> look = np.array([[1.0, 0.5, 0.0, 1.0]])     # an orange wall 2 m ahead of the camera
+    >>> p = np.array([0.2, 10.0, 2.0, 0.0, 1.0])
+    >>> out = np.empty(3)
+    >>> camera_readings(0.0, 0.0, 0.0, np.array([[1.0, 0.0]]), segs, np.zeros((0, 3)), look,
+    ...                 np.zeros((0, 4)), p, np.zeros(0), out)
+    >>> out.round(6).tolist()
+    [0.5, 0.25, 0.0]
+    """
+    radius = params[CP_RADIUS_M]
+    tmax = params[CP_MAX_M]
+    shading = params[CP_SHADING_M]
+    sd = params[CP_NOISE_SD]
+    scale = params[CP_SCALE]
+    n_col = column_dir.shape[0]
+    noisy = z.shape[0] == 3 * n_col
+    m = segments.shape[0]
+    kc = circles.shape[0]
+    ch = math.cos(heading)
+    sh = math.sin(heading)
+    ox = x + radius * ch
+    oy = y + radius * sh
+    # Cull what lies wholly outside the wedge between the outermost columns (the leftmost is
+    # column 0), as the sonar does per cone; only for a field of view of at most 180 degrees.
+    seg_idx = np.empty(m, dtype=np.int64)
+    circ_idx = np.empty(kc, dtype=np.int64)
+    lx = ch * column_dir[0, 0] - sh * column_dir[0, 1]
+    ly = sh * column_dir[0, 0] + ch * column_dir[0, 1]
+    rx = ch * column_dir[n_col - 1, 0] - sh * column_dir[n_col - 1, 1]
+    ry = sh * column_dir[n_col - 1, 0] + ch * column_dir[n_col - 1, 1]
+    wedge = rx * ly - ry * lx >= 0.0 and rx * lx + ry * ly > -1.0
+    eps = 1e-12
+    n_seg = 0
+    for s in range(m):
+        if wedge:
+            px = segments[s, 0] - ox
+            py = segments[s, 1] - oy
+            qx = segments[s, 2] - ox
+            qy = segments[s, 3] - oy
+            if rx * py - ry * px < -eps and rx * qy - ry * qx < -eps:
+                continue
+            if lx * py - ly * px > eps and lx * qy - ly * qx > eps:
+                continue
+        seg_idx[n_seg] = s
+        n_seg += 1
+    n_circ = 0
+    for c in range(kc):
+        if wedge:
+            px = circles[c, 0] - ox
+            py = circles[c, 1] - oy
+            rr = circles[c, 2] + eps
+            if rx * py - ry * px < -rr or lx * py - ly * px > rr:
+                continue
+        circ_idx[n_circ] = c
+        n_circ += 1
+    for k in range(n_col):
+        dx = ch * column_dir[k, 0] - sh * column_dir[k, 1]
+        dy = sh * column_dir[k, 0] + ch * column_dir[k, 1]
+        t, _, kind, idx = _nearest_hit_id(
+            ox, oy, dx, dy, segments, seg_idx, n_seg, circles, circ_idx, n_circ, tmax
+        )
+        for c in range(3):
+            if kind < 0:
+                out[3 * k + c] = 0.0
+                continue
+            v = segment_look[idx, c] if kind == 0 else circle_look[idx, c]
+            v = v / (1.0 + t / shading)
+            if noisy:
+                v = v + sd * z[3 * k + c]
+            if v < 0.0:
+                v = 0.0
+            elif v > 1.0:
+                v = 1.0
+            out[3 * k + c] = v * scale
+
+
+@numba.njit(cache=True)
+def suite_readings(
+    x: float,
+    y: float,
+    heading: float,
+    sonar_mount: np.ndarray,
+    sonar_rays: np.ndarray,
+    sonar_params: np.ndarray,
+    ir_mount: np.ndarray,
+    ir_rays: np.ndarray,
+    ir_params: np.ndarray,
+    column_dir: np.ndarray,
+    camera_params: np.ndarray,
+    segments: np.ndarray,
+    look_segments: np.ndarray,
+    circles: np.ndarray,
+    segment_look: np.ndarray,
+    circle_look: np.ndarray,
+    z: np.ndarray,
+    out: np.ndarray,
+) -> None:
+    """:func:`sonar_readings`, :func:`ir_readings` and :func:`camera_readings` in one call,
+    writing ``out`` = sonar, then infrared, then camera readings.
+
+    The sonar casts against ``segments``, the infrared and the camera against
+    ``look_segments`` (whose rows ``segment_look`` describes); see :class:`ArenaGeometry`.
+
+    A modality with no sensors (``sonar_mount`` or ``ir_mount`` with zero rows, ``column_dir``
+    with zero rows) is left out. ``z`` holds one standard normal per reading, in the same
+    layout, or is empty for noise-free readings.
+
+    Examples
+    --------
+    >>> segs = np.array([[1.0, -5.0, 1.0, 5.0]])
+    >>> look = np.array([[1.0, 0.0, 0.0, 1.0]])
+    >>> ahead = np.array([[1.0, 0.0]])
+    >>> out = np.empty(5)
+    >>> suite_readings(0.5, 0.0, 0.0, ahead, ahead, np.array([0.2, 0.15, 5.0, 0.5, 0.0, 0.0]),
+    ...                ahead, ahead, np.array([0.2, 0.05, 0.8, 0.0, 0.0, 1.0]),
+    ...                ahead, np.array([0.2, 10.0, 0.3, 0.0, 1.0]), segs, segs,
+    ...                np.zeros((0, 3)), look, np.zeros((0, 4)), np.zeros(0), out)
+    >>> out.round(6).tolist()
+    [0.3, 0.3, 0.5, 0.0, 0.0]
+    """
+    ns = sonar_mount.shape[0]
+    ni = ir_mount.shape[0]
+    nc = 3 * column_dir.shape[0]
+    noisy = z.shape[0] == ns + ni + nc
+    if ns > 0:
+        sonar_readings(x, y, heading, sonar_mount, sonar_rays, segments, circles, sonar_params,
+                       z[:ns] if noisy else z[:0], out[:ns])
+    if ni > 0:
+        ir_readings(x, y, heading, ir_mount, ir_rays, look_segments, circles, segment_look,
+                    circle_look, ir_params, z[ns : ns + ni] if noisy else z[:0],
+                    out[ns : ns + ni])
+    if nc > 0:
+        camera_readings(x, y, heading, column_dir, look_segments, circles, segment_look,
+                        circle_look, camera_params, z[ns + ni :] if noisy else z[:0],
+                        out[ns + ni :])
 
 
 # --------------------------------------------------------------------------------------------

@@ -19,6 +19,7 @@ from subsymbolic.config import RobotConfig
 from subsymbolic.errors import InputError
 from subsymbolic.world import geometry as g
 from subsymbolic.world.arena import Arena, load_arena
+from subsymbolic.world.sensors import SensorSuite
 from subsymbolic.world.sonar import SonarRing
 
 #: Candidate points drawn per batch when sampling poses by rejection.
@@ -84,7 +85,7 @@ def wrap_angle(angle: float) -> float:
 
 
 class World:
-    """A disc robot with a sonar ring in an arena.
+    """A disc robot with its sensor suite (by default the sonar ring alone) in an arena.
 
     Parameters
     ----------
@@ -98,8 +99,12 @@ class World:
     arena : Arena
     robot : RobotConfig
     n_sonars : int
+    n_sensors : int
+        Length of a perception (:meth:`sense`): the readings of every modality of the suite.
     geometry : ArenaGeometry
         The arena compiled into contiguous arrays.
+    sensors : SensorSuite
+        The configured modalities (``robot.sensors``).
     sonars : SonarRing
 
     Notes
@@ -124,8 +129,10 @@ class World:
         self.arena: Arena = arena if isinstance(arena, Arena) else load_arena(arena)
         self.robot: RobotConfig = RobotConfig() if robot is None else robot
         self.geometry: g.ArenaGeometry = g.compile_geometry(self.arena)
-        self.sonars: SonarRing = SonarRing.from_config(self.robot)
+        self.sensors: SensorSuite = SensorSuite(self.robot)
+        self.sonars: SonarRing = self.sensors.sonar
         self.n_sonars: int = self.sonars.count
+        self.n_sensors: int = self.sensors.size
         self._mp = motion_parameters(self.robot)
         self._radius = float(self.robot.radius_m)
         self._pose = self._initial_pose()
@@ -199,7 +206,8 @@ class World:
     # Sensing and acting
 
     def sense(self, rng: np.random.Generator) -> np.ndarray:
-        """Noisy sonar readings at the current pose, ``(n_sonars,)`` float64 metres.
+        """The noisy perception at the current pose, ``(n_sensors,)`` float64: the readings of
+        the suite's modalities concatenated (by default the sonar ring alone, in metres).
 
         Examples
         --------
@@ -208,7 +216,19 @@ class World:
         >>> bool(r.min() >= 0.15 and r.max() <= 5.0)
         True
         """
-        return self.sonars.read(self.geometry, self._pose, rng)
+        return self.sensors.read(self.geometry, self._pose, rng)
+
+    def true_perception(self) -> np.ndarray:
+        """The noise-free perception at the current pose, ``(n_sensors,)`` float64.
+
+        Examples
+        --------
+        >>> world = World("lab")
+        >>> world.set_pose((3.5, 1.0, 0.0))
+        >>> bool(np.array_equal(world.true_perception(), world.true_ranges()))
+        True
+        """
+        return self.sensors.read(self.geometry, self._pose, None)
 
     def true_ranges(self) -> np.ndarray:
         """Noise-free sonar readings at the current pose, ``(n_sonars,)`` float64 metres.

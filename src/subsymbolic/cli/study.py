@@ -1,0 +1,150 @@
+"""``subsymbolic study``: a sensitivity study (every condition x seed, a whole pipeline each)."""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+from typing import Annotated
+
+import typer
+from rich.markup import escape
+
+from subsymbolic.cli._common import ConfigOpt, SetOpt, command, console
+from subsymbolic.cli.experiment import ExecutorOpt, SchedulerOpt, _bar, _bars
+from subsymbolic.errors import InputError
+
+#: ``--quick`` without ``--vary``: the map size, small.
+QUICK_VARY: tuple[str, ...] = ("som.rows,som.cols=8;12",)
+#: Seeds per condition without ``--seeds`` (``--quick``: 2).
+DEFAULT_SEEDS = 3
+QUICK_SEEDS = 2
+
+_VARY_HELP = (
+    "A varied setting: KEY=V1,V2,... (e.g. som.rows=10,15,20,30), or several keys varied "
+    "together, levels separated by ';': 'som.rows,som.cols=10,10;15,15' (or "
+    "'som.rows,som.cols=10;15', one value for all keys). Repeatable: the study runs every "
+    "combination."
+)
+
+
+def _positive(value: int | None, name: str, minimum: int) -> int | None:
+    if value is not None and value < minimum:
+        raise InputError(f"must be at least {minimum}, got {value}", name)
+    return value
+
+
+def study(
+    path: Annotated[Path, typer.Argument(help="Study directory (created if missing).")],
+    vary: Annotated[list[str] | None, typer.Option("--vary", help=_VARY_HELP)] = None,
+    seeds: Annotated[
+        int | None,
+        typer.Option(help=f"Seeds per condition (default {DEFAULT_SEEDS}; {QUICK_SEEDS} with "
+                     "--quick), derived from the root seed; the first is the root seed."),
+    ] = None,
+    seed: Annotated[
+        int | None, typer.Option(help="The study's root seed (default: the configuration's).")
+    ] = None,
+    arena: Annotated[
+        str | None, typer.Option(help="Arena name (lab, office, ...) or a TOML arena file.")
+    ] = None,
+    config: ConfigOpt = None,
+    set_: SetOpt = None,
+    quick: Annotated[
+        bool,
+        typer.Option("--quick", help="A seconds-long smoke version: the quick configuration, "
+                     f"{QUICK_SEEDS} seeds, and map 8x8 vs 12x12 unless --vary is given."),
+    ] = False,
+    executor: ExecutorOpt = None,
+    workers: Annotated[
+        int | None, typer.Option(help="Local worker processes (default: one per core).")
+    ] = None,
+    scheduler: SchedulerOpt = None,
+    sweep: Annotated[
+        bool, typer.Option("--sweep", help="Also make each cell's Fig. 6 sweep (slow).")
+    ] = False,
+    reports: Annotated[
+        bool, typer.Option("--reports", help="Also write each cell's report with its figures.")
+    ] = False,
+) -> None:
+    """Run the whole pipeline for every condition and seed; write study.csv/.md/.html.
+
+    Each cell (condition x seed) is a run directory under PATH/cells/.
+
+    Started again on PATH (same options, or none) it resumes and keeps all finished work.
+
+    Without --vary: the base configuration alone, at every seed.
+    """
+    from subsymbolic.config import config_from_dict, load_config
+    from subsymbolic.experiment.study import (
+        INDEX_NAME,
+        Study,
+        check_executor,
+        grid,
+        parse_vary,
+        study_seeds,
+    )
+    from subsymbolic.pipeline import QUICK_OVERRIDES, QUICK_SWEEP_SIZES, SWEEP_SIZES
+    from subsymbolic.report.study_report import write_study_report
+
+    t0 = time.perf_counter()
+    _positive(seeds, "--seeds", 1)
+    _positive(seed, "--seed", 0)
+    _positive(workers, "--workers", 1)
+    check_executor(executor, scheduler)
+    design_given = (
+        quick
+        or bool(vary)
+        or bool(set_)
+        or any(v is not None for v in (seeds, seed, arena, config))
+    )
+    if not design_given and (path / INDEX_NAME).is_file():
+        the_study = Study.open(path)
+    else:
+        overrides = (list(QUICK_OVERRIDES) if quick else []) + list(set_ or [])
+        base = load_config(config, overrides)
+        if arena is not None:
+            if not arena.strip():
+                raise InputError("the arena name is empty", "--arena")
+            data = base.model_dump(mode="json")
+            data["arena"] = arena
+            base = config_from_dict(data, "--arena")
+        if seed is not None:
+            data = base.model_dump(mode="json")
+            data["seed"] = seed
+            base = config_from_dict(data, "--seed")
+        texts = list(vary or (QUICK_VARY if quick else ()))
+        factors = [parse_vary(t) for t in texts]
+        conditions = grid(factors)
+        n_seeds = seeds if seeds is not None else (QUICK_SEEDS if quick else DEFAULT_SEEDS)
+        the_study = Study(path, base, conditions, study_seeds(base.seed, n_seeds))
+    n_cells = len(the_study.cells)
+    exp = the_study.base_config.experiment
+    arenas = ", ".join(sorted({c.config.arena for c in the_study.cells}))
+    console.print(
+        f"study [bold]{escape(str(path))}[/]: {len(the_study.conditions)} condition(s) x "
+        f"{len(the_study.seeds)} seed(s) = {n_cells} pipeline runs on {escape(arenas)}, "
+        f"each {exp.tasks} tasks x {exp.runs} runs x {len(exp.planners)} planners"
+    )
+    with _bars() as progress:
+        made = the_study.run(
+            executor=executor,  # type: ignore[arg-type]
+            workers=workers,
+            scheduler=scheduler,
+            progress=_bar(progress, "cells", n_cells),
+            sweep_sizes=(QUICK_SWEEP_SIZES if quick else SWEEP_SIZES) if sweep else None,
+            reports=reports,
+        )
+    files = write_study_report(the_study)
+    console.print(f"cells: {made} made now, {len(the_study.done())} of {n_cells} finished")
+    for sentence in files.sentences:
+        console.print(escape(sentence))
+    console.print(
+        f"study: [bold]{escape(str(files.html))}[/] (and {files.markdown.name}, "
+        f"{files.csv.name}, figure {escape(str(files.figure.relative_to(the_study.path)))})"
+    )
+    console.print(f"done in {time.perf_counter() - t0:.1f} s")
+
+
+def register(app: typer.Typer) -> None:
+    """Add the ``study`` command."""
+    command(app, "study")(study)

@@ -1,0 +1,386 @@
+"""The run directory: its layout (every file name, once) and the readers of its files.
+
+One experiment lives in one directory::
+
+    config.toml      the configuration (its fingerprint binds every other file)
+    arena.toml       the run directory's own copy of the arena file
+    dataset.npz      the exploration's triples
+    model/           the trained map, links and RBF networks
+    rbf_sweep.csv    Fig. 6's table (validation RMS per action and size), optional
+    tasks.json       the drawn tasks (headings in degrees)
+    results.sqlite   one row per finished run (subsymbolic.experiment.store)
+    timings.json     seconds per phase, optional
+    experiment.lock  held while an experiment writes
+    figures/         every figure of the report (PNG, PDF, CSV)
+    report.md, report.html
+
+:class:`RunDirFiles` names every path and reads every file back with the same rules wherever
+it is read: bad content raises one :class:`~subsymbolic.errors.InputError` naming the file. The
+phases that *write* the files are :class:`subsymbolic.pipeline.RunDirectory`'s.
+
+Examples
+--------
+>>> import tempfile
+>>> files = RunDirFiles(tempfile.mkdtemp())
+>>> files.tasks_path.name, files.store_path.name, files.figures_dir.name
+('tasks.json', 'results.sqlite', 'figures')
+>>> files.read_timings() is None  # optional: None without timings.json
+True
+>>> try:
+...     files.read_tasks()
+... except InputError as e:
+...     print(Path(e.path).name, "-", e.message)
+tasks.json - tasks file not found (run `subsymbolic experiment` on this directory first)
+"""
+
+from __future__ import annotations
+
+import csv
+import hashlib
+import math
+import os
+from collections.abc import Mapping
+from pathlib import Path
+from typing import TYPE_CHECKING, Any, Final
+
+import numpy as np
+
+from subsymbolic.actions import ACTION_NAMES
+from subsymbolic.config import Config, load_config
+from subsymbolic.errors import InputError
+from subsymbolic.experiment.tasks import Task
+from subsymbolic.io import file_kind, load_json
+
+if TYPE_CHECKING:
+    from subsymbolic.model import Model
+    from subsymbolic.world import Arena
+
+__all__ = [
+    "ARENA_FILE",
+    "CONFIG_FILE",
+    "DATASET_FILE",
+    "FIGURES_DIR",
+    "LOCK_FILE",
+    "MODEL_DIR",
+    "REPORT_HTML_FILE",
+    "REPORT_MD_FILE",
+    "RESULTS_FILE",
+    "SWEEP_COLUMNS",
+    "SWEEP_FILE",
+    "TASKS_FILE",
+    "TIMINGS_FILE",
+    "RunDirFiles",
+    "model_content_hash",
+]
+
+CONFIG_FILE: Final = "config.toml"
+ARENA_FILE: Final = "arena.toml"
+DATASET_FILE: Final = "dataset.npz"
+MODEL_DIR: Final = "model"
+SWEEP_FILE: Final = "rbf_sweep.csv"
+TASKS_FILE: Final = "tasks.json"
+RESULTS_FILE: Final = "results.sqlite"
+TIMINGS_FILE: Final = "timings.json"
+LOCK_FILE: Final = "experiment.lock"
+FIGURES_DIR: Final = "figures"
+REPORT_MD_FILE: Final = "report.md"
+REPORT_HTML_FILE: Final = "report.html"
+
+#: Columns of ``rbf_sweep.csv`` a reader needs (written by ``subsymbolic rbf sweep``).
+SWEEP_COLUMNS: tuple[str, ...] = ("action", "n_hidden", "val_rms")
+_SWEEP_INT = ("action", "n_hidden", "n_train", "n_val", "iterations", "best_iteration")
+_SWEEP_FLOAT = ("val_rms", "train_rms", "mean_val_rms")
+_TRUE = ("true", "1", "yes")
+_FALSE = ("false", "0", "no", "")
+
+_HINT_EXPERIMENT = "run `subsymbolic experiment` on this directory first"
+
+
+def model_content_hash(model_dir: str | os.PathLike[str]) -> str:
+    """SHA-256 over the names and bytes of a model directory's files, in name order.
+
+    Two model directories have the same hash exactly when their files are byte-identical
+    (saving is deterministic, so the same training gives the same hash).
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> len(model_content_hash(tempfile.mkdtemp()))
+    64
+    """
+    from subsymbolic.outputs import MODEL_FILES
+
+    root = Path(model_dir)
+    h = hashlib.sha256()
+    for name in MODEL_FILES:
+        path = root / name
+        if file_kind(path) != "file":
+            continue
+        h.update(name.encode() + b"\0")
+        try:
+            with open(path, "rb") as fh:
+                while chunk := fh.read(1 << 20):
+                    h.update(chunk)
+        except OSError as e:
+            raise InputError(f"cannot read the model file ({e.strerror or e})", path) from None
+        h.update(b"\0")
+    return h.hexdigest()
+
+
+class RunDirFiles:
+    """The paths of one run directory and the readers of its files.
+
+    Reading never writes, converts or locks anything (the results store is opened read-only).
+
+    Parameters
+    ----------
+    path
+        The run directory (it need not exist to name its paths).
+    """
+
+    def __init__(self, path: str | os.PathLike[str]) -> None:
+        self.path = Path(path)
+
+    @classmethod
+    def of(cls, run_dir: str | os.PathLike[str] | RunDirFiles) -> RunDirFiles:
+        """``run_dir`` itself if it is a :class:`RunDirFiles`, else the files of that path."""
+        return run_dir if isinstance(run_dir, RunDirFiles) else cls(run_dir)
+
+    def __repr__(self) -> str:
+        return f"{type(self).__name__}({str(self.path)!r})"
+
+    # -- the layout --------------------------------------------------------------------------------
+    @property
+    def config_path(self) -> Path:
+        """``config.toml``."""
+        return self.path / CONFIG_FILE
+
+    @property
+    def arena_path(self) -> Path:
+        """``arena.toml``: the run directory's own copy of the arena file."""
+        return self.path / ARENA_FILE
+
+    @property
+    def dataset_path(self) -> Path:
+        """``dataset.npz``."""
+        return self.path / DATASET_FILE
+
+    @property
+    def model_dir(self) -> Path:
+        """``model/``."""
+        return self.path / MODEL_DIR
+
+    @property
+    def sweep_path(self) -> Path:
+        """``rbf_sweep.csv``."""
+        return self.path / SWEEP_FILE
+
+    @property
+    def tasks_path(self) -> Path:
+        """``tasks.json``."""
+        return self.path / TASKS_FILE
+
+    @property
+    def store_path(self) -> Path:
+        """``results.sqlite``."""
+        return self.path / RESULTS_FILE
+
+    @property
+    def timings_path(self) -> Path:
+        """``timings.json``."""
+        return self.path / TIMINGS_FILE
+
+    @property
+    def lock_path(self) -> Path:
+        """``experiment.lock``."""
+        return self.path / LOCK_FILE
+
+    @property
+    def figures_dir(self) -> Path:
+        """``figures/``."""
+        return self.path / FIGURES_DIR
+
+    @property
+    def report_md_path(self) -> Path:
+        """``report.md``."""
+        return self.path / REPORT_MD_FILE
+
+    @property
+    def report_html_path(self) -> Path:
+        """``report.html``."""
+        return self.path / REPORT_HTML_FILE
+
+    # -- reading -----------------------------------------------------------------------------------
+    def require_directory(self) -> Path:
+        """The directory; :class:`InputError` if it is not one."""
+        if not self.path.is_dir():
+            raise InputError("run directory not found", self.path)
+        return self.path
+
+    @staticmethod
+    def _require(path: Path, what: str, hint: str, *, directory: bool = False) -> Path:
+        ok = path.is_dir() if directory else path.is_file()
+        if not ok:
+            raise InputError(f"{what} not found ({hint})", path)
+        return path
+
+    def read_config(self) -> Config:
+        """The configuration, from ``config.toml``."""
+        hint = "not a run directory? make one with `subsymbolic reproduce`"
+        return load_config(self._require(self.config_path, "configuration", hint))
+
+    def read_tasks(self) -> list[Task]:
+        """The tasks, numbered ``1..n``, in order.
+
+        Raises
+        ------
+        InputError
+            Naming ``tasks.json``: missing, not a non-empty JSON list, an entry that is not a
+            task (the entry's index in the message), a pose that is not finite, or numbers that
+            are not ``1..n``.
+        """
+        path = self._require(self.tasks_path, "tasks file", _HINT_EXPERIMENT)
+        data = load_json(path)
+        if not isinstance(data, list) or not data:
+            raise InputError("tasks file must be a non-empty JSON list of tasks", path)
+        tasks = []
+        for i, item in enumerate(data):
+            if not isinstance(item, Mapping):
+                raise InputError(f"task entry {i} is not a JSON object", path)
+            try:
+                task = Task.from_dict(dict(item))
+            except (TypeError, KeyError, ValueError, IndexError) as e:
+                raise InputError(
+                    f"malformed task entry {i} ({type(e).__name__}: {e})", path
+                ) from None
+            if not all(math.isfinite(v) for v in (*task.start, *task.goal)):
+                raise InputError(f"task entry {i} has a pose that is not finite", path)
+            tasks.append(task)
+        numbers = sorted(t.number for t in tasks)
+        if numbers != list(range(1, len(tasks) + 1)):
+            raise InputError(f"tasks must be numbered 1..{len(tasks)}, got {numbers}", path)
+        return sorted(tasks, key=lambda t: t.number)
+
+    def read_results(self, config: Config) -> list[dict[str, Any]]:
+        """Every finished run, from ``results.sqlite`` opened read-only.
+
+        Raises
+        ------
+        InputError
+            Naming the store: missing, or made for another configuration than ``config``.
+        """
+        from subsymbolic.experiment.store import ResultsStore
+
+        path = self._require(self.store_path, "results store", _HINT_EXPERIMENT)
+        with ResultsStore.open_readonly(path) as store:
+            if store.fingerprint != config.fingerprint():
+                raise InputError(
+                    f"results store belongs to another configuration (fingerprint "
+                    f"{store.fingerprint}, config.toml gives {config.fingerprint()})",
+                    path,
+                )
+            return store.results()
+
+    def read_timings(self) -> dict[str, Any] | None:
+        """Seconds per phase from ``timings.json``; ``None`` without the file.
+
+        Raises
+        ------
+        InputError
+            Naming the file: not a JSON object, or a ``*_s`` value that is not a finite,
+            non-negative number.
+        """
+        path = self.timings_path
+        if not path.exists():
+            return None
+        data = load_json(path)
+        if not isinstance(data, dict):
+            raise InputError("timings must be a JSON object", path)
+        for key, value in data.items():
+            seconds = isinstance(value, int | float) and not isinstance(value, bool)
+            if key.endswith("_s") and not (seconds and math.isfinite(value) and value >= 0):
+                raise InputError(
+                    f"timing {key!r} must be a non-negative number of seconds, got {value!r}", path
+                )
+        return data
+
+    def read_sweep(self) -> dict[str, np.ndarray] | None:
+        """``rbf_sweep.csv`` as columns; ``None`` without the file.
+
+        The columns are the table :func:`subsymbolic.report.rbf_figures.plot_sweep` takes.
+
+        Integer columns (``action``, ``n_hidden``, ...) as int64, RMS columns as float (empty:
+        NaN), ``skipped`` as bool, any other column as strings.
+
+        Raises
+        ------
+        InputError
+            Naming the file: unreadable, no rows, a needed column missing, a bad value, or an
+            action id outside ``0..3``.
+        """
+        path = self.sweep_path
+        if not path.exists():
+            return None
+        if not path.is_file():
+            raise InputError("not a regular file", path)
+        try:
+            with open(path, newline="", encoding="utf-8") as fh:
+                rows = list(csv.DictReader(fh))
+        except (OSError, UnicodeDecodeError, csv.Error) as e:
+            raise InputError(f"cannot read the RBF sweep table ({e})", path) from None
+        if not rows:
+            raise InputError("the RBF sweep table has no rows", path)
+        missing = [c for c in SWEEP_COLUMNS if c not in rows[0]]
+        if missing:
+            raise InputError(f"the RBF sweep table lacks column(s) {', '.join(missing)}", path)
+        table: dict[str, np.ndarray] = {}
+        for name in rows[0]:
+            cells = [(r.get(name) or "").strip() for r in rows]
+            try:
+                if name in _SWEEP_INT:
+                    table[name] = np.array([int(float(c)) for c in cells], dtype=np.int64)
+                elif name in _SWEEP_FLOAT:
+                    table[name] = np.array([float(c) if c else math.nan for c in cells])
+                elif name == "skipped":
+                    if any(c.lower() not in _TRUE + _FALSE for c in cells):
+                        raise ValueError("'skipped' must be true or false")
+                    table[name] = np.array([c.lower() in _TRUE for c in cells], dtype=bool)
+                else:
+                    table[name] = np.array(cells)
+            except ValueError as e:
+                raise InputError(
+                    f"bad value in column {name!r} of the RBF sweep table ({e})", path
+                ) from None
+        if np.any((table["action"] < 0) | (table["action"] >= len(ACTION_NAMES))):
+            raise InputError(f"column 'action' must hold ids 0..{len(ACTION_NAMES) - 1}", path)
+        return table
+
+    def read_model(self) -> Model:
+        """The trained model from ``model/``.
+
+        Raises
+        ------
+        InputError
+            Naming the directory: missing, or a file of it that cannot be loaded.
+        """
+        from subsymbolic.model import Model
+
+        path = self._require(self.model_dir, "model directory", _HINT_EXPERIMENT, directory=True)
+        try:
+            return Model.load(path)
+        except InputError:
+            raise
+        except (ValueError, KeyError, TypeError, OSError) as e:
+            raise InputError(f"cannot load the model ({type(e).__name__}: {e})", path) from None
+
+    def read_arena(self, config: Config) -> Arena:
+        """The arena: the directory's own copy, else the one ``config`` names."""
+        from subsymbolic.world import load_arena
+
+        return load_arena(self.arena_path if self.arena_path.exists() else config.arena)
+
+    def model_hash(self) -> str | None:
+        """:func:`model_content_hash` of ``model/``; ``None`` if there is no model directory."""
+        if not self.model_dir.is_dir():
+            return None
+        return model_content_hash(self.model_dir)

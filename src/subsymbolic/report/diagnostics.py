@@ -1,0 +1,72 @@
+"""The "Why runs fail" figure: the measured mechanisms per planner, over all tasks.
+
+:func:`plot_diagnostics` draws, for every planner, the shares of :func:`subsymbolic.experiment.
+stats.diagnostics_table` (perceptions in unmapped units, links that held, guessed links that
+held, immediate reversals, aliased complete runs) as grouped bars, with the share of a random
+walk's reversals (a quarter) as a reference line, and writes the numbers as a CSV beside the
+PNG and PDF (as every figure of :mod:`subsymbolic.report.figures`).
+"""
+
+from __future__ import annotations
+
+import math
+import os
+
+import numpy as np
+from matplotlib.figure import Figure
+
+from subsymbolic.experiment.stats import DiagnosticsTable
+from subsymbolic.report.figures import FigureFiles, _save, planner_colour
+
+__all__ = ["DIAGNOSTIC_SHARES", "plot_diagnostics"]
+
+#: The shares drawn, as ``(DiagnosticsRow attribute, label)``.
+DIAGNOSTIC_SHARES: tuple[tuple[str, str], ...] = (
+    ("unmapped_share", "perceptions in\nunmapped units"),
+    ("link_reliability", "links that\nheld"),
+    ("guess_reliability", "guessed links\nthat held"),
+    ("reversal_rate", "immediate\nreversals"),
+    ("aliasing_share", "complete runs\nfar from goal"),
+)
+
+
+def plot_diagnostics(table: DiagnosticsTable, out: str | os.PathLike[str]) -> FigureFiles:
+    """Grouped bars of the diagnostic shares (%) per planner, all tasks together.
+
+    Parameters
+    ----------
+    table
+        From :func:`subsymbolic.experiment.stats.diagnostics_table`.
+    out
+        The PNG path (a PDF and a CSV with the drawn numbers are written beside it).
+
+    Returns
+    -------
+    FigureFiles
+
+    Examples
+    --------
+    >>> # files = plot_diagnostics(stats.diagnostics_table(...), "figures/diagnostics.png")
+    """
+    planners = table.planners
+    fig = Figure(figsize=(8.0, 3.6), layout="constrained")
+    ax = fig.add_subplot()
+    x = np.arange(len(DIAGNOSTIC_SHARES), dtype=float)
+    width = 0.8 / max(len(planners), 1)
+    rows = []
+    for i, p in enumerate(planners):
+        row = table.overall(p)
+        values = [100.0 * float(getattr(row, key)) for key, _ in DIAGNOSTIC_SHARES]
+        heights = [0.0 if math.isnan(v) else v for v in values]
+        ax.bar(x + (i - (len(planners) - 1) / 2) * width, heights, width,
+               color=planner_colour(p, planners), label=p)
+        rows += [[p, key, v] for (key, _), v in zip(DIAGNOSTIC_SHARES, values, strict=True)]
+    ax.axhline(25.0, color="#555", lw=0.8, ls="--")
+    ax.annotate("random walk: 25 % reversals", (x[3], 25.0), xytext=(0, 3),
+                textcoords="offset points", ha="center", fontsize=7, color="#555")
+    ax.set_xticks(x, [label for _, label in DIAGNOSTIC_SHARES], fontsize=8)
+    ax.set_ylabel("share (%)")
+    ax.set_ylim(0, 100)
+    ax.legend(fontsize=8, frameon=False, ncols=max(len(planners), 1), loc="upper right")
+    ax.set_title("Why runs fail: measured mechanisms, all tasks", fontsize=10)
+    return _save(fig, out, ["planner", "share", "percent"], rows)

@@ -1,0 +1,238 @@
+"""Tables: the one place a table's cells are formatted and rendered as Markdown or HTML.
+
+A :class:`Table` is a header, rows of text cells and an optional caption. The statistics of
+:mod:`subsymbolic.experiment.stats` are plain data; the functions ``*_block`` below turn each of
+them into a :class:`Table` (the experiment report, the study and hypothesis reports and the tests
+all use these), and :func:`markdown_table` / :func:`html_table` render any table.
+
+Examples
+--------
+>>> print(markdown_table(Table(("a", "b|c"), (("1", "2"),), "note")))
+| a | b\\|c |
+|---|---|
+| 1 | 2 |
+<BLANKLINE>
+*note*
+<BLANKLINE>
+"""
+
+from __future__ import annotations
+
+import html
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+from subsymbolic.experiment import stats
+
+__all__ = [
+    "Table",
+    "actions_block",
+    "aliasing_block",
+    "claims_block",
+    "diagnostics_block",
+    "failure_block",
+    "fisher_block",
+    "html_table",
+    "markdown_table",
+    "num",
+    "p_value",
+    "run_list",
+    "welch_block",
+    "yes_no",
+]
+
+
+@dataclass(frozen=True)
+class Table:
+    """A table of text cells, with an optional caption below it."""
+
+    header: tuple[str, ...]
+    rows: tuple[tuple[str, ...], ...]
+    caption: str = ""
+
+
+# -- cells ----------------------------------------------------------------------------------------
+
+
+def num(value: Any, digits: int = 1) -> str:
+    """A number for a table cell; ``n/a`` for None / NaN.
+
+    Examples
+    --------
+    >>> num(2.345), num(None), num(float("nan")), num(3, 0)
+    ('2.3', 'n/a', 'n/a', '3')
+    """
+    if value is None:
+        return "n/a"
+    v = float(value)
+    if math.isnan(v):
+        return "n/a"
+    return f"{v:.{digits}f}"
+
+
+def p_value(value: float) -> str:
+    """A p-value: three significant digits, scientific below 0.001.
+
+    Examples
+    --------
+    >>> p_value(0.04567), p_value(2e-5), p_value(float("nan"))
+    ('0.0457', '2.0e-05', 'n/a')
+    """
+    if math.isnan(value):
+        return "n/a"
+    return f"{value:.3g}" if value >= 1e-3 else f"{value:.1e}"
+
+
+def yes_no(value: bool | None) -> str:
+    """``yes`` / ``no``; ``n/a`` for None (a test that could not be made)."""
+    return "n/a" if value is None else ("yes" if value else "no")
+
+
+def run_list(keys: Sequence[str], limit: int = 6) -> str:
+    """The first ``limit`` run keys, then how many more.
+
+    Examples
+    --------
+    >>> run_list([]), run_list(["a", "b"], limit=1)
+    ('–', 'a, … (+1 more)')
+    """
+    if not keys:
+        return "–"
+    shown = ", ".join(keys[:limit])
+    return shown if len(keys) <= limit else f"{shown}, … (+{len(keys) - limit} more)"
+
+
+# -- the statistics as tables ---------------------------------------------------------------------
+
+
+def failure_block(table: stats.FailureTable, caption: str = "") -> Table:
+    """Table 1: per task, per planner our failure rate (failures/runs), its 95 % CI, the paper's."""
+    by_cell = {(r.task, r.planner): r for r in table}
+    header = ["task"]
+    for p in table.planners:
+        header += [f"{p} (%)", "95 % CI (%)", "paper (%)"]
+    rows = []
+    for t in range(1, table.n_tasks + 1):
+        line = [str(t)]
+        for p in table.planners:
+            r = by_cell[(t, p)]
+            line += [
+                f"{num(r.rate_pct)} ({r.failures}/{r.n})",
+                f"{num(r.ci_low_pct)}–{num(r.ci_high_pct)}" if r.n else "n/a",
+                num(r.paper_pct, 0),
+            ]
+        rows.append(tuple(line))
+    return Table(tuple(header), tuple(rows), caption)
+
+
+def actions_block(table: stats.ActionsTable, caption: str = "") -> Table:
+    """Table 2: per task three lines (mean, SD, complete runs), ours beside the paper's."""
+    by_cell = {(r.task, r.planner): r for r in table}
+    header = ["task", "statistic"]
+    for p in table.planners:
+        header += [p, "paper"]
+    rows = []
+    for t in range(1, table.n_tasks + 1):
+        cells = [by_cell[(t, p)] for p in table.planners]
+        mean = [str(t), "mean"]
+        sd = ["", "SD"]
+        n = ["", "complete runs"]
+        for r in cells:
+            mean += [num(r.mean), num(r.paper_mean)]
+            sd += [num(r.sd), num(r.paper_sd)]
+            n += [str(r.n_complete), ""]
+        rows += [tuple(mean), tuple(sd), tuple(n)]
+    return Table(tuple(header), tuple(rows), caption)
+
+
+def welch_block(table: stats.WelchTable, alpha: float, caption: str = "") -> Table:
+    """Welch t-tests on the actions of complete runs, one row per task and pair of planners."""
+    rows = tuple(
+        (str(r.task), r.planner_a, r.planner_b, str(r.n_a), str(r.n_b), num(r.mean_a),
+         num(r.mean_b), num(r.statistic, 2), p_value(r.p_value), yes_no(r.significant))
+        for r in table
+    )  # fmt: skip
+    header = ("task", "A", "B", "n A", "n B", "mean A", "mean B", "t", "p",
+              f"significant at {alpha:g}")  # fmt: skip
+    return Table(header, rows, caption)
+
+
+def fisher_block(table: stats.FisherTable, alpha: float, caption: str = "") -> Table:
+    """Fisher exact tests on the failure counts, one row per task and pair of planners."""
+    rows = tuple(
+        (str(r.task), r.planner_a, r.planner_b, f"{r.failures_a}/{r.n_a}",
+         f"{r.failures_b}/{r.n_b}", num(r.odds_ratio, 2), p_value(r.p_value),
+         yes_no(r.significant))
+        for r in table
+    )  # fmt: skip
+    header = ("task", "A", "B", "failed A", "failed B", "odds ratio", "p",
+              f"significant at {alpha:g}")  # fmt: skip
+    return Table(header, rows, caption)
+
+
+def aliasing_block(table: stats.AliasingTable, caption: str = "") -> Table:
+    """Complete runs that ended far from the goal position, per task and planner."""
+    rows = tuple(
+        (str(r.task), r.planner, str(r.n_complete), str(r.n_far), num(100 * r.fraction),
+         num(r.max_distance_m, 2), run_list(r.far_runs))
+        for r in table
+    )  # fmt: skip
+    header = ("task", "planner", "complete", "far", "far (%)", "largest distance (m)",
+              "far runs")  # fmt: skip
+    return Table(header, rows, caption)
+
+
+def claims_block(table: stats.ClaimTable, caption: str = "") -> Table:
+    """The paper's claims, ours beside the paper's numbers, and the verdict."""
+    rows = tuple((f"{r.claim} ({r.source})", r.ours, r.paper or "–", r.statistic, r.verdict)
+                 for r in table)  # fmt: skip
+    header = ("claim (where the paper makes it)", "ours", "paper", "statistic", "verdict")
+    return Table(header, rows, caption)
+
+
+def diagnostics_block(table: stats.DiagnosticsTable, caption: str = "") -> Table:
+    """The measured failure mechanisms per planner and task (task ``0`` is "all")."""
+    rows = tuple(
+        ("all" if r.task == 0 else str(r.task), r.planner, str(r.runs), str(r.goal),
+         str(r.no_plan), str(r.timeout), f"{r.runs_missing_path} / {r.runs_guessing}",
+         num(100 * r.unmapped_share), num(100 * r.link_reliability),
+         num(100 * r.guess_reliability), num(100 * r.reversal_rate),
+         num(100 * r.aliasing_share), num(r.seconds_per_action, 2),
+         num(r.budget_actions, 0))
+        for r in table
+    )  # fmt: skip
+    header = ("task", "planner", "runs", "goal", "no-plan", "timeout",
+              "runs without a known path / that executed a guess", "unmapped (%)",
+              "links held (%)", "guessed links held (%)", "reversals (%)", "aliased (%)",
+              "s per action", "budget (actions)")  # fmt: skip
+    return Table(header, rows, caption)
+
+
+# -- rendering ------------------------------------------------------------------------------------
+
+
+def _md_inline(text: str) -> str:
+    return text.replace("|", "\\|")
+
+
+def markdown_table(table: Table) -> str:
+    """The table as Markdown (``|`` in cells escaped), its caption in italics below."""
+    lines = ["| " + " | ".join(_md_inline(h) for h in table.header) + " |",
+             "|" + "|".join("---" for _ in table.header) + "|"]  # fmt: skip
+    lines += ["| " + " | ".join(_md_inline(c) for c in row) + " |" for row in table.rows]
+    text = "\n".join(lines) + "\n"
+    if table.caption:
+        text += f"\n*{table.caption}*\n"
+    return text
+
+
+def html_table(table: Table, inline: Callable[[str], str] = html.escape) -> str:
+    """The table as an HTML ``<table>``; ``inline`` renders each cell's text (escaping it)."""
+    head = "".join(f"<th>{inline(h)}</th>" for h in table.header)
+    rows = "".join(
+        "<tr>" + "".join(f"<td>{inline(c)}</td>" for c in row) + "</tr>" for row in table.rows
+    )
+    caption = f"<caption>{inline(table.caption)}</caption>" if table.caption else ""
+    return f"<table>{caption}<thead><tr>{head}</tr></thead><tbody>{rows}</tbody></table>"

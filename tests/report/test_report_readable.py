@@ -1,0 +1,157 @@
+"""Figures a reader can use: labels apart, readable map, honest zero bars, legends, links."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+from matplotlib.figure import Figure
+from matplotlib.lines import Line2D
+from matplotlib.patches import FancyArrow
+from matplotlib.text import Annotation
+
+from subsymbolic.errors import SubsymbolicError
+from subsymbolic.model import Model
+from subsymbolic.report import arena_plot, figures, report
+from subsymbolic.report.arena_plot import background_rendering, label_offsets, save_figure
+from subsymbolic.world import load_arena
+
+
+def test_labels_of_close_poses_go_different_ways() -> None:
+    pts = np.array([[1.0, 1.0], [1.05, 1.05], [1.0, 1.08]])
+    dirs = np.array(label_offsets(pts, scale_m=0.2))
+    spots = pts + 0.2 * dirs
+    gaps = [np.hypot(*(spots[i] - spots[j])) for i in range(3) for j in range(i + 1, 3)]
+    assert min(gaps) > 0.1  # the default (all up-right) would put two 0.07 m apart
+
+
+def test_task_labels_do_not_all_take_the_same_corner(tmp_path: Path) -> None:
+    fig = Figure()
+    ax = fig.add_subplot()
+    tasks = [((3.0, 1.0, 0.0), (3.1, 1.05, 1.0)), ((3.05, 1.1, 2.0), (3.2, 1.0, 0.5))]
+    arena_plot.plot_arena(ax, load_arena("lab"), tasks=tasks)
+    offsets = {a.get_text(): a.xyann for a in ax.texts if isinstance(a, Annotation)}
+    assert set(offsets) == {"S1", "G1", "S2", "G2"}
+    assert len(set(offsets.values())) > 1
+
+
+def test_map_draws_one_units_links_and_keeps_the_full_drawing(tmp_path: Path,
+                                                              tiny_model_dir: Path) -> None:
+    model = Model.load(tiny_model_dir)
+    files = figures.plot_map(model.som, model.links, tmp_path / "map.png")
+    full = figures.full_links_path(files.png)
+    assert full == tmp_path / "map_links.png"
+    assert full.stat().st_size > 0 and full.with_suffix(".pdf").stat().st_size > 0
+    with pytest.raises(ValueError, match="not on the"):
+        figures.plot_map(model.som, model.links, tmp_path / "bad.png", unit=10**6)
+
+
+def _bars(paper: float, ours: float) -> Figure:
+    fig = Figure()
+    ax = fig.add_subplot()
+    nan = math.nan
+    figures._grouped_bars(ax, ["rbf"], 2, {(1, "rbf"): (ours, nan, nan), (2, "rbf"): (nan,) * 3},
+                          {(1, "rbf"): (paper, nan, nan), (2, "rbf"): (5.0, nan, nan)})
+    return fig
+
+
+def test_the_papers_zero_bar_does_not_look_like_ours() -> None:
+    fig = _bars(paper=0.0, ours=0.0)
+    stubs = [ln for ln in fig.axes[0].lines if len(ln.get_xdata()) == 2]
+    styles = sorted((ln.get_linestyle(), ln.get_alpha() or 1.0) for ln in stubs)
+    assert len(stubs) == 2
+    assert styles[0][0] != styles[1][0]  # one dashed, one solid
+    assert min(a for _, a in styles) < 1.0
+
+
+def test_na_labels_are_horizontal_and_readable() -> None:
+    fig = _bars(paper=10.0, ours=20.0)
+    na = [t for t in fig.axes[0].texts if t.get_text() == "n/a"]
+    assert len(na) == 1
+    assert na[0].get_rotation() == 0 and na[0].get_fontsize() >= 8
+
+
+def test_pose_legend_entries_are_dot_and_arrow() -> None:
+    fig = Figure()
+    ax = fig.add_subplot()
+    handle = figures._pose_handle("tab:green", "start")
+    legend = ax.legend(handles=[handle], handler_map={figures._PoseHandle: figures._PoseHandler()})
+    assert len(legend.legend_handles) == 1
+    artists = figures._PoseHandler().create_artists(legend, handle, 0, 0, 20, 7, 10,
+                                                     fig.transFigure)
+    assert {type(a) for a in artists} == {FancyArrow, Line2D}
+
+
+def test_background_rendering_writes_the_same_bytes(tmp_path: Path) -> None:
+    arena = load_arena("lab")
+    serial = save_figure(arena_plot.arena_figure(arena), tmp_path / "serial" / "a.png")
+    with background_rendering(2):
+        forked = save_figure(arena_plot.arena_figure(arena), tmp_path / "forked" / "a.png")
+    for one, two in zip(serial, forked, strict=True):
+        assert one.read_bytes() == two.read_bytes()
+
+
+def test_a_failing_renderer_is_reported(tmp_path: Path) -> None:
+    with pytest.raises(SubsymbolicError, match="could not render"), background_rendering(2):
+        arena_plot.render_figure(Figure(), ((tmp_path / "x.png", "no-such-format", None),))
+    assert not (tmp_path / "x.png").exists()
+
+
+def test_phase_table_runs_in_order_with_report_and_total() -> None:
+    table = report._phase_table({"report_s": 9.0, "train_s": 2.0, "explore_s": 1.0,
+                                 "experiment_s": 4.0, "sweep_s": 3.0, "sim_time_s": 99.0}, 0.5)
+    assert table is not None
+    assert [r[0] for r in table.rows] == ["explore", "train", "rbf sweep", "experiment",
+                                          "report", "total"]
+    assert table.rows[-1][1] == "10.5 s"
+    kept = report._phase_table({"report_s": 9.0})
+    assert kept is not None and kept.rows[0][1] == "9.0 s (an earlier write)"
+
+
+def test_smoke_runs_are_recognised() -> None:
+    from subsymbolic.config import Config, load_config
+    from subsymbolic.pipeline import QUICK_OVERRIDES
+
+    assert report.smoke_run_kind(Config()) is None
+    assert report.smoke_run_kind(load_config(overrides=list(QUICK_OVERRIDES))) == "quick"
+    assert report.smoke_run_kind(load_config(overrides=["experiment.runs=5"])) == "reduced"
+    r = report.Report("t")
+    report._scale_banner(r, load_config(overrides=list(QUICK_OVERRIDES)))
+    assert "Smoke run" in r.blocks[0].text  # type: ignore[union-attr]
+
+
+def test_html_figures_link_to_their_full_size_files(tmp_path: Path) -> None:
+    save_figure(arena_plot.arena_figure(load_arena("lab")), tmp_path / "figures" / "a")
+    page = report.render_html(report.Report("t", [report.Image("figures/a.png", "cap")]),
+                              tmp_path)
+    assert '<a href="figures/a.png">' in page and '<a href="figures/a.pdf">PDF</a>' in page
+
+
+def test_an_unchanged_figure_is_not_drawn_again(tmp_path: Path,
+                                                monkeypatch: pytest.MonkeyPatch) -> None:
+    drawn: list[str] = []
+    real = arena_plot._render
+
+    def counting(fig: Figure, targets: object, dpi: int) -> None:
+        drawn.append(fig.axes[0].get_title())
+        real(fig, targets, dpi)  # type: ignore[arg-type]
+
+    monkeypatch.setattr(arena_plot, "_render", counting)
+    lab = load_arena("lab")
+
+    def figure(title: str) -> Figure:
+        fig = arena_plot.arena_figure(lab)
+        fig.axes[0].set_title(title)
+        return fig
+
+    save_figure(figure("a"), tmp_path / "f.png")
+    save_figure(figure("a"), tmp_path / "f.png")  # the same drawing: skipped
+    assert drawn == ["a"]
+    save_figure(figure("b"), tmp_path / "f.png")  # a change: drawn again
+    (tmp_path / "f.pdf").unlink()
+    save_figure(figure("b"), tmp_path / "f.png")  # a file missing: drawn again
+    assert drawn == ["a", "b", "b"]
+    assert arena_plot.figure_fingerprint(figure("c"), (), 150) == arena_plot.figure_fingerprint(
+        figure("c"), (), 150)

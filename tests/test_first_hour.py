@@ -1,0 +1,106 @@
+"""The first hour: resumed phases shown as done, tidy run directories, plain CLI output."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from cli_helpers import invoke_bad, invoke_ok, runner
+from subsymbolic import _precompile
+from subsymbolic.cli import _common, app
+from subsymbolic.config import load_config
+from subsymbolic.experiment.store import acquire_lock
+from subsymbolic.pipeline import RunDirectory
+from tiny_setup import TINY_OVERRIDES
+
+
+def test_kept_phases_report_themselves_done(tmp_path: Path) -> None:
+    config = load_config(overrides=[*TINY_OVERRIDES, "experiment.tasks=1", "experiment.runs=1"])
+    rd = RunDirectory(tmp_path / "run", config)
+    rd.explore()
+    rd.sweep((3,))
+    rd.experiment(executor="serial")
+    seen: dict[str, tuple[int, int]] = {}
+    again = RunDirectory(tmp_path / "run", config)
+    again.explore(lambda d, t: seen.__setitem__("explore", (d, t)))
+    again.sweep((3,), lambda d, t: seen.__setitem__("sweep", (d, t)))
+    again.experiment(executor="serial", progress=lambda d, t: seen.__setitem__("exp", (d, t)))
+    assert seen["explore"] == (config.exploration.steps, config.exploration.steps)
+    assert seen["sweep"] == (4, 4)
+    assert seen["exp"] == (3, 3)  # 1 task x 1 run x 3 planners, none left to run
+
+
+def test_a_finished_run_leaves_no_lock_guard_or_log_files(tmp_path: Path) -> None:
+    config = load_config(overrides=[*TINY_OVERRIDES, "experiment.tasks=1", "experiment.runs=1"])
+    rd = RunDirectory(tmp_path / "run", config)
+    rd.experiment(executor="serial")
+    left = {p.name for p in rd.path.iterdir()}
+    assert "results.sqlite" in left
+    assert not left & {".experiment.lock.guard", "experiment.lock", "results.sqlite-wal",
+                       "results.sqlite-shm"}
+    with acquire_lock(rd.path):  # the guard is made again when needed
+        assert (rd.path / "experiment.lock").exists()
+    assert not (rd.path / ".experiment.lock.guard").exists()
+
+
+def test_output_is_not_hard_wrapped_without_a_terminal() -> None:
+    assert _common.console.soft_wrap and _common.err_console.soft_wrap
+    long = "x" * 300
+    code = ("from subsymbolic.cli._common import console; "
+            f"console.print('{long} tail')")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         env={**os.environ, "COLUMNS": "80"}, check=True).stdout
+    assert out == f"{long} tail\n"
+
+
+def test_help_shows_no_internal_type_names() -> None:
+    for args in (["--help"], ["reproduce", "--help"], ["map", "show", "--help"]):
+        text = runner.invoke(app, args).output
+        assert "<bool>" not in text and "list[" not in text, text
+    usage = runner.invoke(app, ["map", "show", "--help"]).output
+    assert "MODEL_DIR" in usage and "{model_dir}" not in usage
+    assert "KEY=VALUE" in runner.invoke(app, ["reproduce", "--help"]).output
+
+
+def test_set_typo_gets_a_suggestion() -> None:
+    invoke_bad(["config", "show", "--set", "experiment.run=10"],
+               "did you mean 'experiment.runs'?")
+
+
+def test_plan_on_a_run_directory_points_at_its_model(tmp_path: Path, tiny_model_dir: Path
+                                                     ) -> None:
+    run = tmp_path / "paper"
+    (run / "model").mkdir(parents=True)
+    for f in tiny_model_dir.iterdir():
+        (run / "model" / f.name).write_bytes(f.read_bytes())
+    invoke_bad(["plan", str(run), "--start", "3.0,1.0,90", "--goal", "3.8,1.5,0"],
+               f"its model is {run / 'model'}")
+
+
+def test_explore_says_which_folders_it_made(tmp_path: Path) -> None:
+    out = tmp_path / "new" / "deep" / "d.npz"
+    text = invoke_ok(["explore", "--steps", "20", "--seed", "1", "--out", str(out)])
+    assert f"created 2 new folders for it: {out.parent}" in " ".join(text.split())
+    again = invoke_ok(["explore", "--steps", "20", "--seed", "1", "--out", str(out)])
+    assert "created" not in again
+
+
+def test_precompile_starts_nothing_when_cached_or_turned_off(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    monkeypatch.setattr(_precompile, "kernels_cached", lambda: True)
+    assert _precompile.start() is None
+    monkeypatch.setattr(_precompile, "kernels_cached", lambda: False)
+    monkeypatch.setenv("SUBSYMBOLIC_PRECOMPILE", "0")
+    assert _precompile.start() is None
+    monkeypatch.undo()
+    assert isinstance(_precompile.kernels_cached(), bool)
+
+
+def test_precompile_runs_the_training_and_planning_kernels() -> None:
+    _precompile.compile_now()  # the kernels are cached by the suite: a load, then tiny runs
+    assert _precompile.kernels_cached()
