@@ -29,6 +29,7 @@ import numpy as np
 from subsymbolic.actions import ACTION_NAMES, N_ACTIONS, Action
 from subsymbolic.config import ExplorationConfig, RobotConfig
 from subsymbolic.errors import InputError
+from subsymbolic.seeding import exploration_rng
 
 __all__ = [
     "ARRAY_NAMES",
@@ -906,7 +907,7 @@ def explore_arena(
     from subsymbolic.world import World, load_arena
 
     world = World(load_arena(arena), robot)
-    rng = np.random.default_rng(np.random.SeedSequence(int(seed)))
+    rng = exploration_rng(seed)
     exp = explore(world, steps, rng, config=config, progress=progress)
     meta = dict(exp.metadata)
     meta["seed"] = int(seed)

@@ -34,6 +34,7 @@ from numpy.typing import ArrayLike, NDArray
 from subsymbolic.actions import N_ACTIONS
 from subsymbolic.errors import InputError
 from subsymbolic.exploration import Experience
+from subsymbolic.seeding import episode_env_seed, episode_rng, exploration_rng
 
 __all__ = [
     "SONAR_ENV_ID",
@@ -210,7 +211,7 @@ def explore_env(
         raise InputError(f"episode_steps must be at least 1, got {episode_steps}")
     env = make_env(env_id, env_kwargs)
     try:
-        rng = np.random.default_rng(np.random.SeedSequence(int(seed)))
+        rng = exploration_rng(seed)
         n_actions = int(env.action_space.n)
         limit = episode_steps
         if limit is None and getattr(env.spec, "max_episode_steps", None) is None:
@@ -533,9 +534,9 @@ def compare_with_random(
         mine: list[EnvEpisode] = []
         rand: list[EnvEpisode] = []
         for e in range(int(episodes)):
-            env_seed = int(np.random.SeedSequence(int(seed), spawn_key=(e,)).generate_state(1)[0])
+            env_seed = episode_env_seed(seed, e)
             for policy, which, out in ((the_planner, 1, mine), (None, 2, rand)):
-                rng = np.random.default_rng(np.random.SeedSequence(int(seed), spawn_key=(e, which)))
+                rng = episode_rng(seed, e, which)
                 out.append(
                     run_env_episode(
                         env, model.som, policy, scaling, goal, rng,

@@ -12,7 +12,13 @@ a study's seed ``i >= 1``     first 32-bit word of                       :func:`
                               ``SeedSequence(root, spawn_key=(9, i))``
 a run                         ``SeedSequence(root, spawn_key=``          :func:`run_seed`
                               ``(task, planner_index, run))``
+a Gymnasium episode ``e``     first 32-bit word of                       :func:`episode_env_seed`
+(the environment's reset)     ``SeedSequence(root, spawn_key=(e,))``
+its planner / random policy   ``SeedSequence(root, spawn_key=(e, k))``   :func:`episode_rng`
 ============================  =========================================  ======================
+
+The Gymnasium runner (:mod:`subsymbolic.gym_method`) is rooted at its own ``--seed``, never at an
+experiment's, so its keys may share lengths with the phases' and studies' without meeting them.
 
 Exploration draws from the root itself, so ``subsymbolic explore --seed S`` makes the same
 dataset as an experiment with seed ``S``. A run's seed depends on its identity only (see
@@ -27,6 +33,8 @@ import numpy as np
 __all__ = [
     "PHASES",
     "STUDY_SPAWN_KEY",
+    "episode_env_seed",
+    "episode_rng",
     "exploration_rng",
     "exploration_seed",
     "phase_rng",
@@ -113,3 +121,28 @@ def study_seed(root_seed: int, i: int) -> int:
     """
     ss = np.random.SeedSequence(int(root_seed), spawn_key=(STUDY_SPAWN_KEY, int(i)))
     return int(ss.generate_state(1, dtype=np.uint32)[0])
+
+
+def episode_env_seed(root_seed: int, episode: int) -> int:
+    """The seed a Gymnasium episode resets its environment with (both policies share it).
+
+    Examples
+    --------
+    >>> episode_env_seed(7, 0) == episode_env_seed(7, 0) != episode_env_seed(7, 1)
+    True
+    """
+    ss = np.random.SeedSequence(int(root_seed), spawn_key=(int(episode),))
+    return int(ss.generate_state(1)[0])
+
+
+def episode_rng(root_seed: int, episode: int, policy: int) -> np.random.Generator:
+    """The Generator of one policy (1: the planner, 2: random actions) in a Gymnasium episode.
+
+    Examples
+    --------
+    >>> episode_rng(7, 0, 1).random() == episode_rng(7, 0, 1).random()
+    True
+    """
+    return np.random.default_rng(
+        np.random.SeedSequence(int(root_seed), spawn_key=(int(episode), int(policy)))
+    )

@@ -12,10 +12,10 @@ from hypothesis import strategies as st
 from world_helpers import NOISE_FREE, WIDE_ROOM, WILD, disc_overlap, write_arena
 
 from subsymbolic.actions import Action
-from subsymbolic.config import ExplorationConfig, RobotConfig
+from subsymbolic.angles import wrap_angle
+from subsymbolic.config import ExplorationConfig, MotionConfig, RobotConfig
 from subsymbolic.errors import InputError
 from subsymbolic.world import StepOutcome, World, load_arena
-from subsymbolic.world.robot import wrap_angle
 
 ARENAS = {name: load_arena(name) for name in ("lab", "office")}
 
@@ -54,27 +54,33 @@ def test_turn_changes_heading_by_40_degrees(action: Action, sign: int) -> None:
     np.testing.assert_array_equal(out.pose[:2], [2.0, 1.5])  # turning in place
     assert out.duration_s == pytest.approx(40.0 / 30.0 + 1.0)
     noisy = _lab()
+    motion = MotionConfig()
     rng = np.random.default_rng(1)
     turns = []
-    for _ in range(300):
+    # 5000 samples: the SD's standard error is ~1 %, so a 5 % tolerance catches a noise model
+    # that is off by 10 % or more
+    for _ in range(5000):
         noisy.set_pose((2.0, 1.5, 0.5))
         turns.append(_angle_deg(noisy.step(action, rng).pose[2], 0.5))
-    assert np.mean(turns) == pytest.approx(sign * 40.0, abs=0.5)
-    assert np.std(turns) == pytest.approx(0.05 * 40.0, rel=0.2)  # rotation_noise_fraction
+    assert np.mean(turns) == pytest.approx(sign * motion.turn_deg, abs=0.1)
+    expected_sd = motion.rotation_noise_fraction * motion.turn_deg
+    assert np.std(turns) == pytest.approx(expected_sd, rel=0.05)
 
 
 def test_translation_noise() -> None:
     world = _lab()
     rng = np.random.default_rng(2)
+    motion = MotionConfig()
     dist, drift = [], []
-    for _ in range(400):
+    for _ in range(5000):
         world.set_pose((1.5, 1.75, 0.0))
         out = world.step(Action.FORWARD, rng)
         dist.append(math.hypot(out.pose[0] - 1.5, out.pose[1] - 1.75))
         drift.append(math.degrees(out.pose[2]))
-    assert np.mean(dist) == pytest.approx(0.5, abs=0.005)
-    assert np.std(dist) == pytest.approx(0.025, rel=0.2)
-    assert np.std(drift) == pytest.approx(2.0, rel=0.2)
+    assert np.mean(dist) == pytest.approx(motion.forward_m, abs=0.002)
+    expected_sd = motion.translation_noise_fraction * motion.forward_m
+    assert np.std(dist) == pytest.approx(expected_sd, rel=0.05)
+    assert np.std(drift) == pytest.approx(motion.translation_heading_noise_deg, rel=0.05)
 
 
 # ------------------------------------------------------------------------------------------

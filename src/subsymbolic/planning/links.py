@@ -23,13 +23,13 @@ from __future__ import annotations
 
 import os
 from collections.abc import Mapping
-from typing import Any, Protocol
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from subsymbolic.actions import N_ACTIONS
 from subsymbolic.errors import InputError
+from subsymbolic.protocols import PerceptionMap
 
 __all__ = ["ActionLinks"]
 
@@ -38,18 +38,6 @@ CountArray = NDArray[np.int64]
 
 _LINK_KEYS = ("source", "action", "target", "count")
 _SELF_KEYS = ("self_unit", "self_action", "self_count")
-
-
-class _UnitMap(Protocol):
-    """What :meth:`ActionLinks.from_experience` needs of a self-organising map."""
-
-    @property
-    def rows(self) -> int: ...
-
-    @property
-    def cols(self) -> int: ...
-
-    def bmu(self, x: np.ndarray, /) -> Any: ...
 
 
 def _readonly(a: np.ndarray) -> np.ndarray:
@@ -311,7 +299,7 @@ class ActionLinks:
         before: ArrayLike,
         action: ArrayLike,
         after: ArrayLike,
-        som: _UnitMap,
+        som: PerceptionMap,
         n_actions: int = N_ACTIONS,
     ) -> ActionLinks:
         """Links from raw perception-action-perception triples and a trained map.

@@ -33,11 +33,12 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
+from subsymbolic.angles import heading_difference_deg
 from subsymbolic.config import ExplorationConfig, RobotConfig
 from subsymbolic.errors import InputError
 from subsymbolic.world import ENV_ID, register_env
 from subsymbolic.world.arena import Arena
-from subsymbolic.world.robot import World, wrap_angle
+from subsymbolic.world.robot import World
 
 __all__ = ["ENV_ID", "SonarRobotEnv", "register_env"]
 
@@ -167,7 +168,7 @@ class SonarRobotEnv(gym.Env[np.ndarray, np.int64]):
         assert self.goal is not None
         pose = self.world.pose
         dist = float(math.hypot(pose[0] - self.goal[0], pose[1] - self.goal[1]))
-        turn = abs(math.degrees(wrap_angle(float(pose[2] - self.goal[2]))))
+        turn = heading_difference_deg(float(pose[2]), float(self.goal[2]))
         return dist, turn
 
     def _info(self, duration_s: float, reflex: bool) -> dict[str, Any]:

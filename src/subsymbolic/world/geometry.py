@@ -25,6 +25,8 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 
+from subsymbolic.angles import wrap_angle
+
 #: Gap left between the robot and a surface it stops at (metres); keeps floating-point contact out.
 SKIN_M = 1e-6
 #: Angular sub-step used to watch the front of the robot during a turn (radians).
@@ -979,10 +981,8 @@ def candidate_mask(
 # --------------------------------------------------------------------------------------------
 
 
-@numba.njit(cache=True)
-def _wrap(a: float) -> float:
-    """Wrap an angle to ``[-pi, pi)``."""
-    return (a + math.pi) % (2.0 * math.pi) - math.pi
+#: :func:`subsymbolic.angles.wrap_angle`, compiled for the kernels (the same operations).
+_wrap = numba.njit(cache=True)(wrap_angle)
 
 
 @numba.njit(cache=True)

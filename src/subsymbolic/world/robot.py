@@ -15,6 +15,7 @@ from typing import NamedTuple
 import numpy as np
 
 from subsymbolic.actions import N_ACTIONS
+from subsymbolic.angles import wrap_angle
 from subsymbolic.config import RobotConfig
 from subsymbolic.errors import InputError
 from subsymbolic.world import geometry as g
@@ -71,17 +72,6 @@ def motion_parameters(robot: RobotConfig) -> np.ndarray:
     mp[g.MP_OVERHEAD_S] = m.step_overhead_s
     mp[g.MP_RADIUS_M] = robot.radius_m
     return mp
-
-
-def wrap_angle(angle: float) -> float:
-    """Wrap an angle in radians to ``[-pi, pi)``.
-
-    Examples
-    --------
-    >>> round(wrap_angle(3 * math.pi / 2), 6)
-    -1.570796
-    """
-    return (angle + math.pi) % (2.0 * math.pi) - math.pi
 
 
 class World:
