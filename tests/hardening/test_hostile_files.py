@@ -43,6 +43,7 @@ from subsymbolic.model import Model
 from subsymbolic.pipeline import RunDirectory
 from subsymbolic.prediction.rbf import PerceptionPredictor
 from subsymbolic.world import load_arena
+from subsymbolic.world.arena import MAX_ARENA_BYTES
 
 #: Most memory (bytes) a refused hostile file may make a loader allocate.
 SMALL_PEAK = 16 << 20
@@ -379,8 +380,8 @@ def _sparse(path: Path, size: int) -> Path:
 
 
 def test_oversized_text_files(tmp_path: Path, model_copy: Path, tiny_config: Config) -> None:
-    """TOML and JSON files over 64 MiB, and a CSV log over 1 GiB, are refused naming the limit,
-    without being read."""
+    """TOML and JSON files over 64 MiB (an arena over 4 MiB), and a CSV log over 1 GiB, are
+    refused naming the limit, without being read."""
     big_toml = _sparse(tmp_path / "big.toml", MAX_JSON_BYTES + 1)
     big_csv = _sparse(tmp_path / "big.csv", MAX_CSV_BYTES + 1)
     run = tmp_path / "run"
@@ -388,7 +389,7 @@ def test_oversized_text_files(tmp_path: Path, model_copy: Path, tiny_config: Con
     (run / "config.toml").write_text(config_to_toml(tiny_config), encoding="utf-8")
     limit = f"limit of {MAX_JSON_BYTES} bytes"
     with peak_memory() as peak:
-        refused("oversized", lambda: load_arena(big_toml), limit)
+        refused("oversized", lambda: load_arena(big_toml), f"limit of {MAX_ARENA_BYTES} bytes")
         refused("oversized", lambda: load_config(big_toml), limit)
         refused("oversized", lambda: read_toml(big_toml), limit)
         refused("oversized", lambda: Experience.from_csv(big_csv), f"limit of {MAX_CSV_BYTES}")
