@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import importlib
 import shutil
 from pathlib import Path
 
@@ -16,18 +15,6 @@ from subsymbolic.exploration import Experience
 FIXTURES = Path(__file__).parent / "fixtures" / "exploration"
 LOG = FIXTURES / "magellan_log.csv"
 
-
-def _world_available() -> bool:
-    try:
-        importlib.import_module("subsymbolic.world.robot")
-        world = importlib.import_module("subsymbolic.world")
-    except ImportError:
-        return False
-    return hasattr(world, "World") and hasattr(world, "load_arena")
-
-
-HAVE_WORLD = _world_available()
-needs_world = pytest.mark.skipif(not HAVE_WORLD, reason="subsymbolic.world not available yet")
 
 runner = CliRunner()
 
@@ -180,7 +167,6 @@ def test_explore_rejects_bad_config(tmp_path: Path) -> None:
     assert not out.exists()
 
 
-@needs_world
 def test_explore_unknown_arena(tmp_path: Path) -> None:
     out = tmp_path / "d.npz"
     code, _, stderr = run("explore", "--arena", "atlantis", "--steps", "5", "--out", out)
@@ -188,7 +174,6 @@ def test_explore_unknown_arena(tmp_path: Path) -> None:
     assert not out.exists()
 
 
-@needs_world
 def test_explore_unknown_arena_leaves_existing_output(tmp_path: Path) -> None:
     out = tmp_path / "d.npz"
     shutil.copy(LOG, out)
@@ -198,7 +183,6 @@ def test_explore_unknown_arena_leaves_existing_output(tmp_path: Path) -> None:
     assert out.read_bytes() == before
 
 
-@needs_world
 def test_explore_writes_a_reproducible_dataset(tmp_path: Path) -> None:
     a, b = tmp_path / "a.npz", tmp_path / "b.npz"
     code, stdout, stderr = run("explore", "--arena", "lab", "--steps", "120", "--seed", "3",
@@ -214,7 +198,6 @@ def test_explore_writes_a_reproducible_dataset(tmp_path: Path) -> None:
     assert a.read_bytes() == b.read_bytes()
 
 
-@needs_world
 def test_explore_takes_defaults_from_config(tmp_path: Path) -> None:
     cfg = tmp_path / "c.toml"
     cfg.write_text("seed = 9\n[exploration]\nsteps = 30\n")

@@ -68,7 +68,7 @@ def test_vary_and_seeds_with_a_user_arena(tmp_path: Path) -> None:
         (["--vary", "som.rows=6,8", "--vary", "som.rows=9"], ("varied twice",)),
         (["--vary", "seed=1,2"], ("--seeds",)),
         (["--seeds", "0"], ("--seeds", "at least 1")),
-        (["--seed", "-1"], ("--seed", "at least 0")),
+        (["--seed", "-1"], ("--seed", "non-negative")),
         (["--workers", "0"], ("--workers", "at least 1")),
         (["--arena", "no-such-arena"], ("no-such-arena",)),
         (["--arena", ""], ("--arena", "empty")),

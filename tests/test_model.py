@@ -66,13 +66,17 @@ def test_corrupt_file_is_named(tiny_model_dir: Path, tmp_path: Path) -> None:
         Model.load(broken)
 
 
-def test_wrong_format_version_refused(tiny_model_dir: Path, tmp_path: Path) -> None:
+@pytest.mark.parametrize("version", [99, True, 1.0, "1"])
+def test_wrong_format_version_refused(
+    tiny_model_dir: Path, tmp_path: Path, version: object
+) -> None:
+    """Strict: ``true`` and ``1.0`` equal 1 in Python but are not the integer version 1."""
     broken = tmp_path / "m"
     shutil.copytree(tiny_model_dir, broken)
     meta = json.loads((broken / "model.json").read_text())
-    meta["format_version"] = 99
+    meta["format_version"] = version
     (broken / "model.json").write_text(json.dumps(meta))
-    with pytest.raises(InputError, match="format version"):
+    with pytest.raises(InputError, match=r"model\.json.*format version"):
         Model.load(broken)
 
 

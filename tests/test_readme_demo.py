@@ -41,7 +41,8 @@ def _cli_poses() -> tuple[str, str, str]:
 
 
 def _python_poses(code: str) -> tuple[str, str]:
-    match = re.search(r"start, goal = \(([^)]*)\), \(([^)]*)\)", code)
+    inner = r"\(((?:[^()]|\([^()]*\))*)\)"  # a tuple, np.radians(...) inside allowed
+    match = re.search(rf"start, goal = {inner}, {inner}", code)
     assert match, "README: the start, goal line of the Python demo"
     return match.group(1), match.group(2)
 

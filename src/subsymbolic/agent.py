@@ -20,13 +20,30 @@ from subsymbolic.angles import heading_difference_deg
 from subsymbolic.planning.planners import Planner
 from subsymbolic.protocols import PerceptionMap, RobotWorld
 
-#: Why a run ended.
-REASONS = ("goal", "no-plan", "timeout")
+#: Why a run ended (the one list: the results store and the report take it from here).
+REASONS: tuple[str, ...] = ("goal", "no-plan", "timeout")
+
+#: The kinds of value a run field holds (``field(metadata={"kind": ...})`` of :class:`RunRecord`):
+#: the results store's SQL columns and the export's column types are derived from them.
+FIELD_KINDS: tuple[str, ...] = ("str", "bool", "int", "float", "int_list", "trajectory")
+
+
+def _meta(kind: str, *, optional: bool = False) -> dict[str, Any]:
+    """The metadata of a :class:`RunRecord` field of ``kind``; ``optional`` marks a field that
+    runs recorded later (a stored run may lack it: a nullable column of the results store)."""
+    if kind not in FIELD_KINDS:  # pragma: no cover - a programming error, caught at import
+        raise ValueError(f"unknown field kind {kind!r}")
+    return {"kind": kind, "optional": optional}
 
 
 @dataclass
 class RunRecord:
-    """What one run of one planner on one task did.
+    """What one run of one planner on one task did: the one run schema.
+
+    Every field's ``metadata["kind"]`` (one of :data:`FIELD_KINDS`) is what the results store's
+    columns, its validation and the CSV/Parquet exports derive from
+    (:mod:`subsymbolic.experiment.schema`); ``metadata["optional"]`` marks a field that stores
+    made before runs recorded it may lack.
 
     ``complete`` is true when the robot's perception reached the goal's map unit. ``reason`` is
     one of :data:`REASONS`. ``final_distance_m`` and ``final_heading_error_deg`` compare the true
@@ -51,29 +68,29 @@ class RunRecord:
         The best matching unit of every perception, one per pose of ``trajectory``.
     """
 
-    planner: str
-    complete: bool
-    reason: str
-    actions: int
-    sim_time_s: float
-    final_distance_m: float
-    final_heading_error_deg: float
-    plans: int
-    guesses: int
-    max_radius: int
-    goal_unit: int
-    start_unit: int
-    trajectory: list[list[float]] = field(default_factory=list)
-    actions_taken: list[int] = field(default_factory=list)
-    radii: list[int] = field(default_factory=list)
-    reflexes: int = 0
-    wall_s: float = 0.0
-    guess_plans: int = 0
-    missing_paths: int = 0
-    link_predictions: int = 0
-    link_matches: int = 0
-    guess_link_matches: int = 0
-    units: list[int] = field(default_factory=list)
+    planner: str = field(metadata=_meta("str"))
+    complete: bool = field(metadata=_meta("bool"))
+    reason: str = field(metadata=_meta("str"))
+    actions: int = field(metadata=_meta("int"))
+    sim_time_s: float = field(metadata=_meta("float"))
+    final_distance_m: float = field(metadata=_meta("float"))
+    final_heading_error_deg: float = field(metadata=_meta("float"))
+    guesses: int = field(metadata=_meta("int"))
+    plans: int = field(metadata=_meta("int"))
+    max_radius: int = field(metadata=_meta("int"))
+    goal_unit: int = field(metadata=_meta("int", optional=True))
+    start_unit: int = field(metadata=_meta("int", optional=True))
+    wall_s: float = field(default=0.0, metadata=_meta("float"))
+    trajectory: list[list[float]] = field(default_factory=list, metadata=_meta("trajectory"))
+    actions_taken: list[int] = field(default_factory=list, metadata=_meta("int_list"))
+    radii: list[int] = field(default_factory=list, metadata=_meta("int_list"))
+    reflexes: int = field(default=0, metadata=_meta("int", optional=True))
+    guess_plans: int = field(default=0, metadata=_meta("int", optional=True))
+    missing_paths: int = field(default=0, metadata=_meta("int", optional=True))
+    link_predictions: int = field(default=0, metadata=_meta("int", optional=True))
+    link_matches: int = field(default=0, metadata=_meta("int", optional=True))
+    guess_link_matches: int = field(default=0, metadata=_meta("int", optional=True))
+    units: list[int] = field(default_factory=list, metadata=_meta("int_list", optional=True))
 
     def to_dict(self) -> dict[str, Any]:
         """A plain JSON-able dict (the results store's row)."""

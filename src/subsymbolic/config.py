@@ -296,7 +296,10 @@ class ExperimentConfig(_Section):
         0.5, ge=0, description="chosen: start and goal at least this far apart"
     )
     min_task_turn_deg: float = Field(
-        20.0, ge=0, le=180, description="chosen: start and goal headings differ at least this"
+        20.0,
+        ge=0,
+        lt=180,  # headings are drawn at random: exactly opposite ones never come up
+        description="chosen: start and goal headings differ at least this",
     )
     far_from_goal_m: float = Field(
         0.5, gt=0, description="chosen: a complete run ending farther than this is aliased"

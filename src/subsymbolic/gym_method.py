@@ -31,10 +31,12 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from subsymbolic import __version__
 from subsymbolic.actions import N_ACTIONS
 from subsymbolic.errors import InputError
-from subsymbolic.exploration import Experience
+from subsymbolic.experience import Experience
 from subsymbolic.seeding import episode_env_seed, episode_rng, exploration_rng
+from subsymbolic.world import ENV_ID
 
 __all__ = [
     "SONAR_ENV_ID",
@@ -52,7 +54,7 @@ __all__ = [
 ]
 
 #: The sonar robot's Gymnasium id (registered by :mod:`subsymbolic.world`).
-SONAR_ENV_ID = "subsymbolic/SonarRobot-v0"
+SONAR_ENV_ID = ENV_ID
 
 #: Episode length when the environment sets none (the sonar robot has no time limit).
 DEFAULT_EPISODE_STEPS = 200
@@ -68,8 +70,6 @@ def make_env(env_id: str, kwargs: Mapping[str, Any] | None = None) -> Any:
     """
     import gymnasium
     from gymnasium import spaces
-
-    import subsymbolic.world  # noqa: F401  (registers subsymbolic/SonarRobot-v0)
 
     try:
         env = gymnasium.make(env_id, **dict(kwargs or {}))
@@ -203,8 +203,6 @@ def explore_env(
     >>> exp.n_samples, exp.n_sensors, exp.metadata["n_actions"]
     (50, 2, 3)
     """
-    from subsymbolic import __version__
-
     if isinstance(steps, bool) or not isinstance(steps, int | np.integer) or steps < 1:
         raise InputError(f"steps must be an integer >= 1, got {steps!r}", "--steps")
     if episode_steps is not None and episode_steps < 1:

@@ -9,6 +9,7 @@ checked against a size limit *before* its data is allocated.
 from __future__ import annotations
 
 import contextlib
+import csv
 import ctypes
 import errno
 import functools
@@ -20,7 +21,7 @@ import stat
 import sys
 import tempfile
 import zipfile
-from collections.abc import Iterator, Mapping
+from collections.abc import Iterable, Iterator, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -180,6 +181,56 @@ def atomic_write_bytes(path: str | os.PathLike[str], data: bytes) -> Path:
 def atomic_write_text(path: str | os.PathLike[str], text: str) -> Path:
     """Write UTF-8 ``text`` to ``path`` atomically."""
     return atomic_write_bytes(path, text.encode("utf-8"))
+
+
+def csv_cell(value: Any) -> str:
+    """One CSV cell, spelled the same by every CSV file the package writes.
+
+    ``None`` and NaN are empty cells, booleans ``true``/``false``, other floats their shortest
+    round-tripping ``repr``, lists, tuples and dicts compact JSON, NumPy scalars as their Python
+    value.
+
+    Examples
+    --------
+    >>> [csv_cell(v) for v in (None, float("nan"), True, 0.1, 3, [1, 2], "a")]
+    ['', '', 'true', '0.1', '3', '[1,2]', 'a']
+    """
+    if isinstance(value, np.generic):
+        value = value.item()
+    if value is None:
+        return ""
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, float):
+        return "" if value != value else repr(value)
+    if isinstance(value, list | tuple | dict):
+        return json.dumps(value, separators=(",", ":"), allow_nan=True, default=_json_default)
+    return str(value)
+
+
+def csv_text(header: Sequence[str], rows: Iterable[Sequence[Any]]) -> str:
+    """A CSV table (``\\n`` line ends, cells by :func:`csv_cell`) as text.
+
+    Examples
+    --------
+    >>> print(csv_text(["a", "ok"], [[1.5, True], [None, False]]), end="")
+    a,ok
+    1.5,true
+    ,false
+    """
+    buf = io.StringIO()
+    writer = csv.writer(buf, lineterminator="\n")
+    writer.writerow(header)
+    for row in rows:
+        writer.writerow([csv_cell(v) for v in row])
+    return buf.getvalue()
+
+
+def atomic_write_csv(
+    path: str | os.PathLike[str], header: Sequence[str], rows: Iterable[Sequence[Any]]
+) -> Path:
+    """Write a CSV table (:func:`csv_text`) to ``path`` atomically."""
+    return atomic_write_text(path, csv_text(header, rows))
 
 
 def atomic_write_json(path: str | os.PathLike[str], obj: Any) -> Path:

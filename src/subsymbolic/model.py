@@ -20,7 +20,7 @@ import numpy as np
 from subsymbolic import __version__
 from subsymbolic.config import Config, PlannerConfig, config_from_dict
 from subsymbolic.errors import InputError
-from subsymbolic.exploration import Experience
+from subsymbolic.experience import Experience
 from subsymbolic.io import (
     atomic_directory,
     atomic_save_npz,
@@ -30,9 +30,8 @@ from subsymbolic.io import (
     load_npz,
 )
 from subsymbolic.perception.som import SelfOrganisingMap
-from subsymbolic.planning.links import ActionLinks
-from subsymbolic.planning.planners import Planner, make_planner
-from subsymbolic.prediction.rbf import PerceptionPredictor
+from subsymbolic.planning import ActionLinks, Planner, make_planner
+from subsymbolic.prediction.predictor import PerceptionPredictor
 from subsymbolic.seeding import phase_rng
 
 MODEL_FORMAT = "subsymbolic-model"
@@ -129,9 +128,10 @@ class Model:
         meta = load_json(meta_path)
         if not isinstance(meta, dict) or meta.get("format") != MODEL_FORMAT:
             raise InputError("not a subsymbolic model description", meta_path)
-        if meta.get("format_version") != MODEL_FORMAT_VERSION:
+        version = meta.get("format_version")
+        if type(version) is not int or version != MODEL_FORMAT_VERSION:  # strict: not true, 1.0
             raise InputError(
-                f"unsupported model format version {meta.get('format_version')!r} "
+                f"unsupported model format version {version!r} "
                 f"(this version reads {MODEL_FORMAT_VERSION})",
                 meta_path,
             )
@@ -217,6 +217,6 @@ def train_model(
     if with_rbf:
         if progress:
             progress("rbf")
-        predictor = PerceptionPredictor(cfg.rbf, random_state=phase_rng(root, "rbf"))
+        predictor = PerceptionPredictor.from_config(cfg.rbf, random_state=phase_rng(root, "rbf"))
         predictor.fit(experience.before, experience.action, experience.after)
     return Model(cfg, experience, som, links, predictor)

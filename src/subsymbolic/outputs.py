@@ -42,6 +42,7 @@ from pathlib import Path
 from typing import Final, Literal
 
 from subsymbolic.errors import InputError
+from subsymbolic.experiment.rundir import CONFIG_FILE, LOCK_FILE
 
 #: The kinds of output the package writes.
 OutputKind = Literal["model", "dataset", "figure", "json", "csv", "parquet", "text"]
@@ -50,8 +51,6 @@ OutputKind = Literal["model", "dataset", "figure", "json", "csv", "parquet", "te
 MODEL_FILES: Final = ("model.json", "dataset.npz", "som.npz", "links.npz", "rbf.npz")
 #: The ``format`` field of a model directory's ``model.json``.
 MODEL_FORMAT: Final = "subsymbolic-model"
-#: File name of the lock a running experiment holds in its run directory.
-LOCK_FILENAME: Final = "experiment.lock"
 
 _KIND_WORDS: Final = {
     "model": "a model directory (with model.json)",
@@ -248,7 +247,7 @@ def _absolute(path: Path) -> Path:
 
 def _lock_in_use(lock: Path) -> bool:
     """Whether ``lock`` is an experiment lock held by a live process (or cannot be judged)."""
-    from subsymbolic.experiment.store import lock_holder
+    from subsymbolic.experiment.lock import lock_holder
 
     return lock_holder(lock) is not None
 
@@ -264,7 +263,7 @@ def run_directory_in_use(path: str | os.PathLike[str]) -> Path | None:
     """
     p = _absolute(Path(path))
     for folder in (p, *p.parents):
-        lock = folder / LOCK_FILENAME
+        lock = folder / LOCK_FILE
         if os.path.lexists(lock) and _lock_in_use(lock):
             return folder
     return None
@@ -428,7 +427,9 @@ def check_run_directory(path: str | os.PathLike[str]) -> Path:
         entries = os.listdir(p)
     except OSError as e:
         raise write_error(e, p, "cannot list the run directory") from None
-    if set(entries) - {LOCK_FILENAME, f".{LOCK_FILENAME}.guard"} and "config.toml" not in entries:
+    from subsymbolic.experiment.lock import GUARD_FILE
+
+    if set(entries) - {LOCK_FILE, GUARD_FILE} and CONFIG_FILE not in entries:
         raise InputError(
             "directory is not empty and is not a run directory (no config.toml); its files are "
             "left alone, choose a new or empty directory",

@@ -6,10 +6,11 @@ A lower layer names what it needs of a higher one's objects here instead of impo
   (:class:`subsymbolic.perception.SelfOrganisingMap` has it all);
 * :class:`PerceptionPredictorLike` -- what the RBF planner needs of the backward model
   (:class:`subsymbolic.prediction.PerceptionPredictor`);
-* :class:`RobotWorld` and :class:`StepResult` -- what the closed loop
-  (:func:`subsymbolic.agent.run_task`) and the task draw
-  (:func:`subsymbolic.experiment.tasks.draw_tasks`) need of a world
-  (:class:`subsymbolic.world.World` has it all).
+* :class:`SensingWorld` and :class:`StepResult` -- a robot that has a pose, senses and acts;
+* :class:`RobotWorld` -- what the closed loop (:func:`subsymbolic.agent.run_task`) and the task
+  draw (:func:`subsymbolic.experiment.tasks.draw_tasks`) need of a world, and
+  :class:`ExplorableWorld` -- what :func:`subsymbolic.exploration.explore` needs of one
+  (:class:`subsymbolic.world.World` has both).
 
 Planners are not a Protocol: they derive from :class:`subsymbolic.planning.planners.Planner`.
 This module imports nothing of the package, so any module may use it.
@@ -22,7 +23,14 @@ from typing import Any, Protocol
 
 import numpy as np
 
-__all__ = ["PerceptionMap", "PerceptionPredictorLike", "RobotWorld", "StepResult"]
+__all__ = [
+    "ExplorableWorld",
+    "PerceptionMap",
+    "PerceptionPredictorLike",
+    "RobotWorld",
+    "SensingWorld",
+    "StepResult",
+]
 
 
 class PerceptionMap(Protocol):
@@ -76,8 +84,8 @@ class StepResult(Protocol):
     def reflex(self) -> Any: ...
 
 
-class RobotWorld(Protocol):
-    """A simulated robot in an arena: pose, noisy sensing, noisy actions, the task area."""
+class SensingWorld(Protocol):
+    """A simulated robot in an arena: pose, noisy sensing, noisy actions."""
 
     @property
     def pose(self) -> np.ndarray:
@@ -90,8 +98,39 @@ class RobotWorld(Protocol):
 
     def step(self, action: int, rng: np.random.Generator) -> StepResult: ...
 
+
+class RobotWorld(SensingWorld, Protocol):
+    """A :class:`SensingWorld` with the task area that tasks are drawn from."""
+
     def is_free(self, x: float, y: float) -> bool: ...
 
     def in_task_area(self, x: float, y: float) -> bool: ...
 
     def random_pose_in_task_area(self, rng: np.random.Generator) -> np.ndarray: ...
+
+
+class _Named(Protocol):
+    @property
+    def name(self) -> str: ...
+
+
+class _Dumpable(Protocol):
+    def model_dump(self, *, mode: str = ...) -> dict[str, Any]: ...
+
+
+class ExplorableWorld(SensingWorld, Protocol):
+    """A :class:`SensingWorld` with the reset rule's geometry, and names for the metadata."""
+
+    @property
+    def arena(self) -> _Named: ...
+
+    @property
+    def robot(self) -> _Dumpable: ...
+
+    def distance_to_nearest_wall(self, x: float, y: float) -> float: ...
+
+    def in_exploration_region(self, x: float, y: float) -> bool: ...
+
+    def random_pose_near_wall(
+        self, rng: np.random.Generator, min_m: float, max_m: float
+    ) -> np.ndarray: ...

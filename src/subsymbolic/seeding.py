@@ -15,6 +15,7 @@ a run                         ``SeedSequence(root, spawn_key=``          :func:`
 a Gymnasium episode ``e``     first 32-bit word of                       :func:`episode_env_seed`
 (the environment's reset)     ``SeedSequence(root, spawn_key=(e,))``
 its planner / random policy   ``SeedSequence(root, spawn_key=(e, k))``   :func:`episode_rng`
+``subsymbolic plan``'s run    ``SeedSequence(seed)``, its ``--seed``       :func:`plan_rng`
 ============================  =========================================  ======================
 
 The Gymnasium runner (:mod:`subsymbolic.gym_method`) is rooted at its own ``--seed``, never at an
@@ -39,6 +40,7 @@ __all__ = [
     "exploration_seed",
     "phase_rng",
     "phase_seed",
+    "plan_rng",
     "run_seed",
     "study_seed",
 ]
@@ -146,3 +148,16 @@ def episode_rng(root_seed: int, episode: int, policy: int) -> np.random.Generato
     return np.random.default_rng(
         np.random.SeedSequence(int(root_seed), spawn_key=(int(episode), int(policy)))
     )
+
+
+def plan_rng(seed: int) -> np.random.Generator:
+    """The Generator of the one run ``subsymbolic plan --seed S`` makes: ``SeedSequence(S)``.
+
+    Rooted at its own ``--seed``, like the Gymnasium runner, never at an experiment's.
+
+    Examples
+    --------
+    >>> plan_rng(3).random() == np.random.default_rng(3).random()
+    True
+    """
+    return np.random.default_rng(np.random.SeedSequence(int(seed)))

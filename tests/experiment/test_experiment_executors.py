@@ -184,15 +184,25 @@ def test_missing_dask_is_an_input_error(monkeypatch: pytest.MonkeyPatch) -> None
     [
         ({"executor": "threads"}, "unknown executor"),
         ({"executor": "serial", "scheduler": "tcp://x:1"}, "scheduler was given"),
-        ({"retries": -1}, "retries"),
         ({"workers": 0}, "workers"),
-        ({"timeout_s": 0}, "timeout"),
         ({"scheduler": "  "}, "empty"),
     ],
 )
 def test_bad_arguments(kwargs: dict[str, Any], match: str) -> None:
-    with pytest.raises(InputError, match=match):
+    """What a command's options reach (--executor, --workers, --scheduler): an InputError."""
+    with pytest.raises(InputError, match=match) as info:
         run_all(fake_run, {}, SPECS, **kwargs)
+    assert info.value.path in ("--executor", "--workers", "--scheduler")
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "match"), [({"retries": -1}, "retries"), ({"timeout_s": 0}, "timeout_s")]
+)
+def test_bad_programmatic_arguments(kwargs: dict[str, Any], match: str) -> None:
+    """Arguments no command passes on are a programming error, naming no command-line flag."""
+    with pytest.raises(ValueError, match=match) as info:
+        run_all(fake_run, {}, SPECS, **kwargs)
+    assert not isinstance(info.value, InputError)
 
 
 def test_duplicate_specs_refused() -> None:

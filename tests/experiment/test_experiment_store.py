@@ -8,7 +8,6 @@ import math
 import os
 import random
 import signal
-import socket
 import sqlite3
 import subprocess
 import sys
@@ -25,14 +24,11 @@ from hypothesis import strategies as st
 
 from subsymbolic.errors import InputError
 from subsymbolic.experiment.executors import run_pending
+from subsymbolic.experiment.rundir import LOCK_FILE as LOCK_FILENAME
+from subsymbolic.experiment.rundir import RESULTS_FILE as DEFAULT_FILENAME
+from subsymbolic.experiment.schema import COLUMNS, OPTIONAL_FIELDS, RESULT_FIELDS
 from subsymbolic.experiment.specs import RunSpec, experiment_specs
-from subsymbolic.experiment.store import (
-    DEFAULT_FILENAME,
-    LOCK_FILENAME,
-    DuplicateRunError,
-    ResultsStore,
-    acquire_lock,
-)
+from subsymbolic.experiment.store import DuplicateRunError, ResultsStore, acquire_lock
 
 FAKES = Path(__file__).with_name("experiment_fakes.py")
 
@@ -292,6 +288,123 @@ def test_read_only_store(tmp_path: Path) -> None:
         ResultsStore.open_readonly(tmp_path / "nowhere")
 
 
+# -- the schema: typed columns from RunRecord, older stores brought up to date -------------------
+
+#: The ``runs`` table as stores made earlier (same schema version) had it: ``goal_unit``,
+#: ``start_unit``, ``reflexes``, the guess counts and ``units`` lived in the JSON ``extra``.
+_OLDER_RUNS_TABLE = """
+CREATE TABLE meta (key TEXT PRIMARY KEY, value TEXT NOT NULL);
+CREATE TABLE runs (
+    task INTEGER NOT NULL CHECK (task >= 1), planner TEXT NOT NULL,
+    run INTEGER NOT NULL CHECK (run >= 1), complete INTEGER NOT NULL CHECK (complete IN (0, 1)),
+    reason TEXT NOT NULL, actions INTEGER NOT NULL, sim_time_s REAL, final_distance_m REAL,
+    final_heading_error_deg REAL, guesses INTEGER NOT NULL, plans INTEGER NOT NULL,
+    max_radius INTEGER NOT NULL, wall_s REAL, trajectory TEXT NOT NULL,
+    actions_taken TEXT NOT NULL, radii TEXT NOT NULL, extra TEXT NOT NULL DEFAULT '{}',
+    committed_utc TEXT NOT NULL, PRIMARY KEY (task, planner, run)
+);
+"""
+
+
+def _record_fields(r: dict[str, Any], i: int) -> dict[str, Any]:
+    """``r`` with the optional RunRecord fields a real run records."""
+    return {**r, "goal_unit": i + 3, "start_unit": i, "reflexes": i % 2, "guess_plans": i,
+            "missing_paths": 1, "link_predictions": r["actions"], "link_matches": 0,
+            "guess_link_matches": 0, "units": [i, i + 1]}
+
+
+def _older_store(path: Path, results: list[dict[str, Any]]) -> Path:
+    db = path / DEFAULT_FILENAME
+    with sqlite3.connect(db) as conn:
+        conn.executescript(_OLDER_RUNS_TABLE)
+        conn.executemany("INSERT INTO meta VALUES (?, ?)",
+                         [("schema_version", "1"), ("fingerprint", FINGERPRINT)])
+        for r in results:
+            extra = {k: v for k, v in r.items() if k not in RESULT_FIELDS}
+            conn.execute(
+                f"INSERT INTO runs ({', '.join(RESULT_FIELDS)}, extra, committed_utc) "
+                f"VALUES ({', '.join('?' * (len(RESULT_FIELDS) + 2))})",
+                [json.dumps(r[f]) if isinstance(r[f], list) else r[f] for f in RESULT_FIELDS]
+                + [json.dumps(extra), "2026-12-16T12:00:00+00:00"],
+            )
+    conn.close()
+    return db
+
+
+def test_every_record_field_is_a_typed_column(tmp_path: Path) -> None:
+    from dataclasses import fields
+
+    from subsymbolic.agent import RunRecord
+
+    names = [c.name for c in COLUMNS]
+    assert names == ["task", "planner", "run", *[f.name for f in fields(RunRecord)][1:]]
+    assert {"goal_unit", "start_unit", "reflexes", "units"} <= set(OPTIONAL_FIELDS)
+    results = [_record_fields(r, i) for i, r in enumerate(results_for(1, 2))]
+    with ResultsStore(tmp_path, FINGERPRINT) as store:
+        for r in results:
+            store.add(r)
+        assert canonical(store.results()) == canonical(sorted(results, key=sort_key))
+    with sqlite3.connect(tmp_path / DEFAULT_FILENAME) as conn:
+        row = conn.execute("SELECT goal_unit, typeof(goal_unit), units, extra FROM runs "
+                           "ORDER BY task, planner, run").fetchone()
+    conn.close()
+    first = sorted(results, key=sort_key)[0]
+    units = json.dumps(first["units"], separators=(",", ":"))
+    assert row[:3] == (first["goal_unit"], "integer", units)
+    assert json.loads(row[3]) == {"start_pose": first["start_pose"]}  # only the unknown field
+
+
+def test_exports_take_their_types_from_the_record(tmp_path: Path) -> None:
+    pa = pytest.importorskip("pyarrow")
+    import pyarrow.parquet as pq
+
+    results = [_record_fields(r, i) for i, r in enumerate(results_for(1, 2))]
+    with ResultsStore(tmp_path, FINGERPRINT) as store:
+        for r in results:
+            store.add(r)
+        schema = pq.read_table(store.to_parquet(tmp_path / "r.parquet")).schema
+        text = store.to_csv(tmp_path / "r.csv").read_text()
+    kinds = {c.name: c.kind for c in COLUMNS}
+    want = {"int": pa.int64(), "float": pa.float64(), "bool": pa.bool_(), "str": pa.string(),
+            "int_list": pa.string(), "trajectory": pa.string()}
+    for name, kind in kinds.items():
+        assert schema.field(name).type == want[kind], name
+    header, first = text.splitlines()[:2]
+    assert header.split(",")[: len(RESULT_FIELDS)] == list(RESULT_FIELDS)
+    assert ",true," in first or ",false," in first  # booleans spelled as in every CSV written
+
+
+@pytest.mark.parametrize("change", [{"goal_unit": "3"}, {"units": [1.5]}, {"reflexes": -1}])
+def test_typed_optional_columns_refuse_bad_values(tmp_path: Path, change: dict[str, Any]) -> None:
+    r = results_for(1, 1)[0]
+    with ResultsStore(tmp_path, FINGERPRINT) as store:
+        with pytest.raises((TypeError, ValueError), match=next(iter(change))):
+            store.add({**r, **change})
+        assert store.count() == 0
+
+
+def test_a_store_without_the_newer_columns_reads_back_unchanged(tmp_path: Path) -> None:
+    results = sorted((_record_fields(r, i) for i, r in enumerate(results_for(1, 2))),
+                     key=sort_key)
+    results[0] = {k: v for k, v in results[0].items() if k != "units"}  # one lacks a field
+    db = _older_store(tmp_path, results)
+    with ResultsStore.open_readonly(tmp_path) as store:  # read-only: nothing changes on disk
+        assert canonical(store.results()) == canonical(results)
+    with sqlite3.connect(db) as conn:
+        assert "goal_unit" not in {r[1] for r in conn.execute("PRAGMA table_info(runs)")}
+    conn.close()
+    with ResultsStore(tmp_path, FINGERPRINT) as store:  # writable: columns added and filled
+        assert canonical(store.results()) == canonical(results)
+        store.add(_record_fields(results_for(2, 1)[-1], 9))
+    with sqlite3.connect(db) as conn:
+        got = conn.execute("SELECT goal_unit, units, extra FROM runs ORDER BY task, planner, run")
+        rows = got.fetchall()
+    conn.close()
+    units = json.dumps(results[1]["units"], separators=(",", ":"))
+    assert rows[0][1] is None and rows[1][:2] == (results[1]["goal_unit"], units)
+    assert all(set(json.loads(extra)) == {"start_pose"} for *_, extra in rows)
+
+
 # -- export ---------------------------------------------------------------------------------------
 
 
@@ -308,7 +421,7 @@ def test_csv_export(tmp_path: Path) -> None:
     assert len(rows) == len(expected)
     for row, r in zip(rows, expected, strict=True):
         assert int(row["task"]) == r["task"] and row["planner"] == r["planner"]
-        assert row["complete"] == str(r["complete"])
+        assert row["complete"] == ("true" if r["complete"] else "false")  # one CSV spelling
         assert float(row["sim_time_s"]) == r["sim_time_s"]  # exact: repr round trip
         assert json.loads(row["trajectory"]) == r["trajectory"]
         assert json.loads(row["start_pose"]) == r["start_pose"]
@@ -340,92 +453,6 @@ def test_parquet_without_pyarrow(tmp_path: Path, monkeypatch: pytest.MonkeyPatch
         with pytest.raises(InputError, match=r"subsymbolic\[parquet\]"):
             store.to_parquet(tmp_path / "results.parquet")
     assert not (tmp_path / "results.parquet").exists()
-
-
-# -- the run-directory lock -----------------------------------------------------------------------
-
-
-def dead_pid() -> int:
-    proc = subprocess.run(
-        [sys.executable, "-c", "import os; print(os.getpid())"],
-        capture_output=True,
-        text=True,
-        check=True,
-    )
-    return int(proc.stdout)
-
-
-def test_lock_contention_in_process(tmp_path: Path) -> None:
-    with ResultsStore.lock(tmp_path) as lock:
-        assert (tmp_path / LOCK_FILENAME).exists()
-        with pytest.raises(InputError, match=f"PID {os.getpid()}"):
-            acquire_lock(tmp_path)
-        assert lock.held
-    assert not (tmp_path / LOCK_FILENAME).exists()
-    acquire_lock(tmp_path).release()
-
-
-def test_lock_contention_across_processes(tmp_path: Path) -> None:
-    code = (
-        "import sys\n"
-        "from subsymbolic.errors import InputError\n"
-        "from subsymbolic.experiment.store import acquire_lock\n"
-        "try:\n"
-        "    acquire_lock(sys.argv[1])\n"
-        "except InputError as e:\n"
-        "    print(e); sys.exit(2)\n"
-    )
-    with acquire_lock(tmp_path):
-        proc = subprocess.run(
-            [sys.executable, "-c", code, str(tmp_path)], capture_output=True, text=True
-        )
-    assert proc.returncode == 2, proc.stderr
-    assert f"PID {os.getpid()}" in proc.stdout
-    assert "in use" in proc.stdout
-
-
-def write_lock(run_dir: Path, **info: Any) -> Path:
-    path = run_dir / LOCK_FILENAME
-    path.write_text(json.dumps(info))
-    return path
-
-
-def test_stale_lock_of_dead_process_recovered(tmp_path: Path) -> None:
-    pid = dead_pid()
-    path = write_lock(tmp_path, pid=pid, host=socket.gethostname(), created_utc="then")
-    with acquire_lock(tmp_path) as lock:
-        info = json.loads(path.read_text())
-        assert info["pid"] == os.getpid() == lock.pid
-    assert not path.exists()
-
-
-def test_stale_lock_with_reused_pid_recovered(tmp_path: Path) -> None:
-    import psutil
-
-    started = psutil.Process().create_time()
-    write_lock(tmp_path, pid=os.getpid(), host=socket.gethostname(), process_start=started - 500)
-    with acquire_lock(tmp_path) as lock:
-        assert lock.held
-
-
-def test_lock_from_other_host_refused(tmp_path: Path) -> None:
-    write_lock(tmp_path, pid=dead_pid(), host="some-other-host.invalid")
-    with pytest.raises(InputError, match="another host"):
-        acquire_lock(tmp_path)
-
-
-def test_unreadable_lock_refused(tmp_path: Path) -> None:
-    (tmp_path / LOCK_FILENAME).write_bytes(b"\xff\xfe garbage")
-    with pytest.raises(InputError, match="unreadable lock file") as info:
-        acquire_lock(tmp_path)
-    assert info.value.path == str(tmp_path / LOCK_FILENAME)
-
-
-def test_release_leaves_a_lock_that_is_not_ours(tmp_path: Path) -> None:
-    lock = acquire_lock(tmp_path)
-    other = write_lock(tmp_path, pid=1, host="elsewhere.invalid")
-    lock.release()
-    assert other.exists()
 
 
 # -- SIGKILL midway, then resume ------------------------------------------------------------------

@@ -231,8 +231,15 @@ def descendants(pid: int) -> list[psutil.Process]:
 
     Examples
     --------
-    >>> descendants(os.getpid()) == [] or True
+    >>> child = subprocess.Popen([sys.executable, "-c", "import time; time.sleep(60)"])
+    >>> child.pid in [p.pid for p in descendants(os.getpid())]
     True
+    >>> child.kill(); child.wait() != 0
+    True
+    >>> child.pid in [p.pid for p in descendants(os.getpid())]  # reaped: no longer a child
+    False
+    >>> descendants(child.pid)  # a process that is gone has none
+    []
     """
     try:
         return psutil.Process(pid).children(recursive=True)

@@ -24,7 +24,8 @@ from typer.testing import CliRunner
 
 from subsymbolic.cli import app
 from subsymbolic.config import Config, config_to_toml, data_path
-from subsymbolic.experiment.store import ResultsStore, acquire_lock
+from subsymbolic.experiment.lock import acquire_lock
+from subsymbolic.experiment.store import ResultsStore
 from subsymbolic.exploration import Experience
 from subsymbolic.io import load_json, save_npz_with_metadata
 from subsymbolic.model import Model, train_model
@@ -313,7 +314,7 @@ def _count(run: Path) -> int:
 def test_11_a_replaced_model_is_refused_on_resume(
     run: Path, tiny_toml: Path, tiny_config: Config
 ) -> None:
-    from subsymbolic.pipeline import model_content_hash
+    from subsymbolic.experiment.rundir import model_content_hash
 
     first = _experiment(run, tiny_toml)
     assert first.returncode == 0, first.stderr

@@ -99,11 +99,11 @@ def test_builtins_in_order_and_usable() -> None:
     )
     links = ActionLinks.from_units([0, 1], [0, 0], [1, 2], n_units=4)
     for name in ("original", "neighbourhood", "counted", "counted_known", "uncounted"):
-        planner = registry.build_planner(name, Ring(), links)
+        planner = make_planner(name, Ring(), links)
         assert isinstance(planner, Planner) and planner.name == name
         assert planner.plan_units(0, 2, np.random.default_rng(0)).actions == (0, 0)
     with pytest.raises(InputError, match="needs a perception predictor"):
-        registry.build_planner("rbf", Ring(), links)
+        make_planner("rbf", Ring(), links)
     assert all(e.description for e in registry.BUILTIN_PLANNERS)
 
 
@@ -145,7 +145,7 @@ def test_a_factory_must_return_a_planner(monkeypatch: pytest.MonkeyPatch) -> Non
     bad = registry.PlannerEntry("bad", "plug-in test", "", _factory=lambda inputs: object())
     monkeypatch.setattr(registry, "_cache", {"bad": bad})
     with pytest.raises(InputError, match=r"returned object, not a subsymbolic\.planning\.Planner"):
-        registry.build_planner("bad", Ring(), ActionLinks.from_units([0], [0], [1], n_units=4))
+        make_planner("bad", Ring(), ActionLinks.from_units([0], [0], [1], n_units=4))
 
 
 def test_installed_plug_in_is_registered_and_plans(plugin_site: Path) -> None:

@@ -106,8 +106,10 @@ def test_bad_options_and_arguments() -> None:
         env.reset(options={"posture": (1, 2, 3)})
     with pytest.raises(InputError, match="three finite numbers"):
         env.reset(options={"pose": (1.0, 2.0)})
-    with pytest.raises(InputError, match="does not fit"):
+    with pytest.raises(InputError, match=r"^options\.pose: the robot .* does not fit"):
         env.reset(options={"pose": (0.0, 0.0, 0.0)})
+    with pytest.raises(InputError, match=r"^options\.pose: pose must be three finite"):
+        env.reset(options={"pose": (1.0, 2.0)})
     with pytest.raises(InputError, match="start"):
         SonarRobotEnv("lab", start="anywhere")  # type: ignore[arg-type]
     with pytest.raises(InputError, match="render_mode"):

@@ -11,7 +11,6 @@ from subsymbolic.cli import (
     arena,
     data,
     experiment,
-    hypothesis,
     model,
     planners,
     rbf,
@@ -44,7 +43,7 @@ def _root(
     """Subsymbolic action planning for mobile robots (Pisokas & Nehmzow)."""
 
 
-for _module in (arena, data, model, rbf, experiment, study, planners, hypothesis):
+for _module in (arena, data, model, rbf, experiment, study, planners):
     _module.register(app)
 
 

@@ -14,6 +14,15 @@ from typing import Annotated, Any, TypeVar
 
 import typer
 from rich.console import Console
+from rich.progress import (
+    BarColumn,
+    MofNCompleteColumn,
+    Progress,
+    SpinnerColumn,
+    TextColumn,
+    TimeElapsedColumn,
+    TimeRemainingColumn,
+)
 from rich.text import Text
 
 from subsymbolic.errors import InputError, SubsymbolicError
@@ -264,16 +273,67 @@ def check_seed(value: int | None, option: str = "--seed") -> int | None:
     return value
 
 
-def check_count(value: int | None, option: str, maximum: int, minimum: int = 1) -> int | None:
+def check_count(
+    value: int | None, option: str, maximum: int | None = None, minimum: int = 1
+) -> int | None:
     """Refuse an integer option outside ``minimum..maximum`` with one line naming ``option``.
 
     Examples
     --------
     >>> check_count(5, "--steps", 10)
     5
+    >>> check_count(None, "--workers")  # not given
     """
     if value is not None and value < minimum:
         raise InputError(f"must be at least {minimum} (got {value})", option)
-    if value is not None and value > maximum:
+    if value is not None and maximum is not None and value > maximum:
         raise InputError(f"must be at most {maximum} (got {value})", option)
     return value
+
+
+#: ``--executor``, ``--workers`` and ``--scheduler`` of the commands that run experiments.
+ExecutorOpt = Annotated[
+    str | None,
+    typer.Option(help="serial | processes | dask (default: processes, or dask with --scheduler)."),
+]
+#: (checked by the command with :func:`check_count`, for a one-line error)
+WorkersOpt = Annotated[
+    int | None, typer.Option(help="Local worker processes (default: one per core).")
+]
+#: The model directory argument of the commands that read one.
+ModelDirArg = Annotated[Path, typer.Argument(help="Model directory from `subsymbolic train`.")]
+#: The run directory argument of the commands that read an experiment's.
+RunDirArg = Annotated[Path, typer.Argument(help="Run directory of an experiment.")]
+SchedulerOpt = Annotated[
+    str | None,
+    typer.Option(help="Dask scheduler address (tcp://host:8786), or 'local' for a LocalCluster."),
+]
+
+
+@contextlib.contextmanager
+def progress_bars() -> Iterator[Progress]:
+    """Rich progress bars on the console (one per phase: :func:`progress_bar`)."""
+    with Progress(
+        SpinnerColumn(),
+        TextColumn("[bold]{task.description:<12}"),
+        BarColumn(),
+        MofNCompleteColumn(),
+        TimeElapsedColumn(),
+        TextColumn("[dim]eta"),
+        TimeRemainingColumn(),
+        console=console,
+        transient=False,
+    ) as progress:
+        yield progress
+
+
+def progress_bar(
+    progress: Progress, name: str, total: int | None = None
+) -> Callable[[int, int], None]:
+    """A new bar ``name`` on ``progress``, as a ``callback(done, total)``."""
+    task = progress.add_task(name, total=total)
+
+    def update(done: int, total_now: int) -> None:
+        progress.update(task, completed=done, total=total_now)
+
+    return update

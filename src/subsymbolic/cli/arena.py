@@ -17,7 +17,6 @@ arena_app = typer.Typer(
 )
 
 
-@command(arena_app, "list")
 def list_command() -> None:
     """List the arenas shipped with the package (name and description)."""
     from rich.table import Table
@@ -30,7 +29,6 @@ def list_command() -> None:
     console.print(table)
 
 
-@command(arena_app, "show")
 def show_command(
     arena: Annotated[
         str, typer.Argument(help="A shipped arena name (see 'arena list') or a .toml file.")
@@ -66,5 +64,7 @@ def show_command(
 
 
 def register(app: typer.Typer) -> None:
-    """Add this module's commands to ``app``."""
+    """Add the ``arena`` group (``list``, ``show``) to ``app``."""
+    command(arena_app, "list")(list_command)
+    command(arena_app, "show")(show_command)
     app.add_typer(arena_app, name="arena")

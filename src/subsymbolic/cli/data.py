@@ -37,16 +37,12 @@ def _check_out(out: Path, force: bool) -> None:
     check_output(out, "dataset", force=force)
 
 
-def _save(exp: Experience, out: Path) -> None:
-    exp.save(out)  # atomic; a failure is a WriteError naming ``out``
-
-
 def _save_saying_folders(exp: Experience, out: Path) -> None:
     """Save, and say which folders that made, so a mistyped path does not go unseen."""
     missing = [d for d in (out.parent, *out.parent.parents) if not d.exists()]
-    _save(exp, out)
+    exp.save(out)  # atomic; a failure is a WriteError naming ``out``
     if missing:
-        _say(f"created {len(missing)} new folder{'s' if len(missing) > 1 else ''} for it: "
+        say(f"created {len(missing)} new folder{'s' if len(missing) > 1 else ''} for it: "
              f"{missing[0]}")
 
 
@@ -59,10 +55,6 @@ def _counts_text(exp: Experience) -> str:
     )
 
 
-def _say(text: str) -> None:
-    say(text)
-
-
 def _summary_lines(exp: Experience) -> list[str]:
     return [
         f"triples: {exp.n_samples} ({exp.n_sensors} sensors each)",
@@ -71,134 +63,136 @@ def _summary_lines(exp: Experience) -> list[str]:
     ]
 
 
-def register(app: typer.Typer) -> None:
-    """Add ``explore``, ``import-log`` and the ``dataset`` group to ``app``."""
-    dataset_app = typer.Typer(
-        name="dataset",
-        help="Inspect experience datasets (.npz).",
-        no_args_is_help=True,
-        add_completion=False,
+dataset_app = typer.Typer(
+    name="dataset",
+    help="Inspect experience datasets (.npz).",
+    no_args_is_help=True,
+    add_completion=False,
+)
+
+
+def explore(
+    out: Annotated[Path, typer.Option("--out", "-o", help="Dataset file to write (.npz).")],
+    arena: Annotated[
+        str | None,
+        typer.Option(help="Arena name or TOML file (default: the config's, 'lab')."),
+    ] = None,
+    steps: Annotated[
+        int | None,
+        typer.Option(help="Number of random actions (default: the config's, 2823)."),
+    ] = None,
+    seed: Annotated[
+        int | None, typer.Option(help="Root seed, non-negative (default: the config's).")
+    ] = None,
+    config: Annotated[
+        Path | None,
+        typer.Option("--config", "-c", help="A TOML configuration (defaults: the paper's)."),
+    ] = None,
+    set_: Annotated[
+        list[str] | None,
+        typer.Option("--set", help="Override a configuration value: section.key=value."),
+    ] = None,
+    force: ForceOpt = False,
+    env: EnvOpt = None,
+    env_arg: EnvArgOpt = None,
+) -> None:
+    """Explore an arena (or with --env a Gymnasium environment) with random actions and
+    save the triples as a dataset."""
+    from subsymbolic.config import load_config
+
+    if env is not None and arena is not None:
+        raise InputError("give --arena or --env, not both", "--arena")
+
+    check_count(steps, "--steps", MAX_STEPS)
+    check_seed(seed)
+    _check_out(out, force)
+    cfg = load_config(config, set_)
+    n_steps = steps if steps is not None else cfg.exploration.steps
+    with Progress(
+        TextColumn("exploring"),
+        BarColumn(),
+        MofNCompleteColumn(),
+        TimeRemainingColumn(),
+        console=err_console,
+        transient=True,
+        disable=not err_console.is_terminal,  # no bar (and no stray blank line) in a log
+    ) as bar:
+        task = bar.add_task("explore", total=n_steps)
+        if env is not None:
+            from subsymbolic.gym_method import explore_env
+
+            exp = explore_env(
+                env,
+                n_steps,
+                seed if seed is not None else cfg.seed,
+                env_kwargs=parse_env_args(env_arg),
+                progress=lambda n: bar.advance(task, n),
+            )
+        else:
+            exp = explore_arena(
+                arena if arena is not None else cfg.arena,
+                n_steps,
+                seed if seed is not None else cfg.seed,
+                robot=cfg.robot,
+                config=cfg.exploration,
+                progress=lambda n: bar.advance(task, n),
+            )
+    _save_saying_folders(exp, out)
+    say(f"wrote {out}")
+    for line in _summary_lines(exp):
+        say(line)
+
+def import_log(
+    log: Annotated[Path, typer.Argument(help="CSV log of a real robot.")],
+    out: Annotated[Path, typer.Option("--out", "-o", help="Dataset file to write (.npz).")],
+    max_range_m: Annotated[
+        float | None, typer.Option("--max-range-m", help="Clip ranges above this (metres).")
+    ] = None,
+    force: ForceOpt = False,
+) -> None:
+    """Convert a real robot's CSV log into a dataset."""
+    if max_range_m is not None and not (np.isfinite(max_range_m) and max_range_m > 0):
+        raise InputError(f"must be a positive number (got {max_range_m})", "--max-range-m")
+    _check_out(out, force)
+    exp = Experience.from_csv(log, max_range_m=max_range_m)
+    exp.save(out)  # atomic; a failure is a WriteError naming ``out``
+    say(f"wrote {out}")
+    for line in _summary_lines(exp):
+        say(line)
+    meta = exp.metadata
+    say(
+        f"rows: {meta['rows']}, episodes: {meta['episodes']}, "
+        f"clipped readings: {meta['clipped_readings']}, "
+        f"poses: {'known' if meta['poses_known'] else 'unknown'}"
     )
 
-    @command(app, "explore")
-    def explore_cmd(
-        out: Annotated[Path, typer.Option("--out", "-o", help="Dataset file to write (.npz).")],
-        arena: Annotated[
-            str | None,
-            typer.Option(help="Arena name or TOML file (default: the config's, 'lab')."),
-        ] = None,
-        steps: Annotated[
-            int | None,
-            typer.Option(help="Number of random actions (default: the config's, 2823)."),
-        ] = None,
-        seed: Annotated[
-            int | None, typer.Option(help="Root seed, non-negative (default: the config's).")
-        ] = None,
-        config: Annotated[
-            Path | None,
-            typer.Option("--config", "-c", help="A TOML configuration (defaults: the paper's)."),
-        ] = None,
-        set_: Annotated[
-            list[str] | None,
-            typer.Option("--set", help="Override a configuration value: section.key=value."),
-        ] = None,
-        force: ForceOpt = False,
-        env: EnvOpt = None,
-        env_arg: EnvArgOpt = None,
-    ) -> None:
-        """Explore an arena (or with --env a Gymnasium environment) with random actions and
-        save the triples as a dataset."""
-        from subsymbolic.config import load_config
-
-        if env is not None and arena is not None:
-            raise InputError("give --arena or --env, not both", "--arena")
-
-        check_count(steps, "--steps", MAX_STEPS)
-        check_seed(seed)
-        _check_out(out, force)
-        cfg = load_config(config, set_)
-        n_steps = steps if steps is not None else cfg.exploration.steps
-        with Progress(
-            TextColumn("exploring"),
-            BarColumn(),
-            MofNCompleteColumn(),
-            TimeRemainingColumn(),
-            console=err_console,
-            transient=True,
-            disable=not err_console.is_terminal,  # no bar (and no stray blank line) in a log
-        ) as bar:
-            task = bar.add_task("explore", total=n_steps)
-            if env is not None:
-                from subsymbolic.gym_method import explore_env
-
-                exp = explore_env(
-                    env,
-                    n_steps,
-                    seed if seed is not None else cfg.seed,
-                    env_kwargs=parse_env_args(env_arg),
-                    progress=lambda n: bar.advance(task, n),
-                )
-            else:
-                exp = explore_arena(
-                    arena if arena is not None else cfg.arena,
-                    n_steps,
-                    seed if seed is not None else cfg.seed,
-                    robot=cfg.robot,
-                    config=cfg.exploration,
-                    progress=lambda n: bar.advance(task, n),
-                )
-        _save_saying_folders(exp, out)
-        _say(f"wrote {out}")
-        for line in _summary_lines(exp):
-            _say(line)
-
-    @command(app, "import-log")
-    def import_log_cmd(
-        log: Annotated[Path, typer.Argument(help="CSV log of a real robot.")],
-        out: Annotated[Path, typer.Option("--out", "-o", help="Dataset file to write (.npz).")],
-        max_range_m: Annotated[
-            float | None, typer.Option("--max-range-m", help="Clip ranges above this (metres).")
-        ] = None,
-        force: ForceOpt = False,
-    ) -> None:
-        """Convert a real robot's CSV log into a dataset."""
-        if max_range_m is not None and not (np.isfinite(max_range_m) and max_range_m > 0):
-            raise InputError(f"must be a positive number (got {max_range_m})", "--max-range-m")
-        _check_out(out, force)
-        exp = Experience.from_csv(log, max_range_m=max_range_m)
-        _save(exp, out)
-        _say(f"wrote {out}")
-        for line in _summary_lines(exp):
-            _say(line)
-        meta = exp.metadata
-        _say(
-            f"rows: {meta['rows']}, episodes: {meta['episodes']}, "
-            f"clipped readings: {meta['clipped_readings']}, "
-            f"poses: {'known' if meta['poses_known'] else 'unknown'}"
+def dataset_info(
+    path: Annotated[Path, typer.Argument(help="Dataset file (.npz).")],
+) -> None:
+    """Print a summary of a dataset: size, actions, resets, ranges and metadata."""
+    exp = Experience.load(path)
+    say(str(path))
+    for line in _summary_lines(exp):
+        say(line)
+    both = np.concatenate([exp.before, exp.after])
+    say(
+        f"ranges: min {both.min():.3f} m, max {both.max():.3f} m, mean {both.mean():.3f} m"
+    )
+    if np.isfinite(exp.duration_s).any():
+        say(
+            f"time: {np.nansum(exp.duration_s):.1f} s "
+            f"({np.nanmean(exp.duration_s):.2f} s per action)"
         )
+    say("metadata:")
+    for key in sorted(exp.metadata):
+        value: Any = exp.metadata[key]
+        text = json.dumps(value, sort_keys=True) if isinstance(value, dict | list) else value
+        say(f"  {printable(key)}: {printable(text)}")
 
-    @command(dataset_app, "info")
-    def info_cmd(
-        path: Annotated[Path, typer.Argument(help="Dataset file (.npz).")],
-    ) -> None:
-        """Print a summary of a dataset: size, actions, resets, ranges and metadata."""
-        exp = Experience.load(path)
-        _say(str(path))
-        for line in _summary_lines(exp):
-            _say(line)
-        both = np.concatenate([exp.before, exp.after])
-        _say(
-            f"ranges: min {both.min():.3f} m, max {both.max():.3f} m, mean {both.mean():.3f} m"
-        )
-        if np.isfinite(exp.duration_s).any():
-            _say(
-                f"time: {np.nansum(exp.duration_s):.1f} s "
-                f"({np.nanmean(exp.duration_s):.2f} s per action)"
-            )
-        _say("metadata:")
-        for key in sorted(exp.metadata):
-            value: Any = exp.metadata[key]
-            text = json.dumps(value, sort_keys=True) if isinstance(value, dict | list) else value
-            _say(f"  {printable(key)}: {printable(text)}")
 
+def register(app: typer.Typer) -> None:
+    """Add ``explore``, ``import-log`` and the ``dataset`` group to ``app``."""
+    command(app, "explore")(explore)
+    command(app, "import-log")(import_log)
+    command(dataset_app, "info")(dataset_info)
     app.add_typer(dataset_app, name="dataset")

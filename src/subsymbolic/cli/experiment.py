@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import time
-from collections.abc import Callable, Iterator
+from collections.abc import Iterator
 from contextlib import contextmanager, suppress
 from pathlib import Path
 from typing import Annotated
@@ -11,49 +11,27 @@ from typing import Annotated
 import typer
 from rich.markup import escape
 from rich.progress import (
-    BarColumn,
-    MofNCompleteColumn,
     Progress,
-    SpinnerColumn,
-    TextColumn,
-    TimeElapsedColumn,
-    TimeRemainingColumn,
 )
 
-from subsymbolic.cli._common import ConfigOpt, ForceOpt, SetOpt, command, console
+from subsymbolic.cli._common import (
+    ConfigOpt,
+    ExecutorOpt,
+    ForceOpt,
+    RunDirArg,
+    SchedulerOpt,
+    SetOpt,
+    WorkersOpt,
+    check_count,
+    command,
+    console,
+    progress_bar,
+    progress_bars,
+)
 from subsymbolic.config import Config
 from subsymbolic.errors import InputError
 
 config_app = typer.Typer(help="Show the resolved configuration.", no_args_is_help=True)
-
-ExecutorOpt = Annotated[
-    str | None,
-    typer.Option(help="serial | processes | dask (default: processes, or dask with --scheduler)."),
-]
-WorkersOpt = Annotated[
-    int | None, typer.Option(min=1, help="Local worker processes (default: one per core).")
-]
-SchedulerOpt = Annotated[
-    str | None,
-    typer.Option(help="Dask scheduler address (tcp://host:8786), or 'local' for a LocalCluster."),
-]
-
-
-@contextmanager
-def _bars() -> Iterator[Progress]:
-    with Progress(
-        SpinnerColumn(),
-        TextColumn("[bold]{task.description:<12}"),
-        BarColumn(),
-        MofNCompleteColumn(),
-        TimeElapsedColumn(),
-        TextColumn("[dim]eta"),
-        TimeRemainingColumn(),
-        console=console,
-        transient=False,
-    ) as progress:
-        yield progress
-
 
 #: Steps the report announces (its figures, tables and files); the bar grows if there are more.
 _REPORT_STEPS = 11
@@ -77,15 +55,6 @@ class _ReportBar:
     def finish(self) -> None:
         total = max(self.seen, _REPORT_STEPS)
         self.progress.update(self.task, completed=total, total=total, description="report")
-
-
-def _bar(progress: Progress, name: str, total: int | None = None) -> Callable[[int, int], None]:
-    task = progress.add_task(name, total=total)
-
-    def update(done: int, total_now: int) -> None:
-        progress.update(task, completed=done, total=total_now)
-
-    return update
 
 
 @contextmanager
@@ -126,16 +95,17 @@ def _run_phases(
     config: Path | None,
     set_: list[str] | None,
     *,
-    quick: bool,
-    sweep: bool,
     executor: str | None,
     workers: int | None,
     scheduler: str | None,
-    report: bool,
+    quick: bool = False,
+    sweep: bool = False,
+    report: bool = False,
 ) -> None:
     from subsymbolic.outputs import check_run_directory
     from subsymbolic.pipeline import QUICK_SWEEP_SIZES, SWEEP_SIZES, RunDirectory
 
+    check_count(workers, "--workers")
     t0 = time.perf_counter()
     cfg_now = _resolve(config, set_, quick)
     check_run_directory(run_dir)
@@ -149,8 +119,8 @@ def _run_phases(
     )
     # the lock is taken before any phase: a second experiment on this directory is refused at
     # once, not after it explored, trained and swept
-    with rd.locked(), _bars() as progress:
-        experience = rd.explore(_bar(progress, "explore", cfg.exploration.steps))
+    with rd.locked(), progress_bars() as progress:
+        experience = rd.explore(progress_bar(progress, "explore", cfg.exploration.steps))
         phase = progress.add_task("train", total=3)
         stages = iter(range(3))  # a stage is announced as it starts: done = announced - 1
         model = rd.train(
@@ -159,10 +129,11 @@ def _run_phases(
         )
         progress.update(phase, completed=3, description="train")
         if sweep:
-            rd.sweep(QUICK_SWEEP_SIZES if quick else SWEEP_SIZES, _bar(progress, "rbf sweep"))
+            sizes = QUICK_SWEEP_SIZES if quick else SWEEP_SIZES
+            rd.sweep(sizes, progress_bar(progress, "rbf sweep"))
         tasks = rd.tasks()
         total = len(tasks) * exp.runs * len(exp.planners)
-        bar = _bar(progress, "experiment", total)
+        bar = progress_bar(progress, "experiment", total)
         if scheduler is not None:  # say what it waits for, so a slow connection is not a freeze
             waiting = progress.add_task(f"  connecting to {escape(scheduler)}", total=None)
             first, calls = bar, [0]
@@ -192,7 +163,7 @@ def _run_phases(
     )
     console.print(f"experiment: {made} runs made now, {rd.count()} of {total} in the store")
     if report:
-        with _tidy_on_failure(rd.figures_dir), _bars() as progress:
+        with _tidy_on_failure(rd.figures_dir), progress_bars() as progress:
             report_bar = _ReportBar(progress)
             md, html = rd.report(report_bar)
             report_bar.finish()
@@ -238,21 +209,11 @@ def experiment(
     scheduler: SchedulerOpt = None,
 ) -> None:
     """Explore and train if needed, then run every missing run into results.sqlite (resumable)."""
-    _run_phases(
-        run_dir,
-        config,
-        set_,
-        quick=False,
-        sweep=False,
-        executor=executor,
-        workers=workers,
-        scheduler=scheduler,
-        report=False,
-    )
+    _run_phases(run_dir, config, set_, executor=executor, workers=workers, scheduler=scheduler)
 
 
 def report(
-    run_dir: Annotated[Path, typer.Argument(help="Run directory of an experiment.")],
+    run_dir: RunDirArg,
 ) -> None:
     """Write report.md and a self-contained report.html for a run directory."""
     from subsymbolic.pipeline import RunDirectory
@@ -264,22 +225,22 @@ def report(
 
 
 def export(
-    run_dir: Annotated[Path, typer.Argument(help="Run directory of an experiment.")],
+    run_dir: RunDirArg,
     format_: Annotated[str, typer.Option("--format", "-f", help="csv | parquet")] = "csv",
     out: Annotated[Path | None, typer.Option("--out", "-o", help="Output file.")] = None,
     force: ForceOpt = False,
 ) -> None:
     """Export the results store as CSV or Parquet."""
+    from subsymbolic.experiment.rundir import RESULTS_FILE, RunDirFiles
     from subsymbolic.experiment.store import ResultsStore
+    from subsymbolic.io import file_kind
     from subsymbolic.outputs import check_output
 
     if format_ not in ("csv", "parquet"):
         raise InputError(f"unknown format {format_!r}; choose csv or parquet", "--format")
-    from subsymbolic.io import file_kind
-
-    store_path = run_dir / "results.sqlite"
+    store_path = RunDirFiles(run_dir).store_path
     if file_kind(store_path) != "file":
-        raise InputError("no results.sqlite here; run `subsymbolic experiment` first", run_dir)
+        raise InputError(f"no {RESULTS_FILE} here; run `subsymbolic experiment` first", run_dir)
     target = out or run_dir / f"results.{format_}"
     check_output(target, "csv" if format_ == "csv" else "parquet", force=force, busy_ok=out is None)
     with ResultsStore.open_readonly(store_path) as store:

@@ -5,7 +5,6 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Annotated
 
-import numpy as np
 import typer
 from rich.markup import escape
 from rich.table import Table
@@ -13,6 +12,7 @@ from rich.table import Table
 from subsymbolic.cli._common import (
     ConfigOpt,
     ForceOpt,
+    ModelDirArg,
     SetOpt,
     check_seed,
     command,
@@ -105,7 +105,7 @@ def train(
 
 
 def plan(
-    model_dir: Annotated[Path, typer.Argument(help="Model directory from `subsymbolic train`.")],
+    model_dir: ModelDirArg,
     goal: Annotated[
         str,
         typer.Option(
@@ -156,8 +156,10 @@ def plan(
     import math
 
     from subsymbolic.agent import run_task
+    from subsymbolic.experiment.tasks import check_pose
     from subsymbolic.io import atomic_write_json
     from subsymbolic.model import Model
+    from subsymbolic.seeding import plan_rng
     from subsymbolic.world import World, load_arena
 
     check_seed(seed)
@@ -185,14 +187,9 @@ def plan(
     model = Model.load(model_dir)
     world = World(load_arena(arena or model.config.arena), model.config.robot)
     for what, pose in (("start", start_pose), ("goal", goal_pose)):
-        if not (world.inside_arena(pose[0], pose[1]) and world.is_free(pose[0], pose[1])):
-            raise InputError(
-                f"{what} ({pose[0]}, {pose[1]}) is outside the arena or the robot does not fit "
-                "there (inside an object or against a wall)",
-                f"--{what}",
-            )
+        check_pose(world, pose, what, f"--{what}")
     the_planner = model.planner(planner)
-    rng = np.random.default_rng(seed)
+    rng = plan_rng(seed)
     limit = time_limit_s if time_limit_s is not None else model.config.experiment.time_limit_s
     record = run_task(world, model.som, the_planner, start_pose, goal_pose, rng, time_limit_s=limit)
     status = "[green]complete[/]" if record.complete else "[red]incomplete[/]"
@@ -219,19 +216,22 @@ def plan(
 
 
 def map_show(
-    model_dir: Annotated[Path, typer.Argument(help="Model directory from `subsymbolic train`.")],
+    model_dir: ModelDirArg,
     out: Annotated[Path, typer.Option("--out", "-o", help="Figure to write (PNG; PDF beside).")],
     force: ForceOpt = False,
 ) -> None:
-    """Draw the map's U-matrix with the action-links and per-unit link counts."""
+    """Draw the map's U-matrix with one unit's action-links and per-unit link counts; every
+    link at once goes to a second figure beside it (<stem>_links.png and .pdf)."""
     from subsymbolic.model import Model
-    from subsymbolic.report.figures import plot_map
+    from subsymbolic.report.figures import full_links_path, plot_map
 
     check_output(out, "figure", force=force, beside=(".png", ".pdf", ".csv"))
+    full = full_links_path(out)
+    check_output(full, "figure", force=force, beside=(".png", ".pdf"))
     model = Model.load(model_dir)
     with write_group():
         plot_map(model.som, model.links, out)
-    console.print(f"map written to {escape(str(out))}")
+    console.print(f"map written to {escape(str(out))} (every link: {escape(full.name)})")
 
 
 def register(app: typer.Typer) -> None:

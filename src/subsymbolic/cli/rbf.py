@@ -8,17 +8,19 @@ from typing import Annotated
 import typer
 from rich.markup import escape
 
-from subsymbolic.cli._common import ForceOpt, check_seed, command, console
+from subsymbolic.cli._common import ForceOpt, ModelDirArg, check_seed, command, console
 from subsymbolic.errors import InputError
 from subsymbolic.io import write_group
 from subsymbolic.outputs import check_output
+from subsymbolic.prediction.sweep import SWEEP_SIZES
 
 #: Largest hidden-unit count ``--sizes`` accepts.
 MAX_HIDDEN = 100_000
 
 rbf_app = typer.Typer(help="The RBF perception predictors: Figures 6 and 7.", no_args_is_help=True)
 
-DEFAULT_SIZES = "10,25,50,75,100,150,200,250,300"
+#: ``--sizes``'s default: Fig. 6's sizes, the same list ``subsymbolic reproduce`` draws.
+DEFAULT_SIZES = ",".join(str(n) for n in SWEEP_SIZES)
 
 
 def _parse_sizes(text: str) -> tuple[int, ...]:
@@ -34,7 +36,7 @@ def _parse_sizes(text: str) -> tuple[int, ...]:
 
 
 def sweep(
-    model_dir: Annotated[Path, typer.Argument(help="Model directory from `subsymbolic train`.")],
+    model_dir: ModelDirArg,
     out: Annotated[Path, typer.Option("--out", "-o", help="Figure (PNG; PDF and CSV beside).")],
     sizes: Annotated[str, typer.Option(help="Hidden-unit counts to try.")] = DEFAULT_SIZES,
     seed: Annotated[int | None, typer.Option(help="Seed (default: the model's).")] = None,
@@ -70,7 +72,7 @@ def sweep(
 
 
 def curves(
-    model_dir: Annotated[Path, typer.Argument(help="Model directory from `subsymbolic train`.")],
+    model_dir: ModelDirArg,
     out: Annotated[Path, typer.Option("--out", "-o", help="Figure (PNG; PDF and CSV beside).")],
     force: ForceOpt = False,
 ) -> None:

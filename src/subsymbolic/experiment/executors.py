@@ -49,6 +49,7 @@ from concurrent.futures.process import BrokenProcessPool
 from multiprocessing.reduction import ForkingPickler
 from typing import TYPE_CHECKING, Any, Literal
 
+from subsymbolic.cores import usable_cores
 from subsymbolic.errors import InputError, SubsymbolicError
 from subsymbolic.experiment.specs import RunSpec, pending_specs
 
@@ -82,14 +83,6 @@ class RunFailedError(SubsymbolicError, RuntimeError):
         self.attempts = attempts
         detail = cause if isinstance(cause, str) else f"{type(cause).__name__}: {cause}"
         super().__init__(f"run {spec.key} failed after {attempts} attempt(s): {detail}")
-
-
-def default_workers() -> int:
-    """Number of CPU cores this process may use (at least 1)."""
-    try:
-        return max(1, len(os.sched_getaffinity(0)))
-    except AttributeError:  # pragma: no cover - not Linux
-        return max(1, os.cpu_count() or 1)
 
 
 def default_start_method() -> str:
@@ -236,6 +229,9 @@ def run_all(
         scheduler that cannot be reached within ``timeout_s`` (raised on first iteration).
     RunFailedError
         A run still failed after ``retries`` retries.
+    ValueError
+        Specs that are not distinct, a negative ``retries`` or a ``timeout_s`` that is not
+        positive (no command passes these on: a programming error).
 
     Examples
     --------
@@ -250,13 +246,13 @@ def run_all(
     if len(set(specs)) != len(specs):
         raise ValueError("specs must be distinct")
     if isinstance(retries, bool) or not isinstance(retries, int) or retries < 0:
-        raise InputError(f"retries must be a non-negative integer, got {retries!r}", "--retries")
+        raise ValueError(f"retries must be a non-negative integer, got {retries!r}")
     if workers is not None and (
         isinstance(workers, bool) or not isinstance(workers, int) or workers < 1
     ):
         raise InputError(f"workers must be a positive integer, got {workers!r}", "--workers")
     if not timeout_s > 0:
-        raise InputError(f"timeout must be positive, got {timeout_s!r}", "--timeout")
+        raise ValueError(f"timeout_s must be positive, got {timeout_s!r}")
     if executor is None:
         executor = "dask" if scheduler is not None else "processes"
     if executor not in EXECUTORS:
@@ -273,6 +269,25 @@ def run_all(
     if executor == "processes":
         return _run_processes(fn, payload, specs, workers, retries, progress)
     return _run_serial(fn, payload, specs, retries, progress)
+
+
+def offset_progress(progress: Progress | None, already: int, total: int) -> Progress | None:
+    """``progress`` for a run of the pending specs only, told ``(already + done, total)``.
+
+    So runs already stored show as done, and the bar runs over all ``total`` runs.
+
+    Examples
+    --------
+    >>> seen = []
+    >>> offset_progress(lambda done, n: seen.append((done, n)), 3, 10)(1, 7); seen
+    [(4, 10)]
+    >>> offset_progress(None, 3, 10) is None
+    True
+    """
+    if progress is None:
+        return None
+    report = progress
+    return lambda done, _pending: report(already + done, total)
 
 
 def run_pending(
@@ -370,7 +385,7 @@ def _run_processes(
         return
     _check_picklable(fn, "run function")
     _check_picklable(payload, "payload")
-    n_workers = min(workers or default_workers(), len(specs))
+    n_workers = min(workers or usable_cores(), len(specs))
     context = multiprocessing.get_context(default_start_method())
     _quiet_resource_tracker()
 
@@ -486,7 +501,7 @@ def _run_dask(
     try:
         if address == "local":
             cluster = LocalCluster(
-                n_workers=workers or default_workers(),
+                n_workers=workers or usable_cores(),
                 threads_per_worker=1,
                 processes=True,
                 dashboard_address=":0",

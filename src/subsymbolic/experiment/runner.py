@@ -13,7 +13,7 @@ from typing import Any
 
 from subsymbolic.agent import run_task
 from subsymbolic.config import Config
-from subsymbolic.experiment.executors import run_all
+from subsymbolic.experiment.executors import offset_progress, run_pending
 from subsymbolic.experiment.specs import RunSpec, experiment_specs, pending_specs
 from subsymbolic.experiment.store import ResultsStore
 from subsymbolic.experiment.tasks import Task
@@ -65,7 +65,7 @@ class RunContext:
         """
         import numpy as np
 
-        rng = np.random.default_rng(0)
+        rng = np.random.default_rng(0)  # its draws are thrown away: this only compiles
         world = self.world()
         task = self.tasks[0]
         world.set_pose(task.start)
@@ -119,29 +119,27 @@ def run_experiment(
 ) -> int:
     """Run every run of the experiment not yet in ``store``, committing each as it finishes.
 
+    The resume loop is :func:`~subsymbolic.experiment.executors.run_pending`'s; this adds the
+    experiment's runs, the kernels' warm-up before workers start, and progress over all runs
+    (those already stored count as done).
+
     Returns the number of runs made now (0 when the store is already complete).
     """
     specs = context.specs()
     todo = pending_specs(specs, store.completed_keys())
     if todo and (executor != "serial" or scheduler is not None):
         context.warm_up()
-    already = len(specs) - len(todo)
-    made = 0
-    for _, result in run_all(
+    return run_pending(
         run_one,
         context,
         todo,
-        executor=executor,  # type: ignore[arg-type]
+        store,
+        executor=executor,
         workers=workers,
         scheduler=scheduler,
         retries=retries,
-        progress=None
-        if progress is None
-        else (lambda done, _n: progress(already + done, len(specs))),
-    ):
-        store.add(result)
-        made += 1
-    return made
+        progress=offset_progress(progress, len(specs) - len(todo), len(specs)),
+    )
 
 
 __all__ = ["RunContext", "run_experiment", "run_one"]

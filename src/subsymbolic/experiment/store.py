@@ -5,260 +5,62 @@ experiment loses at most the runs that were still in flight, and a restarted one
 :meth:`ResultsStore.completed_keys` what is already done and runs only the rest; no run is lost
 or repeated (a second insert of the same ``(task, planner, run)`` is refused).
 
+The columns of the ``runs`` table are the run schema, :class:`subsymbolic.agent.RunRecord`, through
+:mod:`subsymbolic.experiment.schema`; a store made before a column existed gets it (empty, or
+filled from the JSON ``extra`` column where older stores kept it) when opened for writing.
+
 The database is in WAL mode (readers such as a report never block the writer) with
 ``synchronous=FULL``. A ``meta`` table holds the configuration fingerprint: a store is opened only
 by the configuration that created it, so results of two configurations are never mixed.
 
-Only one experiment may work in a run directory at a time: :func:`acquire_lock` (or
-:meth:`ResultsStore.lock`) creates ``experiment.lock`` with the owner's PID and host, and a lock
-left behind by a process that is gone (killed, crashed) is recovered automatically.
+Only one experiment may work in a run directory at a time: :meth:`ResultsStore.lock` (the same as
+:func:`subsymbolic.experiment.lock.acquire_lock`).
 """
 
 from __future__ import annotations
 
 import contextlib
-import csv
-import datetime as _dt
-import errno
-import io
-import json
-import math
 import os
-import socket
 import sqlite3
-import stat
-import types
 from collections.abc import Iterator, Mapping, Sequence
 from pathlib import Path
 from typing import Any, Final
 
-import numpy as np
-
 from subsymbolic.errors import InputError, SubsymbolicError
+from subsymbolic.experiment import export
+from subsymbolic.experiment.lock import RunDirLock, acquire_lock, utc_now
+from subsymbolic.experiment.rundir import LOCK_FILE, RESULTS_FILE
+from subsymbolic.experiment.schema import (
+    FLOAT_FIELDS,
+    INT_FIELDS,
+    MODEL_HASH_FIELD,
+    OPTIONAL_FIELDS,
+    migrate_sql,
+    missing_columns,
+    result_from_row,
+    row_from_result,
+    runs_table_sql,
+)
 from subsymbolic.experiment.specs import RunSpec
-from subsymbolic.io import atomic_write_bytes, atomic_write_text, file_kind
+from subsymbolic.io import file_kind
 
-#: File name of the database inside a run directory.
-DEFAULT_FILENAME: Final = "results.sqlite"
-#: File name of the lock inside a run directory.
-LOCK_FILENAME: Final = "experiment.lock"
-#: Version of the database layout; a store with another version is refused.
+__all__ = ["SCHEMA_VERSION", "DuplicateRunError", "ResultsStore"]
+
+#: The database's name inside a run directory (an alias of ``rundir.RESULTS_FILE``).
+DEFAULT_FILENAME: Final = RESULTS_FILE
+#: The lock's name inside a run directory (an alias of ``rundir.LOCK_FILE``).
+LOCK_FILENAME: Final = LOCK_FILE
+#: Version of the database layout; a store with another version is refused. (Columns added to
+#: the run schema do not change it: older stores of this version get them when opened.)
 SCHEMA_VERSION: Final = 1
+#: The optional fields (kept as nullable columns); an alias of ``schema.OPTIONAL_FIELDS``.
+COUNT_FIELDS: Final = OPTIONAL_FIELDS
 
-#: Why a run ended.
-REASONS: Final = ("goal", "no-plan", "timeout")
-
-#: Integer-valued scalar fields of a run result (besides the key).
-INT_FIELDS: Final = ("actions", "guesses", "plans", "max_radius")
-#: Real-valued scalar fields of a run result (NaN allowed).
-FLOAT_FIELDS: Final = ("sim_time_s", "final_distance_m", "final_heading_error_deg", "wall_s")
-#: List-valued fields, stored as JSON text.
-LIST_FIELDS: Final = ("trajectory", "actions_taken", "radii")
-#: Optional field (and column) of a run: the content hash of the model that made it.
-MODEL_HASH_FIELD: Final = "model_hash"
-#: Optional non-negative counts of a run (kept in ``extra``, so exported as columns; absent in
-#: stores made before runs recorded them): see :class:`subsymbolic.agent.RunRecord`.
-COUNT_FIELDS: Final = (
-    "guess_plans",
-    "missing_paths",
-    "link_predictions",
-    "link_matches",
-    "guess_link_matches",
-)
-#: Every field a run result must have, in column order.
-RESULT_FIELDS: Final = (
-    "task",
-    "planner",
-    "run",
-    "complete",
-    "reason",
-    "actions",
-    "sim_time_s",
-    "final_distance_m",
-    "final_heading_error_deg",
-    "guesses",
-    "plans",
-    "max_radius",
-    "wall_s",
-    *LIST_FIELDS,
-)
-
-_SCHEMA: Final = """
-CREATE TABLE meta (
-    key   TEXT PRIMARY KEY,
-    value TEXT NOT NULL
-);
-CREATE TABLE runs (
-    task                    INTEGER NOT NULL CHECK (task >= 1),
-    planner                 TEXT    NOT NULL,
-    run                     INTEGER NOT NULL CHECK (run >= 1),
-    complete                INTEGER NOT NULL CHECK (complete IN (0, 1)),
-    reason                  TEXT    NOT NULL,
-    actions                 INTEGER NOT NULL,
-    sim_time_s              REAL,
-    final_distance_m        REAL,
-    final_heading_error_deg REAL,
-    guesses                 INTEGER NOT NULL,
-    plans                   INTEGER NOT NULL,
-    max_radius              INTEGER NOT NULL,
-    wall_s                  REAL,
-    trajectory              TEXT    NOT NULL,
-    actions_taken           TEXT    NOT NULL,
-    radii                   TEXT    NOT NULL,
-    model_hash              TEXT    NOT NULL DEFAULT '',
-    extra                   TEXT    NOT NULL DEFAULT '{}',
-    committed_utc           TEXT    NOT NULL,
-    PRIMARY KEY (task, planner, run)
-);
-"""
+_META_SQL: Final = "CREATE TABLE meta (key TEXT PRIMARY KEY, value TEXT NOT NULL)"
 
 
 class DuplicateRunError(SubsymbolicError, ValueError):
     """A run that is already in the store was added again (runs are never repeated)."""
-
-
-def _utc_now() -> str:
-    return _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds")
-
-
-def _plain(value: Any) -> Any:
-    """NumPy scalars and arrays (also nested in lists, tuples, dicts) as plain Python values."""
-    if isinstance(value, np.ndarray):
-        return _plain(value.tolist())
-    if isinstance(value, np.generic):
-        return value.item()
-    if isinstance(value, list | tuple):
-        return [_plain(v) for v in value]
-    if isinstance(value, dict):
-        return {str(k): _plain(v) for k, v in value.items()}
-    return value
-
-
-def _dumps(value: Any) -> str:
-    return json.dumps(value, separators=(",", ":"), allow_nan=True)
-
-
-def _as_int(key: str, name: str, value: Any, minimum: int) -> int:
-    if isinstance(value, bool | np.bool_) or not isinstance(value, int | np.integer):
-        raise TypeError(f"run {key}: field {name!r} must be an int, got {type(value).__name__}")
-    if value < minimum:
-        raise ValueError(f"run {key}: field {name!r} must be at least {minimum}, got {value}")
-    return int(value)
-
-
-def _as_float(key: str, name: str, value: Any) -> float:
-    if isinstance(value, bool | np.bool_) or not isinstance(value, int | float | np.number):
-        raise TypeError(f"run {key}: field {name!r} must be a number, got {type(value).__name__}")
-    return float(value)
-
-
-def _int_list(key: str, name: str, value: Any) -> list[int]:
-    items = _plain(value)
-    if not isinstance(items, list) or not all(
-        isinstance(v, int) and not isinstance(v, bool) for v in items
-    ):
-        raise TypeError(f"run {key}: field {name!r} must be a list of ints")
-    return items
-
-
-def _trajectory(key: str, value: Any) -> list[list[float]]:
-    items = _plain(value)
-    ok = isinstance(items, list) and all(
-        isinstance(p, list)
-        and len(p) == 3
-        and all(isinstance(c, int | float) and not isinstance(c, bool) for c in p)
-        for p in items
-    )
-    if not ok:
-        raise TypeError(f"run {key}: field 'trajectory' must be a list of [x, y, heading]")
-    return [[float(c) for c in p] for p in items]
-
-
-def _row_from_result(result: Mapping[str, Any]) -> dict[str, Any]:
-    """Validate a run result and turn it into column values."""
-    missing = [f for f in RESULT_FIELDS if f not in result]
-    label = "?"
-    with contextlib.suppress(Exception):
-        label = RunSpec(result["task"], result["planner"], result["run"]).key
-    if missing:
-        raise ValueError(f"run {label}: result lacks the fields {missing}")
-    spec = RunSpec(result["task"], result["planner"], result["run"])
-    key = spec.key
-    complete = result["complete"]
-    if not isinstance(complete, bool | np.bool_):
-        raise TypeError(f"run {key}: field 'complete' must be a bool")
-    reason = result["reason"]
-    if reason not in REASONS:
-        raise ValueError(f"run {key}: reason must be one of {REASONS}, got {reason!r}")
-    if bool(complete) != (reason == "goal"):
-        raise ValueError(f"run {key}: complete={bool(complete)} contradicts reason={reason!r}")
-    row: dict[str, Any] = {
-        "task": spec.task,
-        "planner": spec.planner,
-        "run": spec.run,
-        "complete": int(bool(complete)),
-        "reason": reason,
-    }
-    for name in INT_FIELDS:
-        row[name] = _as_int(key, name, result[name], 0)
-    for name in FLOAT_FIELDS:
-        row[name] = _as_float(key, name, result[name])
-    row["trajectory"] = _dumps(_trajectory(key, result["trajectory"]))
-    row["actions_taken"] = _dumps(_int_list(key, "actions_taken", result["actions_taken"]))
-    row["radii"] = _dumps(_int_list(key, "radii", result["radii"]))
-    model_hash = result.get(MODEL_HASH_FIELD, "")
-    if not isinstance(model_hash, str):
-        raise TypeError(f"run {key}: field {MODEL_HASH_FIELD!r} must be a string")
-    row[MODEL_HASH_FIELD] = model_hash
-    for name in COUNT_FIELDS:
-        if name in result:
-            _as_int(key, name, result[name], 0)
-    extra = {
-        k: _plain(v)
-        for k, v in result.items()
-        if k not in RESULT_FIELDS and k != MODEL_HASH_FIELD
-    }
-    try:
-        row["extra"] = _dumps(extra)
-    except (TypeError, ValueError) as e:
-        raise TypeError(f"run {key}: extra fields are not JSON-serialisable ({e})") from None
-    return row
-
-
-def _result_from_row(row: sqlite3.Row) -> dict[str, Any]:
-    """A stored row as a run result, checked as :meth:`ResultsStore.add` checks one.
-
-    A row that ``add`` could not have written (edited or forged) raises ``TypeError``,
-    ``ValueError`` or ``IndexError`` (a missing column).
-    """
-    complete = row["complete"]
-    if isinstance(complete, bool) or not isinstance(complete, int) or complete not in (0, 1):
-        raise TypeError(f"field 'complete' must be 0 or 1, got {complete!r}")
-    out: dict[str, Any] = {
-        "task": row["task"],
-        "planner": row["planner"],
-        "run": row["run"],
-        "complete": bool(complete),
-        "reason": row["reason"],
-    }
-    for name in INT_FIELDS:
-        out[name] = row[name]
-    for name in FLOAT_FIELDS:
-        # SQLite stores NaN as NULL; give it back as NaN.
-        value = row[name]
-        out[name] = math.nan if value is None else value
-        if isinstance(value, int) and not isinstance(value, bool):
-            out[name] = float(value)
-    for name in LIST_FIELDS:
-        out[name] = json.loads(row[name])
-    extra = json.loads(row["extra"])
-    if not isinstance(extra, dict) or not set(extra).isdisjoint((*RESULT_FIELDS, MODEL_HASH_FIELD)):
-        raise ValueError("column 'extra' must be a JSON object of further fields only")
-    out.update(extra)
-    if MODEL_HASH_FIELD in row.keys() and row[MODEL_HASH_FIELD]:
-        out[MODEL_HASH_FIELD] = row[MODEL_HASH_FIELD]
-    _row_from_result(out)
-    return out
 
 
 def _db_path(path: str | os.PathLike[str]) -> Path:
@@ -266,7 +68,7 @@ def _db_path(path: str | os.PathLike[str]) -> Path:
     p = Path(path)
     kind = file_kind(p)  # (an inaccessible path is an InputError, not an OSError)
     if kind == "directory" or (kind == "missing" and not p.suffix):
-        return p / DEFAULT_FILENAME
+        return p / RESULTS_FILE
     return p
 
 
@@ -337,16 +139,31 @@ class ResultsStore:
             raise
         self._meta: dict[str, str] = meta
         self._model_hash: str | None = None
-        self._add_model_hash_column()
+        try:
+            self._add_missing_columns()
+        except BaseException:
+            self.close()
+            raise
 
-    def _add_model_hash_column(self) -> None:
-        """Give a store made before runs recorded their model the (empty) ``model_hash`` column."""
-        columns = {str(r[1]) for r in self._query("PRAGMA table_info(runs)")}
-        if MODEL_HASH_FIELD not in columns:
+    def _add_missing_columns(self) -> None:
+        """Bring a store made before some columns of the run schema existed up to date.
+
+        ``model_hash`` is added empty; an optional field of :class:`~subsymbolic.agent.RunRecord`
+        is added as its column and its values moved there from ``extra`` (where stores kept it
+        before it had a column), all in one transaction: the runs read back unchanged.
+        """
+        present = {str(r[1]) for r in self._query("PRAGMA table_info(runs)")}
+        statements = []
+        if MODEL_HASH_FIELD not in present:
+            statements.append(
+                f"ALTER TABLE runs ADD COLUMN {MODEL_HASH_FIELD} TEXT NOT NULL DEFAULT ''"
+            )
+        for column in missing_columns(present):
+            statements.extend(migrate_sql(column))
+        if statements:
             with self._transaction() as conn:
-                conn.execute(
-                    f"ALTER TABLE runs ADD COLUMN {MODEL_HASH_FIELD} TEXT NOT NULL DEFAULT ''"
-                )
+                for statement in statements:
+                    conn.execute(statement)
 
     # -- opening -------------------------------------------------------------------------------
 
@@ -455,15 +272,14 @@ class ResultsStore:
         meta = {
             "schema_version": str(SCHEMA_VERSION),
             "fingerprint": fingerprint,
-            "created_utc": _utc_now(),
+            "created_utc": utc_now(),
             "package_version": __version__,
         }
         if config_json is not None:
             meta["config_json"] = config_json
         with self._transaction() as conn:
-            for statement in _SCHEMA.split(";"):
-                if statement.strip():
-                    conn.execute(statement)
+            conn.execute(_META_SQL)
+            conn.execute(runs_table_sql())
             conn.executemany("INSERT INTO meta (key, value) VALUES (?, ?)", meta.items())
 
     @contextlib.contextmanager
@@ -507,7 +323,8 @@ class ResultsStore:
         Parameters
         ----------
         result
-            A run result dict with at least the fields of :data:`RESULT_FIELDS`; further
+            A run result dict with at least the fields of
+            :data:`~subsymbolic.experiment.schema.RESULT_FIELDS`; further
             JSON-serialisable fields are kept and returned by :meth:`results`.
 
         Raises
@@ -530,10 +347,10 @@ class ResultsStore:
         ['t1-rbf-r01']
         """
         self._writable()
-        row = _row_from_result(result)
+        row = row_from_result(result)
         if not row[MODEL_HASH_FIELD] and self._model_hash is not None:
             row[MODEL_HASH_FIELD] = self._model_hash
-        row["committed_utc"] = _utc_now()
+        row["committed_utc"] = utc_now()
         columns = ", ".join(row)
         marks = ", ".join("?" for _ in row)
         try:
@@ -635,7 +452,7 @@ class ResultsStore:
         results = []
         for i, row in enumerate(rows, start=1):
             try:
-                results.append(_result_from_row(row))
+                results.append(result_from_row(row))
             except (TypeError, ValueError, IndexError, OverflowError, RecursionError) as e:
                 raise InputError(
                     f"malformed run in the results database (row {i}: {type(e).__name__}: {e})",
@@ -645,12 +462,8 @@ class ResultsStore:
 
     # -- export --------------------------------------------------------------------------------
 
-    def _export_columns(self, results: list[dict[str, Any]]) -> list[str]:
-        extras = sorted({k for r in results for k in r} - set(RESULT_FIELDS))
-        return [*RESULT_FIELDS, *extras]
-
     def to_csv(self, path: str | os.PathLike[str]) -> Path:
-        """Export all results to CSV (atomically); list and dict fields as JSON text.
+        """Export all results to CSV, atomically (:func:`subsymbolic.experiment.export.write_csv`).
 
         Examples
         --------
@@ -661,30 +474,11 @@ class ResultsStore:
         >>> out.read_text().split(",")[:3]
         ['task', 'planner', 'run']
         """
-        results = self.results()
-        columns = self._export_columns(results)
-        buf = io.StringIO()
-        writer = csv.writer(buf, lineterminator="\n")
-        writer.writerow(columns)
-        for r in results:
-            cells = []
-            for c in columns:
-                v = r.get(c)
-                if isinstance(v, list | dict):
-                    v = _dumps(v)
-                elif v is None:
-                    v = ""
-                elif isinstance(v, float):
-                    v = repr(v)
-                cells.append(v)
-            writer.writerow(cells)
-        return atomic_write_text(path, buf.getvalue())
+        return export.write_csv(self.results(), path)
 
     def to_parquet(self, path: str | os.PathLike[str]) -> Path:
-        """Export all results to Parquet (atomically); list and dict fields as JSON strings.
-
-        Needs ``pyarrow`` (the ``parquet`` extra). The configuration fingerprint is stored in the
-        file's schema metadata under ``subsymbolic.fingerprint``.
+        """Export all results to Parquet, atomically; the configuration fingerprint goes in the
+        schema metadata (:func:`subsymbolic.experiment.export.write_parquet`; needs pyarrow).
 
         Examples
         --------
@@ -694,48 +488,7 @@ class ResultsStore:
         ...     store.to_parquet(d / "results.parquet").name
         'results.parquet'
         """
-        try:
-            import pyarrow as pa
-            import pyarrow.parquet as pq
-        except ImportError:
-            raise InputError(
-                "Parquet export needs pyarrow: pip install 'subsymbolic[parquet]'", path
-            ) from None
-        results = self.results()
-        columns = self._export_columns(results)
-        types_: dict[str, Any] = {
-            "task": pa.int64(),
-            "planner": pa.string(),
-            "run": pa.int64(),
-            "complete": pa.bool_(),
-            "reason": pa.string(),
-            **{n: pa.int64() for n in INT_FIELDS},
-            **{n: pa.float64() for n in FLOAT_FIELDS},
-            **{n: pa.string() for n in LIST_FIELDS},
-        }
-        arrays = []
-        for c in columns:
-            values = [r.get(c) for r in results]
-            if c in LIST_FIELDS:
-                arrays.append(pa.array([_dumps(v) for v in values], type=pa.string()))
-            elif c in types_:
-                arrays.append(pa.array(values, type=types_[c]))
-            elif any(isinstance(v, list | dict) for v in values):
-                arrays.append(
-                    pa.array([None if v is None else _dumps(v) for v in values], pa.string())
-                )
-            else:
-                try:
-                    arrays.append(pa.array(values))
-                except (pa.ArrowInvalid, pa.ArrowTypeError):
-                    arrays.append(
-                        pa.array([None if v is None else _dumps(v) for v in values], pa.string())
-                    )
-        table = pa.Table.from_arrays(arrays, names=columns)
-        table = table.replace_schema_metadata({"subsymbolic.fingerprint": self.fingerprint})
-        sink = pa.BufferOutputStream()
-        pq.write_table(table, sink)
-        return atomic_write_bytes(path, sink.getvalue().to_pybytes())
+        return export.write_parquet(self.results(), path, self.fingerprint)
 
     # -- life cycle ----------------------------------------------------------------------------
 
@@ -754,12 +507,7 @@ class ResultsStore:
     def __enter__(self) -> ResultsStore:
         return self
 
-    def __exit__(
-        self,
-        exc_type: type[BaseException] | None,
-        exc: BaseException | None,
-        tb: types.TracebackType | None,
-    ) -> None:
+    def __exit__(self, *exc_info: object) -> None:
         self.close()
 
     def __repr__(self) -> str:
@@ -781,276 +529,3 @@ class ResultsStore:
         True
         """
         return acquire_lock(run_dir)
-
-
-# -- the run-directory lock -----------------------------------------------------------------------
-
-
-def _process_start_time(pid: int) -> float | None:
-    """Start time of a live process on this host, or None if there is no such live process."""
-    import psutil
-
-    try:
-        proc = psutil.Process(pid)
-        if proc.status() == psutil.STATUS_ZOMBIE:
-            return None
-        return float(proc.create_time())
-    except (psutil.NoSuchProcess, psutil.ZombieProcess):
-        return None
-    except psutil.AccessDenied:  # pragma: no cover - alive, but another user's
-        return math.inf
-
-
-class RunDirLock:
-    """An exclusive lock on a run directory, held through the file ``experiment.lock``.
-
-    Made by :func:`acquire_lock`; released by :meth:`release` or at the end of a ``with`` block.
-    """
-
-    def __init__(self, path: Path, pid: int, host: str) -> None:
-        self.path = path
-        self.pid = pid
-        self.host = host
-        self.held = True
-
-    def release(self) -> None:
-        """Remove the lock file if it is still ours (idempotent)."""
-        if not self.held:
-            return
-        self.held = False
-        info = _read_lock(self.path)
-        if info is not None and info.get("pid") == self.pid and info.get("host") == self.host:
-            with contextlib.suppress(FileNotFoundError):
-                self.path.unlink()
-            # leave no guard file behind (taken, so no one is between its checks)
-            with contextlib.suppress(InputError, OSError), _guard(self.path.parent, remove=True):
-                pass
-
-    def __enter__(self) -> RunDirLock:
-        return self
-
-    def __exit__(
-        self,
-        exc_type: type[BaseException] | None,
-        exc: BaseException | None,
-        tb: types.TracebackType | None,
-    ) -> None:
-        self.release()
-
-    def __repr__(self) -> str:
-        return f"RunDirLock({str(self.path)!r}, pid={self.pid}, host={self.host!r})"
-
-
-#: Largest lock file read (bytes): a lock is a short JSON object.
-_MAX_LOCK_BYTES: Final = 4096
-
-
-def _read_lock(path: Path) -> dict[str, Any] | None:
-    """The lock file's content; None if it is missing; ``{}`` if it is unreadable.
-
-    The lock is opened without following a symbolic link and without blocking (a FIFO), and
-    only a regular file of at most 4 KiB is read: a link to an endless device or a FIFO in its
-    place is "unreadable", never read or waited on.
-    """
-    flags = os.O_RDONLY | os.O_NONBLOCK | getattr(os, "O_NOFOLLOW", 0)
-    try:
-        fd = os.open(path, flags)
-    except FileNotFoundError:
-        return None
-    except OSError:
-        return {}
-    try:
-        if not stat.S_ISREG(os.fstat(fd).st_mode):
-            return {}
-        data = os.read(fd, _MAX_LOCK_BYTES + 1)
-    except OSError:
-        return {}
-    finally:
-        os.close(fd)
-    if len(data) > _MAX_LOCK_BYTES:
-        return {}
-    try:
-        info = json.loads(data.decode("utf-8"))
-    except (UnicodeDecodeError, ValueError, RecursionError):
-        return {}
-    return info if isinstance(info, dict) else {}
-
-
-def lock_holder(path: str | os.PathLike[str]) -> dict[str, Any] | None:
-    """Who holds the lock file ``path``: its content, ``{}`` if unreadable, None if free.
-
-    A lock left by a process that no longer runs on this host counts as free.
-
-    Examples
-    --------
-    >>> import tempfile
-    >>> d = tempfile.mkdtemp()
-    >>> with acquire_lock(d):
-    ...     lock_holder(Path(d) / LOCK_FILENAME)["pid"] == os.getpid()
-    True
-    >>> lock_holder(Path(d) / LOCK_FILENAME) is None
-    True
-    """
-    info = _read_lock(Path(path))
-    if info is None or (info and _is_stale(info, socket.gethostname())):
-        return None
-    return info
-
-
-@contextlib.contextmanager
-def _guard(run_dir: Path, remove: bool = False) -> Iterator[None]:
-    """Serialise lock acquisition between processes (so two never both recover a stale lock).
-
-    With ``remove`` the guard file is deleted while still held (the releasing experiment tidies
-    up). A process that was waiting on a deleted guard notices that the path no longer names the
-    file it holds and takes the guard again, so two processes never hold it at once.
-    """
-    try:
-        import fcntl
-    except ImportError:  # pragma: no cover - Windows: O_EXCL alone
-        yield
-        return
-    guard = run_dir / f".{LOCK_FILENAME}.guard"
-    for _ in range(100):
-        with _guard_once(fcntl, guard) as current:
-            if not current:
-                continue  # deleted (and perhaps made anew) while we waited: take it again
-            try:
-                yield
-            finally:
-                if remove:
-                    with contextlib.suppress(OSError):
-                        guard.unlink()
-            return
-    raise InputError("the lock guard keeps being replaced; is another program deleting it?", guard)
-
-
-@contextlib.contextmanager
-def _guard_once(fcntl: Any, guard: Path) -> Iterator[bool]:
-    """Open and flock ``guard``; yields whether the path still names the file locked."""
-    flags = os.O_CREAT | os.O_RDWR | os.O_NONBLOCK | getattr(os, "O_NOFOLLOW", 0)
-    try:
-        fd = os.open(guard, flags, 0o644)
-    except OSError as e:
-        from subsymbolic.outputs import os_error_message, write_error
-
-        if e.errno in (errno.EISDIR, errno.ELOOP, errno.ENXIO, errno.EEXIST):
-            raise InputError(
-                f"the lock guard is in the way ({os_error_message(e)}); remove it if no "
-                "experiment is running in this run directory",
-                guard,
-            ) from None
-        raise write_error(e, guard, "cannot create the lock guard") from None
-    try:
-        if not stat.S_ISREG(os.fstat(fd).st_mode):
-            raise InputError(
-                "the lock guard is not a regular file; remove it if no experiment is running in "
-                "this run directory",
-                guard,
-            )
-        fcntl.flock(fd, fcntl.LOCK_EX)
-        try:
-            now = os.stat(guard, follow_symlinks=False)
-        except FileNotFoundError:
-            now = None
-        held = os.fstat(fd)
-        yield now is not None and (now.st_ino, now.st_dev) == (held.st_ino, held.st_dev)
-    finally:
-        os.close(fd)  # closing releases the flock
-
-
-def _is_stale(info: dict[str, Any], host: str) -> bool:
-    pid = info.get("pid")
-    if info.get("host") != host or not isinstance(pid, int):
-        return False
-    started = _process_start_time(pid)
-    if started is None:
-        return True
-    recorded = info.get("process_start")
-    # The PID is alive but belongs to a process started after the lock's owner: PID reuse.
-    return (
-        isinstance(recorded, int | float)
-        and math.isfinite(started)
-        and (abs(started - recorded) > 1.0)
-    )
-
-
-def acquire_lock(run_dir: str | os.PathLike[str]) -> RunDirLock:
-    """Lock ``run_dir`` for one experiment.
-
-    Creates ``run_dir/experiment.lock`` exclusively (``O_CREAT | O_EXCL``) holding the PID, host and
-    start time of this process. A lock left by a process that no longer runs on this host is
-    recovered; a lock held by a live process (or by a process on another host, whose liveness
-    cannot be checked) is refused.
-
-    Raises
-    ------
-    InputError
-        If another experiment holds the directory; the message names its PID and host.
-
-    Examples
-    --------
-    >>> import tempfile
-    >>> lock = acquire_lock(tempfile.mkdtemp())
-    >>> lock.held
-    True
-    >>> lock.release()
-    """
-    directory = Path(run_dir)
-    directory.mkdir(parents=True, exist_ok=True)
-    path = directory / LOCK_FILENAME
-    host = socket.gethostname()
-    pid = os.getpid()
-    me = {
-        "pid": pid,
-        "host": host,
-        "process_start": _process_start_time(pid),
-        "created_utc": _utc_now(),
-    }
-    with _guard(directory):
-        for _ in range(3):
-            try:
-                fd = os.open(path, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o644)
-            except FileExistsError:
-                fd = -1
-            except OSError as e:  # a read-only file system, no space for the entry, ...
-                from subsymbolic.outputs import write_error
-
-                raise write_error(e, path, "cannot create the lock file") from None
-            if fd < 0:
-                info = _read_lock(path)
-                if info is None:  # removed meanwhile
-                    continue
-                if not info:
-                    raise InputError(
-                        "unreadable lock file (not a short regular file of JSON); remove it if "
-                        "no experiment is running in this run directory",
-                        path,
-                    ) from None
-                if _is_stale(info, host):
-                    with contextlib.suppress(FileNotFoundError):
-                        path.unlink()
-                    continue
-                where = info.get("host", "?")
-                other = "" if where == host else " (another host: cannot check whether it runs)"
-                raise InputError(
-                    f"run directory is in use by another experiment: PID {info.get('pid', '?')} "
-                    f"on {where}{other}, since {info.get('created_utc', '?')}; wait for it to end "
-                    "or remove the lock file if that process is gone",
-                    path,
-                ) from None
-            try:
-                with os.fdopen(fd, "w", encoding="utf-8") as fh:
-                    fh.write(json.dumps(me))
-                    fh.flush()
-                    os.fsync(fh.fileno())
-            except BaseException as e:  # e.g. no space left: leave no empty lock behind
-                with contextlib.suppress(OSError):
-                    path.unlink()
-                if isinstance(e, OSError):
-                    from subsymbolic.outputs import write_error
-
-                    raise write_error(e, path, "cannot write the lock file") from None
-                raise
-            return RunDirLock(path, pid, host)
-    raise InputError("could not create the lock file (it keeps reappearing)", path)

@@ -3,8 +3,9 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -12,6 +13,9 @@ from subsymbolic.angles import heading_difference_deg
 from subsymbolic.config import ExperimentConfig
 from subsymbolic.errors import InputError
 from subsymbolic.protocols import RobotWorld
+
+if TYPE_CHECKING:
+    from subsymbolic.world import World
 
 
 @dataclass(frozen=True)
@@ -49,6 +53,33 @@ class Task:
         if not all(math.isfinite(v) for v in (*task.start, *task.goal)):
             raise ValueError("a pose is not finite")
         return task
+
+
+def check_pose(world: World, pose: Sequence[float], what: str, where: str) -> None:
+    """Refuse a pose the robot cannot be put at: outside the arena, or where it does not fit.
+
+    Parameters
+    ----------
+    world
+        The world the pose is for.
+    pose
+        ``(x_m, y_m, heading)``; only the position is checked.
+    what, where
+        What the pose is (``"start"``) and where it came from (an option or file), for the
+        message.
+
+    Raises
+    ------
+    InputError
+        Naming ``where``.
+    """
+    x, y = float(pose[0]), float(pose[1])
+    if not (world.inside_arena(x, y) and world.is_free(x, y)):
+        raise InputError(
+            f"{what} ({pose[0]}, {pose[1]}) is outside the arena or the robot does not fit "
+            "there (inside an object or against a wall)",
+            where,
+        )
 
 
 def draw_tasks(

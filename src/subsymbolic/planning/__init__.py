@@ -7,35 +7,19 @@
   :func:`make_planner`, all returning a :class:`Plan` or ``None``.
 """
 
+from subsymbolic.planning import planners as _planners
 from subsymbolic.planning.diffusion import Searcher, climb, scent, scent_steps
 from subsymbolic.planning.links import ActionLinks
-from subsymbolic.planning.planners import (
-    PLANNER_NAMES,
-    NeighbourhoodPlanner,
-    OriginalPlanner,
-    PerceptionMap,
-    PerceptionPredictorLike,
-    Plan,
-    Planner,
-    PlanStep,
-    RbfPlanner,
-    make_planner,
-)
+from subsymbolic.planning.planners import *  # noqa: F403 (the planners' own __all__)
+from subsymbolic.protocols import PerceptionMap, PerceptionPredictorLike
 
 __all__ = [
-    "PLANNER_NAMES",
     "ActionLinks",
-    "NeighbourhoodPlanner",
-    "OriginalPlanner",
     "PerceptionMap",
     "PerceptionPredictorLike",
-    "Plan",
-    "PlanStep",
-    "Planner",
-    "RbfPlanner",
     "Searcher",
     "climb",
-    "make_planner",
     "scent",
     "scent_steps",
 ]
+__all__ += _planners.__all__

@@ -45,13 +45,8 @@ from numpy.typing import NDArray
 from subsymbolic.config import PlannerConfig
 from subsymbolic.errors import InputError
 from subsymbolic.planning.links import ActionLinks
-from subsymbolic.planning.planners import (
-    PerceptionMap,
-    PerceptionPredictorLike,
-    Plan,
-    Planner,
-    PlanStep,
-)
+from subsymbolic.planning.planners import Plan, Planner, PlanStep
+from subsymbolic.protocols import PerceptionMap, PerceptionPredictorLike
 
 __all__ = [
     "CountedKnownPlanner",
@@ -118,24 +113,18 @@ def _sweep_values(
     probabilities given that it does, so
     ``Q(u, a) = step_cost[k] + sum_v out_prob[k, v] * V(v)`` (the self-loop solved exactly).
     """
+    q = np.empty(n_actions)
     sweeps = 0
     for _ in range(max_sweeps):
         sweeps += 1
         delta = 0.0
         for i in range(1, n_reached):
             u = order[i]
+            _q_row(u, n_actions, indptr, out_target, out_prob, step_cost, values, q)
             best = dead_end
             for a in range(n_actions):
-                k = u * n_actions + a
-                lo = indptr[k]
-                hi = indptr[k + 1]
-                if lo == hi:
-                    continue
-                q = step_cost[k]
-                for j in range(lo, hi):
-                    q += out_prob[j] * values[out_target[j]]
-                if q < best:
-                    best = q
+                if q[a] < best:
+                    best = q[a]
             d = abs(best - values[u])
             if d > delta:
                 delta = d

@@ -632,6 +632,14 @@ def climb(
     return out
 
 
+def _replan_draw(rng: np.random.Generator, start: int, goal: int, n_units: int) -> float:
+    """A replan's one ``random()`` draw (taken first, whatever follows), then the unit check."""
+    u = rng.random()
+    if not (0 <= start < n_units and 0 <= goal < n_units):
+        raise InputError(f"start {start} or goal {goal} is outside 0..{n_units - 1}")
+    return float(u)
+
+
 class Searcher:
     """Scent search with work buffers reused across replans (one per link set).
 
@@ -734,10 +742,7 @@ class Searcher:
         ndarray of int32 or None
             Link ids (positions in the out-index), empty if ``start == goal``.
         """
-        u = rng.random()
-        n = self.n_units
-        if not (0 <= start < n and 0 <= goal < n):
-            raise InputError(f"start {start} or goal {goal} is outside 0..{n - 1}")
+        u = _replan_draw(rng, start, goal, self.n_units)
         if start == goal:
             return np.zeros(0, dtype=np.int32)
         if self._n_scented:
@@ -903,22 +908,11 @@ class StagedSearcher:
     def path(self, start: int, goal: int, rng: np.random.Generator) -> NDArray[np.int32] | None:
         """A plan from ``start`` to ``goal`` as link ids of ``links``, or ``None``.
 
-        Parameters
-        ----------
-        start, goal
-            Units, ``0 <= unit < n_units``.
-        rng
-            The run's Generator; every call takes exactly one ``random()`` draw.
-
-        Returns
-        -------
-        ndarray of int32 or None
-            Link ids (positions in the out-index), empty if ``start == goal``.
+        Parameters, the one ``random()`` draw per call and the result are those of
+        :meth:`Searcher.path`.
         """
-        u = rng.random()
         n = self.n_units
-        if not (0 <= start < n and 0 <= goal < n):
-            raise InputError(f"start {start} or goal {goal} is outside 0..{n - 1}")
+        u = _replan_draw(rng, start, goal, n)
         self.last_stages = 0
         if start == goal:
             return np.zeros(0, dtype=np.int32)

@@ -37,8 +37,6 @@ __all__ = [
     "PLANNER_NAMES",
     "NeighbourhoodPlanner",
     "OriginalPlanner",
-    "PerceptionMap",
-    "PerceptionPredictorLike",
     "Plan",
     "PlanStep",
     "Planner",
@@ -525,7 +523,8 @@ def make_planner(
     Raises
     ------
     InputError
-        Unknown name, or ``"rbf"`` without a predictor.
+        Unknown or broken name, ``"rbf"`` without a predictor, a factory that fails on bad input
+        or one that returns something other than a :class:`Planner`.
 
     Examples
     --------
@@ -535,23 +534,16 @@ def make_planner(
     >>> make_planner("original", Ring(), links).name
     'original'
     """
-    cfg = config if config is not None else PlannerConfig()
-    max_radius = cfg.neighbourhood_max_radius
-    if name == "original":
-        return OriginalPlanner(som, links)
-    if name == "neighbourhood":
-        return NeighbourhoodPlanner(som, links, max_radius=max_radius)
-    if name == "rbf":
-        if predictor is None:
-            raise InputError("the rbf planner needs a perception predictor")
-        return RbfPlanner(
-            som,
-            links,
-            predictor,
-            only_without_known_path=cfg.rbf_only_without_known_path,
-            guess_units=cfg.rbf_guess_units,
-        )
-    # every other name (the planners beyond the paper, plug-ins): the registry
-    from subsymbolic.planning.registry import build_planner
+    # every name, the paper's three included, goes through the registry's factories (the
+    # registry imports this module, hence the import here)
+    from subsymbolic.planning.registry import PlannerInputs, planner_entry
 
-    return build_planner(name, som, links, predictor, cfg)
+    entry = planner_entry(name)
+    inputs = PlannerInputs(som, links, predictor, config if config is not None else PlannerConfig())
+    planner = entry.factory()(inputs)
+    if not isinstance(planner, Planner):
+        raise InputError(
+            f"planner {name!r} ({entry.origin}) returned {type(planner).__name__}, "
+            "not a subsymbolic.planning.Planner"
+        )
+    return planner

@@ -26,8 +26,15 @@ from typing import Any
 
 from subsymbolic.config import PlannerConfig
 from subsymbolic.errors import InputError
+from subsymbolic.planning.counted import CountedKnownPlanner, CountedPlanner, UncountedPlanner
 from subsymbolic.planning.links import ActionLinks
-from subsymbolic.planning.planners import PerceptionMap, PerceptionPredictorLike, Planner
+from subsymbolic.planning.planners import (
+    NeighbourhoodPlanner,
+    OriginalPlanner,
+    Planner,
+    RbfPlanner,
+)
+from subsymbolic.protocols import PerceptionMap, PerceptionPredictorLike
 
 __all__ = [
     "BUILTIN_PLANNERS",
@@ -36,7 +43,6 @@ __all__ = [
     "PlannerFactory",
     "PlannerInputs",
     "available_planners",
-    "build_planner",
     "clear_cache",
     "planner_entry",
     "planner_names",
@@ -127,39 +133,38 @@ def _first_line(obj: Any) -> str:
     return doc.splitlines()[0].strip() if doc else ""
 
 
-def _paper(name: str, doc: str) -> PlannerFactory:
-    """A factory for one of the paper's planners, built by :func:`make_planner` itself."""
-
-    def factory(inputs: PlannerInputs) -> Planner:
-        from subsymbolic.planning.planners import make_planner
-
-        return make_planner(name, inputs.som, inputs.links, inputs.predictor, inputs.config)
-
-    factory.__doc__ = doc
-    factory.__name__ = factory.__qualname__ = f"_{name}"
-    return factory
+def _original(inputs: PlannerInputs) -> Planner:
+    """The plain scent search of Pisokas & Nehmzow (2003): no path, no plan."""
+    return OriginalPlanner(inputs.som, inputs.links)
 
 
-_original = _paper(
-    "original", "The plain scent search of Pisokas & Nehmzow (2003): no path, no plan."
-)
-_neighbourhood = _paper(
-    "neighbourhood", "Paper, section 3.1: without a path, search between growing neighbourhoods."
-)
-_rbf = _paper("rbf", "Paper, section 3.2: RBF predictors guess the links the experience lacks.")
+def _neighbourhood(inputs: PlannerInputs) -> Planner:
+    """Paper, section 3.1: without a path, search between growing neighbourhoods."""
+    return NeighbourhoodPlanner(
+        inputs.som, inputs.links, max_radius=inputs.config.neighbourhood_max_radius
+    )
+
+
+def _rbf(inputs: PlannerInputs) -> Planner:
+    """Paper, section 3.2: RBF predictors guess the links the experience lacks."""
+    if inputs.predictor is None:
+        raise InputError("the rbf planner needs a perception predictor")
+    return RbfPlanner(
+        inputs.som,
+        inputs.links,
+        inputs.predictor,
+        only_without_known_path=inputs.config.rbf_only_without_known_path,
+        guess_units=inputs.config.rbf_guess_units,
+    )
 
 
 def _counted(inputs: PlannerInputs) -> Planner:
     """Beyond the paper: minimise expected actions over the links' counts (+ RBF fill)."""
-    from subsymbolic.planning.counted import CountedPlanner
-
     return CountedPlanner.from_config(inputs.som, inputs.links, inputs.predictor, inputs.config)
 
 
 def _counted_known(inputs: PlannerInputs) -> Planner:
     """Beyond the paper: counted, unobserved (unit, action) pairs left out."""
-    from subsymbolic.planning.counted import CountedKnownPlanner
-
     return CountedKnownPlanner.from_config(
         inputs.som, inputs.links, inputs.predictor, inputs.config
     )
@@ -167,8 +172,6 @@ def _counted_known(inputs: PlannerInputs) -> Planner:
 
 def _uncounted(inputs: PlannerInputs) -> Planner:
     """Beyond the paper: counted's method on the de-duplicated links (count-free)."""
-    from subsymbolic.planning.counted import UncountedPlanner
-
     return UncountedPlanner.from_config(inputs.som, inputs.links, inputs.predictor, inputs.config)
 
 
@@ -262,7 +265,13 @@ def planner_names() -> tuple[str, ...]:
 
 
 def planner_entry(name: str) -> PlannerEntry:
-    """The registered planner ``name``; :class:`InputError` naming the choices otherwise."""
+    """The registered planner ``name``; :class:`InputError` naming the choices otherwise.
+
+    A built-in name is resolved without looking for plug-ins (a built-in always wins).
+    """
+    for entry in BUILTIN_PLANNERS:
+        if entry.name == name:
+            return entry
     for entry in available_planners():
         if entry.name == name and entry.error is None:
             return entry
@@ -273,38 +282,3 @@ def planner_entry(name: str) -> PlannerEntry:
         f"unknown planner {name!r}; choose one of {', '.join(planner_names())} "
         "(`subsymbolic planners` lists them)"
     )
-
-
-def build_planner(
-    name: str,
-    som: PerceptionMap,
-    links: ActionLinks,
-    predictor: PerceptionPredictorLike | None = None,
-    config: PlannerConfig | None = None,
-) -> Planner:
-    """Build the registered planner ``name`` (see :func:`subsymbolic.planning.make_planner`).
-
-    Raises
-    ------
-    InputError
-        Unknown or broken name, a factory that fails on bad input, or one that returns something
-        other than a :class:`Planner`.
-
-    Examples
-    --------
-    >>> class Ring:
-    ...     rows, cols = 1, 4
-    ...     weights_ = None
-    >>> links = ActionLinks.from_units([0], [0], [1], n_units=4)
-    >>> build_planner("counted_known", Ring(), links).name
-    'counted_known'
-    """
-    entry = planner_entry(name)
-    inputs = PlannerInputs(som, links, predictor, config if config is not None else PlannerConfig())
-    planner = entry.factory()(inputs)
-    if not isinstance(planner, Planner):
-        raise InputError(
-            f"planner {name!r} ({entry.origin}) returned {type(planner).__name__}, "
-            "not a subsymbolic.planning.Planner"
-        )
-    return planner

@@ -39,7 +39,7 @@ import math
 import os
 import re
 from pathlib import Path
-from typing import Annotated, Any, Literal
+from typing import TYPE_CHECKING, Annotated, Any, Literal
 
 import numpy as np
 from pydantic import (
@@ -320,7 +320,26 @@ class Wall(_Model):
         return np.hstack([arr[:-1], arr[1:]])
 
 
-class PolygonObject(_Model):
+class _Solid(_Model):
+    """What both kinds of object share: one colour (a ``#rrggbb`` string or ``[r, g, b]``) and
+    one infrared reflectance for the whole object (the fields are declared by each kind, so
+    their order in a written arena stays the kind's own)."""
+
+    if TYPE_CHECKING:
+        colour: Colour | None
+        ir_reflectance: Reflectance | None
+
+    @field_validator("colour", mode="before", check_fields=False)
+    @classmethod
+    def _hex(cls, value: Any) -> Any:
+        return _hex_to_rgb(value)
+
+    def look(self) -> tuple[float, float, float, float]:
+        """``r, g, b, ir_reflectance`` of the whole object."""
+        return _look(self.colour, self.ir_reflectance)
+
+
+class PolygonObject(_Solid):
     """A solid object with a polygonal outline (a simple polygon of at least three points)."""
 
     kind: Literal["polygon"]
@@ -328,15 +347,6 @@ class PolygonObject(_Model):
     points: tuple[Point, ...] = Field(min_length=3, max_length=MAX_POLYGON_VERTICES)
     colour: Colour | None = None
     ir_reflectance: Reflectance | None = None
-
-    @field_validator("colour", mode="before")
-    @classmethod
-    def _hex(cls, value: Any) -> Any:
-        return _hex_to_rgb(value)
-
-    def look(self) -> tuple[float, float, float, float]:
-        """``r, g, b, ir_reflectance`` of the whole outline."""
-        return _look(self.colour, self.ir_reflectance)
 
     @field_validator("points")
     @classmethod
@@ -348,7 +358,7 @@ class PolygonObject(_Model):
         return _open_ring(self.points)
 
 
-class CircleObject(_Model):
+class CircleObject(_Solid):
     """A solid circular object (a bin, a pillar)."""
 
     kind: Literal["circle"]
@@ -357,15 +367,6 @@ class CircleObject(_Model):
     radius_m: float = Field(gt=0, le=MAX_COORDINATE_M, allow_inf_nan=False, strict=True)
     colour: Colour | None = None
     ir_reflectance: Reflectance | None = None
-
-    @field_validator("colour", mode="before")
-    @classmethod
-    def _hex(cls, value: Any) -> Any:
-        return _hex_to_rgb(value)
-
-    def look(self) -> tuple[float, float, float, float]:
-        """``r, g, b, ir_reflectance`` of the object."""
-        return _look(self.colour, self.ir_reflectance)
 
 
 def _look(

@@ -199,7 +199,10 @@ class SonarRobotEnv(gym.Env[np.ndarray, np.int64]):
             raise InputError(f"start must be 'task_area' or 'near_wall', got {start!r}",
                              "options.start")
         if opts.get("pose") is not None:
-            self.world.set_pose(tuple(_as_pose(opts["pose"], "pose")))
+            try:
+                self.world.set_pose(tuple(_as_pose(opts["pose"], "pose")))
+            except InputError as e:  # the world names its argument "pose"; here it is an option
+                raise InputError(e.message, "options.pose") from None
         elif start == "near_wall":
             self.world.set_pose(
                 tuple(self.world.random_pose_near_wall(self.np_random, *self.near_wall_m))
@@ -232,10 +235,12 @@ class SonarRobotEnv(gym.Env[np.ndarray, np.int64]):
         """An RGB image of the arena, the trajectory since reset and the robot (``rgb_array``)."""
         if self.render_mode != "rgb_array":
             return None
+        # Matplotlib only when a picture is asked for (an env step must stay cheap to import)
         from matplotlib.backends.backend_agg import FigureCanvasAgg
         from matplotlib.figure import Figure
+        from matplotlib.patches import Circle
 
-        from subsymbolic.report.arena_plot import plot_arena
+        from subsymbolic.world.drawing import plot_arena
 
         fig = Figure(figsize=(5, 4), dpi=80)
         canvas = FigureCanvasAgg(fig)
@@ -251,8 +256,6 @@ class SonarRobotEnv(gym.Env[np.ndarray, np.int64]):
             robot_radius_m=self.world.robot.radius_m,
         )
         pose = self.world.pose
-        from matplotlib.patches import Circle
-
         ax.add_patch(Circle((pose[0], pose[1]), self.world.robot.radius_m, fill=False,
                             color="tab:red", lw=1.5))
         ax.plot([pose[0], pose[0] + self.world.robot.radius_m * math.cos(pose[2])],

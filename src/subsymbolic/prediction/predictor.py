@@ -1,0 +1,433 @@
+"""The perception predictor: four RBF networks, one per motor action (paper, Fig. 3).
+
+Each action's triples are split once, 90 % training and 10 % validation (paper, section 4.2),
+from the action's own child of the root Generator; its network then trains from a second child
+(:class:`~subsymbolic.prediction.network.RBFNetwork`). The four networks train at the same time
+in threads (the Numba kernels release the GIL) and give exactly the weights of training them one
+after another. The fitted predictor is saved as plain arrays (``rbf.npz``), never pickled.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from collections.abc import Callable, Iterator, Mapping, Sequence
+from typing import Any, Self
+
+import numpy as np
+from pydantic import ValidationError
+
+from subsymbolic.actions import ACTION_NAMES, N_ACTIONS
+from subsymbolic.config import RbfConfig
+from subsymbolic.cores import usable_cores
+from subsymbolic.errors import InputError, format_validation_error
+from subsymbolic.estimator import check_is_fitted
+from subsymbolic.io import atomic_save_npz, load_npz, parse_json
+from subsymbolic.prediction.network import (
+    RandomState,
+    RBFNetwork,
+    _as_matrix,
+    _rms,
+    validation_split,
+)
+
+__all__ = ["PerceptionPredictor"]
+
+_FORMAT_VERSION = 1
+
+
+def _check_triples(
+    before: Any, action: Any, after: Any
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    b = _as_matrix("before", before)
+    a_raw = np.asarray(action)
+    p = _as_matrix("after", after)
+    if a_raw.ndim != 1:
+        raise InputError(f"action must be a 1-D array of action ids, got shape {a_raw.shape}")
+    if a_raw.dtype.kind not in "iuf":
+        raise InputError(f"action must hold integer action ids, got dtype {a_raw.dtype}")
+    if a_raw.dtype.kind == "f" and not np.all(np.isfinite(a_raw) & (a_raw == np.round(a_raw))):
+        raise InputError("action must hold integer action ids 0..3")
+    a = a_raw.astype(np.int64)
+    if not (len(b) == len(a) == len(p)):
+        raise InputError(
+            f"before, action and after must have the same length, got "
+            f"{len(b)}, {len(a)} and {len(p)}"
+        )
+    if b.shape[1] != p.shape[1]:
+        raise InputError(f"before has {b.shape[1]} sensors but after has {p.shape[1]}")
+    bad = (a < 0) | (a >= N_ACTIONS)
+    if np.any(bad):
+        raise InputError(f"action ids must be 0..{N_ACTIONS - 1}; found {int(a[bad][0])}")
+    return b, a, p
+
+
+def _action_id(action: Any) -> int:
+    if isinstance(action, str):
+        if action not in ACTION_NAMES:
+            raise InputError(f"unknown action {action!r}; expected one of {ACTION_NAMES}")
+        return ACTION_NAMES.index(action)
+    if isinstance(action, bool) or not isinstance(action, int | np.integer):
+        raise InputError(f"action must be an id 0..{N_ACTIONS - 1} or a name, got {action!r}")
+    if not 0 <= int(action) < N_ACTIONS:
+        raise InputError(f"action id must be 0..{N_ACTIONS - 1}, got {action}")
+    return int(action)
+
+
+class _Subset:
+    """One action's training and validation data."""
+
+    def __init__(
+        self, a: int, X: np.ndarray, Y: np.ndarray, fraction: float, rng: np.random.Generator
+    ) -> None:
+        n = len(X)
+        train_idx, val_idx = validation_split(n, fraction, rng)
+        n_val = len(val_idx)
+        self.action = a
+        self.n_total = n
+        self.n_val = n_val
+        self.n_train = n - n_val
+        name = ACTION_NAMES[a]
+        if n_val < 2 or self.n_train < 1:
+            raise InputError(
+                f"action {name!r} has {n} triples: a {fraction:.0%} validation split leaves "
+                f"{n_val} validation and {self.n_train} training triples; at least 2 validation "
+                "triples and 1 training triple are needed"
+            )
+        self.X_train, self.Y_train = X[train_idx], Y[train_idx]
+        self.X_val, self.Y_val = X[val_idx], Y[val_idx]
+        self.mean_val_rms = _rms(
+            np.broadcast_to(self.Y_train.mean(axis=0), self.Y_val.shape), self.Y_val
+        )
+
+    def require_hidden(self, n_hidden: int) -> None:
+        if n_hidden > self.n_train:
+            raise InputError(
+                f"action {ACTION_NAMES[self.action]!r} has {self.n_total} triples: its "
+                f"{self.n_train} training triples are fewer than the {n_hidden} hidden units "
+                "(centres are drawn from the training triples)"
+            )
+
+
+def _subsets(
+    before: Any, action: Any, after: Any, config: RbfConfig, random_state: RandomState
+) -> tuple[list[_Subset], list[np.random.Generator], int]:
+    """Per-action splits (seeded) and one network Generator per action."""
+    b, a, p = _check_triples(before, action, after)
+    X_all, Y_all = (p, b) if config.direction == "backward" else (b, p)
+    children = np.random.default_rng(random_state).spawn(N_ACTIONS)
+    subsets: list[_Subset] = []
+    net_rngs: list[np.random.Generator] = []
+    for act, child in enumerate(children):
+        split_rng, net_rng = child.spawn(2)
+        mask = a == act
+        subsets.append(
+            _Subset(act, X_all[mask], Y_all[mask], config.validation_fraction, split_rng)
+        )
+        net_rngs.append(net_rng)
+    return subsets, net_rngs, b.shape[1]
+
+
+def _fit_all(
+    jobs: Sequence[tuple[RBFNetwork, _Subset]],
+    n_jobs: int | None,
+    done: Callable[[int], None] | None = None,
+) -> Iterator[RBFNetwork]:
+    """Fit independent networks, several at once in threads; yields them in ``jobs`` order.
+
+    Each network has its own Generator and data, and the Numba kernels release the GIL, so the
+    fits run in parallel and give exactly the weights of fitting one after another. ``done(i)``
+    is called as job ``i`` finishes.
+    """
+    workers = usable_cores() if n_jobs is None else int(n_jobs)
+    if workers < 1:
+        raise InputError(f"n_jobs must be at least 1, got {n_jobs}", "n_jobs")
+
+    def fit(i: int) -> RBFNetwork:
+        net, sub = jobs[i]
+        net.fit(sub.X_train, sub.Y_train, sub.X_val, sub.Y_val)
+        return net
+
+    if workers == 1 or len(jobs) <= 1:
+        for i in range(len(jobs)):
+            net = fit(i)
+            if done is not None:
+                done(i)
+            yield net
+        return
+    from concurrent.futures import ThreadPoolExecutor, as_completed
+
+    with ThreadPoolExecutor(max_workers=min(workers, len(jobs))) as pool:
+        futures = {pool.submit(fit, i): i for i in range(len(jobs))}
+        if done is not None:
+            for future in as_completed(futures):
+                future.result()
+                done(futures[future])
+        results = [f.result() for f in sorted(futures, key=futures.__getitem__)]
+    yield from results
+
+
+class PerceptionPredictor:
+    """Four RBF networks, one per motor action, predicting perceptions (paper, Fig. 3).
+
+    Parameters
+    ----------
+    config
+        Network sizes and training parameters (defaults: the paper's).
+        ``config.direction == "backward"`` (the paper's planner) maps the perception *after* an
+        action to the one *before* it; ``"forward"`` maps before to after.
+    random_state
+        Generator or seed; each action gets its own child stream (split, then network).
+    n_jobs
+        Networks trained at the same time, in threads (the Numba kernels release the GIL);
+        ``None`` uses every usable core. Results do not depend on it.
+
+    Attributes
+    ----------
+    networks_ : list of RBFNetwork
+        One fitted network per action id.
+    n_features_in_ : int
+        Sensors per perception.
+    split_sizes_ : ndarray of shape (4, 2)
+        Training and validation triples per action.
+    mean_val_rms_ : ndarray of shape (4,)
+        Validation RMS of the mean predictor (the training targets' mean), for comparison.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> rng = np.random.default_rng(0)
+    >>> before = rng.uniform(0.2, 3.0, (400, 16)); action = np.arange(400) % 4
+    >>> after = np.clip(before + 0.1 * (action[:, None] - 1.5), 0.15, 5.0)
+    >>> cfg = RbfConfig(hidden_forward=10, hidden_backward=10, hidden_left=8, hidden_right=8)
+    >>> pp = PerceptionPredictor(cfg, random_state=3).fit(before, action, after)
+    >>> pp.predict_all(after[0]).shape
+    (4, 16)
+    """
+
+    def __init__(
+        self,
+        config: RbfConfig | None = None,
+        random_state: RandomState = None,
+        n_jobs: int | None = None,
+    ) -> None:
+        self.config = config
+        self.random_state = random_state
+        self.n_jobs = n_jobs
+
+    @classmethod
+    def from_config(
+        cls, config: RbfConfig, random_state: RandomState = None, n_jobs: int | None = None
+    ) -> PerceptionPredictor:
+        """The predictor of an :class:`~subsymbolic.config.RbfConfig` (as the map's and the
+        network's ``from_config``); the predictor keeps the whole section, whose per-action
+        sizes and direction it needs besides the networks' training parameters."""
+        return cls(config, random_state=random_state, n_jobs=n_jobs)
+
+    @property
+    def _config(self) -> RbfConfig:
+        return self.config if self.config is not None else RbfConfig()
+
+    def fit(self, before: Any, action: Any, after: Any) -> Self:
+        """Train the four networks on experience triples.
+
+        Parameters
+        ----------
+        before, after
+            Perceptions before and after each action, ``(N, n_sensors)``.
+        action
+            Action ids ``(N,)`` in ``0..3`` (:class:`~subsymbolic.actions.Action`).
+
+        Returns
+        -------
+        self
+        """
+        cfg = self._config
+        subsets, net_rngs, n_features = _subsets(before, action, after, cfg, self.random_state)
+        hidden = cfg.hidden_units()
+        for sub in subsets:
+            sub.require_hidden(hidden[sub.action])
+        jobs = [
+            (RBFNetwork.from_config(hidden[sub.action], cfg, random_state=rng), sub)
+            for sub, rng in zip(subsets, net_rngs, strict=True)
+        ]
+        self.networks_ = list(_fit_all(jobs, self.n_jobs))
+        self.n_features_in_ = n_features
+        self.split_sizes_ = np.array([[s.n_train, s.n_val] for s in subsets], dtype=np.int64)
+        self.mean_val_rms_ = np.array([s.mean_val_rms for s in subsets])
+        return self
+
+    def _check_fitted(self) -> None:
+        check_is_fitted(self, "networks_", "fit() or from_arrays()")
+
+    def predict(self, action: int | str, perceptions: Any) -> np.ndarray:
+        """The network of ``action`` applied to ``perceptions`` (``(n, 16)`` or ``(16,)``).
+
+        With the default backward direction the result is the predicted perception *before*
+        ``action`` (the predecessor the scent search needs).
+        """
+        self._check_fitted()
+        return self.networks_[_action_id(action)].predict(perceptions)
+
+    def predict_all(self, perception: Any) -> np.ndarray:
+        """All four networks applied to one perception: ``(4, n_sensors)``, in action-id order."""
+        self._check_fitted()
+        p = np.asarray(perception, dtype=np.float64)
+        if p.ndim != 1:
+            raise InputError(f"perception must be 1-D, got shape {p.shape}")
+        return np.stack([net.predict(p) for net in self.networks_])
+
+    def report(self) -> list[dict[str, Any]]:
+        """One row per action: sizes, stopping, kept training / validation RMS, mean-predictor RMS.
+
+        RMS values are the root mean squared error over samples and sensors, in metres.
+        """
+        self._check_fitted()
+        rows = []
+        for a, net in enumerate(self.networks_):
+            best = net.best_iteration_
+            rows.append(
+                {
+                    "action": ACTION_NAMES[a],
+                    "action_id": a,
+                    "hidden_units": int(net.centres_.shape[0]),
+                    "n_train": int(self.split_sizes_[a, 0]),
+                    "n_val": int(self.split_sizes_[a, 1]),
+                    "stop_iteration": int(net.n_iterations_),
+                    "best_iteration": int(best),
+                    "stop_reason": net.stop_reason_,
+                    "train_rms": float(net.history_["train_rms"][best]),
+                    "val_rms": float(net.history_["val_rms"][best]),
+                    "mean_val_rms": float(self.mean_val_rms_[a]),
+                }
+            )
+        return rows
+
+    def histories(self) -> list[dict[str, Any]]:
+        """Training curves per action, in the form :func:`.rbf_figures.plot_curves` takes."""
+        self._check_fitted()
+        return [
+            {
+                "action": ACTION_NAMES[a],
+                "train_rms": net.history_["train_rms"],
+                "val_rms": net.history_["val_rms"],
+                "best_iteration": net.best_iteration_,
+            }
+            for a, net in enumerate(self.networks_)
+        ]
+
+    # ---- persistence -----------------------------------------------------------------------
+
+    def to_arrays(self) -> dict[str, np.ndarray]:
+        """Everything needed to rebuild the fitted predictor, as plain arrays (no pickles)."""
+        self._check_fitted()
+        text = json.dumps(self._config.model_dump(mode="json"), sort_keys=True)
+        out: dict[str, np.ndarray] = {
+            "rbf_format_version": np.array(_FORMAT_VERSION, dtype=np.int64),
+            "rbf_config_json": np.frombuffer(text.encode("utf-8"), dtype=np.uint8).copy(),
+            "n_features": np.array(self.n_features_in_, dtype=np.int64),
+            "split_sizes": self.split_sizes_.copy(),
+            "mean_val_rms": self.mean_val_rms_.copy(),
+        }
+        for a, net in enumerate(self.networks_):
+            for key, value in net.to_arrays().items():
+                out[f"net{a}_{key}"] = value
+        return out
+
+    @classmethod
+    def from_arrays(
+        cls,
+        arrays: Mapping[str, np.ndarray],
+        path: str | os.PathLike[str] | None = None,
+        n_features: int | None = None,
+    ) -> PerceptionPredictor:
+        """Rebuild a fitted predictor from :meth:`to_arrays` output, validating every array.
+
+        Raises :class:`~subsymbolic.errors.InputError` naming ``path`` for a missing, malformed
+        or inconsistent array, and when the networks' input size is not ``n_features``.
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> rng = np.random.default_rng(0)
+        >>> b = rng.uniform(0.2, 3, (200, 4)); a = np.arange(200) % 4; p = b[:, ::-1]
+        >>> cfg = RbfConfig(hidden_forward=5, hidden_backward=5, hidden_left=5, hidden_right=5)
+        >>> pp = PerceptionPredictor(cfg, random_state=0).fit(b, a, p)
+        >>> pp2 = PerceptionPredictor.from_arrays(pp.to_arrays(), n_features=4)
+        >>> bool(np.allclose(pp2.predict_all(b[0]), pp.predict_all(b[0])))
+        True
+        """
+        def need(key: str) -> np.ndarray:
+            if key not in arrays:
+                raise InputError(f"missing array {key!r} (not an RBF predictor file?)", path)
+            return np.asarray(arrays[key])
+
+        version = need("rbf_format_version")
+        if version.shape != () or version.dtype.kind not in "iu" or int(version) != _FORMAT_VERSION:
+            raise InputError(f"unsupported RBF predictor format {version!r}", path)
+        raw = need("rbf_config_json")
+        if raw.dtype != np.uint8 or raw.ndim != 1:
+            raise InputError("array 'rbf_config_json' must be 1-D uint8", path)
+        try:
+            config = RbfConfig.model_validate(parse_json(raw.tobytes(), path))
+        except InputError as e:
+            raise InputError(
+                f"array 'rbf_config_json' is not valid JSON ({e.message})", path
+            ) from None
+        except ValidationError as e:
+            raise InputError(
+                f"invalid RBF configuration: {format_validation_error(e)}", path
+            ) from None
+        nf = need("n_features")
+        if nf.shape != () or nf.dtype.kind not in "iu" or int(nf) < 1:
+            raise InputError("array 'n_features' must be a positive integer scalar", path)
+        d = int(nf)
+        if n_features is not None and d != n_features:
+            raise InputError(
+                f"the predictor takes perceptions of {d} sensors but {n_features} are expected",
+                path,
+            )
+        split = need("split_sizes")
+        if split.shape != (N_ACTIONS, 2) or split.dtype.kind not in "iu" or np.any(split < 1):
+            raise InputError(f"array 'split_sizes' must be ({N_ACTIONS}, 2) positive counts", path)
+        mean_rms = need("mean_val_rms")
+        if (
+            mean_rms.shape != (N_ACTIONS,)
+            or mean_rms.dtype.kind != "f"
+            or not np.all(np.isfinite(mean_rms))
+        ):
+            raise InputError(f"array 'mean_val_rms' must be {N_ACTIONS} finite numbers", path)
+        networks = []
+        for a in range(N_ACTIONS):
+            net = RBFNetwork.from_arrays(arrays, path, prefix=f"net{a}_", config=config)
+            if net.centres_.shape[0] != config.hidden_units()[a] or net.bias != config.bias:
+                raise InputError(
+                    f"network {a} ({ACTION_NAMES[a]}) has {net.centres_.shape[0]} hidden units "
+                    f"and bias={net.bias}, but its configuration says "
+                    f"{config.hidden_units()[a]} and bias={config.bias}",
+                    path,
+                )
+            if net.n_features_in_ != d or net.n_outputs_ != d:
+                raise InputError(
+                    f"network {a} ({ACTION_NAMES[a]}) maps {net.n_features_in_} to "
+                    f"{net.n_outputs_} sensors but the file declares {d} sensors",
+                    path,
+                )
+            networks.append(net)
+        pp = cls(config)
+        pp.networks_ = networks
+        pp.n_features_in_ = d
+        pp.split_sizes_ = split.astype(np.int64)
+        pp.mean_val_rms_ = mean_rms.astype(np.float64)
+        return pp
+
+    def save(self, path: str | os.PathLike[str]) -> None:
+        """Write :meth:`to_arrays` to an ``.npz`` file atomically."""
+        atomic_save_npz(path, self.to_arrays())
+
+    @classmethod
+    def load(
+        cls, path: str | os.PathLike[str], n_features: int | None = None
+    ) -> PerceptionPredictor:
+        """Read a predictor written by :meth:`save` (safe ``.npz`` loading, validated)."""
+        return cls.from_arrays(load_npz(path), path, n_features=n_features)
