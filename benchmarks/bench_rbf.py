@@ -32,7 +32,8 @@ from subsymbolic.actions import ACTION_NAMES
 from subsymbolic.config import RbfConfig
 from subsymbolic.io import atomic_write_json
 from subsymbolic.prediction import PerceptionPredictor, RBFNetwork
-from subsymbolic.prediction.rbf import _CHUNK_EPOCHS, _subsets
+from subsymbolic.prediction.network import _CHUNK_EPOCHS
+from subsymbolic.prediction.predictor import _subsets
 
 # ---------------------------------------------------------------------------------------------
 # Data

@@ -26,27 +26,31 @@ from __future__ import annotations
 
 import contextlib
 import json
-import math
 import os
 import time
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterator, Sequence
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from subsymbolic.config import Config, config_from_dict, config_to_toml
 from subsymbolic.errors import InputError
-from subsymbolic.experiment.store import ResultsStore, RunDirLock, acquire_lock
-from subsymbolic.experiment.tasks import Task, draw_tasks
+from subsymbolic.experiment.lock import RunDirLock, acquire_lock
+from subsymbolic.experiment.rundir import RunDirFiles, model_content_hash
+from subsymbolic.experiment.store import ResultsStore
+from subsymbolic.experiment.tasks import Task, check_pose, draw_tasks
 from subsymbolic.exploration import Experience, explore_arena
 from subsymbolic.io import (
     atomic_write_bytes,
     atomic_write_json,
     atomic_write_text,
     file_kind,
-    load_json,
     read_toml,
 )
 from subsymbolic.model import Model, train_model
+from subsymbolic.prediction.sweep import QUICK_SWEEP_SIZES as QUICK_SWEEP_SIZES  # re-exported
+from subsymbolic.prediction.sweep import SWEEP_SIZES  # Fig. 6: the one list of sizes
 from subsymbolic.seeding import phase_rng
 from subsymbolic.world import Arena, World, load_arena
 
@@ -68,9 +72,6 @@ QUICK_OVERRIDES: tuple[str, ...] = (
     "experiment.time_limit_s=120",
 )
 
-#: Hidden-unit counts of the Fig. 6 sweep.
-SWEEP_SIZES: tuple[int, ...] = (10, 25, 50, 100, 150, 200, 250, 300)
-QUICK_SWEEP_SIZES: tuple[int, ...] = (5, 10, 20, 40)
 
 Progress = Callable[[int, int], None]
 
@@ -103,38 +104,38 @@ def mismatch_message(
     )
 
 
-def model_content_hash(model_dir: str | os.PathLike[str]) -> str:
-    """SHA-256 over the names and bytes of a model directory's files, in name order.
+def sweep_table(
+    experience: Experience,
+    config: Config,
+    sizes: Sequence[int] = SWEEP_SIZES,
+    *,
+    seed: int | None = None,
+    progress: Progress | None = None,
+) -> dict[str, np.ndarray]:
+    """Fig. 6's table for ``experience``: ``reproduce``'s sweep phase and ``rbf sweep``.
 
-    Examples
-    --------
-    >>> import tempfile
-    >>> len(model_content_hash(tempfile.mkdtemp()))
-    64
+    The networks are drawn from the RBF phase's Generator of ``seed`` (default: the
+    configuration's), trained with ``config.rbf``; ``progress(done, total)`` after each network.
     """
-    import hashlib
+    from subsymbolic.prediction import sweep_hidden_units
 
-    from subsymbolic.outputs import MODEL_FILES
-
-    root = Path(model_dir)
-    h = hashlib.sha256()
-    for name in MODEL_FILES:
-        path = root / name
-        if file_kind(path) != "file":
-            continue
-        h.update(name.encode() + b"\0")
-        try:
-            with open(path, "rb") as fh:
-                while chunk := fh.read(1 << 20):
-                    h.update(chunk)
-        except OSError as e:
-            raise InputError(f"cannot read the model file ({e.strerror or e})", path) from None
-        h.update(b"\0")
-    return h.hexdigest()
+    root = config.seed if seed is None else seed
+    return sweep_hidden_units(
+        experience.before,
+        experience.action,
+        experience.after,
+        sizes=sizes,
+        config=config.rbf,
+        random_state=phase_rng(root, "rbf"),
+        progress=None if progress is None else (lambda done, total, _label: progress(done, total)),
+    )
 
 
-class RunDirectory:
+class RunDirectory(RunDirFiles):
     """The files of one experiment, and the phases that make them.
+
+    The layout and the readers are :class:`~subsymbolic.experiment.rundir.RunDirFiles`'s (the
+    paths, ``read_tasks``, ``read_timings``, ...); this adds the phases that write the files.
 
     Parameters
     ----------
@@ -171,43 +172,6 @@ class RunDirectory:
             atomic_write_text(self.config_path, config_to_toml(config))
 
     # -- paths -----------------------------------------------------------------------------------
-    @property
-    def config_path(self) -> Path:
-        return self.path / "config.toml"
-
-    @property
-    def arena_path(self) -> Path:
-        """The run directory's own copy of the arena file (so the directory is self-contained)."""
-        return self.path / "arena.toml"
-
-    @property
-    def dataset_path(self) -> Path:
-        return self.path / "dataset.npz"
-
-    @property
-    def model_dir(self) -> Path:
-        return self.path / "model"
-
-    @property
-    def tasks_path(self) -> Path:
-        return self.path / "tasks.json"
-
-    @property
-    def store_path(self) -> Path:
-        return self.path / "results.sqlite"
-
-    @property
-    def timings_path(self) -> Path:
-        return self.path / "timings.json"
-
-    @property
-    def sweep_path(self) -> Path:
-        return self.path / "rbf_sweep.csv"
-
-    @property
-    def figures_dir(self) -> Path:
-        return self.path / "figures"
-
     def _saved_config(self) -> Config | None:
         if not self.config_path.exists():
             return None
@@ -242,24 +206,13 @@ class RunDirectory:
         Two model directories have the same hash exactly when their files are byte-identical
         (saving is deterministic, so the same training gives the same hash).
         """
-        return model_content_hash(self.model_dir)
+        return model_content_hash(self.model_dir)  # (subsymbolic.experiment.rundir's)
 
     # -- timings ---------------------------------------------------------------------------------
     def timings(self) -> dict[str, Any]:
         """Seconds per phase recorded so far (``{}`` if none)."""
-        if not self.timings_path.exists():
-            return {}
-        data = load_json(self.timings_path)
-        if not isinstance(data, dict):
-            raise InputError("timings must be a JSON object", self.timings_path)
-        for key, value in data.items():
-            seconds = isinstance(value, int | float) and not isinstance(value, bool)
-            if key.endswith("_s") and not (seconds and math.isfinite(value) and value >= 0):
-                raise InputError(
-                    f"timing {key!r} must be a non-negative number of seconds, got {value!r}",
-                    self.timings_path,
-                )
-        return data
+        data = self.read_timings()
+        return {} if data is None else data
 
     def _record(self, **values: Any) -> None:
         data = self.timings()
@@ -327,22 +280,11 @@ class RunDirectory:
             if progress:  # kept: shown as done
                 progress(len(sizes) * 4, len(sizes) * 4)
             return self.sweep_path
-        from subsymbolic.prediction.rbf import sweep_hidden_units
         from subsymbolic.report.rbf_figures import sweep_csv_text
 
         experience = self.explore()
         t0 = time.perf_counter()
-        table = sweep_hidden_units(
-            experience.before,
-            experience.action,
-            experience.after,
-            sizes=sizes,
-            config=self.config.rbf,
-            random_state=phase_rng(self.config.seed, "rbf"),
-            progress=None
-            if progress is None
-            else (lambda done, total, _label: progress(done, total)),
-        )
+        table = sweep_table(experience, self.config, sizes, progress=progress)
         # the table only: the report draws Fig. 6 from it (drawing it here too was work twice)
         atomic_write_text(self.sweep_path, sweep_csv_text(table))
         self._record(sweep_s=time.perf_counter() - t0)
@@ -351,26 +293,9 @@ class RunDirectory:
     def tasks(self) -> list[Task]:
         """The experiment's tasks (drawn once, then read back)."""
         if self.tasks_path.exists():
-            data = load_json(self.tasks_path)
-            if not isinstance(data, list) or not data or not all(isinstance(d, dict) for d in data):
-                raise InputError(
-                    "malformed tasks file (expected a non-empty JSON list of task objects)",
-                    self.tasks_path,
-                )
-            try:
-                tasks = [Task.from_dict(d) for d in data]
-            except (TypeError, KeyError, ValueError, IndexError) as e:
-                raise InputError(
-                    f"malformed tasks file ({type(e).__name__}: {e})", self.tasks_path
-                ) from None
+            tasks = self.read_tasks()
             self._check_task_poses(tasks)
-            numbers = sorted(t.number for t in tasks)
-            if numbers != list(range(1, len(tasks) + 1)):
-                raise InputError(
-                    f"malformed tasks file (tasks must be numbered 1..{len(tasks)}, got {numbers})",
-                    self.tasks_path,
-                )
-            return sorted(tasks, key=lambda t: t.number)
+            return tasks
         tasks = draw_tasks(
             self.world(), self.config.experiment, phase_rng(self.config.seed, "tasks")
         )
@@ -381,13 +306,8 @@ class RunDirectory:
         """Refuse a task whose start or goal the robot cannot stand on (as for the config's)."""
         world = self.world()
         for t in tasks:
-            for what, (x, y, _) in (("start", t.start), ("goal", t.goal)):
-                if not (world.inside_arena(x, y) and world.is_free(x, y)):
-                    raise InputError(
-                        f"task {t.number}: {what} ({x}, {y}) is outside the arena or the robot "
-                        "does not fit there",
-                        self.tasks_path,
-                    )
+            for what, pose in (("start", t.start), ("goal", t.goal)):
+                check_pose(world, pose, f"task {t.number}: {what}", self.tasks_path)
 
     def experiment(
         self,
@@ -443,8 +363,7 @@ class RunDirectory:
         """Every finished run (read only)."""
         if not self.store_path.exists():
             return []
-        with ResultsStore.open_readonly(self.store_path) as store:
-            return store.results()
+        return self.read_results(self.config)
 
     def report(self, progress: Callable[[str], None] | None = None) -> tuple[Path, Path]:
         """Write ``report.md`` and ``report.html`` with every table and figure.

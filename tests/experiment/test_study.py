@@ -29,7 +29,8 @@ from subsymbolic.experiment.study import (
     summarise,
 )
 from subsymbolic.pipeline import QUICK_OVERRIDES, RunDirectory
-from subsymbolic.report.report import Image, Report, render_html, render_markdown
+from subsymbolic.report.blocks import Image, Report
+from subsymbolic.report.render import render_html, render_markdown
 from subsymbolic.report.study_report import (
     match_sentences,
     paper_report_blocks,

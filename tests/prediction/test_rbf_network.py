@@ -13,7 +13,7 @@ from scipy.spatial.distance import cdist
 from subsymbolic.errors import InputError
 from subsymbolic.prediction import RBFNetwork, gaussian_activations, rbf_widths
 from subsymbolic.prediction import _rbf_kernels as kern
-from subsymbolic.prediction.rbf import _CHUNK_EPOCHS
+from subsymbolic.prediction.network import _CHUNK_EPOCHS
 
 # ----------------------------------------------------------------------------------------------
 # Plain NumPy references (written from the paper's equations, independent of the kernels)
@@ -362,7 +362,7 @@ def test_predict_shapes() -> None:
 
 
 def test_competitive_rates_follow_the_paper() -> None:
-    from subsymbolic.prediction.rbf import _competitive_rates
+    from subsymbolic.prediction.network import _competitive_rates
 
     rates = _competitive_rates(50, 0.05, 0.001)
     assert (
@@ -390,7 +390,6 @@ def test_competitive_rates_follow_the_paper() -> None:
         (lambda X, Y: RBFNetwork(3, solver="sgd").fit(X, Y, X, Y), "solver"),  # type: ignore[arg-type]
         (lambda X, Y: RBFNetwork(3, eta_o=0.0).fit(X, Y, X, Y), "eta_o"),
         (lambda X, Y: RBFNetwork(3, sigma_factor=-1).fit(X, Y, X, Y), "sigma_factor"),
-        (lambda X, Y: RBFNetwork(3).predict(X), "not fitted"),
         (
             lambda X, Y: RBFNetwork(3, max_iterations=2).fit(X, Y, X, Y).predict(X[:, :1]),
             "features",

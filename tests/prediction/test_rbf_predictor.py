@@ -12,6 +12,7 @@ import pytest
 from subsymbolic.actions import ACTION_NAMES
 from subsymbolic.config import RbfConfig
 from subsymbolic.errors import InputError
+from subsymbolic.estimator import NotFittedError
 from subsymbolic.io import atomic_save_npz
 from subsymbolic.prediction import PerceptionPredictor, sweep_hidden_units
 
@@ -112,7 +113,7 @@ def test_predict_accepts_names_and_single_perceptions(
         fitted.predict("jump", after[:2])
     with pytest.raises(InputError, match="features"):
         fitted.predict(0, after[:2, :8])
-    with pytest.raises(InputError, match="not fitted"):
+    with pytest.raises(NotFittedError, match="not fitted"):
         PerceptionPredictor().predict(0, after[:2])
 
 
@@ -356,7 +357,7 @@ def test_parallel_training_gives_the_sequential_results(triples: Triples) -> Non
 
 
 def test_without_training_curve_the_weights_and_stopping_are_the_same(triples: Triples) -> None:
-    from subsymbolic.prediction.rbf import RBFNetwork
+    from subsymbolic.prediction import RBFNetwork
 
     b, a, p = triples
     X, Y = p[a == 0], b[a == 0]

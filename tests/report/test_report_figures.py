@@ -14,6 +14,7 @@ from subsymbolic.agent import RunRecord
 from subsymbolic.experiment.tasks import Task
 from subsymbolic.perception.som import SelfOrganisingMap
 from subsymbolic.planning.links import ActionLinks
+from subsymbolic.report.blocks import Heading, Image, Paragraph, Report, Table
 from subsymbolic.report.figures import (
     link_segments,
     plot_failure_rates,
@@ -23,15 +24,7 @@ from subsymbolic.report.figures import (
     plot_tasks,
     read_csv,
 )
-from subsymbolic.report.report import (
-    Heading,
-    Image,
-    Paragraph,
-    Report,
-    Table,
-    render_html,
-    render_markdown,
-)
+from subsymbolic.report.render import render_html, render_markdown
 from subsymbolic.world import Arena, load_arena
 
 

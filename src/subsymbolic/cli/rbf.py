@@ -46,25 +46,21 @@ def sweep(
     from rich.progress import Progress
 
     from subsymbolic.model import Model
-    from subsymbolic.prediction.rbf import sweep_hidden_units
+    from subsymbolic.pipeline import sweep_table
     from subsymbolic.report.rbf_figures import plot_sweep
-    from subsymbolic.seeding import phase_rng
 
     size_list = _parse_sizes(sizes)
     check_seed(seed)
     check_output(out, "figure", force=force, beside=(".png", ".pdf", ".csv"))
     model = Model.load(model_dir)
-    exp = model.experience
     with Progress(console=console) as progress:
         task = progress.add_task("rbf sweep", total=len(size_list) * 4)
-        table = sweep_hidden_units(
-            exp.before,
-            exp.action,
-            exp.after,
-            sizes=size_list,
-            config=model.config.rbf,
-            random_state=phase_rng(model.config.seed if seed is None else seed, "rbf"),
-            progress=lambda done, total, _label: progress.update(task, completed=done, total=total),
+        table = sweep_table(
+            model.experience,
+            model.config,
+            size_list,
+            seed=seed,
+            progress=lambda done, total: progress.update(task, completed=done, total=total),
         )
     with write_group():
         plot_sweep(table, out)

@@ -424,15 +424,8 @@ def write_hypothesis_report(study: Study) -> HypothesisFiles:
     self-contained ``hypothesis.html`` into the study directory, each atomically."""
     from subsymbolic.experiment import stats
     from subsymbolic.io import atomic_write_text
-    from subsymbolic.report.report import (
-        Bullets,
-        Heading,
-        Image,
-        Paragraph,
-        Report,
-        render_html,
-        render_markdown,
-    )
+    from subsymbolic.report.blocks import Bullets, Heading, Image, Paragraph, Report
+    from subsymbolic.report.render import render_html, render_markdown
     from subsymbolic.report.study_report import write_study_csv
     from subsymbolic.report.tables import Table, actions_block, failure_block
 

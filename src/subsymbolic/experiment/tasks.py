@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import os
 from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
@@ -55,7 +56,9 @@ class Task:
         return task
 
 
-def check_pose(world: World, pose: Sequence[float], what: str, where: str) -> None:
+def check_pose(
+    world: World, pose: Sequence[float], what: str, where: str | os.PathLike[str]
+) -> None:
     """Refuse a pose the robot cannot be put at: outside the arena, or where it does not fit.
 
     Parameters

@@ -1,16 +1,26 @@
-"""Perception predictors: RBF networks, one per motor action (paper, sections 3.2 and 4.2)."""
+"""Perception predictors: RBF networks, one per motor action (paper, sections 3.2 and 4.2).
 
-from subsymbolic.prediction.rbf import (
+* :mod:`~subsymbolic.prediction.network` -- one :class:`RBFNetwork` (centres, widths, the
+  delta rule with early stopping);
+* :mod:`~subsymbolic.prediction.predictor` -- :class:`PerceptionPredictor`, the four networks
+  with their 90/10 splits, trained in threads;
+* :mod:`~subsymbolic.prediction.sweep` -- :func:`sweep_hidden_units` and :data:`SWEEP_SIZES`,
+  the paper's Fig. 6.
+"""
+
+from subsymbolic.prediction.network import RBFNetwork, gaussian_activations, rbf_widths
+from subsymbolic.prediction.predictor import PerceptionPredictor
+from subsymbolic.prediction.sweep import (
     DEFAULT_SWEEP_SIZES,
-    PerceptionPredictor,
-    RBFNetwork,
-    gaussian_activations,
-    rbf_widths,
+    QUICK_SWEEP_SIZES,
+    SWEEP_SIZES,
     sweep_hidden_units,
 )
 
 __all__ = [
     "DEFAULT_SWEEP_SIZES",
+    "QUICK_SWEEP_SIZES",
+    "SWEEP_SIZES",
     "PerceptionPredictor",
     "RBFNetwork",
     "gaussian_activations",

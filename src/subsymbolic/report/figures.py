@@ -21,7 +21,6 @@ In CSV files a missing value (no runs, no paper value) is an empty cell.
 from __future__ import annotations
 
 import csv
-import io
 import math
 import os
 from collections.abc import Iterable, Mapping, Sequence
@@ -37,7 +36,7 @@ from matplotlib.patches import FancyArrow, Patch
 
 from subsymbolic.actions import ACTION_NAMES
 from subsymbolic.experiment.stats import actions_table, failure_table
-from subsymbolic.io import atomic_write_text
+from subsymbolic.io import atomic_write_csv
 from subsymbolic.report.arena_plot import plot_arena, save_figure
 
 __all__ = [
@@ -100,29 +99,11 @@ def planner_colour(planner: str, planners: Sequence[str] = ()) -> str:
     return _EXTRA_COLOURS[i % len(_EXTRA_COLOURS)]
 
 
-def _cell(value: Any) -> str:
-    """A CSV cell: empty for None / NaN, ``repr`` precision for floats."""
-    if value is None:
-        return ""
-    if isinstance(value, bool | np.bool_):
-        return "true" if value else "false"
-    if isinstance(value, float | np.floating):
-        v = float(value)
-        return "" if math.isnan(v) else repr(v)
-    if isinstance(value, np.integer):
-        return str(int(value))
-    return str(value)
-
-
 def _write_csv(
     path: str | os.PathLike[str], header: Sequence[str], rows: Iterable[Sequence[Any]]
 ) -> Path:
-    buf = io.StringIO()
-    writer = csv.writer(buf, lineterminator="\n")
-    writer.writerow(header)
-    for row in rows:
-        writer.writerow([_cell(v) for v in row])
-    return atomic_write_text(path, buf.getvalue())
+    # the package's one CSV writer: empty cells for None / NaN, ``repr`` floats, true/false
+    return atomic_write_csv(path, header, rows)
 
 
 def read_csv(path: str | os.PathLike[str]) -> list[dict[str, str]]:

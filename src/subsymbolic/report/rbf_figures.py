@@ -21,8 +21,8 @@ from matplotlib.figure import Figure
 
 from subsymbolic.actions import ACTION_NAMES, N_ACTIONS
 from subsymbolic.errors import InputError
-from subsymbolic.io import atomic_write_text
-from subsymbolic.report.arena_plot import render_figure
+from subsymbolic.io import atomic_write_csv, atomic_write_text
+from subsymbolic.report.arena_plot import save_figure as arena_plot_save
 
 _SUFFIXES = (".png", ".pdf", ".csv")
 
@@ -52,19 +52,13 @@ def save_figure(fig: Figure, out_path: str | os.PathLike[str]) -> list[Path]:
     >>> [p.suffix for p in save_figure(fig, Path(tempfile.mkdtemp()) / "line")]
     ['.png', '.pdf']
     """
-    stem = _stem(out_path)
-    png, pdf = _with(stem, ".png"), _with(stem, ".pdf")
-    render_figure(fig, ((png, "png", {"Software": None}), (pdf, "pdf", {"CreationDate": None})))
+    # the one figure saver, on the stem this module's names keep (``fig6.v2`` -> ``fig6.v2.png``)
+    png, pdf = arena_plot_save(fig, _with(_stem(out_path), ".png"))
     return [png, pdf]
 
 
 def _write_csv(path: Path, header: Sequence[str], rows: Sequence[Sequence[Any]]) -> Path:
-    buf = io.StringIO()
-    writer = csv.writer(buf, lineterminator="\n")
-    writer.writerow(header)
-    for row in rows:
-        writer.writerow(_csv_value(v) for v in row)
-    return atomic_write_text(path, buf.getvalue())
+    return atomic_write_csv(path, header, rows)
 
 
 def _csv_value(value: Any) -> Any:

@@ -14,12 +14,9 @@ HTML embeds every figure as a base64 PNG data URI and needs no other file.
 
 from __future__ import annotations
 
-import base64
-import html
 import math
 import os
 from collections.abc import Callable, Mapping, Sequence
-from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, TypeGuard
 
@@ -27,12 +24,20 @@ from subsymbolic import __version__
 from subsymbolic.actions import ACTION_NAMES
 from subsymbolic.agent import REASONS
 from subsymbolic.config import Config, load_config
-from subsymbolic.errors import InputError
 from subsymbolic.experiment import rundir, stats
 from subsymbolic.experiment.rundir import RunDirFiles
 from subsymbolic.experiment.tasks import Task
 from subsymbolic.io import atomic_write_text
 from subsymbolic.report import figures
+from subsymbolic.report.blocks import (
+    Bullets,
+    Gallery,
+    Heading,
+    Image,
+    Paragraph,
+    Report,
+)
+from subsymbolic.report.render import render_html, render_markdown
 from subsymbolic.report.tables import (
     Table,
     actions_block,
@@ -41,8 +46,6 @@ from subsymbolic.report.tables import (
     diagnostics_block,
     failure_block,
     fisher_block,
-    html_table,
-    markdown_table,
     num,
     welch_block,
 )
@@ -61,62 +64,6 @@ REPORT_FILES: tuple[str, ...] = (
 
 #: Why a run can end, in table order: :data:`subsymbolic.agent.REASONS` is the one owner.
 REASON_ORDER: tuple[str, ...] = REASONS
-
-
-# ------------------------------------------------------------------------------ report blocks
-
-
-@dataclass(frozen=True)
-class Heading:
-    """A section heading (level 1 is the title)."""
-
-    text: str
-    level: int = 2
-
-
-@dataclass(frozen=True)
-class Paragraph:
-    """Plain text; ``**bold**`` is the only markup, rendered in both formats."""
-
-    text: str
-
-
-@dataclass(frozen=True)
-class Bullets:
-    """A bulleted list of plain-text items."""
-
-    items: tuple[str, ...]
-
-
-@dataclass(frozen=True)
-class Image:
-    """A figure: a PNG file (relative to the report's directory) and its caption."""
-
-    path: str
-    caption: str
-
-
-@dataclass(frozen=True)
-class Gallery:
-    """Several small figures side by side."""
-
-    images: tuple[Image, ...]
-
-
-Block = Heading | Paragraph | Bullets | Table | Image | Gallery
-
-
-@dataclass
-class Report:
-    """The report's content, in order, plus the facts the CLI may print."""
-
-    title: str
-    blocks: list[Block] = field(default_factory=list)
-    figures: list[Path] = field(default_factory=list)
-
-    def add(self, *blocks: Block) -> None:
-        """Append blocks."""
-        self.blocks.extend(blocks)
 
 
 # ----------------------------------------------------------------------------- formatting
@@ -634,7 +581,8 @@ def _study_section(report: Report, root: Path, config: Config) -> None:
     nothing, and the "How to read this" section points to ``subsymbolic study``.
     """
     del config
-    # imported here: study_report builds on this module's blocks
+    # imported here: study_report needs Matplotlib and the study engine, which a report of a run
+    # directory without a study never has to load
     from subsymbolic.report.study_report import paper_report_blocks
 
     report.add(*paper_report_blocks(root))
@@ -974,121 +922,6 @@ def build_report(
     _timings_section(report, timings, results)
     _how_to_read(report, far_m, _pattern_sentence(results, planners, n_tasks))
     return report
-
-
-# ------------------------------------------------------------------------------ rendering
-
-
-def render_markdown(report: Report) -> str:
-    """The report as Markdown (figures as relative image links).
-
-    Examples
-    --------
-    >>> r = Report("T", [Heading("T", 1), Table(("a", "b"), (("1", "2"),))])
-    >>> print(render_markdown(r))
-    # T
-    <BLANKLINE>
-    | a | b |
-    |---|---|
-    | 1 | 2 |
-    <BLANKLINE>
-    """
-    out: list[str] = []
-    for block in report.blocks:
-        if isinstance(block, Heading):
-            out.append(f"{'#' * block.level} {block.text}\n")
-        elif isinstance(block, Paragraph):
-            out.append(block.text + "\n")
-        elif isinstance(block, Bullets):
-            out.append("\n".join(f"- {item}" for item in block.items) + "\n")
-        elif isinstance(block, Table):
-            out.append(markdown_table(block))
-        elif isinstance(block, Image):
-            out.append(f"![{block.caption}]({block.path})\n\n*{block.caption}*\n")
-        elif isinstance(block, Gallery):
-            out.append("\n".join(f"![{im.caption}]({im.path})" for im in block.images) + "\n")
-    return "\n".join(out)
-
-
-_CSS = """
-body { font-family: -apple-system, 'Segoe UI', Helvetica, Arial, sans-serif; max-width: 1100px;
-       margin: 2em auto; padding: 0 1em; color: #222; line-height: 1.45; }
-h1 { border-bottom: 2px solid #444; padding-bottom: .2em; }
-h2 { border-bottom: 1px solid #bbb; padding-bottom: .15em; margin-top: 2em; }
-table { border-collapse: collapse; margin: .8em 0; font-size: .9em; }
-th, td { border: 1px solid #ccc; padding: .25em .6em; text-align: right; }
-th { background: #f0f0f0; }
-td:first-child, th:first-child { text-align: left; }
-caption { caption-side: bottom; text-align: left; font-size: .85em; color: #555;
-          padding-top: .3em; }
-figure { margin: 1em 0; }
-figure img { max-width: 100%; border: 1px solid #ddd; }
-figcaption { font-size: .85em; color: #555; }
-.full { white-space: nowrap; }
-.gallery { display: grid; grid-template-columns: repeat(auto-fill, minmax(520px, 1fr));
-           gap: .8em; }
-"""
-
-
-def _html_inline(text: str) -> str:
-    parts = html.escape(text).split("**")
-    return "".join(f"<strong>{p}</strong>" if i % 2 else p for i, p in enumerate(parts))
-
-
-def _data_uri(path: Path) -> str:
-    try:
-        data = path.read_bytes()
-    except OSError as e:
-        raise InputError(f"cannot read figure ({e})", path) from None
-    return "data:image/png;base64," + base64.b64encode(data).decode("ascii")
-
-
-def render_html(report: Report, base: str | os.PathLike[str]) -> str:
-    """The report as one self-contained HTML page; figures (paths relative to ``base``) are
-    embedded as base64 PNG data URIs.
-
-    Examples
-    --------
-    >>> r = Report("T", [Heading("T", 1), Paragraph("a **b** <c>")])
-    >>> "<strong>b</strong> &lt;c&gt;" in render_html(r, ".")
-    True
-    """
-    root = Path(base)
-    body: list[str] = []
-
-    def figure(im: Image) -> str:
-        # the page is self-contained; the links open the full-size files beside it
-        png = html.escape(im.path)
-        pdf = html.escape(str(Path(im.path).with_suffix(".pdf")))
-        links = f' <a href="{png}">PNG</a>'
-        if (root / Path(im.path).with_suffix(".pdf")).exists():
-            links += f' · <a href="{pdf}">PDF</a>'
-        return (f'<figure><a href="{png}"><img src="{_data_uri(root / im.path)}" '
-                f'alt="{html.escape(im.caption)}"></a>'
-                f'<figcaption>{_html_inline(im.caption)} <span class="full">full size:{links}'
-                "</span></figcaption></figure>")
-
-    for block in report.blocks:
-        if isinstance(block, Heading):
-            body.append(f"<h{block.level}>{_html_inline(block.text)}</h{block.level}>")
-        elif isinstance(block, Paragraph):
-            body.append(f"<p>{_html_inline(block.text)}</p>")
-        elif isinstance(block, Bullets):
-            items = "".join(f"<li>{_html_inline(i)}</li>" for i in block.items)
-            body.append(f"<ul>{items}</ul>")
-        elif isinstance(block, Table):
-            body.append(html_table(block, _html_inline))
-        elif isinstance(block, Image):
-            body.append(figure(block))
-        elif isinstance(block, Gallery):
-            body.append('<div class="gallery">' + "".join(figure(im) for im in block.images)
-                        + "</div>")
-    return (
-        "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n"
-        f"<title>{html.escape(report.title)}</title>\n<style>{_CSS}</style>\n</head>\n<body>\n"
-        + "\n".join(body)
-        + "\n</body>\n</html>\n"
-    )
 
 
 def write_report(

@@ -34,16 +34,8 @@ from subsymbolic.errors import InputError
 from subsymbolic.experiment.study import PaperLevel, Study, paper_levels, summarise
 from subsymbolic.io import atomic_write_json, atomic_write_text, load_json
 from subsymbolic.report.arena_plot import save_figure
-from subsymbolic.report.report import (
-    Block,
-    Bullets,
-    Heading,
-    Image,
-    Paragraph,
-    Report,
-    render_html,
-    render_markdown,
-)
+from subsymbolic.report.blocks import Block, Bullets, Heading, Image, Paragraph, Report
+from subsymbolic.report.render import render_html, render_markdown
 from subsymbolic.report.tables import Table
 from subsymbolic.report.tables import num as _num
 

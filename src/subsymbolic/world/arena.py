@@ -339,16 +339,14 @@ class _Solid(_Model):
         return _look(self.colour, self.ir_reflectance)
 
 
-class PolygonObject(_Solid):
-    """A solid object with a polygonal outline (a simple polygon of at least three points)."""
+class _Outline(_Model):
+    """What a polygonal object and a region share: ``points``, a simple polygon (the field is
+    declared by each, so their order in a written arena stays their own)."""
 
-    kind: Literal["polygon"]
-    name: str = ""
-    points: tuple[Point, ...] = Field(min_length=3, max_length=MAX_POLYGON_VERTICES)
-    colour: Colour | None = None
-    ir_reflectance: Reflectance | None = None
+    if TYPE_CHECKING:
+        points: tuple[Point, ...]
 
-    @field_validator("points")
+    @field_validator("points", check_fields=False)
     @classmethod
     def _simple(cls, points: tuple[Point, ...]) -> tuple[Point, ...]:
         return _check_simple_polygon(points)
@@ -356,6 +354,16 @@ class PolygonObject(_Solid):
     def ring(self) -> np.ndarray:
         """The outline as an open ``(n, 2)`` vertex array."""
         return _open_ring(self.points)
+
+
+class PolygonObject(_Solid, _Outline):
+    """A solid object with a polygonal outline (a simple polygon of at least three points)."""
+
+    kind: Literal["polygon"]
+    name: str = ""
+    points: tuple[Point, ...] = Field(min_length=3, max_length=MAX_POLYGON_VERTICES)
+    colour: Colour | None = None
+    ir_reflectance: Reflectance | None = None
 
 
 class CircleObject(_Solid):
@@ -379,19 +387,10 @@ def _look(
 ArenaObject = Annotated[PolygonObject | CircleObject, Field(discriminator="kind")]
 
 
-class Region(_Model):
+class Region(_Outline):
     """A simple polygon of at least three points."""
 
     points: tuple[Point, ...] = Field(min_length=3, max_length=MAX_POLYGON_VERTICES)
-
-    @field_validator("points")
-    @classmethod
-    def _simple(cls, points: tuple[Point, ...]) -> tuple[Point, ...]:
-        return _check_simple_polygon(points)
-
-    def ring(self) -> np.ndarray:
-        """The outline as an open ``(n, 2)`` vertex array."""
-        return _open_ring(self.points)
 
 
 def _raw_point_count(item: Any, many: bool = False) -> int:
