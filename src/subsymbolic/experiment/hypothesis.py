@@ -508,7 +508,7 @@ def write_hypothesis_report(study: Study) -> HypothesisFiles:
             t1 = stats.failure_table(runs, planners, n_tasks)
             t2 = stats.actions_table(runs, planners, n_tasks)
             rep.add(Paragraph(
-                f"Run directory `{cell.path.relative_to(root)}` (`subsymbolic report` on it gives "
+                f"Run directory **{cell.path.relative_to(root)}** (subsymbolic report on it gives "
                 "its full report). Table 1, failure rate per task:"
             ))
             rep.add(failure_block(t1))
@@ -516,8 +516,8 @@ def write_hypothesis_report(study: Study) -> HypothesisFiles:
             rep.add(actions_block(t2))
     rep.add(Heading("How to read this", 2))
     rep.add(Bullets((
-        "The lab/sonar condition with the configuration's seed is exactly `subsymbolic "
-        "reproduce`'s run; the other three change only the arena and/or the sensor suite "
+        "The lab/sonar condition with the configuration's seed is exactly the run of "
+        "subsymbolic reproduce; the other three change only the arena and/or the sensor suite "
         "(docs/robot-model.md, docs/arena-format.md).",
         "The paper's numbers in Tables 1 and 2 are those of its own lab with sonar; they are "
         "quoted for the lab/sonar condition's sake only.",
