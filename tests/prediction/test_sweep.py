@@ -32,3 +32,71 @@ def test_the_default_sweep_uses_the_list() -> None:
     assert table["n_hidden"].tolist() == list(SWEEP_SIZES) * 4
     # 90 training triples per action: the larger sizes cannot draw their centres
     assert table["skipped"].tolist() == [s > 90 for s in SWEEP_SIZES] * 4
+
+
+def _triples(n: int = 480, seed: int = 0) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    rng = np.random.default_rng(seed)
+    before = rng.uniform(0.2, 3.0, (n, 4))
+    action = np.arange(n) % 4
+    after = np.clip(before + 0.2 * (action[:, None] - 1.5) + rng.normal(0, 0.05, (n, 4)), 0, 5)
+    return before, action, after
+
+
+_SMALL = RbfConfig(
+    hidden_forward=12,
+    hidden_backward=12,
+    hidden_left=8,
+    hidden_right=8,
+    competitive_iterations=3,
+    max_iterations=60,
+    stop_patience=20,
+)
+
+
+def test_the_configured_size_is_the_predictors_network() -> None:
+    from subsymbolic.prediction import PerceptionPredictor
+
+    b, a, p = _triples()
+    table = sweep_hidden_units(b, a, p, sizes=(8, 12, 20), config=_SMALL, random_state=5)
+    pp = PerceptionPredictor(_SMALL, random_state=5, n_jobs=1).fit(b, a, p)
+    for act, net in enumerate(pp.networks_):
+        row = int(np.flatnonzero((table["action"] == act) & (table["n_hidden"] == net.n_hidden))[0])
+        best = net.best_iteration_
+        assert table["val_rms"][row] == net.history_["val_rms"][best]
+        assert table["train_rms"][row] == net.history_["train_rms"][best]
+        assert table["iterations"][row] == net.n_iterations_
+        assert table["best_iteration"][row] == best
+
+
+def test_a_fitted_predictor_gives_the_same_table_without_training_its_networks() -> None:
+    from subsymbolic.prediction import PerceptionPredictor
+
+    b, a, p = _triples()
+    sizes = (8, 12, 20)
+    alone = sweep_hidden_units(b, a, p, sizes=sizes, config=_SMALL, random_state=5, n_jobs=2)
+    pp = PerceptionPredictor(_SMALL, random_state=5, n_jobs=1).fit(b, a, p)
+    labels: list[str] = []
+    reused = sweep_hidden_units(
+        b, a, p, sizes=sizes, config=_SMALL, random_state=5, n_jobs=2, fitted=pp,
+        progress=lambda done, total, label: labels.append(label),
+    )
+    assert alone.keys() == reused.keys()
+    for key in alone:
+        np.testing.assert_array_equal(alone[key], reused[key], err_msg=key)
+    assert sum("the model's network" in label for label in labels) == 4
+    assert len(labels) == 12
+
+
+def test_a_predictor_of_other_data_is_refused() -> None:
+    import pytest
+
+    from subsymbolic.errors import InputError
+    from subsymbolic.prediction import PerceptionPredictor
+
+    b, a, p = _triples()
+    other = PerceptionPredictor(_SMALL, random_state=6, n_jobs=1).fit(b, a, p)
+    with pytest.raises(InputError, match="not validated on this split"):
+        sweep_hidden_units(b, a, p, sizes=(12,), config=_SMALL, random_state=5, fitted=other)
+    bigger = _SMALL.model_copy(update={"hidden_forward": 20})
+    with pytest.raises(InputError, match="12 units"):
+        sweep_hidden_units(b, a, p, sizes=(12,), config=bigger, random_state=5, fitted=other)

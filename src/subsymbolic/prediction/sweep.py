@@ -16,7 +16,7 @@ from subsymbolic.actions import ACTION_NAMES
 from subsymbolic.config import RbfConfig
 from subsymbolic.errors import InputError
 from subsymbolic.prediction.network import RandomState, RBFNetwork
-from subsymbolic.prediction.predictor import _fit_all, _subsets
+from subsymbolic.prediction.predictor import PerceptionPredictor, _fit_all, _Subset, _subsets
 
 __all__ = ["DEFAULT_SWEEP_SIZES", "QUICK_SWEEP_SIZES", "SWEEP_SIZES", "sweep_hidden_units"]
 
@@ -37,13 +37,22 @@ def sweep_hidden_units(
     random_state: RandomState = None,
     progress: Callable[[int, int, str], None] | None = None,
     n_jobs: int | None = None,
+    fitted: PerceptionPredictor | None = None,
 ) -> dict[str, np.ndarray]:
     """Train one network per action and size; the table behind the paper's Fig. 6.
 
     Every action is split once (the same way :class:`PerceptionPredictor` splits it for the same
-    ``random_state``); every size then gets its own network stream. A size larger than an
-    action's training subset cannot draw its centres and is reported as a row with
-    ``skipped=True`` and NaN errors.
+    ``random_state``). The size the configuration gives an action (``config.hidden_*``, the
+    paper's 250 and 200) takes that action's network stream itself, so its network *is* the
+    predictor's network for that action (the one the planners use); every other size gets its
+    own child of that stream. A size larger than an action's training subset cannot draw its
+    centres and is reported as a row with ``skipped=True`` and NaN errors.
+
+    Because of that, a predictor already fitted on the same triples with the same ``config`` and
+    ``random_state`` (``fitted``) holds those networks: they are taken from it instead of being
+    trained again, and the table is the same either way (``reproduce`` saves a fifth of the
+    sweep so). Each taken network is checked against the action's validation split: its
+    recorded validation error must be the one it has on that split.
 
     Parameters
     ----------
@@ -60,6 +69,9 @@ def sweep_hidden_units(
     n_jobs
         Networks trained at the same time, in threads; ``None`` uses every usable core. The
         table does not depend on it.
+    fitted
+        Optional :class:`PerceptionPredictor` fitted with the same triples, ``config`` and
+        ``random_state``; its networks fill the cells of the configured sizes.
 
     Returns
     -------
@@ -99,15 +111,17 @@ def sweep_hidden_units(
             "mean_val_rms",
         )
     }
+    hidden = cfg.hidden_units()
+    reused = _fitted_networks(fitted, subsets, hidden)
     cells = [
-        (sub, size, rng)
+        (sub, size, base_rng if size == hidden[sub.action] else child)
         for sub, base_rng in zip(subsets, net_rngs, strict=True)
-        for size, rng in zip(size_list, base_rng.spawn(len(size_list)), strict=True)
+        for size, child in zip(size_list, base_rng.spawn(len(size_list)), strict=True)
     ]
     jobs = [
         (RBFNetwork.from_config(size, cfg, random_state=rng).set_training_curve(False), sub)
         for sub, size, rng in cells
-        if size <= sub.n_train
+        if size <= sub.n_train and not (size == hidden[sub.action] and sub.action in reused)
     ]
     finished = [0]
 
@@ -124,7 +138,7 @@ def sweep_hidden_units(
             f"val RMS {net.history_['val_rms'][best]:.3f} m"
         )
 
-    fitted = iter(_fit_all(jobs, n_jobs, done))
+    trained = iter(_fit_all(jobs, n_jobs, done))
     for sub, size, _rng in cells:
         skipped = size > sub.n_train
         val = train = math.nan
@@ -132,7 +146,11 @@ def sweep_hidden_units(
         if skipped:
             report(f"{ACTION_NAMES[sub.action]} {size} units: skipped")
         else:
-            net = next(fitted)
+            if size == hidden[sub.action] and sub.action in reused:
+                net = reused[sub.action]
+                report(f"{ACTION_NAMES[sub.action]} {size} units: the model's network")
+            else:
+                net = next(trained)
             best = net.best_iteration_
             val = float(net.history_["val_rms"][best])
             train = float(net.history_["train_rms"][best])
@@ -164,3 +182,34 @@ def sweep_hidden_units(
         "best_iteration": np.array(rows["best_iteration"], dtype=np.int64),
         "mean_val_rms": np.array(rows["mean_val_rms"], dtype=np.float64),
     }
+
+
+def _fitted_networks(
+    fitted: PerceptionPredictor | None, subsets: Sequence[_Subset], hidden: Sequence[int]
+) -> dict[int, RBFNetwork]:
+    """The networks of ``fitted`` by action id, each checked to belong to these splits."""
+    if fitted is None:
+        return {}
+    networks = fitted.networks_  # raises NotFittedError when it is not fitted
+    out: dict[int, RBFNetwork] = {}
+    for sub in subsets:
+        net = networks[sub.action]
+        name = ACTION_NAMES[sub.action]
+        if net.n_hidden != hidden[sub.action] or net.n_features_in_ != sub.X_val.shape[1]:
+            raise InputError(
+                f"the fitted predictor's {name!r} network has {net.n_hidden} units and "
+                f"{net.n_features_in_} inputs; the sweep's configuration gives "
+                f"{hidden[sub.action]} units and the triples {sub.X_val.shape[1]} sensors",
+                "fitted",
+            )
+        recorded = float(net.history_["val_rms"][net.best_iteration_])
+        measured = net.rms(sub.X_val, sub.Y_val)
+        if not math.isclose(measured, recorded, rel_tol=1e-9, abs_tol=1e-12):
+            raise InputError(
+                f"the fitted predictor's {name!r} network was not validated on this split "
+                f"(validation RMS {measured:.6g} m here, {recorded:.6g} m recorded): it was "
+                "trained on other triples, another configuration or another random_state",
+                "fitted",
+            )
+        out[sub.action] = net
+    return out
