@@ -161,3 +161,33 @@ def test_shipped_paper_config_is_the_defaults() -> None:
 def test_export_needs_a_store(tmp_path: Path) -> None:
     _bad(["export", str(tmp_path)], "results.sqlite")
     _bad(["export", str(tmp_path), "--format", "xlsx"], "xlsx")
+
+
+def test_plan_with_a_model_of_other_sensors_names_the_model(tmp_path: Path) -> None:
+    import numpy as np
+
+    from subsymbolic.config import load_config
+    from subsymbolic.exploration import Experience
+    from subsymbolic.model import train_model
+
+    rng = np.random.default_rng(0)
+    n = 200
+    before = rng.uniform(0.2, 3.0, (n, 8))  # a real robot's log with 8 range sensors
+    experience = Experience(
+        before=before,
+        action=np.arange(n) % 4,
+        after=np.roll(before, 1, axis=1),
+        pose_before=np.zeros((n, 3)),
+        pose_after=np.zeros((n, 3)),
+        reset=np.zeros(n, dtype=bool),
+        duration_s=np.full(n, 3.0),
+        metadata={"source": "csv"},
+    )
+    cfg = load_config(overrides=["som.rows=4", "som.cols=4", "som.epochs=2"])
+    model_dir = tmp_path / "m8"
+    train_model(experience, cfg, with_rbf=False).save(model_dir)
+    message = _bad(
+        ["plan", str(model_dir), "--start", "3.0,1.0,270", "--goal", "3.8,1.5,270"],
+        "m8", "trained on perceptions of 8 readings", "gives 16",
+    )
+    assert "X has" not in message

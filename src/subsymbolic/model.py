@@ -36,7 +36,6 @@ from subsymbolic.seeding import phase_rng
 
 MODEL_FORMAT = "subsymbolic-model"
 MODEL_FORMAT_VERSION = 1
-_FILES = ("model.json", "dataset.npz", "som.npz", "links.npz", "rbf.npz")
 
 
 @dataclass

@@ -30,3 +30,16 @@ def test_a_pose_the_robot_cannot_take_is_refused_naming_where(
     with pytest.raises(InputError, match=r"goal \(.*\) is outside the arena or the robot") as info:
         check_pose(world, pose, "goal", "--goal")
     assert info.value.path == "--goal"
+
+
+def test_an_impossible_task_draw_names_both_rules_and_the_way_out(world: World) -> None:
+    import numpy as np
+
+    from subsymbolic.experiment.tasks import draw_tasks
+
+    cfg = Config().experiment.model_copy(update={"min_task_separation_m": 40.0})
+    with pytest.raises(InputError, match="could not draw task 1") as info:
+        draw_tasks(world, cfg, np.random.default_rng(0))
+    message = str(info.value)
+    assert "40.0 m apart" in message and "20.0 deg apart" in message
+    assert "experiment.task_poses" in message

@@ -186,6 +186,15 @@ def plan(
     goal_pose = parse_pose(goal, "goal")
     model = Model.load(model_dir)
     world = World(load_arena(arena or model.config.arena), model.config.robot)
+    trained_on = model.som.n_features_in_
+    if world.n_sensors != trained_on:  # e.g. a model of a real robot's log with other sensors
+        modalities = ", ".join(model.config.robot.sensors.modalities)
+        raise InputError(
+            f"the model's map was trained on perceptions of {trained_on} readings, but the "
+            f"simulated robot of its configuration ({modalities}) gives {world.n_sensors}; "
+            "plan with the robot the data came from (or --env, for a Gymnasium environment)",
+            model_dir,
+        )
     for what, pose in (("start", start_pose), ("goal", goal_pose)):
         check_pose(world, pose, what, f"--{what}")
     the_planner = model.planner(planner)

@@ -1,9 +1,17 @@
 """The experiment layer: run identities, executors, the results store and the paper's statistics.
 
 * :mod:`~subsymbolic.experiment.specs` — :class:`RunSpec` and the order of runs.
+* :mod:`~subsymbolic.experiment.tasks` — the experiment's tasks (drawn, or given as poses).
+* :mod:`~subsymbolic.experiment.runner` — one run in a worker: :class:`RunContext`.
 * :mod:`~subsymbolic.experiment.executors` — :func:`run_all` (serial, local processes, Dask).
-* :mod:`~subsymbolic.experiment.store` — :class:`ResultsStore` (SQLite) and the run-directory lock.
-* :mod:`~subsymbolic.experiment.stats` — Tables 1 and 2, t-tests, Fisher tests, aliasing.
+* :mod:`~subsymbolic.experiment.schema` — the run schema, from :class:`RunRecord`.
+* :mod:`~subsymbolic.experiment.store` — :class:`ResultsStore` (SQLite).
+* :mod:`~subsymbolic.experiment.lock` — the run directory's lock.
+* :mod:`~subsymbolic.experiment.rundir` — every run-directory file name and reader.
+* :mod:`~subsymbolic.experiment.export` — the store as CSV or Parquet.
+* :mod:`~subsymbolic.experiment.stats` — Tables 1 and 2, t-tests, Fisher tests, aliasing, claims.
+* :mod:`~subsymbolic.experiment.study` — ``subsymbolic study``: conditions x seeds.
+* :mod:`~subsymbolic.experiment.hypothesis` — the paper's hypothesis: arena x perception.
 """
 
 from subsymbolic.experiment.executors import RunFailedError, run_all, run_pending

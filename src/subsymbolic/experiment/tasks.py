@@ -138,7 +138,11 @@ def draw_tasks(
                 break
         else:
             raise InputError(
-                f"could not draw task {number}: no start/goal pair in the task area is "
-                f"{config.min_task_separation_m} m apart"
+                f"could not draw task {number} in {max_tries} tries: no start/goal pair in the "
+                f"task area is at least {config.min_task_separation_m} m apart with headings "
+                f"at least {config.min_task_turn_deg} deg apart (lower "
+                "experiment.min_task_separation_m or experiment.min_task_turn_deg, or give "
+                "experiment.task_poses)",
+                "experiment",
             )
     return tasks
