@@ -440,6 +440,8 @@ def main(argv: list[str] | None = None) -> int:
             "(quick configuration: the targets are for the paper's defaults; shown for "
             "reference only)"
         )
+    cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
+    cores = max(int(cores or 1), 1)
     rows: list[tuple[str, str, str, str]] = [
         (
             "reproduce cold (empty Numba cache), s",
@@ -470,6 +472,14 @@ def main(argv: list[str] | None = None) -> int:
             _fmt(warm["sim_rate_experiment"], ".0f"),
             f">= {TARGET_SIM_RATE:g}",
             _verdict(checks["sim_rate_warm>=1000"]),
+        ),
+        ("CPU of the process tree (cold), s", _fmt(cold["cpu_s"], ".1f"), "-", "info"),
+        ("CPU of the process tree (warm), s", _fmt(warm["cpu_s"], ".1f"), "-", "info"),
+        (
+            f"  warm CPU / {cores} cores: the wall floor, s",
+            _fmt(None if warm["cpu_s"] is None else warm["cpu_s"] / cores, ".1f"),
+            "-",
+            "info",
         ),
         ("sim robot-s / wall-s, whole job (cold)", _fmt(cold["sim_rate_job"], ".0f"), "-", "info"),
         ("sim robot-s / wall-s, whole job (warm)", _fmt(warm["sim_rate_job"], ".0f"), "-", "info"),

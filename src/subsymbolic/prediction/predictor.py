@@ -136,8 +136,9 @@ def _fit_all(
     """Fit independent networks, several at once in threads; yields them in ``jobs`` order.
 
     Each network has its own Generator and data, and the Numba kernels release the GIL, so the
-    fits run in parallel and give exactly the weights of fitting one after another. ``done(i)``
-    is called as job ``i`` finishes.
+    fits run in parallel and give exactly the weights of fitting one after another. The largest
+    networks start first (longest job first), so the last one to finish is a small one and no
+    core waits long for it. ``done(i)`` is called as job ``i`` finishes.
     """
     workers = usable_cores() if n_jobs is None else int(n_jobs)
     if workers < 1:
@@ -158,7 +159,8 @@ def _fit_all(
     from concurrent.futures import ThreadPoolExecutor, as_completed
 
     with ThreadPoolExecutor(max_workers=min(workers, len(jobs))) as pool:
-        futures = {pool.submit(fit, i): i for i in range(len(jobs))}
+        largest_first = sorted(range(len(jobs)), key=lambda i: -jobs[i][0].n_hidden)
+        futures = {pool.submit(fit, i): i for i in largest_first}
         if done is not None:
             for future in as_completed(futures):
                 future.result()
