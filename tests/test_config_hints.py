@@ -51,7 +51,7 @@ def test_a_mismatched_run_directory_names_keys_and_ways_on(tmp_path: Path) -> No
         RunDirectory(tmp_path / "run", Config())
     text = str(info.value)
     assert "experiment.runs 10 (directory) -> 22 (now)" in text
-    assert "use a new directory" in text
+    assert "use a new run directory" in text
     assert f"--config {tmp_path / 'run' / 'config.toml'}" in text
     # the way on it names works: the directory's own config.toml is accepted
     again = load_config(tmp_path / "run" / "config.toml")

@@ -14,7 +14,9 @@ A run directory is self-contained::
     report.md, report.html
 
 Each phase skips work whose output is already there, so ``reproduce`` started again on the same
-directory resumes where it stopped; a directory made with another configuration is refused.
+directory resumes where it stopped; a directory made with another configuration is refused,
+unless it is a larger experiment of the same settings and ``extend`` is asked for
+(:mod:`subsymbolic.experiment.extend`).
 
 Examples
 --------
@@ -28,7 +30,7 @@ import contextlib
 import json
 import os
 import time
-from collections.abc import Callable, Iterator, Sequence
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -36,6 +38,7 @@ import numpy as np
 
 from subsymbolic.config import Config, config_from_dict, config_to_toml
 from subsymbolic.errors import InputError
+from subsymbolic.experiment.extend import Extension, extend_run_directory, extendable
 from subsymbolic.experiment.lock import RunDirLock, acquire_lock
 from subsymbolic.experiment.rundir import RunDirFiles, model_content_hash
 from subsymbolic.experiment.store import ResultsStore
@@ -49,8 +52,12 @@ from subsymbolic.io import (
     read_toml,
 )
 from subsymbolic.model import Model, train_model
+from subsymbolic.prediction.predictor import PerceptionPredictor
 from subsymbolic.prediction.sweep import QUICK_SWEEP_SIZES as QUICK_SWEEP_SIZES  # re-exported
-from subsymbolic.prediction.sweep import SWEEP_SIZES  # Fig. 6: the one list of sizes
+from subsymbolic.prediction.sweep import (
+    SWEEP_SIZES,  # Fig. 6: the one list of sizes
+    TRAINED_COLUMNS,
+)
 from subsymbolic.seeding import phase_rng
 from subsymbolic.world import Arena, World, load_arena
 
@@ -77,9 +84,18 @@ Progress = Callable[[int, int], None]
 
 
 def mismatch_message(
-    saved: Config, wanted: Config, shown: int = 4, directory: str | os.PathLike[str] = "DIR"
+    saved: Config,
+    wanted: Config,
+    shown: int = 4,
+    directory: str | os.PathLike[str] = "DIR",
+    *,
+    extend: bool = False,
 ) -> str:
     """Why a run directory refuses a configuration: the keys that differ, and what to do.
+
+    Where every difference is sound to extend it says ``--extend``, else why ``--extend`` cannot
+    help; with ``extend`` (given, but refused) why each key cannot be extended over
+    (:func:`subsymbolic.experiment.extend.mismatch_text`).
 
     Examples
     --------
@@ -87,21 +103,13 @@ def mismatch_message(
     >>> print(mismatch_message(load_config(overrides=["experiment.runs=10"]), Config()))
     ... # doctest: +NORMALIZE_WHITESPACE
     run directory belongs to a different configuration: experiment.runs 10 (directory) -> 22
-    (now); use a new directory (e.g. --out runs/other), or repeat the settings the directory was
-    made with (its config.toml: --config DIR/config.toml)
+    (now); add --extend to extend the directory to it (the runs made are kept, only the new ones
+    run), or use a new run directory (e.g. runs/other), or repeat the settings the directory
+    was made with (its config.toml: --config DIR/config.toml)
     """
-    from subsymbolic.config import config_differences
+    from subsymbolic.experiment.extend import mismatch_text
 
-    diffs = config_differences(saved, wanted)
-    parts = [f"{key} {old!r} (directory) -> {new!r} (now)" for key, old, new in diffs[:shown]]
-    if len(diffs) > shown:
-        parts.append(f"and {len(diffs) - shown} more")
-    listed = ", ".join(parts) if parts else "the fingerprints differ"
-    return (
-        f"run directory belongs to a different configuration: {listed}; use a new directory "
-        "(e.g. --out runs/other), or repeat the settings the directory was made with "
-        f"(its config.toml: --config {Path(directory) / 'config.toml'})"
-    )
+    return mismatch_text(saved, wanted, directory, extend=extend, shown=shown)
 
 
 def sweep_table(
@@ -111,11 +119,18 @@ def sweep_table(
     *,
     seed: int | None = None,
     progress: Progress | None = None,
+    fitted: PerceptionPredictor | None = None,
+    kept: Mapping[tuple[int, int], Mapping[str, Any]] | None = None,
+    on_row: Callable[[dict[str, Any]], None] | None = None,
 ) -> dict[str, np.ndarray]:
     """Fig. 6's table for ``experience``: ``reproduce``'s sweep phase and ``rbf sweep``.
 
     The networks are drawn from the RBF phase's Generator of ``seed`` (default: the
     configuration's), trained with ``config.rbf``; ``progress(done, total)`` after each network.
+    ``fitted`` (the model's predictor, trained from the same experience, configuration and seed)
+    gives the networks of the configured sizes without training them again; the table is the
+    same with or without it (see :func:`~subsymbolic.prediction.sweep_hidden_units`), as it is
+    with ``kept`` (the cells an interrupted sweep finished; ``on_row`` is told each new one).
     """
     from subsymbolic.prediction import sweep_hidden_units
 
@@ -128,6 +143,9 @@ def sweep_table(
         config=config.rbf,
         random_state=phase_rng(root, "rbf"),
         progress=None if progress is None else (lambda done, total, _label: progress(done, total)),
+        fitted=fitted,
+        kept=kept,
+        on_row=on_row,
     )
 
 
@@ -145,9 +163,16 @@ class RunDirectory(RunDirFiles):
         The configuration. For an existing directory it must have the same fingerprint as the
         directory's ``config.toml`` (else :class:`InputError`, nothing changed); ``None`` reads
         the directory's own configuration.
+    extend
+        Accept a ``config`` the directory can be extended to (more runs, tasks or planners;
+        :mod:`subsymbolic.experiment.extend`): the directory is made ``config``'s at once, under
+        its lock, keeping every run made; :attr:`extension` says what changed. A difference
+        that is not sound to extend is still refused, naming the key and why.
     """
 
-    def __init__(self, path: str | os.PathLike[str], config: Config | None = None) -> None:
+    def __init__(
+        self, path: str | os.PathLike[str], config: Config | None = None, *, extend: bool = False
+    ) -> None:
         self.path = Path(path)
         if file_kind(self.path) not in ("missing", "directory"):
             raise InputError("run directory is a file, not a directory", self.path)
@@ -160,8 +185,13 @@ class RunDirectory(RunDirFiles):
                 )
             config = saved
         elif saved is not None and saved.fingerprint() != config.fingerprint():
-            raise InputError(mismatch_message(saved, config, directory=self.path), self.path)
+            if not (extend and extendable(saved, config)):
+                raise InputError(
+                    mismatch_message(saved, config, directory=self.path, extend=extend), self.path
+                )
         self.config = config
+        #: What ``extend=True`` changed (None: the directory was not extended).
+        self.extension: Extension | None = None
         self._lock: RunDirLock | None = None
         self._precompiler: Any = None  # kernels compiled beside exploration (cold cache only)
         arena = load_arena(config.arena) if not self.arena_path.exists() else None
@@ -170,6 +200,9 @@ class RunDirectory(RunDirFiles):
             atomic_write_bytes(self.arena_path, Path(arena.source).read_bytes())
         if saved is None:
             atomic_write_text(self.config_path, config_to_toml(config))
+        elif saved.fingerprint() != config.fingerprint():  # extend: checked above
+            with self.locked():  # config.toml is read again, and rewritten, under the lock
+                self.extension = extend_run_directory(self, config)
 
     # -- paths -----------------------------------------------------------------------------------
     def _saved_config(self) -> Config | None:
@@ -284,23 +317,51 @@ class RunDirectory(RunDirFiles):
 
         experience = self.explore()
         t0 = time.perf_counter()
-        table = sweep_table(experience, self.config, sizes, progress=progress)
+        # the model's own networks are the sweep's cells of the configured sizes: reuse them
+        model_file = self.model_dir / "model.json"
+        fitted = Model.load(self.model_dir).predictor if model_file.exists() else None
+        # every finished network is recorded at once: a killed sweep resumes with the rest
+        identity = self.sweep_identity(self.config, tuple(sizes))
+        kept = self.read_sweep_partial(identity)
+        rows = [{"action": a, "n_hidden": h, **r} for (a, h), r in kept.items()]
+
+        def finished(row: dict[str, Any]) -> None:
+            rows.append({k: row[k] for k in ("action", "n_hidden", *TRAINED_COLUMNS)})
+            self.write_sweep_partial(identity, rows)
+
+        table = sweep_table(
+            experience, self.config, sizes, progress=progress, fitted=fitted, kept=kept,
+            on_row=finished,
+        )
         # the table only: the report draws Fig. 6 from it (drawing it here too was work twice)
         atomic_write_text(self.sweep_path, sweep_csv_text(table))
+        self.sweep_partial_path.unlink(missing_ok=True)
         self._record(sweep_s=time.perf_counter() - t0)
         return self.sweep_path
 
     def tasks(self) -> list[Task]:
-        """The experiment's tasks (drawn once, then read back)."""
+        """The experiment's tasks (drawn once, then read back).
+
+        ``tasks.json`` holds headings in degrees, which need not convert back to the drawn
+        radians bit for bit; where the file holds exactly the configuration's own draw, the draw
+        is used, so a resumed (or extended) experiment runs the very tasks a fresh one runs.
+        """
         if self.tasks_path.exists():
             tasks = self.read_tasks()
             self._check_task_poses(tasks)
+            with contextlib.suppress(InputError):  # no draw (bad task_poses): the file's tasks
+                drawn = self._draw_tasks()
+                if [Task.from_dict(t.to_dict()) for t in drawn] == tasks:
+                    return drawn
             return tasks
-        tasks = draw_tasks(
-            self.world(), self.config.experiment, phase_rng(self.config.seed, "tasks")
-        )
+        tasks = self._draw_tasks()
         atomic_write_json(self.tasks_path, [t.to_dict() for t in tasks])
         return tasks
+
+    def _draw_tasks(self) -> list[Task]:
+        return draw_tasks(
+            self.world(), self.config.experiment, phase_rng(self.config.seed, "tasks")
+        )
 
     def _check_task_poses(self, tasks: list[Task]) -> None:
         """Refuse a task whose start or goal the robot cannot stand on (as for the config's)."""

@@ -100,3 +100,53 @@ def test_a_predictor_of_other_data_is_refused() -> None:
     bigger = _SMALL.model_copy(update={"hidden_forward": 20})
     with pytest.raises(InputError, match="12 units"):
         sweep_hidden_units(b, a, p, sizes=(12,), config=bigger, random_state=5, fitted=other)
+
+
+def test_an_interrupted_sweep_resumed_from_its_rows_gives_the_same_table() -> None:
+    from subsymbolic.prediction.sweep import TRAINED_COLUMNS
+
+    b, a, p = _triples()
+    sizes = (8, 12, 20, 500)  # 500: more units than training triples, skipped
+    told: list[dict[str, object]] = []
+    whole = sweep_hidden_units(
+        b, a, p, sizes=sizes, config=_SMALL, random_state=5, n_jobs=2, on_row=told.append
+    )
+    assert len(told) == 12  # every trained cell, none of the skipped ones
+    # "killed" after 5 cells: those are kept, the other 7 are trained again
+    kept = {
+        (int(r["action"]), int(r["n_hidden"])): {k: r[k] for k in TRAINED_COLUMNS}
+        for r in told[:5]
+    }
+    again: list[dict[str, object]] = []
+    labels: list[str] = []
+    resumed = sweep_hidden_units(
+        b, a, p, sizes=sizes, config=_SMALL, random_state=5, n_jobs=2, kept=kept,
+        on_row=again.append, progress=lambda done, total, label: labels.append(label),
+    )
+    for key in whole:
+        np.testing.assert_array_equal(whole[key], resumed[key], err_msg=key)
+    assert len(again) == 7
+    assert {(r["action"], r["n_hidden"]) for r in again}.isdisjoint(kept)
+    assert sum("kept from the interrupted sweep" in label for label in labels) == 5
+    assert len(labels) == 16
+
+
+def test_kept_cells_that_cannot_be_are_refused() -> None:
+    import pytest
+
+    from subsymbolic.errors import InputError
+
+    b, a, p = _triples()
+    good = {"val_rms": 0.5, "train_rms": 0.4, "iterations": 10, "best_iteration": 3}
+    cases = {
+        (0, 99): good,  # not one of the sizes
+        (7, 8): good,  # no such action
+        (0, 8): {**good, "best_iteration": 11},  # best after the last epoch
+        (1, 8): {"val_rms": 0.5},  # columns missing
+        (2, 8): {**good, "val_rms": float("nan")},
+    }
+    for key, row in cases.items():
+        with pytest.raises(InputError, match="kept cell"):
+            sweep_hidden_units(
+                b, a, p, sizes=(8,), config=_SMALL, random_state=5, kept={key: row}
+            )

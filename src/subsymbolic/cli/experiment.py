@@ -33,6 +33,17 @@ from subsymbolic.errors import InputError
 
 config_app = typer.Typer(help="Show the resolved configuration.", no_args_is_help=True)
 
+ExtendOpt = Annotated[
+    bool,
+    typer.Option(
+        "--extend",
+        help="Extend a run directory made with a smaller configuration: more runs "
+        "(experiment.runs), more tasks (experiment.tasks), planners appended to "
+        "experiment.planners. The runs made are kept and only the missing ones run; any other "
+        "difference is still refused.",
+    ),
+]
+
 #: Steps the report announces (its figures, tables and files); the bar grows if there are more.
 _REPORT_STEPS = 11
 
@@ -101,6 +112,7 @@ def _run_phases(
     quick: bool = False,
     sweep: bool = False,
     report: bool = False,
+    extend: bool = False,
 ) -> None:
     from subsymbolic.outputs import check_run_directory
     from subsymbolic.pipeline import QUICK_SWEEP_SIZES, SWEEP_SIZES, RunDirectory
@@ -109,7 +121,7 @@ def _run_phases(
     t0 = time.perf_counter()
     cfg_now = _resolve(config, set_, quick)
     check_run_directory(run_dir)
-    rd = RunDirectory(run_dir, cfg_now)
+    rd = RunDirectory(run_dir, cfg_now, extend=extend)
     cfg = rd.config
     exp = cfg.experiment
     console.print(
@@ -117,6 +129,8 @@ def _run_phases(
         f"seed {cfg.seed}, "
         f"{exp.tasks} tasks x {exp.runs} runs x {len(exp.planners)} planners"
     )
+    if rd.extension is not None and rd.extension.differences:
+        console.print(f"extended: {escape(str(rd.extension))}")
     # the lock is taken before any phase: a second experiment on this directory is refused at
     # once, not after it explored, trained and swept
     with rd.locked(), progress_bars() as progress:
@@ -182,10 +196,13 @@ def reproduce(
     workers: WorkersOpt = None,
     scheduler: SchedulerOpt = None,
     sweep: Annotated[bool, typer.Option(help="Make Fig. 6 (RBF size sweep).")] = True,
+    extend: ExtendOpt = False,
 ) -> None:
     """The paper's whole experiment: explore, train, experiment (5 x 22 x 3 runs), report.
 
-    Started again on the same directory it resumes: finished phases and runs are kept.
+    Started again on the same directory it resumes: finished phases and runs are kept. A
+    directory made with another configuration is refused, naming the keys that differ; with
+    --extend a larger experiment of the same settings (more runs, tasks or planners) keeps it.
     """
     _run_phases(
         out,
@@ -197,6 +214,7 @@ def reproduce(
         workers=workers,
         scheduler=scheduler,
         report=True,
+        extend=extend,
     )
 
 
@@ -207,9 +225,15 @@ def experiment(
     executor: ExecutorOpt = None,
     workers: WorkersOpt = None,
     scheduler: SchedulerOpt = None,
+    extend: ExtendOpt = False,
 ) -> None:
-    """Explore and train if needed, then run every missing run into results.sqlite (resumable)."""
-    _run_phases(run_dir, config, set_, executor=executor, workers=workers, scheduler=scheduler)
+    """Explore and train if needed, then run every missing run into results.sqlite (resumable).
+
+    A directory made with another configuration is refused, naming the keys that differ; with
+    --extend a larger experiment of the same settings (more runs, tasks or planners) keeps it.
+    """
+    _run_phases(run_dir, config, set_, executor=executor, workers=workers, scheduler=scheduler,
+                extend=extend)
 
 
 def report(

@@ -39,7 +39,7 @@ import csv
 import hashlib
 import math
 import os
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, Final
 
@@ -67,6 +67,7 @@ __all__ = [
     "RESULTS_FILE",
     "SWEEP_COLUMNS",
     "SWEEP_FILE",
+    "SWEEP_PARTIAL_FILE",
     "TASKS_FILE",
     "TIMINGS_FILE",
     "RunDirFiles",
@@ -78,6 +79,9 @@ ARENA_FILE: Final = "arena.toml"
 DATASET_FILE: Final = "dataset.npz"
 MODEL_DIR: Final = "model"
 SWEEP_FILE: Final = "rbf_sweep.csv"
+#: The networks an interrupted Fig. 6 sweep finished (removed once ``rbf_sweep.csv`` is written).
+SWEEP_PARTIAL_FILE: Final = "rbf_sweep.partial.json"
+_SWEEP_PARTIAL_FORMAT: Final = "subsymbolic-sweep-partial-1"
 TASKS_FILE: Final = "tasks.json"
 RESULTS_FILE: Final = "results.sqlite"
 TIMINGS_FILE: Final = "timings.json"
@@ -96,24 +100,35 @@ _FALSE = ("false", "0", "no", "")
 _HINT_EXPERIMENT = "run `subsymbolic experiment` on this directory first"
 
 
-def model_content_hash(model_dir: str | os.PathLike[str]) -> str:
+def model_content_hash(
+    model_dir: str | os.PathLike[str], replaced: Mapping[str, bytes] | None = None
+) -> str:
     """SHA-256 over the names and bytes of a model directory's files, in name order.
 
     Two model directories have the same hash exactly when their files are byte-identical
-    (saving is deterministic, so the same training gives the same hash).
+    (saving is deterministic, so the same training gives the same hash). ``replaced`` gives
+    the bytes some files would have (the hash the directory will have once they are written;
+    a name not in the directory counts as present).
 
     Examples
     --------
     >>> import tempfile
-    >>> len(model_content_hash(tempfile.mkdtemp()))
+    >>> d = tempfile.mkdtemp()
+    >>> len(model_content_hash(d))
     64
+    >>> model_content_hash(d, {"model.json": b"{}"}) == model_content_hash(d)
+    False
     """
     from subsymbolic.outputs import MODEL_FILES
 
     root = Path(model_dir)
+    swap = dict(replaced or {})
     h = hashlib.sha256()
     for name in MODEL_FILES:
         path = root / name
+        if name in swap:
+            h.update(name.encode() + b"\0" + swap[name] + b"\0")
+            continue
         if file_kind(path) != "file":
             continue
         h.update(name.encode() + b"\0")
@@ -174,6 +189,11 @@ class RunDirFiles:
     def sweep_path(self) -> Path:
         """``rbf_sweep.csv``."""
         return self.path / SWEEP_FILE
+
+    @property
+    def sweep_partial_path(self) -> Path:
+        """``rbf_sweep.partial.json``."""
+        return self.path / SWEEP_PARTIAL_FILE
 
     @property
     def tasks_path(self) -> Path:
@@ -354,6 +374,55 @@ class RunDirFiles:
         if np.any((table["action"] < 0) | (table["action"] >= len(ACTION_NAMES))):
             raise InputError(f"column 'action' must hold ids 0..{len(ACTION_NAMES) - 1}", path)
         return table
+
+    def sweep_identity(self, config: Config, sizes: tuple[int, ...]) -> dict[str, Any]:
+        """What a Fig. 6 sweep of this directory depends on: the dataset's bytes, the RBF
+        settings, the root seed and the sizes (an interrupted sweep's networks are kept only for
+        a sweep of the same identity)."""
+        digest = hashlib.sha256(self.dataset_path.read_bytes()).hexdigest()
+        return {
+            "dataset_sha256": digest,
+            "rbf": config.rbf.model_dump(mode="json"),
+            "seed": int(config.seed),
+            "sizes": [int(s) for s in sizes],
+        }
+
+    def read_sweep_partial(self, identity: Mapping[str, Any]) -> dict[tuple[int, int], Any]:
+        """The networks an interrupted sweep of ``identity`` finished, by ``(action, n_hidden)``.
+
+        The file is this program's own record of work in progress: one that is missing, not a
+        regular file, unreadable, malformed or of another identity gives ``{}`` (the sweep then
+        trains those networks again, which gives the same table).
+        """
+        path = self.sweep_partial_path
+        if file_kind(path) != "file":
+            return {}
+        try:
+            data = load_json(path, max_bytes=1 << 20)
+            if not isinstance(data, dict) or data.get("format") != _SWEEP_PARTIAL_FORMAT:
+                return {}
+            if data.get("identity") != dict(identity):
+                return {}
+            kept: dict[tuple[int, int], Any] = {}
+            for row in data["rows"]:
+                kept[(int(row["action"]), int(row["n_hidden"]))] = {
+                    key: row[key] for key in row if key not in ("action", "n_hidden")
+                }
+            return kept
+        except (InputError, KeyError, TypeError, ValueError):
+            return {}
+
+    def write_sweep_partial(
+        self, identity: Mapping[str, Any], rows: Sequence[Mapping[str, Any]]
+    ) -> None:
+        """Record (atomically) the rows of the networks a running sweep finished so far."""
+        from subsymbolic.io import atomic_write_json
+
+        atomic_write_json(
+            self.sweep_partial_path,
+            {"format": _SWEEP_PARTIAL_FORMAT, "identity": dict(identity),
+             "rows": [dict(r) for r in rows]},
+        )
 
     def read_model(self) -> Model:
         """The trained model from ``model/``.

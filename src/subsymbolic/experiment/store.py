@@ -121,10 +121,16 @@ class ResultsStore:
         if meta is not None:
             stored = meta.get("fingerprint")
             if stored != fingerprint:
+                interrupted = (
+                    "; it was being extended (--extend) from this configuration and that was "
+                    "interrupted: run the same command with --extend again to finish"
+                    if meta.get("extended_from") == fingerprint
+                    else ""
+                )
                 raise InputError(
                     "run directory belongs to a different configuration (fingerprint "
                     f"{stored} in the store, {fingerprint} now); use a new run directory "
-                    "or the original configuration",
+                    f"or the original configuration{interrupted}",
                     p,
                 )
         else:
@@ -409,6 +415,53 @@ class ResultsStore:
                 )
             self._meta[MODEL_HASH_FIELD] = model_hash
         self._model_hash = model_hash
+
+    def rebind(self, fingerprint: str, config_json: str, model_hash: str | None = None) -> None:
+        """Make the store belong to an extended configuration (``--extend``), in one transaction.
+
+        The fingerprint and the configuration JSON become ``fingerprint`` and ``config_json``;
+        with ``model_hash``, the recorded model hash becomes it and every stored run that carried
+        the old one carries it (the model directory is about to be rewritten with the extended
+        configuration in its ``model.json``). The runs are otherwise kept as they are. The
+        previous fingerprint is kept as ``extended_from`` (with ``extended_utc``), so a run of
+        the previous configuration is told that an extension was interrupted.
+
+        Which configurations may extend which is
+        :func:`subsymbolic.experiment.extend.extend_run_directory`'s to check.
+
+        Examples
+        --------
+        >>> import tempfile
+        >>> d = tempfile.mkdtemp()
+        >>> with ResultsStore(d, fingerprint="old") as store:
+        ...     store.bind_model("a" * 64)
+        ...     store.rebind("new", "{}", "b" * 64)
+        >>> with ResultsStore(d, fingerprint="new") as store:
+        ...     store.model_hash[:1], store.meta["extended_from"]
+        ('b', 'old')
+        """
+        self._writable()
+        if not isinstance(fingerprint, str) or not fingerprint:
+            raise ValueError("fingerprint must be a non-empty string")
+        before = self._meta["fingerprint"]
+        old_model = self._meta.get(MODEL_HASH_FIELD)
+        changes = {"fingerprint": fingerprint, "config_json": config_json}
+        if before != fingerprint:
+            changes.update(extended_from=before, extended_utc=utc_now())
+        if model_hash is not None and old_model is not None:
+            changes[MODEL_HASH_FIELD] = model_hash
+        with self._transaction() as conn:
+            conn.executemany(
+                "INSERT OR REPLACE INTO meta (key, value) VALUES (?, ?)", changes.items()
+            )
+            if MODEL_HASH_FIELD in changes and old_model != model_hash:
+                conn.execute(
+                    f"UPDATE runs SET {MODEL_HASH_FIELD} = ? WHERE {MODEL_HASH_FIELD} = ?",
+                    (model_hash, old_model),
+                )
+        self._meta.update(changes)
+        if self._model_hash is not None and MODEL_HASH_FIELD in changes:
+            self._model_hash = model_hash
 
     def _writable(self) -> None:
         if self.readonly:

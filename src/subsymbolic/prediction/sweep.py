@@ -7,7 +7,7 @@
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from typing import Any
 
 import numpy as np
@@ -18,7 +18,13 @@ from subsymbolic.errors import InputError
 from subsymbolic.prediction.network import RandomState, RBFNetwork
 from subsymbolic.prediction.predictor import PerceptionPredictor, _fit_all, _Subset, _subsets
 
-__all__ = ["DEFAULT_SWEEP_SIZES", "QUICK_SWEEP_SIZES", "SWEEP_SIZES", "sweep_hidden_units"]
+__all__ = [
+    "DEFAULT_SWEEP_SIZES",
+    "QUICK_SWEEP_SIZES",
+    "SWEEP_SIZES",
+    "TRAINED_COLUMNS",
+    "sweep_hidden_units",
+]
 
 #: Hidden-unit sizes of Fig. 6 (the paper's report; 250 and 200 are the sizes it chose).
 SWEEP_SIZES: tuple[int, ...] = (10, 25, 50, 100, 150, 200, 250, 300)
@@ -38,6 +44,8 @@ def sweep_hidden_units(
     progress: Callable[[int, int, str], None] | None = None,
     n_jobs: int | None = None,
     fitted: PerceptionPredictor | None = None,
+    kept: Mapping[tuple[int, int], Mapping[str, Any]] | None = None,
+    on_row: Callable[[dict[str, Any]], None] | None = None,
 ) -> dict[str, np.ndarray]:
     """Train one network per action and size; the table behind the paper's Fig. 6.
 
@@ -72,6 +80,14 @@ def sweep_hidden_units(
     fitted
         Optional :class:`PerceptionPredictor` fitted with the same triples, ``config`` and
         ``random_state``; its networks fill the cells of the configured sizes.
+    kept
+        Cells already trained by an interrupted sweep of the same triples, ``config``,
+        ``random_state`` and sizes, keyed by ``(action id, n_hidden)``: the
+        :data:`TRAINED_COLUMNS` of each row ``on_row`` was given. They are not trained again;
+        every cell has its own stream, so the table is the one an uninterrupted sweep gives.
+    on_row
+        Called with each newly trained cell's row (a dict of the table's columns) as it
+        finishes, in the calling thread: what a caller saves to resume an interrupted sweep.
 
     Returns
     -------
@@ -95,93 +111,130 @@ def sweep_hidden_units(
     if not size_list or any(s < 1 for s in size_list):
         raise InputError(f"sizes must be positive integers, got {list(sizes)}", "sizes")
     subsets, net_rngs, _ = _subsets(before, action, after, cfg, random_state)
-    rows: dict[str, list[Any]] = {
-        key: []
-        for key in (
-            "action",
-            "action_name",
-            "n_hidden",
-            "n_train",
-            "n_val",
-            "skipped",
-            "val_rms",
-            "train_rms",
-            "iterations",
-            "best_iteration",
-            "mean_val_rms",
-        )
-    }
     hidden = cfg.hidden_units()
     reused = _fitted_networks(fitted, subsets, hidden)
+    kept_rows = _check_kept(kept, size_list, subsets)
     cells = [
         (sub, size, base_rng if size == hidden[sub.action] else child)
         for sub, base_rng in zip(subsets, net_rngs, strict=True)
         for size, child in zip(size_list, base_rng.spawn(len(size_list)), strict=True)
     ]
+
+    def from_model(sub: _Subset, size: int) -> bool:
+        return size == hidden[sub.action] and sub.action in reused
+
     jobs = [
         (RBFNetwork.from_config(size, cfg, random_state=rng).set_training_curve(False), sub)
         for sub, size, rng in cells
-        if size <= sub.n_train and not (size == hidden[sub.action] and sub.action in reused)
+        if size <= sub.n_train and (sub.action, size) not in kept_rows and not from_model(sub, size)
     ]
     finished = [0]
+    table_rows: dict[tuple[int, int], dict[str, Any]] = {}
 
-    def report(label: str) -> None:
+    def record(sub: _Subset, size: int, net: RBFNetwork | None, label: str) -> None:
+        """The cell's row (``net`` None: skipped), told to ``progress`` and ``on_row``."""
+        if (sub.action, size) in kept_rows:
+            row = _cell_row(sub, size, None)
+            row.update(kept_rows[(sub.action, size)], skipped=False)
+        else:
+            row = _cell_row(sub, size, net)
+            if net is not None and not from_model(sub, size) and on_row is not None:
+                on_row(dict(row))
+        table_rows[(sub.action, size)] = row
         finished[0] += 1
         if progress is not None:
-            progress(finished[0], len(cells), label)
+            progress(finished[0], len(cells), f"{ACTION_NAMES[sub.action]} {size} units: {label}")
+
+    for sub, size, _rng in cells:  # what needs no training first: kept, skipped, the model's
+        if (sub.action, size) in kept_rows:
+            record(sub, size, None, "kept from the interrupted sweep")
+        elif size > sub.n_train:
+            record(sub, size, None, "skipped")
+        elif from_model(sub, size):
+            record(sub, size, reused[sub.action], "the model's network")
 
     def done(i: int) -> None:
         net, sub = jobs[i]
-        best = net.best_iteration_
-        report(
-            f"{ACTION_NAMES[sub.action]} {net.n_hidden} units: "
-            f"val RMS {net.history_['val_rms'][best]:.3f} m"
-        )
+        val = net.history_["val_rms"][net.best_iteration_]
+        record(sub, net.n_hidden, net, f"val RMS {val:.3f} m")
 
-    trained = iter(_fit_all(jobs, n_jobs, done))
-    for sub, size, _rng in cells:
-        skipped = size > sub.n_train
-        val = train = math.nan
-        iters = best = -1
-        if skipped:
-            report(f"{ACTION_NAMES[sub.action]} {size} units: skipped")
-        else:
-            if size == hidden[sub.action] and sub.action in reused:
-                net = reused[sub.action]
-                report(f"{ACTION_NAMES[sub.action]} {size} units: the model's network")
-            else:
-                net = next(trained)
-            best = net.best_iteration_
-            val = float(net.history_["val_rms"][best])
-            train = float(net.history_["train_rms"][best])
-            iters = net.n_iterations_
-        for key, value in (
-            ("action", sub.action),
-            ("action_name", ACTION_NAMES[sub.action]),
-            ("n_hidden", size),
-            ("n_train", sub.n_train),
-            ("n_val", sub.n_val),
-            ("skipped", skipped),
-            ("val_rms", val),
-            ("train_rms", train),
-            ("iterations", iters),
-            ("best_iteration", best),
-            ("mean_val_rms", sub.mean_val_rms),
-        ):
-            rows[key].append(value)
+    for _ in _fit_all(jobs, n_jobs, done):
+        pass
+    ordered = [table_rows[(sub.action, size)] for sub, size, _rng in cells]
     return {
-        "action": np.array(rows["action"], dtype=np.int64),
-        "action_name": np.array(rows["action_name"], dtype="U16"),
-        "n_hidden": np.array(rows["n_hidden"], dtype=np.int64),
-        "n_train": np.array(rows["n_train"], dtype=np.int64),
-        "n_val": np.array(rows["n_val"], dtype=np.int64),
-        "skipped": np.array(rows["skipped"], dtype=bool),
-        "val_rms": np.array(rows["val_rms"], dtype=np.float64),
-        "train_rms": np.array(rows["train_rms"], dtype=np.float64),
-        "iterations": np.array(rows["iterations"], dtype=np.int64),
-        "best_iteration": np.array(rows["best_iteration"], dtype=np.int64),
-        "mean_val_rms": np.array(rows["mean_val_rms"], dtype=np.float64),
+        key: np.array([row[key] for row in ordered], dtype=dtype)
+        for key, dtype in _COLUMNS.items()
     }
+
+
+#: The table's columns and their types, in order.
+_COLUMNS: dict[str, Any] = {
+    "action": np.int64,
+    "action_name": "U16",
+    "n_hidden": np.int64,
+    "n_train": np.int64,
+    "n_val": np.int64,
+    "skipped": bool,
+    "val_rms": np.float64,
+    "train_rms": np.float64,
+    "iterations": np.int64,
+    "best_iteration": np.int64,
+    "mean_val_rms": np.float64,
+}
+#: The columns a trained network decides (the rest follow from the split): what
+#: :func:`sweep_hidden_units` hands ``on_row`` and takes back as ``kept``.
+TRAINED_COLUMNS: tuple[str, ...] = ("val_rms", "train_rms", "iterations", "best_iteration")
+
+
+def _check_kept(
+    kept: Mapping[tuple[int, int], Mapping[str, Any]] | None,
+    sizes: Sequence[int],
+    subsets: Sequence[_Subset],
+) -> dict[tuple[int, int], dict[str, Any]]:
+    """``kept`` as plain rows of :data:`TRAINED_COLUMNS`, each for a cell this sweep trains."""
+    out: dict[tuple[int, int], dict[str, Any]] = {}
+    for key, row in (kept or {}).items():
+        a, h = (int(k) for k in key)
+        trainable = 0 <= a < len(subsets) and h in sizes and h <= subsets[a].n_train
+        if not trainable or set(row) != set(TRAINED_COLUMNS):
+            raise InputError(
+                f"kept cell {key!r} is not a trained cell of this sweep with the columns "
+                f"{', '.join(TRAINED_COLUMNS)}",
+                "kept",
+            )
+        val, train = float(row["val_rms"]), float(row["train_rms"])
+        iters, best = int(row["iterations"]), int(row["best_iteration"])
+        if not (math.isfinite(val) and math.isfinite(train) and 0 <= best <= iters):
+            raise InputError(f"kept cell {key!r} holds impossible values {dict(row)!r}", "kept")
+        out[(a, h)] = {"val_rms": val, "train_rms": train, "iterations": iters,
+                       "best_iteration": best}
+    return out
+
+
+def _cell_row(sub: _Subset, size: int, net: RBFNetwork | None) -> dict[str, Any]:
+    """One row of the table; ``net`` None gives a skipped row (NaN errors, -1 epochs)."""
+    row: dict[str, Any] = {
+        "action": sub.action,
+        "action_name": ACTION_NAMES[sub.action],
+        "n_hidden": size,
+        "n_train": sub.n_train,
+        "n_val": sub.n_val,
+        "skipped": net is None,
+        "val_rms": math.nan,
+        "train_rms": math.nan,
+        "iterations": -1,
+        "best_iteration": -1,
+        "mean_val_rms": sub.mean_val_rms,
+    }
+    if net is not None:
+        best = net.best_iteration_
+        row.update(
+            val_rms=float(net.history_["val_rms"][best]),
+            train_rms=float(net.history_["train_rms"][best]),
+            iterations=int(net.n_iterations_),
+            best_iteration=int(best),
+        )
+    return row
 
 
 def _fitted_networks(
