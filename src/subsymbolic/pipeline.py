@@ -293,16 +293,30 @@ class RunDirectory(RunDirFiles):
         self._record(explore_s=time.perf_counter() - t0)
         return experience
 
+    def _kernels_ready(self, stage: str | None = None) -> None:
+        """Wait until the helper compiling kernels beside this process (cold cache only, see
+        :mod:`subsymbolic._precompile`) reached ``stage`` (None: finished), so that the next
+        step loads its kernels instead of compiling them."""
+        if self._precompiler is not None:
+            self._precompiler.wait(stage)
+            if stage is None:
+                self._precompiler = None
+
     def train(self, progress: Callable[[str], None] | None = None) -> Model:
         """Train the map, links and RBF networks (or load the model already trained)."""
         if (self.model_dir / "model.json").exists():
             return Model.load(self.model_dir)
         experience = self.explore()
         t0 = time.perf_counter()
-        if self._precompiler is not None:  # let it finish: training then loads its kernels
-            self._precompiler.wait()
-            self._precompiler = None
-        model = train_model(experience, self.config, progress=progress)
+        from subsymbolic._precompile import MAP_STAGE, RBF_STAGE
+
+        def stage(name: str) -> None:
+            if name in (MAP_STAGE, RBF_STAGE):  # the helper compiled them meanwhile: load them
+                self._kernels_ready(name)
+            if progress:
+                progress(name)
+
+        model = train_model(experience, self.config, progress=stage)
         model.save(self.model_dir)
         self._record(train_s=time.perf_counter() - t0)
         return model
@@ -346,6 +360,7 @@ class RunDirectory(RunDirFiles):
         radians bit for bit; where the file holds exactly the configuration's own draw, the draw
         is used, so a resumed (or extended) experiment runs the very tasks a fresh one runs.
         """
+        self._kernels_ready()  # the task checks and the planners load the helper's kernels
         if self.tasks_path.exists():
             tasks = self.read_tasks()
             self._check_task_poses(tasks)

@@ -46,6 +46,20 @@ def test_make_works_after_importing_the_package() -> None:
     assert out.stdout.strip() == "(16,) office"
 
 
+def test_importing_the_package_leaves_gymnasium_unloaded_until_it_is_imported() -> None:
+    code = (
+        "import sys, subsymbolic, subsymbolic.world\n"
+        "print('gymnasium' in sys.modules)\n"
+        "import gymnasium\n"
+        f"print({ENV_ID!r} in gymnasium.registry)\n"
+        f"env = gymnasium.make({ENV_ID!r}, arena='office')\n"
+        "print(env.unwrapped.world.arena.name)\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         timeout=240, check=True)
+    assert out.stdout.split() == ["False", "True", "office"]
+
+
 def test_spaces_and_info() -> None:
     env = SonarRobotEnv("lab")
     assert env.action_space == gymnasium.spaces.Discrete(4)

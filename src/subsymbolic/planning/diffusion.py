@@ -61,8 +61,12 @@ def _seed(u: float) -> np.uint64:  # pragma: no cover - compiled
 
 
 @numba.njit(cache=True)
-def _pick(state: np.uint64, c: int) -> tuple[np.uint64, int]:  # pragma: no cover - compiled
-    """Advance the SplitMix64 ``state``; a uniform index in ``0 .. c-1``."""
+def _pick(state: np.uint64, c: int | np.int64) -> tuple[np.uint64, int]:  # pragma: no cover
+    """Advance the SplitMix64 ``state``; a uniform index in ``0 .. c-1``.
+
+    Callers count ``c`` from ``np.int64(0)``: from a literal ``0`` Numba would also compile
+    this function for the literal type while it types the caller's loop.
+    """
     state = state + _GOLDEN
     z = state
     z = (z ^ (z >> _S30)) * _MIX1
@@ -70,7 +74,7 @@ def _pick(state: np.uint64, c: int) -> tuple[np.uint64, int]:  # pragma: no cove
     z = z ^ (z >> _S31)
     k = int(float(z >> _S11) / _TWO53 * c)
     if k >= c:
-        k = c - 1
+        k = int(c) - 1
     return state, k
 
 
@@ -138,7 +142,7 @@ def _climb(
         want = length - i - 1
         lo = out_indptr[at]
         hi = out_indptr[at + 1]
-        c = 0
+        c = np.int64(0)
         for j in range(lo, hi):
             if steps[out_target[j]] == want:
                 c += 1
@@ -289,7 +293,7 @@ def _path(
         for i in range(d):
             lo = out_indptr[at]
             hi = out_indptr[at + 1]
-            c = 0
+            c = np.int64(0)
             if i < kf:  # forward part: units one level on that lie on a shortest path
                 for j in range(lo, hi):
                     t = out_target[j]
@@ -324,6 +328,36 @@ def _path(
         fwd[qf[i]] = -1
         good[qf[i]] = 0
     return d
+
+
+@numba.njit(cache=True)
+def _stable_order(values: np.ndarray) -> np.ndarray:  # pragma: no cover - compiled
+    """``np.argsort(values, kind="stable")`` of a non-empty array of small non-negative ints.
+
+    A counting sort: the same permutation as NumPy's stable sort (equal values keep their
+    order), in time linear in the length plus the value range, and much cheaper to compile
+    than Numba's merge sort.
+    """
+    n = values.shape[0]
+    lo = values[0]
+    hi = values[0]
+    for i in range(1, n):
+        v = values[i]
+        if v < lo:
+            lo = v
+        elif v > hi:
+            hi = v
+    start = np.zeros(hi - lo + 2, dtype=np.int64)  # start[k]: where value lo + k goes first
+    for i in range(n):
+        start[values[i] - lo + 1] += 1
+    for k in range(1, start.shape[0]):
+        start[k] += start[k - 1]
+    order = np.empty(n, dtype=np.int64)
+    for i in range(n):
+        k = values[i] - lo
+        order[start[k]] = i
+        start[k] += 1
+    return order
 
 
 @numba.njit(cache=True)
@@ -380,7 +414,7 @@ def _staged_path(
         lv = np.empty(ns, dtype=np.int32)
         for i in range(ns):
             lv[i] = tent[seeds[i]]
-        order = np.argsort(lv, kind="mergesort")
+        order = _stable_order(lv)
         si = 0
         level = lv[order[0]]
         lo = nq
@@ -443,7 +477,7 @@ def _staged_path(
             want = d - i - 1
             lo = out_indptr[at]
             hi = out_indptr[at + 1]
-            c = 0
+            c = np.int64(0)
             for j in range(lo, hi):
                 if out_guessed[j] == 0 and steps[out_target[j]] == want:
                     c += 1

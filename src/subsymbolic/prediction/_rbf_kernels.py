@@ -231,7 +231,11 @@ def delta_rule_epochs(
         if improved:
             fstate[F_BEST_VAL] = va
             istate[I_BEST_ITER] = epoch
-            WT_best[:, :] = WT
+            # element by element: a slice assignment compiles NumPy's shape-mismatch message
+            # (string formatting), ~2.8 s of this kernel's ~3.9 s cold compile
+            for r in range(WT.shape[0]):
+                for c in range(WT.shape[1]):
+                    WT_best[r, c] = WT[r, c]
         if code == CONTINUE and epoch >= max_iterations:
             istate[I_CODE] = STOP_MAX_ITERATIONS
     return done

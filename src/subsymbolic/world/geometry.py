@@ -10,6 +10,9 @@ The arena is precompiled into contiguous float64 arrays (see :class:`ArenaGeomet
 
 Every surface reflects on both sides and has zero thickness; the robot is a disc. All kernels are
 ``@numba.njit(cache=True)`` and take only float64 arrays and Python scalars, so each compiles once.
+Only the ray casts of the sensors' inner loops are inlined into their callers by Numba
+(``inline="always"``: each call site is typed again, which costs compile time); the small
+primitives are compiled once and left to LLVM, which inlines them as well (the step takes as long).
 
 The robot never overlaps a surface because translations are resolved with an exact *continuous*
 collision test (:func:`free_run`: how far the disc can move along a direction before it touches
@@ -195,7 +198,7 @@ def compile_geometry(arena: object) -> ArenaGeometry:
 # --------------------------------------------------------------------------------------------
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True)
 def _ray_segment(
     ox: float, oy: float, dx: float, dy: float, ax: float, ay: float, bx: float, by: float
 ) -> float:
@@ -216,7 +219,7 @@ def _ray_segment(
     return t
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True)
 def _ray_circle(
     ox: float, oy: float, dx: float, dy: float, cx: float, cy: float, r: float
 ) -> float:
@@ -233,7 +236,7 @@ def _ray_circle(
     return -b - math.sqrt(disc)
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True)
 def _point_segment_distance(
     px: float, py: float, ax: float, ay: float, bx: float, by: float
 ) -> float:
@@ -1005,17 +1008,21 @@ def _near_primitives(
         if math.hypot(x - circles[k, 0], y - circles[k, 1]) - circles[k, 2] < dist:
             keep_c[k] = True
             n_c += 1
+    # element by element: a row slice assignment would compile NumPy's shape-mismatch error
+    # message (string formatting), which costs more compile time than the rest of this kernel
     segs = np.empty((n_s, 4))
     j = 0
     for i in range(segments.shape[0]):
         if keep_s[i]:
-            segs[j, :] = segments[i, :]
+            for c in range(4):
+                segs[j, c] = segments[i, c]
             j += 1
     circs = np.empty((n_c, 3))
     j = 0
     for k in range(circles.shape[0]):
         if keep_c[k]:
-            circs[j, :] = circles[k, :]
+            for c in range(3):
+                circs[j, c] = circles[k, c]
             j += 1
     return segs, circs
 
