@@ -371,3 +371,35 @@ def test_without_training_curve_the_weights_and_stopping_are_the_same(triples: T
     best = lean.best_iteration_
     assert lean.history_["train_rms"][best] == pytest.approx(full.history_["train_rms"][best])
     assert np.isnan(lean.history_["train_rms"][1:]).sum() >= len(lean.history_["train_rms"]) - 2
+
+
+def test_a_failed_fit_cancels_the_networks_not_started() -> None:
+    import threading
+    import time
+
+    import pytest
+
+    from subsymbolic.prediction.predictor import _fit_all
+
+    started: list[int] = []
+    lock = threading.Lock()
+
+    class Net:
+        def __init__(self, i: int) -> None:
+            self.i = i
+            self.n_hidden = 100 - i  # submitted in this order (largest first)
+
+        def fit(self, *args: object) -> None:
+            with lock:
+                started.append(self.i)
+            if self.i == 0:
+                raise KeyboardInterrupt
+            time.sleep(0.05)  # 39 of these would take 1 s on the other thread
+
+    class Sub:
+        X_train = Y_train = X_val = Y_val = None
+
+    jobs = [(Net(i), Sub()) for i in range(40)]
+    with pytest.raises(KeyboardInterrupt):
+        list(_fit_all(jobs, 2, done=lambda i: None))  # type: ignore[arg-type]
+    assert len(started) < 10  # the queued networks were cancelled, not trained

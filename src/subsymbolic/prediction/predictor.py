@@ -158,7 +158,8 @@ def _fit_all(
         return
     from concurrent.futures import ThreadPoolExecutor, as_completed
 
-    with ThreadPoolExecutor(max_workers=min(workers, len(jobs))) as pool:
+    pool = ThreadPoolExecutor(max_workers=min(workers, len(jobs)))
+    try:
         largest_first = sorted(range(len(jobs)), key=lambda i: -jobs[i][0].n_hidden)
         futures = {pool.submit(fit, i): i for i in largest_first}
         if done is not None:
@@ -166,6 +167,10 @@ def _fit_all(
                 future.result()
                 done(futures[future])
         results = [f.result() for f in sorted(futures, key=futures.__getitem__)]
+    except BaseException:  # Ctrl-C or a failed fit: the networks not started are not trained
+        pool.shutdown(wait=False, cancel_futures=True)
+        raise
+    pool.shutdown()
     yield from results
 
 
