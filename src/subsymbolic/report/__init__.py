@@ -1,8 +1,11 @@
 """The report layer: figures and the experiment report of a run directory.
 
-* :mod:`~subsymbolic.report.arena_plot` -- drawing arenas; ``save_figure`` (PNG + PDF, atomic).
+* :mod:`~subsymbolic.report.arena_plot` -- drawing arenas; ``save_figure`` (PNG + PDF, atomic),
+  rendered in forked processes inside ``background_rendering``, never drawn twice.
+* :mod:`~subsymbolic.report.png` -- the fast PNG encoder of rendered figures.
 * :mod:`~subsymbolic.report.rbf_figures` -- the paper's Figures 6 and 7 (RBF networks).
-* :mod:`~subsymbolic.report.figures` -- the map, single runs, the tasks, Figures 8 and 9.
+* :mod:`~subsymbolic.report.figures` -- the map, single runs (``plot_run``, several at once
+  ``plot_runs``), the tasks, Figures 8 and 9.
 * :mod:`~subsymbolic.report.report` -- :func:`write_report`: ``report.md`` and a
   self-contained ``report.html`` from a run directory's files.
 
@@ -23,6 +26,7 @@ _LAZY = {
     "write_report": "subsymbolic.report.report",
     "plot_map": "subsymbolic.report.figures",
     "plot_run": "subsymbolic.report.figures",
+    "plot_runs": "subsymbolic.report.figures",
     "plot_tasks": "subsymbolic.report.figures",
     "plot_failure_rates": "subsymbolic.report.figures",
     "plot_mean_actions": "subsymbolic.report.figures",

@@ -7,24 +7,37 @@ world's own, :mod:`subsymbolic.world.drawing`; :func:`plot_arena`, :func:`arena_
 :func:`save_figure`, which renders PNG and PDF to memory and writes both atomically.
 
 Inside :func:`background_rendering` the rendering (most of a figure's cost) happens in forked
-child processes, one per usable core, while the caller builds the next figure: the child inherits
-the finished figure in memory (nothing is pickled or sent), renders it, writes the files
-atomically and exits; leaving the block waits for every child and raises if one failed. The files
-are byte-for-byte those of rendering in the caller.
+child processes, at most one per usable core, while the caller builds the next figures: a child
+inherits the finished figures in memory (nothing is pickled or sent), renders them, writes the
+files atomically and exits; leaving the block waits for every child and raises if one failed.
+The files are byte-for-byte those of rendering in the caller. A caller may start drawing before
+it has read all its input (``hold``: the files wait for :func:`release_writes`), and run whole
+drawing jobs in a renderer (:func:`run_in_background`, used by
+:func:`subsymbolic.report.figures.plot_runs` with :class:`LayeredPNG`).
+
+Where the time goes, and what is not spent: a figure is laid out once for both formats and
+then drawn once per format (savefig would lay it out and draw it twice per format); its PNG
+is encoded by :mod:`subsymbolic.report.png` (the same pixels, several times faster than
+Pillow); a figure already drawn the same way is not drawn again (:func:`figure_fingerprint`),
+and the fingerprint leaves the axes' ticks to the renderer.
 """
 
 from __future__ import annotations
 
 import contextlib
+import functools
+import gc
 import io
 import os
 import re
+import select
 import sys
-from collections.abc import Iterator, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+from matplotlib.axis import Axis
 from matplotlib.figure import Figure
 
 from subsymbolic.cores import usable_cores
@@ -39,55 +52,165 @@ from subsymbolic.world.drawing import plot_arena as plot_arena
 
 
 class _Background:
-    """The forked renderers of one :func:`background_rendering` block."""
+    """The forked renderers of one :func:`background_rendering` block.
 
-    def __init__(self, workers: int) -> None:
+    At most ``workers`` children run at once. A figure submitted while one is free is forked at
+    once; figures submitted while all are busy wait, and the next child to start takes a share
+    of the waiting ones (half an equal share per worker, by weight: the axes to draw) and
+    renders them one after another: fewer forks when the caller builds faster than the children
+    draw (each fork costs the caller the copy of its page tables, and the child the pages it
+    touches), and small last shares, so that the children finish together.
+    """
+
+    def __init__(self, workers: int, held: bool = False) -> None:
         self.workers = max(1, workers)
-        self.running: list[tuple[int, int, str]] = []  # (pid, read end of its pipe, what)
+        self.held = held
+        self.pending: list[tuple[Callable[[], None], str, int]] = []  # job, what, weight
+        self.running: dict[int, tuple[int, list[str]]] = {}  # read end of its pipe: pid, whats
+        self.controls: dict[int, int] = {}  # a held child's pipe: the end that lets it write
         self.failures: list[str] = []
 
-    def _reap(self, pid: int, fd: int, what: str) -> None:
-        _, status = os.waitpid(pid, 0)
-        with os.fdopen(fd, "rb") as pipe:
-            message = pipe.read().decode("utf-8", "replace").strip()
-        if not (os.WIFEXITED(status) and os.WEXITSTATUS(status) == 0):
-            self.failures.append(f"{what}: {message or f'renderer ended with status {status}'}")
+    def submit(self, job: Callable[[], None], what: str, weight: int = 1) -> None:
+        self.pending.append((job, what, max(1, weight)))
+        self._reap(block=False)
+        self._launch()
 
-    def submit(self, job: Any, what: str) -> None:
-        while len(self.running) >= self.workers:
-            self._reap(*self.running.pop(0))
+    def submit_nothing(self) -> None:
+        """What :meth:`submit` does besides queueing: collect, then start what waits."""
+        self._reap(block=False)
+        self._launch()
+
+    def _launch(self) -> None:
+        while self.pending and len(self.running) < self.workers:
+            # half an equal share of the waiting work per worker (weights: axes drawn), so
+            # that the last shares are small and the renderers finish together
+            share = -(-sum(w for _, _, w in self.pending) // (2 * self.workers))
+            n = taken = 0
+            while n < len(self.pending) and (n == 0 or taken + self.pending[n][2] <= share):
+                taken += self.pending[n][2]
+                n += 1
+            batch, self.pending = self.pending[:n], self.pending[n:]
+            self._fork(batch)
+
+    def _fork(self, batch: list[tuple[Callable[[], None], str, int]]) -> None:
         read_fd, write_fd = os.pipe()
+        control = os.pipe() if self.held else None
         pid = os.fork()
         if pid == 0:  # the child: render, write, leave without running the parent's cleanup
+            global _background
+            _background = None  # what the child saves, it renders itself
+            # no garbage collection in the short-lived child: a full collection walks every
+            # object inherited from the parent, copying each page it touches (~0.1-0.3 s)
+            gc.disable()
             code = 0
             try:
-                os.close(read_fd)
+                # the other children's pipes are theirs (a held one sees its end only when
+                # every copy of its control pipe is closed)
+                for fd in [read_fd, *self.running, *self.controls.values()]:
+                    os.close(fd)
+                if control is not None:
+                    os.close(control[1])
+                code = _run_batch(batch, write_fd, None if control is None else control[0])
+            finally:
+                os._exit(code)
+        os.close(write_fd)
+        self.running[read_fd] = (pid, [what for _, what, _ in batch])
+        if control is not None:
+            os.close(control[0])
+            self.controls[read_fd] = control[1]
+
+    def release(self, write: bool = True) -> None:
+        """Let the held children write their files (``write``) or leave without writing."""
+        for fd in self.controls.values():
+            with contextlib.suppress(OSError):
+                if write:
+                    os.write(fd, b"1")
+                os.close(fd)
+        self.controls.clear()
+        self.held = False
+
+    def _reap(self, block: bool) -> None:
+        """Collect the children that have finished (with ``block``, wait for one at least).
+
+        A child's pipe reaches its end when the child exits; waiting on the pipes (not on
+        ``waitpid(-1)``) never reaps a child process someone else started.
+        """
+        if not self.running:
+            return
+        ready, _, _ = select.select(list(self.running), [], [], None if block else 0)
+        for fd in ready:
+            with os.fdopen(fd, "rb") as pipe:
+                message = pipe.read().decode("utf-8", "replace").strip()
+            pid, whats = self.running.pop(fd)
+            if fd in self.controls:
+                os.close(self.controls.pop(fd))
+            _, status = os.waitpid(pid, 0)
+            if not (os.WIFEXITED(status) and os.WEXITSTATUS(status) == 0):
+                self.failures.extend(message.splitlines() if message else
+                                     [f"{', '.join(whats)}: renderer ended with status {status}"])
+
+    def drain(self, render_pending: bool = True) -> None:
+        """Wait for every child; with ``render_pending``, render the waiting figures first and
+        let held children write, else drop the waiting figures and held children's files."""
+        if not render_pending:
+            self.pending.clear()
+        self.release(write=render_pending)
+        while self.running or self.pending:
+            self._launch()
+            self._reap(block=True)
+
+
+class _Abort(Exception):
+    """The caller failed: a held renderer leaves without writing."""
+
+
+def _run_batch(batch: Sequence[tuple[Callable[[], None], str, int]], report_fd: int,
+               control_fd: int | None) -> int:
+    """Run a child's jobs; a held child writes its files only when the caller says so.
+
+    Returns the exit status: 1 if a job failed (named on ``report_fd``), else 0.
+    """
+    from subsymbolic.io import write_group
+
+    code = 0
+
+    def run() -> None:
+        nonlocal code
+        for job, what, _ in batch:
+            try:
                 job()
             except BaseException as e:
                 code = 1
                 with contextlib.suppress(BaseException):
-                    os.write(write_fd, f"{type(e).__name__}: {e}".encode())
-            finally:
-                os._exit(code)
-        os.close(write_fd)
-        self.running.append((pid, read_fd, what))
+                    os.write(report_fd, f"{what}: {type(e).__name__}: {e}\n".encode())
 
-    def drain(self) -> None:
-        while self.running:
-            self._reap(*self.running.pop(0))
+    if control_fd is None:
+        run()
+        return code
+    # held: every file waits, written but not renamed, for the caller's word (write_group)
+    with contextlib.suppress(_Abort), write_group():
+        run()
+        if os.read(control_fd, 1) != b"1":  # the caller's end closed without it: an error
+            raise _Abort
+    return code
 
 
 _background: _Background | None = None
 
 
 @contextlib.contextmanager
-def background_rendering(workers: int | None = None) -> Iterator[None]:
+def background_rendering(workers: int | None = None, *, hold: bool = False) -> Iterator[None]:
     """Render the figures saved inside the block in forked processes, several at once.
 
     Where ``os.fork`` is missing (Windows) or ``workers`` is 1, figures are rendered in the
     caller as usual. Blocks do not nest (an inner block is a no-op). On leaving, every child has
     finished; a child that failed raises :class:`~subsymbolic.errors.SubsymbolicError` naming the
     figure (its files are then missing or left as they were: writes are atomic).
+
+    With ``hold``, figures saved before :func:`release_writes` are drawn at once but their files
+    are written only then (or when the block ends without an error); if the block ends with an
+    error first, none of them is written. A caller can so start drawing before it has checked
+    all its input (:func:`writes_held` says whether it may).
 
     Examples
     --------
@@ -110,31 +233,240 @@ def background_rendering(workers: int | None = None) -> Iterator[None]:
 
     sys.stdout.flush()
     sys.stderr.flush()
-    pool = _Background(n)
+    pool = _Background(n, held=hold)
     _background = pool
+    done = False
     try:
         yield
+        done = True
     finally:
         _background = None
-        pool.drain()
+        pool.drain(render_pending=done)  # after an error: no more figures, wait for the rest
     if pool.failures:
         raise SubsymbolicError("could not render " + "; ".join(pool.failures))
 
 
-def _render(fig: Figure, targets: Sequence[tuple[Path, str, dict[str, Any] | None]],
-            dpi: int) -> None:
+def writes_held() -> bool:
+    """Whether figures saved now are drawn at once but written only after
+    :func:`release_writes` (inside ``background_rendering(hold=True)``, before the release)."""
+    return _background is not None and _background.held
+
+
+def release_writes() -> None:
+    """Let the renderers write the files of the figures saved so far, and of every later one
+    at once (see :func:`background_rendering`'s ``hold``); nothing outside such a block."""
+    if _background is not None:
+        _background.release()
+
+
+def keep_rendering() -> None:
+    """Collect the renderers that have finished and start the figures waiting for one (a
+    caller busy with other work between figures calls it now and then); nothing outside
+    :func:`background_rendering`."""
+    if _background is not None:
+        _background.submit_nothing()
+
+
+def background_workers() -> int:
+    """How many renderers draw at once: the workers of :func:`background_rendering` (1 outside
+    it, where figures are drawn by the caller)."""
+    return 1 if _background is None else _background.workers
+
+
+def run_in_background(job: Callable[[], None], what: str, figures: int = 1) -> None:
+    """Run ``job`` (drawing and writing ``figures`` figures) in a renderer: inside
+    :func:`background_rendering` in a forked child, as figures are, else here and now.
+
+    ``what`` names it in the error if it fails. Figures the job saves are rendered by the job's
+    process itself.
+    """
+    if _background is None:
+        job()
+    else:
+        _background.submit(job, what, figures)
+
+
+def _layout(fig: Figure) -> None:
+    """Lay ``fig`` out once for all its formats, and leave it without a layout engine."""
     engine = fig.get_layout_engine()
     if engine is not None and type(engine).__name__ == "ConstrainedLayoutEngine":
-        # lay the figure out once for all its formats (savefig would do it once per format)
+        # lay the figure out once for all its formats (savefig would do it once per format);
+        # then no engine at all: with any engine (even "none") savefig draws the whole figure
+        # once more, without output, before the real draw -- half of its time, for nothing
         engine.execute(fig)
-        fig.set_layout_engine("none")
+        fig.set_layout_engine(None)
+        if fig.get_layout_engine() is not None:  # an rc setting chose an engine after all
+            fig.set_layout_engine("none")
+
+
+def _render(fig: Figure, targets: Sequence[tuple[Path, str, dict[str, Any] | None]],
+            dpi: int) -> None:
+    _layout(fig)
     blobs = {}
     for target, fmt, metadata in targets:
+        if fmt == "png":
+            blobs[target] = _png_bytes(fig, dpi, metadata)
+            continue
         buf = io.BytesIO()
         fig.savefig(buf, format=fmt, dpi=dpi, metadata=metadata)
         blobs[target] = buf.getvalue()
     for target, data in blobs.items():
         atomic_write_bytes(target, data)
+
+
+def _png_bytes(fig: Figure, dpi: int, metadata: dict[str, Any] | None) -> bytes:
+    """``fig`` as PNG: the pixels ``savefig(format="png")`` draws, encoded faster.
+
+    Matplotlib writes every PNG as RGBA through Pillow (every row filter tried, zlib level 6).
+    A figure is opaque, so this writes the same pixels as RGB (an image with transparent
+    pixels stays RGBA) with :func:`subsymbolic.report.png.encode_png`: several times faster to
+    encode, the file about as large. The text chunks are Matplotlib's (``Software``) and
+    ``metadata``'s; the resolution is recorded as savefig records it.
+    """
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    canvas = FigureCanvasAgg(fig)
+    raw = io.BytesIO()
+    fig.savefig(raw, format="raw", dpi=dpi)  # the pixels of savefig's PNG (same settings)
+    width, height = int(canvas.renderer.width), int(canvas.renderer.height)
+    pixels = np.frombuffer(raw.getbuffer(), dtype=np.uint8)
+    if pixels.size != width * height * 4:  # not the renderer's buffer after all: the usual way
+        buf = io.BytesIO()
+        fig.savefig(buf, format="png", dpi=dpi, metadata=metadata)
+        return buf.getvalue()
+    return _encode(pixels.reshape(height, width, 4), dpi, metadata)
+
+
+def _encode(rgba: np.ndarray, dpi: int, metadata: dict[str, Any] | None) -> bytes:
+    import matplotlib
+
+    from subsymbolic.report.png import encode_png
+
+    image = rgba[:, :, :3] if int(rgba[:, :, 3].min()) == 255 else rgba
+    texts = {"Software": f"Matplotlib version{matplotlib.__version__}, https://matplotlib.org/",
+             **(metadata or {})}
+    return encode_png(image, texts, dpi)
+
+
+class LayeredPNG:
+    """Figures that differ only in a few artists, drawn faster: the rest drawn once.
+
+    :meth:`save` writes the figure as :func:`save_figure` does (PNG and PDF, skipped when
+    already drawn the same way), but its PNG is drawn in two layers: everything except
+    ``changing`` (drawn once, kept, and drawn again only when the layout or ``layer_key``
+    changes), then the ``changing`` artists over it, in the order of their z-order. That is
+    pixel for pixel the whole figure drawn at once where the changing artists lie above the
+    others (a higher z-order) or apart from them (a title above the axes); the caller
+    guarantees it, and that the rest stays the same while ``layer_key`` does. The constrained
+    layout is computed again only when what it measures changes. Used by
+    :func:`subsymbolic.report.figures.plot_runs`.
+
+    Parameters
+    ----------
+    fig
+        The figure, reused for every save: change its artists between calls.
+    dpi
+        Resolution of the PNG.
+    """
+
+    def __init__(self, fig: Figure, dpi: int = 150) -> None:
+        from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+        self.fig = fig
+        self.dpi = dpi
+        self.canvas = FigureCanvasAgg(fig)
+        self.engine = fig.get_layout_engine()
+        self.positions = [ax.get_position(original=True) for ax in fig.axes]
+        self._key: Any = None
+        self._layer: Any = None
+        self._layout: tuple[Any, list[Any]] | None = None  # what was measured, positions
+
+    def _targets(self, path: str | os.PathLike[str]
+                 ) -> tuple[tuple[Path, str, dict[str, Any] | None], ...]:
+        png, pdf = Path(path).with_suffix(".png"), Path(path).with_suffix(".pdf")
+        return (png, "png", None), (pdf, "pdf", {"CreationDate": None})
+
+    def _reset(self) -> None:
+        """Put the figure back as a new one is before its layout (the layout starts there)."""
+        self.fig.set_layout_engine(self.engine)
+        for ax, position in zip(self.fig.axes, self.positions, strict=True):
+            ax.set_position(position)
+            ax.set_in_layout(True)  # set_position takes an axes out of the layout
+
+    def fingerprint(self, path: str | os.PathLike[str]) -> str:
+        """:func:`figure_fingerprint` of the figure as it is now, saved to ``path``.
+
+        Take the fingerprints of all the figures before drawing any: drawing moves some of a
+        figure's texts (axis labels), so a fingerprint taken after a draw would differ from
+        the same figure's taken before one.
+        """
+        self._reset()
+        return figure_fingerprint(self.fig, self._targets(path), self.dpi)
+
+    @staticmethod
+    def is_drawn(path: str | os.PathLike[str], key: str) -> bool:
+        """Whether ``<stem>.png`` and ``.pdf`` are there, drawn from fingerprint ``key``."""
+        png, pdf = Path(path).with_suffix(".png"), Path(path).with_suffix(".pdf")
+        return _drawn_key(png) == key and png.is_file() and pdf.is_file()
+
+    def save(self, changing: Sequence[Any], path: str | os.PathLike[str], key: str,
+             layer_key: Any = None) -> tuple[Path, Path]:
+        """Write the figure as ``<stem>.png`` and ``<stem>.pdf`` (here, never in a child).
+
+        ``key`` is the figure's :meth:`fingerprint`, recorded in the PNG.
+        """
+        fig = self.fig
+        (png, _, _), (pdf, _, _) = self._targets(path)
+        self._reset()
+        # The constrained layout is a function of what it measures, each axes' box for the
+        # layout (its tight box, in which a title counts by its height only), taken from the
+        # positions _reset restores: the same boxes, the same layout, without computing it
+        renderer = self.canvas.get_renderer()
+        boxes = [ax.get_tightbbox(renderer, for_layout_only=True) for ax in fig.axes]
+        measured = (layer_key, tuple(None if b is None else tuple(b.bounds) for b in boxes))
+        if self._layout is not None and self._layout[0] == measured:
+            for ax, position in zip(fig.axes, self._layout[1], strict=True):
+                ax.set_position(position)
+                ax.set_in_layout(True)
+            fig.set_layout_engine(None)
+            if fig.get_layout_engine() is not None:
+                fig.set_layout_engine("none")
+        else:
+            _layout(fig)
+            self._layout = (measured, [ax.get_position(original=True) for ax in fig.axes])
+        layout = tuple(tuple(ax.get_position(original=True).bounds) for ax in fig.axes)
+        original_dpi = fig.dpi
+        fig.dpi = self.dpi
+        try:
+            if self._key != (layout, layer_key):
+                hidden = [a for a in changing if a.get_visible()]
+                for artist in hidden:
+                    artist.set_visible(False)
+                try:
+                    self.canvas.draw()
+                finally:
+                    for artist in hidden:
+                        artist.set_visible(True)
+                self._layer = self.canvas.copy_from_bbox(fig.bbox)
+                self._key = (layout, layer_key)
+            else:
+                self.canvas.restore_region(self._layer)
+                for ax in fig.axes:  # as drawing the axes would (an equal aspect moves them)
+                    locator = ax.get_axes_locator()
+                    renderer = self.canvas.get_renderer()
+                    ax.apply_aspect(None if locator is None else locator(ax, renderer))
+            renderer = self.canvas.get_renderer()
+            for artist in sorted(changing, key=lambda a: a.get_zorder()):
+                artist.draw(renderer)
+            pixels = np.asarray(self.canvas.buffer_rgba())
+            data = _encode(pixels, self.dpi, {_KEY_CHUNK: key})
+        finally:
+            fig.dpi = original_dpi
+        buf = io.BytesIO()
+        fig.savefig(buf, format="pdf", dpi=self.dpi, metadata={"CreationDate": None})
+        atomic_write_bytes(png, data)
+        atomic_write_bytes(pdf, buf.getvalue())
+        return png, pdf
 
 
 #: Getters whose values make up a drawn artist's fingerprint (see :func:`figure_fingerprint`).
@@ -159,9 +491,10 @@ def _value_bytes(value: Any) -> bytes:
     return re.sub(r" at 0x[0-9a-fA-F]+", "", repr(value)).encode()
 
 
+@functools.cache
 def _code_key() -> bytes:
     """The drawing code's identity: matplotlib's version, this package's figure modules and the
-    world's drawing (:mod:`subsymbolic.world.drawing`)."""
+    world's drawing (:mod:`subsymbolic.world.drawing`); read once per process."""
     import hashlib
 
     import matplotlib
@@ -175,6 +508,37 @@ def _code_key() -> bytes:
     return h.digest()
 
 
+def _drawn_artists(fig: Figure) -> Iterator[Any]:
+    """Every artist of ``fig`` (what ``fig.findobj()`` gives), without the axes' tick objects.
+
+    Ticks are made lazily, when a figure is drawn; asking an axis for them makes them (most of
+    a figure's building time, and in the caller rather than in the renderer). An axis is
+    hashed by what its ticks will show instead (see :func:`_axis_bytes`).
+    """
+    stack: list[Any] = [fig]
+    while stack:
+        artist = stack.pop()
+        yield artist
+        if isinstance(artist, Axis):
+            children = [artist.label, artist.offsetText]
+        else:
+            children = artist.get_children()
+        stack.extend(reversed(children))
+
+
+def _axis_bytes(axis: Axis) -> bytes:
+    """What an axis's ticks will draw: the tick locations, their labels and the tick style."""
+    parts = [repr(sorted(getattr(axis, attr, {}).items(), key=str)).encode()
+             for attr in ("_major_tick_kw", "_minor_tick_kw")]
+    for ticker, minor in ((axis.major, False), (axis.minor, True)):
+        with contextlib.suppress(TypeError, ValueError, AttributeError, NotImplementedError):
+            locs = np.asarray(axis.get_ticklocs(minor=minor), dtype=np.float64)
+            parts.append(_value_bytes(locs))
+            if ticker.formatter is not None:
+                parts.append(repr(ticker.formatter.format_ticks(locs.tolist())).encode())
+    return b"".join(parts)
+
+
 def figure_fingerprint(fig: Figure, targets: Sequence[tuple[Path, str, dict[str, Any] | None]],
                        dpi: int) -> str:
     """A digest of what ``fig`` would draw into ``targets``, taken before drawing it.
@@ -182,8 +546,9 @@ def figure_fingerprint(fig: Figure, targets: Sequence[tuple[Path, str, dict[str,
     It covers the drawing code (matplotlib's version and the sources of
     :mod:`subsymbolic.report`), the figure's size, the formats, the resolution, and for every
     artist in the figure its type and its data and style (line and marker data, offsets, image
-    arrays, texts, positions, colours, widths, hatches, limits, patch geometry, arrow fields).
-    Two figures with the same fingerprint render to the same files.
+    arrays, texts, positions, colours, widths, hatches, limits, patch geometry, arrow fields);
+    for every axis its tick locations, tick labels and tick style. Two figures with the same
+    fingerprint render to the same files.
     """
     import hashlib
 
@@ -191,14 +556,14 @@ def figure_fingerprint(fig: Figure, targets: Sequence[tuple[Path, str, dict[str,
     size = tuple(float(v) for v in fig.get_size_inches())
     h.update(repr((size, dpi, [(t.name, f, sorted((m or {}).items(), key=str))
                                for t, f, m in targets])).encode())
-    for artist in fig.findobj():
-        h.update(type(artist).__name__.encode())
-        for name in _FINGERPRINT_GETTERS:
-            getter = getattr(artist, name, None)
-            if not callable(getter):
-                continue
+    for artist in _drawn_artists(fig):
+        kind = type(artist)
+        h.update(kind.__name__.encode())
+        if isinstance(artist, Axis):
+            h.update(_axis_bytes(artist))
+        for name in _getters(kind):
             try:
-                value = getter()
+                value = getattr(artist, name)()
             except (TypeError, ValueError, AttributeError, NotImplementedError):
                 continue
             h.update(name.encode() + _value_bytes(value))
@@ -219,6 +584,16 @@ def figure_fingerprint(fig: Figure, targets: Sequence[tuple[Path, str, dict[str,
             with contextlib.suppress(TypeError, ValueError, AttributeError, NotImplementedError):
                 h.update(_value_bytes(np.asarray(transform().get_matrix())))
     return h.hexdigest()
+
+
+_GETTERS: dict[type, tuple[str, ...]] = {}
+
+
+def _getters(kind: type) -> tuple[str, ...]:
+    """The names in :data:`_FINGERPRINT_GETTERS` that artists of type ``kind`` have."""
+    if kind not in _GETTERS:
+        _GETTERS[kind] = tuple(n for n in _FINGERPRINT_GETTERS if callable(getattr(kind, n, None)))
+    return _GETTERS[kind]
 
 
 #: The PNG text chunk that records the fingerprint a PNG was drawn from.
@@ -260,7 +635,15 @@ def render_figure(fig: Figure, targets: Sequence[tuple[Path, str, dict[str, Any]
     if _background is None:
         _render(fig, targets, dpi)
     else:
-        _background.submit(lambda: _render(fig, targets, dpi), str(targets[0][0]))
+        _background.submit(lambda: _render(fig, targets, dpi), str(targets[0][0]),
+                           _weight(fig))
+
+
+def _weight(fig: Figure) -> int:
+    """A figure's rendering cost, roughly, in run figures: its axes, and its collections'
+    shapes by the five hundred (only the renderers' schedule depends on it)."""
+    shapes = sum(len(c.get_paths()) for ax in fig.axes for c in ax.collections)
+    return max(1, len(fig.axes) + shapes // 500)
 
 
 def save_figure(fig: Figure, path: str | os.PathLike[str], dpi: int = 150) -> tuple[Path, Path]:

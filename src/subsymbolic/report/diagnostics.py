@@ -68,5 +68,5 @@ def plot_diagnostics(table: DiagnosticsTable, out: str | os.PathLike[str]) -> Fi
     ax.set_ylabel("share (%)")
     ax.set_ylim(0, 100)
     ax.legend(fontsize=8, frameon=False, ncols=max(len(planners), 1), loc="upper right")
-    ax.set_title("Why runs fail: measured mechanisms, all tasks", fontsize=10)
+    ax.set_title("Why runs fail: measured mechanisms, all tasks", fontsize=10, y=1.0)
     return _save(fig, out, ["planner", "share", "percent"], rows)

@@ -8,7 +8,8 @@ and every arrow can be checked without reading pixels. Each returns the three pa
 
 * :func:`plot_map` -- the U-matrix of the toroidal map with the action-links and the link
   counts per unit.
-* :func:`plot_run` -- one run in the arena: trajectory, start and goal poses.
+* :func:`plot_run` -- one run in the arena: trajectory, start and goal poses;
+  :func:`plot_runs` -- several, faster.
 * :func:`plot_tasks` -- the arena with the experiment's tasks, numbered.
 * :func:`plot_failure_rates` -- Fig. 8: failure rate per task and planner, ours with a 95 %
   Wilson interval, beside the paper's Table 1.
@@ -21,6 +22,7 @@ In CSV files a missing value (no runs, no paper value) is an empty cell.
 from __future__ import annotations
 
 import csv
+import functools
 import math
 import os
 from collections.abc import Iterable, Mapping, Sequence
@@ -44,6 +46,7 @@ __all__ = [
     "PLANNER_COLOURS",
     "WRAP_POLICY",
     "FigureFiles",
+    "RunPlot",
     "full_links_path",
     "link_segments",
     "planner_colour",
@@ -51,6 +54,7 @@ __all__ = [
     "plot_map",
     "plot_mean_actions",
     "plot_run",
+    "plot_runs",
     "plot_tasks",
     "read_csv",
 ]
@@ -270,7 +274,10 @@ def plot_map(som: Any, links: Any, out: str | os.PathLike[str],
     height = max(3.5, min(9.0, width / 2.25 * rows / max(cols, 1) + 1.0))
     fig = Figure(figsize=(width, height), layout="constrained")
     ax_u, ax_d = fig.subplots(1, 2)
-    im = ax_u.imshow(umat, cmap="Greys", extent=extent, interpolation="nearest")
+    # interpolation_stage="rgba": colour the map's units, then enlarge them (the same pixels as
+    # enlarging the data first, at "nearest"; colouring every pixel of the figure is slow)
+    im = ax_u.imshow(umat, cmap="Greys", extent=extent, interpolation="nearest",
+                     interpolation_stage="rgba")
     fig.colorbar(im, ax=ax_u, shrink=0.85, label="U-matrix: mean distance to neighbours (m)")
     outgoing = source == unit
     incoming = (target == unit) & ~outgoing
@@ -290,14 +297,14 @@ def plot_map(som: Any, links: Any, out: str | os.PathLike[str],
         f"U-matrix with the links of unit {unit} (row {ur}, column {uc}): "
         f"{int(outgoing.sum())} out, {int(incoming.sum())} in (faint)\n"
         f"all {int(source.size)} links: see {full_links_path(out).name}",
-        fontsize=10,
+        fontsize=10, y=1.0,  # placed (the ticks are below), not searched for at every draw
     )
     ax_u.legend(handles=handles, title="action (links out of the unit)", loc="upper left",
                 bbox_to_anchor=(0.0, -0.08), ncol=4, fontsize=8, title_fontsize=8,
                 frameon=False)
 
     im2 = ax_d.imshow(degree.reshape(rows, cols), cmap="viridis", extent=extent,
-                      interpolation="nearest")
+                      interpolation="nearest", interpolation_stage="rgba")
     fig.colorbar(im2, ax=ax_d, shrink=0.85, label="links per unit (in + out)")
     rr, cc = np.divmod(np.flatnonzero(no_in), cols)
     marker = ax_d.scatter(cc, rr, marker="x", s=14 if max(rows, cols) > 12 else 40,
@@ -308,7 +315,7 @@ def plot_map(som: Any, links: Any, out: str | os.PathLike[str],
     ax_d.set_ylabel("map row")
     ax_d.set_title(
         f"Links per unit; {int(no_in.sum())} of {n_units} units have no incoming link",
-        fontsize=10,
+        fontsize=10, y=1.0,
     )
     ax_d.legend([marker], ["no incoming link"], loc="upper left", bbox_to_anchor=(0.0, -0.08),
                 fontsize=8, frameon=False)
@@ -318,7 +325,8 @@ def plot_map(som: Any, links: Any, out: str | os.PathLike[str],
     side = 11.0 if big else 8.0
     full = Figure(figsize=(side, side * rows / max(cols, 1) + 1.2), layout="constrained")
     ax_f = full.add_subplot()
-    ax_f.imshow(umat, cmap="Greys", extent=extent, interpolation="nearest")
+    ax_f.imshow(umat, cmap="Greys", extent=extent, interpolation="nearest",
+                interpolation_stage="rgba")
     arrow_w = 0.0012 if big else (0.0022 if max(rows, cols) > 12 else 0.004)
     alpha = float(np.clip(500.0 / max(int(source.size), 1), 0.3, 0.8))
     full_handles = _quiver_links(ax_f, x, y, dx, dy, action, arrow_w, alpha)
@@ -329,7 +337,7 @@ def plot_map(som: Any, links: Any, out: str | os.PathLike[str],
     ax_f.set_title(
         f"Every action-link of the {rows}x{cols} map over its U-matrix: {int(source.size)} "
         f"links, {int(np.sum(wraps))} cross the torus border (clipped stubs)",
-        fontsize=10,
+        fontsize=10, y=1.0,
     )
     ax_f.legend(handles=full_handles, title="action (links)", loc="upper left",
                 bbox_to_anchor=(0.0, -0.05), ncol=4, fontsize=8, title_fontsize=8,
@@ -374,15 +382,120 @@ def _pose_handle(colour: str, label: str) -> _PoseHandle:
 
 
 def _pose_arrow(ax: Axes, pose: Sequence[float], colour: str, label: str,
-                length_m: float) -> Line2D:
+                length_m: float) -> list[Any]:
     x, y, h = float(pose[0]), float(pose[1]), float(pose[2])
-    ax.add_patch(
+    arrow = ax.add_patch(
         FancyArrow(x, y, length_m * math.cos(h), length_m * math.sin(h),
                    width=length_m * 0.1, head_width=length_m * 0.4, head_length=length_m * 0.4,
                    length_includes_head=True, color=colour, zorder=8)
     )
     (dot,) = ax.plot([x], [y], "o", color=colour, ms=5, zorder=9, label=label)
-    return dot
+    return [arrow, dot]
+
+
+class RunPlot(NamedTuple):
+    """One run to draw with :func:`plot_runs` (the arguments of :func:`plot_run`)."""
+
+    record: Any
+    start_pose: Sequence[float]
+    goal_pose: Sequence[float]
+    out: Path
+    title: str | None = None
+
+
+#: The size of a run figure (inches).
+_RUN_FIGSIZE = (7.2, 5.0)
+
+
+def _run_axes(arena: Any) -> tuple[Figure, Axes, float]:
+    """The part of a run figure that is the same for every run: the arena on its axes.
+
+    Returns the figure, its axes and the length of the pose arrows (m).
+    """
+    fig = Figure(figsize=_RUN_FIGSIZE, layout="constrained")
+    ax = fig.add_subplot()
+    # the run's path is drawn below, thicker (the arena helper's thin one would lie under it)
+    plot_arena(ax, arena, legend=False)
+    # drawn two to a row in the report: fonts large enough to read there
+    ax.tick_params(labelsize=11)
+    ax.xaxis.label.set_fontsize(12)
+    ax.yaxis.label.set_fontsize(12)
+    x0, x1 = ax.get_xlim()
+    y0, y1 = ax.get_ylim()
+    return fig, ax, 0.06 * max(x1 - x0, y1 - y0)
+
+
+def _run_trajectory(rec: Mapping[str, Any], start_pose: Sequence[float]) -> np.ndarray:
+    traj = np.asarray(rec.get("trajectory") or [], dtype=np.float64)
+    if traj.size == 0:
+        traj = np.asarray([start_pose], dtype=np.float64)
+    if traj.ndim != 2 or traj.shape[1] < 2:
+        raise ValueError(f"trajectory must be (N, 2) or (N, 3), got shape {traj.shape}")
+    return traj
+
+
+def _draw_run(ax: Axes, length: float, rec: Mapping[str, Any], traj: np.ndarray,
+              start_pose: Sequence[float], goal_pose: Sequence[float],
+              robot_radius_m: float | None, title: str | None) -> list[Any]:
+    """Draw one run on :func:`_run_axes`'s axes: its path, poses, legend and title.
+
+    Returns what was added (the legend last), so that it can be removed again.
+    """
+    added: list[Any] = []
+    added += ax.plot(traj[:, 0], traj[:, 1], "-", color="#d2691e", lw=1.6, zorder=6)
+    added += ax.plot(traj[:, 0], traj[:, 1], ".", color="#d2691e", ms=3, zorder=6)
+    if robot_radius_m is not None:
+        from matplotlib.patches import Circle
+
+        for pose, colour in ((start_pose, "tab:green"), (goal_pose, "tab:red")):
+            added.append(ax.add_patch(Circle((float(pose[0]), float(pose[1])), robot_radius_m,
+                                             fill=False, edgecolor=colour, lw=1.0, zorder=7)))
+    added += _pose_arrow(ax, start_pose, "tab:green", "start", length)
+    added += _pose_arrow(ax, goal_pose, "tab:red", "goal", length)
+    handles: list[Any] = [_pose_handle("tab:green", "start"), _pose_handle("tab:red", "goal")]
+    if traj.shape[0] > 1:
+        if traj.shape[1] >= 3:
+            added += _pose_arrow(ax, traj[-1], "black", "end", 0.7 * length)
+            handles.append(_pose_handle("black", "end"))
+        else:
+            added += ax.plot([traj[-1, 0]], [traj[-1, 1]], "o", color="black", ms=5, zorder=9)
+            handles.append(Line2D([], [], color="black", marker="o", ls="", ms=5, label="end"))
+    handles.append(Line2D([], [], color="#d2691e", lw=1.6, marker=".", label="trajectory"))
+    planner = str(rec.get("planner", "?"))
+    complete = bool(rec.get("complete", False))
+    state = "complete" if complete else f"incomplete ({rec.get('reason', '?')})"
+    where = ""
+    if "task" in rec and "run" in rec:
+        where = f"task {rec['task']}, run {rec['run']}: "
+    head = title or f"{where}{planner} planner"
+    sim = rec.get("sim_time_s")
+    sim_text = "" if sim is None else f", {float(sim):.0f} s simulated"
+    dist = rec.get("final_distance_m")
+    dist_text = "" if dist is None else f", ends {float(dist):.2f} m from goal"
+    # at the top of the axes (their ticks are below): placed, not searched for at every draw
+    ax.set_title(f"{head}\n{state}, {int(rec.get('actions', 0))} actions{sim_text}{dist_text}",
+                 fontsize=13, y=1.0, parse_math=False)  # user strings are drawn literally
+    added.append(ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.01, 1.0),
+                           fontsize=11, frameon=False,
+                           handler_map={_PoseHandle: _PoseHandler()}))
+    return added
+
+
+_RUN_CSV_HEADER = ("step", "x_m", "y_m", "heading_deg", "action")
+
+
+def _run_table(rec: Mapping[str, Any], traj: np.ndarray) -> list[tuple[Any, ...]]:
+    taken = list(rec.get("actions_taken") or [])
+    heading = traj[:, 2] if traj.shape[1] >= 3 else np.full(traj.shape[0], np.nan)
+    table = []
+    for i in range(traj.shape[0]):
+        act: Any = None
+        if i >= 1 and i - 1 < len(taken):
+            a = int(taken[i - 1])
+            act = ACTION_NAMES[a] if 0 <= a < len(ACTION_NAMES) else a
+        table.append((i, float(traj[i, 0]), float(traj[i, 1]),
+                      math.degrees(float(heading[i])), act))
+    return table
 
 
 def plot_run(
@@ -399,7 +512,8 @@ def plot_run(
 
     The title names the planner, whether the run was complete (and why it ended), the number of
     actions and the simulated time. The CSV holds the trajectory: ``step, x_m, y_m,
-    heading_deg, action`` (the action that led to the pose; empty for the start).
+    heading_deg, action`` (the action that led to the pose; empty for the start). Several runs
+    in one arena: :func:`plot_runs` (the same figures, drawn faster).
 
     Parameters
     ----------
@@ -427,68 +541,87 @@ def plot_run(
     >>> # plot_run(world.arena, record, start, goal, "run.png")
     """
     rec = _as_dict(record_or_dict)
-    traj = np.asarray(rec.get("trajectory") or [], dtype=np.float64)
-    if traj.size == 0:
-        traj = np.asarray([start_pose], dtype=np.float64)
-    if traj.ndim != 2 or traj.shape[1] < 2:
-        raise ValueError(f"trajectory must be (N, 2) or (N, 3), got shape {traj.shape}")
-    fig = Figure(figsize=(7.2, 5.0), layout="constrained")
-    ax = fig.add_subplot()
-    plot_arena(ax, arena, trajectory=traj, robot_radius_m=robot_radius_m, legend=False)
-    # drawn two to a row in the report: fonts large enough to read there
-    ax.tick_params(labelsize=11)
-    ax.xaxis.label.set_fontsize(12)
-    ax.yaxis.label.set_fontsize(12)
-    # the arena helper draws the path thinly; make this run's path stand out
-    ax.plot(traj[:, 0], traj[:, 1], "-", color="#d2691e", lw=1.6, zorder=6)
-    ax.plot(traj[:, 0], traj[:, 1], ".", color="#d2691e", ms=3, zorder=6)
-    x0, x1 = ax.get_xlim()
-    y0, y1 = ax.get_ylim()
-    length = 0.06 * max(x1 - x0, y1 - y0)
-    if robot_radius_m is not None:
-        from matplotlib.patches import Circle
+    traj = _run_trajectory(rec, start_pose)
+    fig, ax, length = _run_axes(arena)
+    _draw_run(ax, length, rec, traj, start_pose, goal_pose, robot_radius_m, title)
+    return _save(fig, out, _RUN_CSV_HEADER, _run_table(rec, traj))
 
-        for pose, colour in ((start_pose, "tab:green"), (goal_pose, "tab:red")):
-            ax.add_patch(Circle((float(pose[0]), float(pose[1])), robot_radius_m, fill=False,
-                                edgecolor=colour, lw=1.0, zorder=7))
-    _pose_arrow(ax, start_pose, "tab:green", "start", length)
-    _pose_arrow(ax, goal_pose, "tab:red", "goal", length)
-    handles: list[Any] = [_pose_handle("tab:green", "start"), _pose_handle("tab:red", "goal")]
-    if traj.shape[0] > 1:
-        if traj.shape[1] >= 3:
-            _pose_arrow(ax, traj[-1], "black", "end", 0.7 * length)
-            handles.append(_pose_handle("black", "end"))
-        else:
-            ax.plot([traj[-1, 0]], [traj[-1, 1]], "o", color="black", ms=5, zorder=9)
-            handles.append(Line2D([], [], color="black", marker="o", ls="", ms=5, label="end"))
-    handles.append(Line2D([], [], color="#d2691e", lw=1.6, marker=".", label="trajectory"))
-    ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=11,
-              frameon=False, handler_map={_PoseHandle: _PoseHandler()})
-    planner = str(rec.get("planner", "?"))
-    complete = bool(rec.get("complete", False))
-    state = "complete" if complete else f"incomplete ({rec.get('reason', '?')})"
-    where = ""
-    if "task" in rec and "run" in rec:
-        where = f"task {rec['task']}, run {rec['run']}: "
-    head = title or f"{where}{planner} planner"
-    sim = rec.get("sim_time_s")
-    sim_text = "" if sim is None else f", {float(sim):.0f} s simulated"
-    dist = rec.get("final_distance_m")
-    dist_text = "" if dist is None else f", ends {float(dist):.2f} m from goal"
-    ax.set_title(f"{head}\n{state}, {int(rec.get('actions', 0))} actions{sim_text}{dist_text}",
-                 fontsize=13, parse_math=False)  # user strings are drawn literally
 
-    taken = list(rec.get("actions_taken") or [])
-    heading = traj[:, 2] if traj.shape[1] >= 3 else np.full(traj.shape[0], np.nan)
-    table = []
-    for i in range(traj.shape[0]):
-        act: Any = None
-        if i >= 1 and i - 1 < len(taken):
-            a = int(taken[i - 1])
-            act = ACTION_NAMES[a] if 0 <= a < len(ACTION_NAMES) else a
-        table.append((i, float(traj[i, 0]), float(traj[i, 1]),
-                      math.degrees(float(heading[i])), act))
-    return _save(fig, out, ("step", "x_m", "y_m", "heading_deg", "action"), table)
+def plot_runs(arena: Any, runs: Sequence[RunPlot], *,
+              robot_radius_m: float | None = None) -> list[FigureFiles]:
+    """Draw several runs in one arena, one figure each: :func:`plot_run`'s figures, faster.
+
+    The arena, its axes and their ticks are built once and each run is drawn on them in turn;
+    its PNG is the arena's pixels, drawn once (again only where the layout or the legend
+    changes), with the run drawn over them (:class:`~subsymbolic.report.arena_plot.LayeredPNG`);
+    the files are pixel for pixel :func:`plot_run`'s. Inside
+    :func:`~subsymbolic.report.arena_plot.background_rendering` the runs are shared among the
+    renderers, each drawing its share in the background.
+
+    Parameters
+    ----------
+    arena
+        The :class:`~subsymbolic.world.arena.Arena`.
+    runs
+        The runs (record, start and goal poses, figure path, optional title).
+    robot_radius_m
+        If given, the robot's disc is outlined at the start and the goal.
+
+    Returns
+    -------
+    list of FigureFiles
+        In the order of ``runs``.
+
+    Examples
+    --------
+    >>> # plot_runs(arena, [RunPlot(record, start, goal, Path("run.png"))])
+    """
+    from subsymbolic.report.arena_plot import background_workers, run_in_background
+
+    items = []
+    for run in runs:
+        rec = _as_dict(run.record)
+        items.append((rec, _run_trajectory(rec, run.start_pose), run))
+    files = [FigureFiles(p.with_suffix(".png"), p.with_suffix(".pdf"), p.with_suffix(".csv"))
+             for p in (Path(run.out) for run in runs)]
+    shares = max(1, min(background_workers(), len(items)))
+    for k in range(shares):
+        share = items[k::shares]
+        if share:
+            run_in_background(functools.partial(_draw_runs, arena, share, robot_radius_m),
+                              f"{Path(share[0][2].out).name} and {len(share) - 1} more",
+                              figures=len(share))
+    return files
+
+
+def _draw_runs(arena: Any, items: Sequence[tuple[dict[str, Any], np.ndarray, RunPlot]],
+               robot_radius_m: float | None) -> None:
+    """Draw and write the figures of :func:`plot_runs` on one reused figure."""
+    from subsymbolic.report.arena_plot import LayeredPNG
+
+    fig, ax, length = _run_axes(arena)
+    layered = LayeredPNG(fig)
+
+    def draw(rec: dict[str, Any], traj: np.ndarray, run: RunPlot) -> list[Any]:
+        return _draw_run(ax, length, rec, traj, run.start_pose, run.goal_pose, robot_radius_m,
+                         run.title)
+
+    keys = []
+    for rec, traj, run in items:  # every fingerprint before any drawing (see fingerprint)
+        added = draw(rec, traj, run)
+        keys.append(layered.fingerprint(run.out))
+        for artist in added:
+            artist.remove()
+    for (rec, traj, run), key in zip(items, keys, strict=True):
+        _write_csv(Path(run.out).with_suffix(".csv"), _RUN_CSV_HEADER, _run_table(rec, traj))
+        if layered.is_drawn(run.out, key):
+            continue
+        added = draw(rec, traj, run)
+        # the legend (one of a few) belongs to the arena's pixels; the rest is the run's
+        labels = tuple(t.get_text() for t in added[-1].get_texts())
+        layered.save([*added[:-1], ax.title], run.out, key, layer_key=labels)
+        for artist in added:
+            artist.remove()
 
 
 def _draw_tasks(ax: Axes, arena: Any, ordered: Sequence[Any], robot_radius_m: float | None,
@@ -547,7 +680,7 @@ def plot_tasks(arena: Any, tasks: Sequence[Any], out: str | os.PathLike[str], *,
     for ax in (ax_all, ax_zoom):
         _draw_tasks(ax, arena, ordered, robot_radius_m, legend=ax is ax_all)
     ax_all.set_title(f"{getattr(arena, 'name', '') or 'arena'}: {len(ordered)} tasks "
-                     "(S = start, G = goal; arrows show heading)", fontsize=10,
+                     "(S = start, G = goal; arrows show heading)", fontsize=10, y=1.0,
                      parse_math=False)  # the arena's name is drawn literally
     # zoom on the poses (plus the robot's footprint and a margin)
     xy = np.array([p[:2] for t in ordered for p in (t.start, t.goal)], dtype=np.float64)
@@ -558,7 +691,7 @@ def plot_tasks(arena: Any, tasks: Sequence[Any], out: str | os.PathLike[str], *,
         cx, cy = 0.5 * (x0 + x1), 0.5 * (y0 + y1)
         ax_zoom.set_xlim(cx - half, cx + half)
         ax_zoom.set_ylim(cy - half, cy + half)
-    ax_zoom.set_title("close-up of the task poses (dotted: start to goal)", fontsize=10)
+    ax_zoom.set_title("close-up of the task poses (dotted: start to goal)", fontsize=10, y=1.0)
     table = [
         (int(t.number), float(t.start[0]), float(t.start[1]), math.degrees(float(t.start[2])),
          float(t.goal[0]), float(t.goal[1]), math.degrees(float(t.goal[2])),
@@ -716,7 +849,7 @@ def plot_failure_rates(
     ax.set_title(
         f"Figure 8: failure rate per task (ours: {runs_text} runs per bar, 95 % Wilson "
         "interval; paper: Table 1, 22 runs)",
-        fontsize=10,
+        fontsize=10, y=1.0,  # placed (the ticks are below), not searched for at every draw
     )
     rows = [
         (r.task, r.planner, r.n, r.failures, r.rate_pct, r.ci_low_pct, r.ci_high_pct,
@@ -784,7 +917,7 @@ def plot_mean_actions(
     ax.set_ylim(0.0, 1.12 * max(tops))
     ax.set_ylabel("actions per complete run (mean ± SD)")
     ax.set_title("Figure 9: mean number of motor actions of complete runs per task "
-                 "(error bars: SD; n = complete runs; paper: Table 2)", fontsize=10)
+                 "(error bars: SD; n = complete runs; paper: Table 2)", fontsize=10, y=1.0)
     rows = [
         (r.task, r.planner, r.n_complete, r.mean, r.sd, r.paper_mean, r.paper_sd)
         for r in table

@@ -129,7 +129,7 @@ def plot_sweep(table: Mapping[str, Any], out_path: str | os.PathLike[str]) -> li
     for a, ax in enumerate(axes):
         rows = np.flatnonzero((action == a) & ~skipped)
         rows = rows[np.argsort(n_hidden[rows], kind="stable")]
-        ax.set_title(f"{ACTION_NAMES[a]}")
+        ax.set_title(f"{ACTION_NAMES[a]}", y=1.0)  # placed, not searched for at every draw
         if len(rows):
             drawn = ax.plot(n_hidden[rows], val[rows], "o-", color="C0", label="validation")
             if train is not None:
@@ -266,7 +266,7 @@ def plot_curves(histories: Any, out_path: str | os.PathLike[str]) -> list[Path]:
             color="C3",
             label=f"kept: iteration {best}, {c['val_rms'][best]:.3f} m",
         )
-        ax.set_title(c["action"])
+        ax.set_title(c["action"], y=1.0)  # placed, not searched for at every draw
         ax.set_xlabel("training iteration (delta-rule epoch)")
         ax.set_ylabel("RMS error (m)")
         ax.grid(alpha=0.3)

@@ -14,9 +14,11 @@ HTML embeds every figure as a base64 PNG data URI and needs no other file.
 
 from __future__ import annotations
 
+import contextlib
+import gc
 import math
 import os
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from pathlib import Path
 from typing import Any, TypeGuard
 
@@ -637,7 +639,8 @@ def _guess_cells(cell: Sequence[Mapping[str, Any]]) -> tuple[str, str, str, str]
 def _example_runs(report: Report, results: list[dict[str, Any]], tasks: list[Task],
                   planners: Sequence[str], arena: Any, fig_dir: Path,
                   robot_radius_m: float) -> None:
-    images = []
+    runs: list[figures.RunPlot] = []
+    captions: list[str] = []
     for task in tasks:
         for p in planners:
             cell = sorted((r for r in results if int(r["task"]) == task.number
@@ -646,12 +649,15 @@ def _example_runs(report: Report, results: list[dict[str, Any]], tasks: list[Tas
                 continue
             chosen = next((r for r in cell if r["complete"]), cell[0])
             why = "first complete run" if chosen["complete"] else "no run complete: first run"
-            out = fig_dir / f"run_t{task.number}_{p}.png"
-            files = figures.plot_run(arena, chosen, task.start, task.goal, out,
-                                     robot_radius_m=robot_radius_m)
-            report.figures.append(files.png)
-            images.append(Image(_rel(files.png),
-                                f"Task {task.number}, {p}, run {chosen['run']} ({why})."))
+            runs.append(figures.RunPlot(chosen, task.start, task.goal,
+                                        fig_dir / f"run_t{task.number}_{p}.png"))
+            captions.append(f"Task {task.number}, {p}, run {chosen['run']} ({why}).")
+    # one arena, many runs: drawn on one figure, in the background (figures.plot_runs)
+    images = []
+    for files, caption in zip(figures.plot_runs(arena, runs, robot_radius_m=robot_radius_m),
+                              captions, strict=True):
+        report.figures.append(files.png)
+        images.append(Image(_rel(files.png), caption))
     report.add(
         Heading("Example trajectories"),
         Paragraph("One run per task and planner: the first complete run (lowest run number), or "
@@ -864,30 +870,77 @@ def build_report(
     --------
     >>> # report = build_report("runs/paper"); [b for b in report.blocks][:2]
     """
-    files = RunDirFiles.of(run_dir)
+    with _long_lived_frozen():
+        return _build_report(RunDirFiles.of(run_dir), progress)
+
+
+@contextlib.contextmanager
+def _long_lived_frozen() -> Iterator[None]:
+    """Keep the garbage collector off the objects that outlive the report while it is built.
+
+    Building the figures makes much cyclic garbage, so the collector runs often, and each full
+    collection walks every object of the process: the modules, the model, the results (a tenth
+    of a second each time, several times a report). Objects made before the block, and the run
+    directory's data once read, are frozen (:func:`gc.freeze`): still alive, never walked.
+    Leaving the block unfreezes them, unless the caller had frozen objects of its own (they
+    stay frozen, and so do these).
+    """
+    had_frozen = gc.get_freeze_count() > 0
+    gc.freeze()
+    try:
+        yield
+    finally:
+        if not had_frozen:
+            gc.unfreeze()
+
+
+def _build_report(files: RunDirFiles, progress: Callable[[str], None] | None) -> Report:
     root = files.require_directory()
 
     def step(name: str) -> None:
         if progress is not None:
             progress(name)
 
+    from subsymbolic.report.arena_plot import keep_rendering, release_writes, writes_held
+
     step("reading the run directory")
     config = files.read_config()
     tasks = files.read_tasks()
     results = files.read_results(config)
+    arena = files.read_arena(config)
+    planners = tuple(config.experiment.planners)
+    fig_dir = files.figures_dir
+    radius = config.robot.radius_m
+    title = "Subsymbolic action planning: experiment report"
+    # The sections in document order, each built into its own part. The parts are built in
+    # another order: the example runs first (the costliest to render; they need nothing but what
+    # was read so far), so the renderers (forked processes, see write_report) start at once,
+    # then the tables and the other figures while they draw.
+    order = ("head", "verdict", "what", "summary", "tasks", "map", "rbf", "failure", "actions",
+             "tests", "aliasing", "reasons", "diagnostics", "study", "trajectories", "timings",
+             "how")
+    parts = {name: Report(title=title) for name in order}
+    early = writes_held()  # drawn while the rest is read; written only once all of it is read
+    if early:
+        step("trajectories")
+        _example_runs(parts["trajectories"], results, tasks, planners, arena, fig_dir, radius)
     timings = files.read_timings()
     sweep = files.read_sweep()
     model = files.read_model()
-    arena = files.read_arena(config)
-    planners = tuple(config.experiment.planners)
+    release_writes()
     n_tasks = len(tasks)
-    fig_dir = files.figures_dir
-    radius = config.robot.radius_m
     far_m = config.experiment.far_from_goal_m
+    gc.freeze()  # the run's data lives as long as the report: no collection walks it again
 
-    report = Report(title="Subsymbolic action planning: experiment report")
-    report.add(
-        Heading(report.title, 1),
+    if not early:
+        step("trajectories")
+        _example_runs(parts["trajectories"], results, tasks, planners, arena, fig_dir, radius)
+    # the tables while the example runs are drawn (in the renderers): the figures after them,
+    # so that building the figures, which starts each renderer that has finished on the next,
+    # comes last
+    step("tests")
+    parts["head"].add(
+        Heading(title, 1),
         Paragraph(
             f"Run directory **{root.resolve().name}**, written by subsymbolic {__version__}. "
             "A reproduction of Pisokas & Nehmzow, 'Subsymbolic Action Planning for Mobile "
@@ -895,32 +948,35 @@ def build_report(
             "read from the run directory's files; the paper's values are quoted beside ours."
         ),
     )
-    _scale_banner(report, config)
-    _verdict_section(report, results, planners, n_tasks)
-    _what_was_run(report, config, model, tasks, results, arena)
-    _summary_section(report, results, planners, n_tasks)
-    step("tasks")
-    _tasks_section(report, tasks, arena, fig_dir, radius)
+    _scale_banner(parts["head"], config)
+    _verdict_section(parts["verdict"], results, planners, n_tasks)
+    keep_rendering()
+    _what_was_run(parts["what"], config, model, tasks, results, arena)
+    _summary_section(parts["summary"], results, planners, n_tasks)
+    _tests_section(parts["tests"], results, planners, n_tasks)
+    keep_rendering()
+    _aliasing_section(parts["aliasing"], results, planners, n_tasks, far_m)
+    _reasons_section(parts["reasons"], results, planners, n_tasks)
+    _timings_section(parts["timings"], timings, results)
+    _how_to_read(parts["how"], far_m, _pattern_sentence(results, planners, n_tasks))
     step("map")
-    _map_section(report, model, fig_dir)
+    _map_section(parts["map"], model, fig_dir)
     step("rbf")
-    _rbf_section(report, model, sweep, fig_dir, root)
+    _rbf_section(parts["rbf"], model, sweep, fig_dir, root)
+    step("tasks")
+    _tasks_section(parts["tasks"], tasks, arena, fig_dir, radius)
     step("failure rate")
-    _failure_section(report, results, planners, n_tasks, fig_dir)
+    _failure_section(parts["failure"], results, planners, n_tasks, fig_dir)
     step("actions")
-    _actions_section(report, results, planners, n_tasks, fig_dir)
-    step("tests")
-    _tests_section(report, results, planners, n_tasks)
-    _aliasing_section(report, results, planners, n_tasks, far_m)
-    _reasons_section(report, results, planners, n_tasks)
+    _actions_section(parts["actions"], results, planners, n_tasks, fig_dir)
     step("diagnostics")
-    _diagnostics_section(report, results, planners, n_tasks, model, far_m,
+    _diagnostics_section(parts["diagnostics"], results, planners, n_tasks, model, far_m,
                          config.experiment.time_limit_s, fig_dir)
-    _study_section(report, root, config)
-    step("trajectories")
-    _example_runs(report, results, tasks, planners, arena, fig_dir, radius)
-    _timings_section(report, timings, results)
-    _how_to_read(report, far_m, _pattern_sentence(results, planners, n_tasks))
+    _study_section(parts["study"], root, config)
+    report = Report(title=title)
+    for name in order:
+        report.blocks.extend(parts[name].blocks)
+        report.figures.extend(parts[name].figures)
     return report
 
 
@@ -966,7 +1022,9 @@ def write_report(
     files = RunDirFiles.of(run_dir)
     root = files.path
     t0 = time.perf_counter()
-    with background_rendering():  # figures render in forked processes while the next is built
+    # figures render in forked processes while the next is built; the first ones while the
+    # run directory is still being read (held: written only once all of it has been read)
+    with background_rendering(hold=True):
         report = build_report(files, progress=progress)
         if progress is not None:
             progress("rendering the figures")

@@ -1,0 +1,217 @@
+"""How figures are rendered: the same pixels by every faster path, failures named, no redraws."""
+
+from __future__ import annotations
+
+import gc
+import io
+import math
+import os
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+from matplotlib.figure import Figure
+from PIL import Image
+
+from subsymbolic.errors import SubsymbolicError
+from subsymbolic.report import arena_plot, figures
+from subsymbolic.report.arena_plot import background_rendering, save_figure
+from subsymbolic.world import Arena, load_arena
+
+
+@pytest.fixture(scope="module")
+def lab() -> Arena:
+    return load_arena("lab")
+
+
+def _pixels(path: Path) -> np.ndarray:
+    with Image.open(path) as image:
+        return np.asarray(image.convert("RGBA"))
+
+
+def _run(planner: str, traj: list[list[float]], complete: bool, n: int) -> dict[str, Any]:
+    return {"planner": planner, "complete": complete, "reason": "goal" if complete else "timeout",
+            "actions": max(0, len(traj) - 1), "trajectory": traj, "sim_time_s": 3.0 * n,
+            "final_distance_m": 0.1 * n, "task": 1, "run": n,
+            "actions_taken": [n % 4] * max(0, len(traj) - 1)}
+
+
+def _runs(out: Path) -> list[figures.RunPlot]:
+    start, goal = (3.0, 1.0, 0.0), (3.8, 1.5, math.pi / 2)
+    return [
+        figures.RunPlot(_run("original", [[3.0, 1.0, 0.0], [3.4, 1.1, 0.3], [3.7, 1.4, 1.2]],
+                             True, 1), start, goal, out / "a.png"),
+        # no trajectory: no end pose, another legend
+        figures.RunPlot(_run("rbf", [], False, 2), start, goal, out / "b.png"),
+        figures.RunPlot(_run("neighbourhood", [[3.0, 1.0, 0.0], [2.5, 0.8, 2.0],
+                                               [2.2, 1.6, 2.5], [2.6, 1.9, 1.0]], False, 3),
+                        start, goal, out / "c.png", title="a title of its own"),
+        figures.RunPlot(_run("original", [[3.0, 1.0, 0.0], [3.2, 1.3, 0.9]], True, 4), start,
+                        goal, out / "d.png"),
+    ]
+
+
+def test_png_pixels_are_savefigs(tmp_path: Path, lab: Arena) -> None:
+    fig = arena_plot.arena_figure(lab, trajectory=np.array([[1.0, 1.0], [2.0, 1.5]]))
+    png, _ = save_figure(fig, tmp_path / "a.png")
+    reference = io.BytesIO()
+    arena_plot.arena_figure(lab, trajectory=np.array([[1.0, 1.0], [2.0, 1.5]])).savefig(
+        reference, format="png", dpi=150)
+    reference.seek(0)
+    with Image.open(reference) as image:
+        expected = np.asarray(image.convert("RGBA"))
+    assert np.array_equal(_pixels(png), expected)
+    with Image.open(png) as image:
+        assert image.mode == "RGB"  # an opaque figure: no alpha channel to compress
+
+
+def test_plot_runs_draws_plot_runs_figures(tmp_path: Path, lab: Arena) -> None:
+    runs = _runs(tmp_path / "many")
+    files = figures.plot_runs(lab, runs, robot_radius_m=0.2)
+    assert [f.png for f in files] == [r.out for r in runs]
+    for run, made in zip(runs, files, strict=True):
+        one = figures.plot_run(lab, run.record, run.start_pose, run.goal_pose,
+                               tmp_path / "one" / run.out.name, robot_radius_m=0.2,
+                               title=run.title)
+        assert np.array_equal(_pixels(made.png), _pixels(one.png)), run.out.name
+        assert made.pdf.stat().st_size > 0
+        assert made.csv.read_bytes() == one.csv.read_bytes()
+
+
+def test_plot_runs_in_the_background_draws_the_same(tmp_path: Path, lab: Arena) -> None:
+    here = figures.plot_runs(lab, _runs(tmp_path / "here"))
+    with background_rendering(2):
+        away = figures.plot_runs(lab, _runs(tmp_path / "away"))
+        assert arena_plot.background_workers() == 2
+    assert arena_plot.background_workers() == 1
+    for one, two in zip(here, away, strict=True):
+        assert np.array_equal(_pixels(one.png), _pixels(two.png))
+
+
+def test_plot_runs_draws_nothing_that_is_drawn_already(tmp_path: Path, lab: Arena) -> None:
+    files = figures.plot_runs(lab, _runs(tmp_path))
+    before = {f.png: (f.png.stat().st_ino, f.pdf.stat().st_ino) for f in files}
+    again = figures.plot_runs(lab, _runs(tmp_path))  # files are replaced, never rewritten
+    assert {f.png: (f.png.stat().st_ino, f.pdf.stat().st_ino) for f in again} == before
+    changed = _runs(tmp_path)
+    changed[1] = changed[1]._replace(title="changed")
+    figures.plot_runs(lab, changed)
+    assert files[1].png.stat().st_ino != before[files[1].png][0]
+    assert files[0].png.stat().st_ino == before[files[0].png][0]
+
+
+def test_a_failing_figure_in_a_batch_is_named_and_the_others_are_written(
+        tmp_path: Path) -> None:
+    pool = arena_plot._Background(1)
+
+    def write(name: str) -> None:
+        (tmp_path / name).write_text("x")
+
+    def fail() -> None:
+        raise RuntimeError("no such thing")
+
+    pool.submit(lambda: write("first"), "first")
+    # one worker busy: the next three wait, then go to renderers in batches
+    pool.submit(lambda: write("second"), "second")
+    pool.submit(fail, "the broken one")
+    pool.submit(lambda: write("fourth"), "fourth")
+    pool.drain()
+    assert pool.failures == ["the broken one: RuntimeError: no such thing"]
+    assert {p.name for p in tmp_path.iterdir()} == {"first", "second", "fourth"}
+
+
+def test_after_an_error_no_waiting_figure_is_drawn(tmp_path: Path) -> None:
+    pool = arena_plot._Background(1)
+
+    def write(name: str, pause_s: float = 0.0) -> None:
+        import time
+
+        time.sleep(pause_s)
+        (tmp_path / name).write_text("x")
+
+    pool.submit(lambda: write("running", 0.3), "running")
+    pool.submit(lambda: write("waiting"), "waiting")  # the one worker is busy: it waits
+    pool.drain(render_pending=False)  # what background_rendering does after an error
+    assert [p.name for p in tmp_path.iterdir()] == ["running"]
+
+
+def test_renderers_do_not_reap_other_children(tmp_path: Path, lab: Arena) -> None:
+    pid = os.fork()
+    if pid == 0:  # a child of the caller's own, alive while the renderers come and go
+        import time
+
+        time.sleep(1.0)
+        os._exit(7)
+    try:
+        with background_rendering(2):
+            save_figure(arena_plot.arena_figure(lab), tmp_path / "a.png")
+    finally:
+        _, status = os.waitpid(pid, 0)
+    assert os.WEXITSTATUS(status) == 7
+
+
+def test_the_fingerprint_sees_tick_labels_without_making_ticks() -> None:
+    def figure(labels: list[str]) -> Figure:
+        fig = Figure()
+        ax = fig.add_subplot()
+        ax.bar([1, 2], [3, 4])
+        ax.set_xticks([1, 2], labels)
+        return fig
+
+    one, two = figure(["a", "b"]), figure(["a", "c"])
+    key = arena_plot.figure_fingerprint(one, (), 150)
+    assert key != arena_plot.figure_fingerprint(two, (), 150)
+    assert key == arena_plot.figure_fingerprint(figure(["a", "b"]), (), 150)
+    assert key == arena_plot.figure_fingerprint(one, (), 150)  # asking again changes nothing
+
+
+def test_a_renderer_failure_raises(tmp_path: Path) -> None:
+    with pytest.raises(SubsymbolicError, match=r"could not render.*x\.png"), \
+            background_rendering(2):
+        arena_plot.run_in_background(lambda: save_figure(Figure(), tmp_path / "y.txt"), "x.png")
+
+
+def test_the_report_leaves_the_collector_as_it_found_it(tmp_path: Path) -> None:
+    from subsymbolic.report.report import build_report
+
+    assert gc.get_freeze_count() == 0
+    with pytest.raises(SubsymbolicError):
+        build_report(tmp_path / "missing")
+    assert gc.get_freeze_count() == 0  # what it froze, it unfroze
+    gc.freeze()  # the caller's own frozen objects stay frozen
+    try:
+        frozen = gc.get_freeze_count()
+        with pytest.raises(SubsymbolicError):
+            build_report(tmp_path / "missing")
+        assert gc.get_freeze_count() >= frozen > 0
+    finally:
+        gc.unfreeze()
+
+
+def test_a_bad_model_stops_the_report_before_any_figure_is_written(
+        tmp_path: Path, tiny_model_dir: Path) -> None:
+    from report_rundir import build_run_dir
+
+    from subsymbolic.errors import InputError
+    from subsymbolic.report.report import write_report
+
+    run = build_run_dir(tmp_path, tiny_model_dir)
+    (run / "model" / "som.npz").write_text("garbage")
+    # the example runs are drawn while the model is read (with two renderers): not written
+    with pytest.raises(InputError, match=r"som\.npz"):
+        write_report(run)
+    figures_dir = run / "figures"
+    assert not figures_dir.exists() or not list(figures_dir.iterdir())
+    assert not (run / "report.md").exists()
+
+
+def test_held_figures_are_written_on_release(tmp_path: Path, lab: Arena) -> None:
+    with background_rendering(2, hold=True):
+        assert arena_plot.writes_held()
+        png, _ = save_figure(arena_plot.arena_figure(lab), tmp_path / "a.png")
+        arena_plot.release_writes()
+        assert not arena_plot.writes_held()
+        later, _ = save_figure(arena_plot.arena_figure(lab), tmp_path / "b.png")
+    assert png.is_file() and later.is_file()
+    assert not arena_plot.writes_held()
