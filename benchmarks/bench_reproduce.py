@@ -31,7 +31,8 @@ With ``--base DIR`` (a checkout of an earlier commit, e.g. ``/tmp/base``) the sa
 jobs run the earlier code too (``PYTHONPATH=DIR/src``, its own Numba cache), interleaved with
 ours (earlier cold, ours cold, earlier warm, ours warm) so both see the same load, and a table
 shows both side by side per phase with the load average at the start of each job. Byte-code for
-both trees goes to one fresh ``PYTHONPYCACHEPREFIX``, filled by a ``--help`` first.
+both trees is written first (``compileall``, next to the sources, as ``pip install`` does), and
+the jobs run without ``PYTHONDONTWRITEBYTECODE``, so no job compiles the package from source.
 
 Usage::
 
@@ -197,7 +198,7 @@ def run_cli(
     The output goes to ``log_path``; ``NUMBA_CACHE_DIR`` is ``cache_dir``; ``env_extra`` is
     added to the environment (``PYTHONPATH`` of an earlier checkout).
     """
-    env = {**os.environ, "NUMBA_CACHE_DIR": str(cache_dir), "COLUMNS": "120",
+    env = {**_job_env(), "NUMBA_CACHE_DIR": str(cache_dir), "COLUMNS": "120",
            **(env_extra or {})}
     command = [sys.executable, "-m", "subsymbolic", *cli_args]
     import resource
@@ -234,6 +235,16 @@ def run_cli(
         timings=dict(timings) if isinstance(timings, dict) else {},
         cpu_s=cpu_s,
     )
+
+
+def _job_env() -> dict[str, str]:
+    """The environment of a job: ours, but Python writes and reads byte-code caches as it
+    does on a user's machine (a container may set ``PYTHONDONTWRITEBYTECODE``, which would make
+    every job compile every module of the package from source)."""
+    env = dict(os.environ)
+    env.pop("PYTHONDONTWRITEBYTECODE", None)
+    env.pop("PYTHONPYCACHEPREFIX", None)
+    return env
 
 
 def _kill_tree(pid: int) -> None:
@@ -366,15 +377,14 @@ def main(argv: list[str] | None = None) -> int:
         base_jobs: dict[str, Job] = {}
         loads: dict[str, float] = {}
         trees: list[tuple[str, dict[str, str] | None]] = [("ours", None)]
+        ours_src = Path(__import__("subsymbolic").__file__).resolve().parents[1]
+        sources = [ours_src]
         if args.base is not None:
-            prefix = work / "pycache"
-            base_env = {"PYTHONPATH": str(args.base.resolve() / "src"),
-                        "PYTHONPYCACHEPREFIX": str(prefix)}
-            ours_env = {"PYTHONPYCACHEPREFIX": str(prefix)}
-            trees = [("base", base_env), ("ours", ours_env)]
-            for _tree, env_extra in trees:  # byte-code of both trees, before any timing
-                subprocess.run([sys.executable, "-m", "subsymbolic", "--help"], check=False,
-                               env={**os.environ, **env_extra}, stdout=subprocess.DEVNULL)
+            trees = [("base", {"PYTHONPATH": str(args.base.resolve() / "src")}), ("ours", None)]
+            sources.append(args.base.resolve() / "src")
+        for src in sources:  # byte-code of both trees, as an installed package has it
+            subprocess.run([sys.executable, "-m", "compileall", "-q", str(src)], check=False,
+                           env=_job_env(), stdout=subprocess.DEVNULL)
         for name in ("cold", "warm"):
             for tree, env_extra in trees:
                 run_dir = work / f"run_{tree}_{name}"

@@ -155,3 +155,22 @@ def test_an_unchanged_figure_is_not_drawn_again(tmp_path: Path,
     assert drawn == ["a", "b", "b"]
     assert arena_plot.figure_fingerprint(figure("c"), (), 150) == arena_plot.figure_fingerprint(
         figure("c"), (), 150)
+
+
+@pytest.mark.parametrize("complete", [True, False])
+def test_a_run_title_fits_the_figure_whole(tmp_path: Path, complete: bool) -> None:
+    from PIL import Image
+
+    # the longest titles the paper's experiment makes: two-digit task and run numbers, the
+    # longest planner name and end reason, three-digit actions and seconds
+    rec = {
+        "task": 15, "run": 22, "planner": "neighbourhood", "complete": complete,
+        "reason": "timeout", "actions": 115, "sim_time_s": 299.6, "final_distance_m": 12.34,
+        "trajectory": [[3.0, 1.0, 0.0], [3.2, 1.1, 0.5]],
+    }
+    out = tmp_path / "run.png"
+    figures.plot_run(load_arena("lab"), rec, (3.0, 1.0, 0.0), (3.8, 1.5, 1.0), out)
+    pixels = np.asarray(Image.open(out).convert("L"))
+    band = pixels[: pixels.shape[0] // 10]  # the title's two lines
+    inked = np.flatnonzero((band < 128).any(axis=0))
+    assert inked.size and inked[0] > 0 and inked[-1] < band.shape[1] - 1  # no letter cut off

@@ -472,8 +472,10 @@ def _draw_run(ax: Axes, length: float, rec: Mapping[str, Any], traj: np.ndarray,
     sim_text = "" if sim is None else f", {float(sim):.0f} s simulated"
     dist = rec.get("final_distance_m")
     dist_text = "" if dist is None else f", ends {float(dist):.2f} m from goal"
-    # at the top of the axes (their ticks are below): placed, not searched for at every draw
-    ax.set_title(f"{head}\n{state}, {int(rec.get('actions', 0))} actions{sim_text}{dist_text}",
+    # at the top of the axes (their ticks are below): placed, not searched for at every draw;
+    # the outcome goes on the first line, so that the longest second line still fits the figure
+    # (a clipped "incomplete" reads as "complete")
+    ax.set_title(f"{head}: {state}\n{int(rec.get('actions', 0))} actions{sim_text}{dist_text}",
                  fontsize=13, y=1.0, parse_math=False)  # user strings are drawn literally
     added.append(ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.01, 1.0),
                            fontsize=11, frameon=False,
