@@ -100,25 +100,47 @@ def tiny_toml(tmp_path_factory: pytest.TempPathFactory, tiny_config: Config) -> 
     return path
 
 
+#: Runs per task and planner of the interrupted experiment: the prepared directory (2) extended,
+#: so that 42 runs are still to make when the first new one is stored (with only the prepared
+#: directory's 6 missing runs, a fast machine finished them before the Ctrl-C arrived).
+MORE_RUNS = 8
+
+
 @pytest.fixture(scope="module")
-def finished_run(tmp_path_factory: pytest.TempPathFactory, targets: dict, tiny_toml: Path) -> Path:
-    """The prepared run directory (model, tasks, 6 of 12 runs) completed without interruption."""
+def more_runs_toml(tmp_path_factory: pytest.TempPathFactory, tiny_config: Config) -> Path:
+    path = tmp_path_factory.mktemp("interrupts") / "more_runs.toml"
+    more = tiny_config.model_copy(
+        update={"experiment": tiny_config.experiment.model_copy(update={"runs": MORE_RUNS})}
+    )
+    path.write_text(config_to_toml(more), encoding="utf-8")
+    return path
+
+
+@pytest.fixture(scope="module")
+def finished_run(
+    tmp_path_factory: pytest.TempPathFactory, targets: dict, more_runs_toml: Path
+) -> Path:
+    """The prepared run directory (model, tasks, 6 of 12 runs), extended to ``MORE_RUNS`` runs
+    per task and planner and completed without interruption."""
     run = copy_tree(targets["run/config.toml"].path.parent, tmp_path_factory.mktemp("done") / "r")
     done = subprocess.run(
-        _argv("experiment", str(run), "--config", str(tiny_toml), "--executor", "serial"),
+        _argv("experiment", str(run), "--config", str(more_runs_toml), "--extend",
+              "--executor", "serial"),
         capture_output=True,
         timeout=300,
     )
     assert done.returncode == 0, done.stderr.decode()
+    assert run_count(run / "results.sqlite") == 2 * 3 * MORE_RUNS
     return run
 
 
 def test_ctrl_c_during_experiment_one_line_no_orphans_same_results(
-    tmp_path: Path, targets: dict, tiny_toml: Path, finished_run: Path
+    tmp_path: Path, targets: dict, more_runs_toml: Path, finished_run: Path
 ) -> None:
     run = copy_tree(targets["run/config.toml"].path.parent, tmp_path / "run")
     before = run_count(run / "results.sqlite")
-    argv = _argv("experiment", str(run), "--config", str(tiny_toml), "--workers", "2")
+    argv = _argv("experiment", str(run), "--config", str(more_runs_toml), "--extend",
+                 "--workers", "2")
     proc = _start(argv)
     code, stderr, seen = interrupt(
         proc, 0.0, lambda: run_count(run / "results.sqlite") > before
