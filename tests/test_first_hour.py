@@ -66,6 +66,26 @@ def test_help_shows_no_internal_type_names() -> None:
     assert "KEY=VALUE" in runner.invoke(app, ["reproduce", "--help"]).output
 
 
+def test_every_command_summary_is_one_unbroken_paragraph() -> None:
+    import click
+    import typer.main
+
+    def walk(group: click.Group, prefix: str) -> list[tuple[str, click.Command]]:
+        found: list[tuple[str, click.Command]] = []
+        for name, cmd in group.commands.items():
+            found.append((prefix + name, cmd))
+            if isinstance(cmd, click.Group):
+                found += walk(cmd, f"{prefix}{name} ")
+        return found
+
+    commands = walk(typer.main.get_command(app), "")  # type: ignore[arg-type]
+    assert len(commands) > 15
+    for name, cmd in commands:
+        summary = (cmd.help or "").strip().split("\n\n")[0]
+        # a line break inside the summary shows as a broken line in the command list
+        assert summary and "\n" not in summary, (name, summary)
+
+
 def test_set_typo_gets_a_suggestion() -> None:
     invoke_bad(["config", "show", "--set", "experiment.run=10"],
                "did you mean 'experiment.runs'?")

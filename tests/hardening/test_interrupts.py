@@ -40,10 +40,18 @@ def _argv(*args: str) -> list[str]:
     return [sys.executable, "-m", "subsymbolic", *args]
 
 
+def _as_from_a_terminal() -> None:
+    """In the child: Ctrl-C handled as a command started from a terminal has it. A test run
+    started in the background by a non-interactive shell inherits SIGINT ignored, and so would
+    the command, which then (rightly) runs on through the signal."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def _start(argv: list[str]) -> subprocess.Popen[bytes]:
     env = {**os.environ, "PYTHONUNBUFFERED": "1", "COLUMNS": "120"}
     return subprocess.Popen(
-        argv, stdout=subprocess.PIPE, stderr=subprocess.PIPE, start_new_session=True, env=env
+        argv, stdout=subprocess.PIPE, stderr=subprocess.PIPE, start_new_session=True, env=env,
+        preexec_fn=_as_from_a_terminal,
     )
 
 
@@ -102,7 +110,7 @@ def tiny_toml(tmp_path_factory: pytest.TempPathFactory, tiny_config: Config) -> 
 
 #: Runs per task and planner of the interrupted experiment: the prepared directory (2) extended,
 #: so that 42 runs are still to make when the first new one is stored (with only the prepared
-#: directory's 6 missing runs, a fast machine finished them before the Ctrl-C arrived).
+#: directory's 6 missing runs left, the Ctrl-C could come after the last of them).
 MORE_RUNS = 8
 
 

@@ -96,8 +96,9 @@ def explore(
     env: EnvOpt = None,
     env_arg: EnvArgOpt = None,
 ) -> None:
-    """Explore an arena (or with --env a Gymnasium environment) with random actions and
-    save the triples as a dataset."""
+    """Explore an arena (or, with --env, a Gymnasium environment) at random; save the triples.
+
+    The dataset holds every (perception before, action, perception after) triple."""
     from subsymbolic.config import load_config
 
     if env is not None and arena is not None:
