@@ -89,14 +89,24 @@ def interrupt(
     return proc.returncode, err.decode("utf-8", "replace"), list(seen.values())
 
 
+#: The exit status a shell reports after Ctrl-C: 128 + SIGINT, whether the process exited with
+#: it or was ended by the signal (Popen's returncode -2).
+_SHELL_INTERRUPTED = (130, -signal.SIGINT)
+
+
 def check_interrupted(code: int | None, stderr: str, seen: list[psutil.Process]) -> bool:
-    """Whether the command was interrupted (else it had finished): then it ended as it must."""
+    """Whether the command was interrupted (else it had finished): then it ended as it must.
+
+    A Ctrl-C in the few tenths of a second after a command has finished (its work done and
+    stored, the interpreter shutting down) ends the process by the signal, with nothing printed:
+    that counts as finished.
+    """
     assert "Traceback" not in stderr, stderr
     assert "KeyboardInterrupt" not in stderr, stderr
     assert not wait_gone(seen, 30.0), f"processes left behind: {wait_gone(seen, 0.1)}"
-    if code == 0:
+    if code == 0 or (code == -signal.SIGINT and not stderr.strip()):
         return False
-    assert code == 130, stderr
+    assert code in _SHELL_INTERRUPTED, stderr
     assert stderr.strip().splitlines() == [INTERRUPTED], stderr
     return True
 
