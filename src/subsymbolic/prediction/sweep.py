@@ -58,7 +58,7 @@ def sweep_hidden_units(
 
     Because of that, a predictor already fitted on the same triples with the same ``config`` and
     ``random_state`` (``fitted``) holds those networks: they are taken from it instead of being
-    trained again, and the table is the same either way (``reproduce`` saves a fifth of the
+    trained again, and the table is the same either way (``reproduce`` saves about a sixth of the
     sweep so). Each taken network is checked against the action's validation split: its
     recorded validation error must be the one it has on that split.
 
