@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -84,6 +85,37 @@ def test_every_command_summary_is_one_unbroken_paragraph() -> None:
         summary = (cmd.help or "").strip().split("\n\n")[0]
         # a line break inside the summary shows as a broken line in the command list
         assert summary and "\n" not in summary, (name, summary)
+
+
+def test_help_reflows_descriptions_and_shows_no_rst_markup() -> None:
+    # the docstrings' own line breaks and ``literals`` must not reach the terminal: each
+    # paragraph of a command's description is one line on a terminal wide enough for it
+    import click
+    import typer.main
+
+    def walk(group: click.Group, prefix: list[str]) -> list[list[str]]:
+        found: list[list[str]] = []
+        for name, cmd in group.commands.items():
+            found.append([*prefix, name])
+            if isinstance(cmd, click.Group):
+                found += walk(cmd, [*prefix, name])
+        return found
+
+    commands = walk(typer.main.get_command(app), [])  # type: ignore[arg-type]
+    reflowed = 0
+    for args in commands:
+        text = runner.invoke(app, [*args, "--help"], env={"COLUMNS": "400"}).output
+        assert "``" not in text, (args, text)
+        lines = [line.strip() for line in text.splitlines()]
+        description = text.split("Usage:", 1)[1].split("╭", 1)[0]
+        blocks = re.split(r"\n\s*\n", description.strip())
+        paragraphs = [b.split() for b in blocks[2:] if b.strip()]  # after usage and summary
+        for words in paragraphs:
+            assert " ".join(words) in lines, (args, " ".join(words), text)
+            reflowed += len(words) > 20
+    assert reflowed >= 5  # long paragraphs were checked, not only one-liners
+    show = runner.invoke(app, ["map", "show", "--help"], env={"COLUMNS": "400"}).output
+    assert "<stem>_links.png" in show  # not taken for an HTML tag and dropped
 
 
 def test_set_typo_gets_a_suggestion() -> None:

@@ -9,6 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from subsymbolic.config import Config
 from subsymbolic.errors import InputError
 from subsymbolic.model import Model, distinct_perceptions
 
@@ -103,3 +104,36 @@ def test_save_over_existing_model_is_atomic(tiny_model_dir: Path, tmp_path: Path
     model.save(target)  # replacing a complete model leaves a complete model, no leftovers
     Model.load(target)
     assert sorted(p.name for p in tmp_path.iterdir()) == ["m"]
+
+
+def test_the_map_trained_beside_the_networks_is_the_map_trained_alone(
+    tiny_model_dir: Path, tiny_config: Config
+) -> None:
+    # train_model fits the map in a thread while the networks train: the map, the links and
+    # the networks must be those of each part trained on its own
+    from subsymbolic.model import train_model
+    from subsymbolic.perception import SelfOrganisingMap
+    from subsymbolic.prediction import PerceptionPredictor
+    from subsymbolic.seeding import phase_rng
+
+    model = Model.load(tiny_model_dir)
+    exp = model.experience
+    told: list[str] = []
+    both = train_model(exp, tiny_config, progress=told.append)
+    assert told == ["map", "rbf"]
+    alone = SelfOrganisingMap.from_config(
+        tiny_config.som, random_state=phase_rng(tiny_config.seed, "som")
+    ).fit(distinct_perceptions(exp))
+    np.testing.assert_array_equal(both.som.weights_, alone.weights_)
+    map_only = train_model(exp, tiny_config, with_rbf=False)
+    np.testing.assert_array_equal(map_only.som.weights_, alone.weights_)
+    for field in ("source", "action", "target", "count"):
+        np.testing.assert_array_equal(getattr(map_only.links, field), getattr(both.links, field))
+    assert map_only.predictor is None
+    networks = PerceptionPredictor.from_config(
+        tiny_config.rbf, random_state=phase_rng(tiny_config.seed, "rbf")
+    ).fit(exp.before, exp.action, exp.after).networks_
+    assert both.predictor is not None
+    for net, ref in zip(both.predictor.networks_, networks, strict=True):
+        np.testing.assert_array_equal(net.weights_, ref.weights_)
+        np.testing.assert_array_equal(net.centres_, ref.centres_)

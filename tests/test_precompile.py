@@ -90,7 +90,7 @@ def test_training_waits_for_the_map_and_rbf_stages_and_the_tasks_for_the_end(
         (_precompile.MAP_STAGE, False, False),
         (_precompile.RBF_STAGE, False, False),
     ]
-    assert told == [_precompile.MAP_STAGE, "links", _precompile.RBF_STAGE]
+    assert told == [_precompile.MAP_STAGE, _precompile.RBF_STAGE]
     rd.tasks()
     assert recorder.waits[2:] == [(None, False, True)]  # before the tasks are drawn
     rd.tasks()

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import os
 from collections.abc import Callable
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -195,7 +196,10 @@ def train_model(
     with_rbf
         Train the RBF predictors (needed by the RBF planner).
     progress
-        Optional callback told the name of each phase as it starts.
+        Optional callback told the name of each phase as it starts, in the calling thread:
+        ``"map"`` (the map, then the action-links from it), then ``"rbf"`` (the networks). The
+        networks train while the map does, in threads of their own; the results do not depend
+        on it (every part draws from its own stream).
 
     Examples
     --------
@@ -205,17 +209,31 @@ def train_model(
     root = cfg.seed if seed is None else int(seed)
     if experience.n_samples < 2:
         raise InputError(f"the dataset has {experience.n_samples} triple(s); at least 2 are needed")
+    som = SelfOrganisingMap.from_config(cfg.som, random_state=phase_rng(root, "som"))
+
+    def map_and_links() -> ActionLinks:
+        som.fit(distinct_perceptions(experience))
+        return ActionLinks.from_experience(
+            experience.before, experience.action, experience.after, som
+        )
+
     if progress:
         progress("map")
-    som = SelfOrganisingMap.from_config(cfg.som, random_state=phase_rng(root, "som"))
-    som.fit(distinct_perceptions(experience))
-    if progress:
-        progress("links")
-    links = ActionLinks.from_experience(experience.before, experience.action, experience.after, som)
-    predictor = None
-    if with_rbf:
-        if progress:
-            progress("rbf")
-        predictor = PerceptionPredictor.from_config(cfg.rbf, random_state=phase_rng(root, "rbf"))
-        predictor.fit(experience.before, experience.action, experience.after)
+    if not with_rbf:
+        return Model(cfg, experience, som, map_and_links(), None)
+    # The map and the networks draw from streams of their own and share nothing, so the map
+    # (one thread) trains beside the networks (their own threads): the kernels release the GIL.
+    with ThreadPoolExecutor(max_workers=1, thread_name_prefix="subsymbolic-map") as pool:
+        links_future = pool.submit(map_and_links)
+        try:
+            if progress:
+                progress("rbf")
+            predictor = PerceptionPredictor.from_config(
+                cfg.rbf, random_state=phase_rng(root, "rbf")
+            )
+            predictor.fit(experience.before, experience.action, experience.after)
+        except BaseException:
+            links_future.cancel()
+            raise
+        links = links_future.result()
     return Model(cfg, experience, som, links, predictor)

@@ -135,13 +135,13 @@ def _run_phases(
     # once, not after it explored, trained and swept
     with rd.locked(), progress_bars() as progress:
         experience = rd.explore(progress_bar(progress, "explore", cfg.exploration.steps))
-        phase = progress.add_task("train", total=3)
-        stages = iter(range(3))  # a stage is announced as it starts: done = announced - 1
+        phase = progress.add_task("train", total=2)
+        stages = iter(range(2))  # a stage is announced as it starts: done = announced - 1
         model = rd.train(
-            lambda name: progress.update(phase, completed=next(stages, 2),
+            lambda name: progress.update(phase, completed=next(stages, 1),
                                          description=f"train {name}")
         )
-        progress.update(phase, completed=3, description="train")
+        progress.update(phase, completed=2, description="train")
         if sweep:
             sizes = QUICK_SWEEP_SIZES if quick else SWEEP_SIZES
             rd.sweep(sizes, progress_bar(progress, "rbf sweep"))

@@ -230,7 +230,7 @@ def map_show(
     force: ForceOpt = False,
 ) -> None:
     """Draw the map's U-matrix with one unit's action-links and per-unit link counts; every
-    link at once goes to a second figure beside it (<stem>_links.png and .pdf)."""
+    link at once goes to a second figure beside it (``<stem>_links.png`` and ``.pdf``)."""
     from subsymbolic.model import Model
     from subsymbolic.report.figures import full_links_path, plot_map
 

@@ -27,7 +27,7 @@ FloatArray = npt.NDArray[np.float64]
 IntArray = npt.NDArray[np.int64]
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, nogil=True)
 def _sq_distances(weights_t: FloatArray, x: FloatArray, out: FloatArray) -> None:
     """Squared Euclidean distance of ``x`` to every unit, written into ``out``.
 
@@ -66,7 +66,7 @@ def _sq_distances(weights_t: FloatArray, x: FloatArray, out: FloatArray) -> None
         f += 1
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, nogil=True)
 def _argmin(d: FloatArray) -> int:
     """Index of the smallest value; the lowest index wins a tie.
 
@@ -110,7 +110,7 @@ def _argmin(d: FloatArray) -> int:
     return best
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, nogil=True)
 def _axis_span(centre: int, radius: int, size: int, toroidal: bool) -> tuple[int, int, int, int]:
     """Grid cells within ``radius`` of ``centre`` on one axis, as up to two ranges.
 
@@ -132,7 +132,7 @@ def _axis_span(centre: int, radius: int, size: int, toroidal: bool) -> tuple[int
     return lo, hi, 0, 0
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, nogil=True)
 def _move(weights_t: FloatArray, f: int, lo: int, n: int, alpha: float, xf: float) -> None:
     """``w += alpha * (xf - w)`` on the run ``weights_t[f, lo : lo + n]``.
 
@@ -146,7 +146,7 @@ def _move(weights_t: FloatArray, f: int, lo: int, n: int, alpha: float, xf: floa
         weights_t[row, j] += alpha * (xf - weights_t[row, j])
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, nogil=True)
 def _bubble_update(
     weights_t: FloatArray,
     x: FloatArray,
@@ -184,7 +184,7 @@ def _bubble_update(
                     _move(weights_t, f, base + c2, c3 - c2, alpha, xf)
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, nogil=True)
 def _axis_gains(centre: int, size: int, toroidal: bool, table: FloatArray, out: FloatArray) -> None:
     """``out[i] = table[d(i, centre)]`` with ``d`` the (toroidal) distance along one axis."""
     for i in range(size):
@@ -194,7 +194,7 @@ def _axis_gains(centre: int, size: int, toroidal: bool, table: FloatArray, out: 
         out[i] = table[d]
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, nogil=True)
 def _gaussian_update(
     weights_t: FloatArray,
     x: FloatArray,
@@ -228,7 +228,7 @@ def _gaussian_update(
             wf[u] += gain[u] * (xf - wf[u])
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, nogil=True)
 def train_online(
     weights_t: FloatArray,
     data: FloatArray,
@@ -303,7 +303,7 @@ def train_online(
                 _bubble_update(weights_t, x, bmu, alpha, int_radius, rows, cols, toroidal)
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, nogil=True)
 def best_units(weights_t: FloatArray, data: FloatArray) -> tuple[IntArray, FloatArray]:
     """Best matching unit of every row of ``data`` and its squared distance."""
     n_units = weights_t.shape[1]
@@ -319,7 +319,7 @@ def best_units(weights_t: FloatArray, data: FloatArray) -> tuple[IntArray, Float
     return units, sq
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, nogil=True)
 def best_two_units(weights_t: FloatArray, data: FloatArray) -> tuple[IntArray, FloatArray]:
     """Best and second-best matching units of every row of ``data`` (``(n, 2)``) and distances.
 
