@@ -87,6 +87,25 @@ def test_plot_map_csv_counts_unique_links(tmp_path: Path) -> None:
     assert float(table[5]["u_matrix"]) == pytest.approx(som.u_matrix()[1, 1])
 
 
+def test_plot_map_pdfs_carry_the_map_at_its_own_size(tmp_path: Path) -> None:
+    # each map image (U-matrix, links per unit; the full links drawing's U-matrix) is put in
+    # the PDF as rows x cols cells for the viewer to scale, not enlarged to 150 dpi first
+    import re
+
+    rows, cols = 3, 4
+    weights = np.random.default_rng(1).uniform(0.2, 3.0, size=(rows * cols, 5))
+    som = SelfOrganisingMap.from_arrays({"weights": weights, "grid_shape": [rows, cols]})
+    links = ActionLinks.from_units([0, 1, 5], [0, 1, 2], [1, 2, 9], n_units=rows * cols)
+    files = plot_map(som, links, tmp_path / "map.png")
+    for pdf, images in ((files.pdf, 2), (tmp_path / "map_links.pdf", 1)):
+        # an image's dictionary is not compressed: "/Subtype /Image /Width w /Height h"
+        found = re.findall(rb"/Subtype /Image\s*/Width (\d+)\s*/Height (\d+)",
+                           pdf.read_bytes())
+        # (the colorbars are images too, rasterized as before)
+        sizes = [(int(w), int(h)) for w, h in found]
+        assert sizes.count((cols, rows)) == images, (pdf.name, sizes)
+
+
 # ------------------------------------------------------------------------------ bar figures
 
 

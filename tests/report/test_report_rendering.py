@@ -101,6 +101,99 @@ def test_plot_runs_draws_nothing_that_is_drawn_already(tmp_path: Path, lab: Aren
     assert files[0].png.stat().st_ino == before[files[0].png][0]
 
 
+def test_a_run_figures_fingerprint_does_not_depend_on_the_runs_before_it(
+        tmp_path: Path, lab: Arena) -> None:
+    # each run is drawn after the others on one reused figure; its fingerprint is that of the
+    # run alone, so a later report with fewer (or other) runs before it keeps its files
+    files = figures.plot_runs(lab, _runs(tmp_path))
+    before = [(f.png.stat().st_ino, f.pdf.stat().st_ino) for f in files]
+    for k in range(1, len(files)):
+        again = figures.plot_runs(lab, _runs(tmp_path)[k:k + 1])
+        assert (again[0].png.stat().st_ino, again[0].pdf.stat().st_ino) == before[k], k
+
+
+def test_plot_runs_lays_a_figure_out_again_when_its_title_grows(tmp_path: Path,
+                                                                lab: Arena) -> None:
+    # the layout of a run is reused only while what it measures is the same: a title of three
+    # lines (taller than the others') moves the axes, and the figure is laid out anew
+    runs = _runs(tmp_path / "many")
+    runs.insert(1, runs[0]._replace(out=tmp_path / "many" / "tall.png",
+                                    title="a title\nof three lines"))
+    files = figures.plot_runs(lab, runs)
+    for run, made in zip(runs, files, strict=True):
+        one = figures.plot_run(lab, run.record, run.start_pose, run.goal_pose,
+                               tmp_path / "one" / run.out.name, title=run.title)
+        assert np.array_equal(_pixels(made.png), _pixels(one.png)), run.out.name
+
+
+def test_small_waiting_figures_go_to_one_renderer(tmp_path: Path) -> None:
+    pool = arena_plot._Background(2)
+    forks: list[list[str]] = []
+    fork = pool._fork
+
+    def counted(batch: list[tuple[Any, str, int]]) -> None:
+        forks.append([what for _, what, _ in batch])
+        fork(batch)
+
+    pool._fork = counted  # type: ignore[method-assign]
+
+    def write(name: str, pause_s: float = 0.0) -> None:
+        import time
+
+        time.sleep(pause_s)
+        (tmp_path / name).write_text("x")
+
+    pool.submit(lambda: write("busy", 0.5), "busy")
+    pool.submit(lambda: write("busy too", 0.5), "busy too")
+    for name in ("a", "b", "c", "d"):  # both renderers are busy: these wait
+        pool.submit(lambda name=name: write(name), name)
+    pool.submit(lambda: write("big"), "big", weight=arena_plot._MIN_SHARE + 1)
+    pool.drain()
+    assert not pool.failures
+    # a share each: the small ones together (a fork costs about as much as drawing a small
+    # figure), the big one apart
+    assert forks == [["busy"], ["busy too"], ["a", "b", "c", "d"], ["big"]]
+    assert {p.name for p in tmp_path.iterdir()} == {"busy", "busy too", "a", "b", "c", "d",
+                                                    "big"}
+
+
+def test_a_figures_weight_counts_its_arrows_and_markers() -> None:
+    fig = Figure()
+    ax = fig.add_subplot()
+    n = 1200
+    ax.quiver(np.zeros(n), np.zeros(n), np.ones(n), np.ones(n))  # its paths: made when drawn
+    assert arena_plot._weight(fig) == 1 + n // 500
+    ax.scatter(np.zeros(n), np.zeros(n))  # one path, n offsets
+    assert arena_plot._weight(fig) == 1 + 2 * (n // 500)
+
+
+def test_an_unsampled_image_is_nearest_in_the_png_and_its_own_size_in_the_pdf(
+        tmp_path: Path) -> None:
+    # what plot_map relies on: interpolation="none" draws the PNG pixel for pixel as "nearest"
+    # (Agg cannot draw an image unsampled) and puts the data's own pixels in the PDF
+    data = np.random.default_rng(3).uniform(size=(5, 7))
+
+    def figure(interpolation: str) -> Figure:
+        fig = Figure(figsize=(4, 3), layout="constrained")
+        fig.add_subplot().imshow(data, cmap="Greys", interpolation=interpolation,
+                                 interpolation_stage="rgba")
+        return fig
+
+    none_png, none_pdf = save_figure(figure("none"), tmp_path / "none.png")
+    nearest_png, nearest_pdf = save_figure(figure("nearest"), tmp_path / "nearest.png")
+    assert np.array_equal(_pixels(none_png), _pixels(nearest_png))
+    assert _pdf_image_sizes(none_pdf) == [(7, 5)]
+    assert all(w > 7 and h > 5 for w, h in _pdf_image_sizes(nearest_pdf))  # enlarged first
+
+
+def _pdf_image_sizes(pdf: Path) -> list[tuple[int, int]]:
+    """(width, height) of every image XObject of a PDF (its dictionaries are not compressed)."""
+    import re
+
+    found = re.findall(rb"/Subtype /Image\s*/Width (\d+)\s*/Height (\d+)", pdf.read_bytes())
+    return [(int(w), int(h)) for w, h in found]
+
+
 def test_a_failing_figure_in_a_batch_is_named_and_the_others_are_written(
         tmp_path: Path) -> None:
     pool = arena_plot._Background(1)

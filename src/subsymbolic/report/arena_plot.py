@@ -19,7 +19,10 @@ Where the time goes, and what is not spent: a figure is laid out once for both f
 then drawn once per format (savefig would lay it out and draw it twice per format); its PNG
 is encoded by :mod:`subsymbolic.report.png` (the same pixels, several times faster than
 Pillow); a figure already drawn the same way is not drawn again (:func:`figure_fingerprint`),
-and the fingerprint leaves the axes' ticks to the renderer.
+and the fingerprint leaves the axes' ticks to the renderer. Figures drawn on one reused
+figure (:class:`LayeredPNG`) hash the unchanging artists once and measure only what changes
+for their layout; small figures waiting for a renderer go to one child together (a fork
+costs about as much as drawing a small figure).
 """
 
 from __future__ import annotations
@@ -50,16 +53,19 @@ from subsymbolic.world.drawing import arena_figure as arena_figure
 from subsymbolic.world.drawing import label_offsets as label_offsets
 from subsymbolic.world.drawing import plot_arena as plot_arena
 
+#: The least work (in :func:`_weight` units) a renderer is forked for, if that much waits.
+_MIN_SHARE = 3
+
 
 class _Background:
     """The forked renderers of one :func:`background_rendering` block.
 
     At most ``workers`` children run at once. A figure submitted while one is free is forked at
     once; figures submitted while all are busy wait, and the next child to start takes a share
-    of the waiting ones (half an equal share per worker, by weight: the axes to draw) and
-    renders them one after another: fewer forks when the caller builds faster than the children
-    draw (each fork costs the caller the copy of its page tables, and the child the pages it
-    touches), and small last shares, so that the children finish together.
+    of the waiting ones (an equal share per worker, by weight: the axes to draw, and at least
+    :data:`_MIN_SHARE`) and renders them one after another: fewer forks when the caller builds
+    faster than the children draw (each fork costs the caller the copy of its page tables, and
+    the child the pages it touches, about as much as drawing a small figure).
     """
 
     def __init__(self, workers: int, held: bool = False) -> None:
@@ -82,9 +88,10 @@ class _Background:
 
     def _launch(self) -> None:
         while self.pending and len(self.running) < self.workers:
-            # half an equal share of the waiting work per worker (weights: axes drawn), so
-            # that the last shares are small and the renderers finish together
-            share = -(-sum(w for _, _, w in self.pending) // (2 * self.workers))
+            # an equal share of the waiting work per worker (weights: axes drawn), and never
+            # less than a few small figures' worth: a fork costs about as much as drawing a
+            # small figure (the child copies the pages it touches), so several go together
+            share = max(-(-sum(w for _, _, w in self.pending) // self.workers), _MIN_SHARE)
             n = taken = 0
             while n < len(self.pending) and (n == 0 or taken + self.pending[n][2] <= share):
                 taken += self.pending[n][2]
@@ -380,6 +387,7 @@ class LayeredPNG:
         self._key: Any = None
         self._layer: Any = None
         self._layout: tuple[Any, list[Any]] | None = None  # what was measured, positions
+        self._hashed: dict[int, tuple[Any, bytes]] = {}  # id: the artist, its fingerprint bytes
 
     def _targets(self, path: str | os.PathLike[str]
                  ) -> tuple[tuple[Path, str, dict[str, Any] | None], ...]:
@@ -393,15 +401,33 @@ class LayeredPNG:
             ax.set_position(position)
             ax.set_in_layout(True)  # set_position takes an axes out of the layout
 
-    def fingerprint(self, path: str | os.PathLike[str]) -> str:
+    def fingerprint(self, path: str | os.PathLike[str], fresh: Sequence[Any]) -> str:
         """:func:`figure_fingerprint` of the figure as it is now, saved to ``path``.
 
-        Take the fingerprints of all the figures before drawing any: drawing moves some of a
-        figure's texts (axis labels), so a fingerprint taken after a draw would differ from
-        the same figure's taken before one.
+        Drawing moves some of a figure's texts (axis labels), so a fingerprint taken after a
+        draw would differ from the same figure's taken before one: each artist is hashed as it
+        was at the first fingerprint that met it (taken before any draw), except the ``fresh``
+        ones (and what they hold), hashed as they are now: the artists added or changed since,
+        not drawn yet. The fingerprint of a figure is then the same whether or not others were
+        drawn before it, and only the fresh artists are hashed again (an artist changed but not
+        named fresh would keep its first fingerprint: name every one).
         """
         self._reset()
-        return figure_fingerprint(self.fig, self._targets(path), self.dpi)
+        for ax in self.fig.axes:
+            # hashing an axes asks for its position, which applies its aspect and so moves
+            # what is placed by it (a legend's anchor): as if it were hashed again
+            ax.get_position()
+        renew = {id(a) for artist in fresh for a in _drawn_artists(artist)}
+        h = _fingerprint_head(self.fig, self._targets(path), self.dpi)
+        for artist in _drawn_artists(self.fig):
+            if id(artist) in renew:
+                h.update(_artist_bytes(artist))
+                continue
+            entry = self._hashed.get(id(artist))
+            if entry is None or entry[0] is not artist:  # (an id may be a removed one's)
+                entry = self._hashed[id(artist)] = (artist, _artist_bytes(artist))
+            h.update(entry[1])
+        return h.hexdigest()
 
     @staticmethod
     def is_drawn(path: str | os.PathLike[str], key: str) -> bool:
@@ -420,10 +446,12 @@ class LayeredPNG:
         self._reset()
         # The constrained layout is a function of what it measures, each axes' box for the
         # layout (its tight box, in which a title counts by its height only), taken from the
-        # positions _reset restores: the same boxes, the same layout, without computing it
+        # positions _reset restores: the same boxes, the same layout, without computing it.
+        # The rest of the figure stays the same while layer_key does, so the boxes are the
+        # same when the changing artists' own boxes for the layout are (measuring those alone
+        # spares measuring every tick label of every axes at each save)
         renderer = self.canvas.get_renderer()
-        boxes = [ax.get_tightbbox(renderer, for_layout_only=True) for ax in fig.axes]
-        measured = (layer_key, tuple(None if b is None else tuple(b.bounds) for b in boxes))
+        measured = (layer_key, _layout_boxes(changing, renderer))
         if self._layout is not None and self._layout[0] == measured:
             for ax, position in zip(fig.axes, self._layout[1], strict=True):
                 ax.set_position(position)
@@ -469,6 +497,39 @@ class LayeredPNG:
         return png, pdf
 
 
+def _layout_boxes(artists: Sequence[Any], renderer: Any) -> tuple[Any, ...]:
+    """What the constrained layout measures of each of ``artists`` (None: nothing).
+
+    As :meth:`matplotlib.axes.Axes.get_tightbbox` counts it for the layout: an axes' title by
+    its height (its box narrowed to one pixel about its centre), another artist by its tight
+    box where the axes counts it (:meth:`~matplotlib.axes.Axes.get_default_bbox_extra_artists`:
+    visible, in the layout, not clipped to the axes), a figure's own artist by its tight box.
+    """
+    extra: dict[int, set[int]] = {}
+    out: list[Any] = []
+    for artist in artists:
+        ax = getattr(artist, "axes", None)
+        box = None
+        if not artist.get_visible():
+            pass
+        elif ax is not None and any(artist is getattr(ax, name, None)
+                                    for name in ("title", "_left_title", "_right_title")):
+            bt = artist.get_window_extent(renderer)
+            x0, y0, x1, y1 = bt.extents
+            if bt.width > 0:
+                x0 = (x0 + x1) / 2 - 0.5
+                x1 = x0 + 1.0
+            box = (x0, y0, x1, y1)
+        else:
+            if ax is not None and id(ax) not in extra:
+                extra[id(ax)] = {id(a) for a in ax.get_default_bbox_extra_artists()}
+            if ax is None or id(artist) in extra[id(ax)]:
+                bb = artist.get_tightbbox(renderer)
+                box = None if bb is None else tuple(bb.extents)
+        out.append(box)
+    return tuple(out)
+
+
 #: Getters whose values make up a drawn artist's fingerprint (see :func:`figure_fingerprint`).
 _FINGERPRINT_GETTERS = (
     "get_xydata", "get_offsets", "get_array", "get_text", "get_position", "get_xlim", "get_ylim",
@@ -508,8 +569,9 @@ def _code_key() -> bytes:
     return h.digest()
 
 
-def _drawn_artists(fig: Figure) -> Iterator[Any]:
-    """Every artist of ``fig`` (what ``fig.findobj()`` gives), without the axes' tick objects.
+def _drawn_artists(fig: Any) -> Iterator[Any]:
+    """Every artist of ``fig`` (what ``fig.findobj()`` gives), without the axes' tick objects;
+    ``fig`` may be any artist (it and what it holds).
 
     Ticks are made lazily, when a figure is drawn; asking an axis for them makes them (most of
     a figure's building time, and in the caller rather than in the renderer). An axis is
@@ -550,40 +612,52 @@ def figure_fingerprint(fig: Figure, targets: Sequence[tuple[Path, str, dict[str,
     for every axis its tick locations, tick labels and tick style. Two figures with the same
     fingerprint render to the same files.
     """
+    h = _fingerprint_head(fig, targets, dpi)
+    for artist in _drawn_artists(fig):
+        h.update(_artist_bytes(artist))
+    return h.hexdigest()
+
+
+def _fingerprint_head(fig: Figure, targets: Sequence[tuple[Path, str, dict[str, Any] | None]],
+                      dpi: int) -> Any:
+    """The digest of :func:`figure_fingerprint` before the artists: code, size, formats."""
     import hashlib
 
     h = hashlib.sha256(_code_key())
     size = tuple(float(v) for v in fig.get_size_inches())
     h.update(repr((size, dpi, [(t.name, f, sorted((m or {}).items(), key=str))
                                for t, f, m in targets])).encode())
-    for artist in _drawn_artists(fig):
-        kind = type(artist)
-        h.update(kind.__name__.encode())
-        if isinstance(artist, Axis):
-            h.update(_axis_bytes(artist))
-        for name in _getters(kind):
-            try:
-                value = getattr(artist, name)()
-            except (TypeError, ValueError, AttributeError, NotImplementedError):
-                continue
-            h.update(name.encode() + _value_bytes(value))
-        for name in ("U", "V", "X", "Y"):  # a quiver's arrows
-            if isinstance(getattr(artist, name, None), np.ndarray):
-                h.update(name.encode() + _value_bytes(getattr(artist, name)))
-        get_path = getattr(artist, "get_path", None)
-        if callable(get_path):
-            with contextlib.suppress(TypeError, ValueError, AttributeError, NotImplementedError):
-                h.update(_value_bytes(np.asarray(get_path().vertices)))
-        get_paths = getattr(artist, "get_paths", None)
-        if callable(get_paths):
-            with contextlib.suppress(TypeError, ValueError, AttributeError, NotImplementedError):
-                for path in get_paths():
-                    h.update(_value_bytes(np.asarray(path.vertices)))
-        transform = getattr(artist, "get_patch_transform", None)
-        if callable(transform):
-            with contextlib.suppress(TypeError, ValueError, AttributeError, NotImplementedError):
-                h.update(_value_bytes(np.asarray(transform().get_matrix())))
-    return h.hexdigest()
+    return h
+
+
+def _artist_bytes(artist: Any) -> bytes:
+    """What :func:`figure_fingerprint` hashes of one artist (its children apart)."""
+    kind = type(artist)
+    parts = [kind.__name__.encode()]
+    if isinstance(artist, Axis):
+        parts.append(_axis_bytes(artist))
+    for name in _getters(kind):
+        try:
+            value = getattr(artist, name)()
+        except (TypeError, ValueError, AttributeError, NotImplementedError):
+            continue
+        parts.append(name.encode() + _value_bytes(value))
+    for name in ("U", "V", "X", "Y"):  # a quiver's arrows
+        if isinstance(getattr(artist, name, None), np.ndarray):
+            parts.append(name.encode() + _value_bytes(getattr(artist, name)))
+    get_path = getattr(artist, "get_path", None)
+    if callable(get_path):
+        with contextlib.suppress(TypeError, ValueError, AttributeError, NotImplementedError):
+            parts.append(_value_bytes(np.asarray(get_path().vertices)))
+    get_paths = getattr(artist, "get_paths", None)
+    if callable(get_paths):
+        with contextlib.suppress(TypeError, ValueError, AttributeError, NotImplementedError):
+            parts.extend(_value_bytes(np.asarray(path.vertices)) for path in get_paths())
+    transform = getattr(artist, "get_patch_transform", None)
+    if callable(transform):
+        with contextlib.suppress(TypeError, ValueError, AttributeError, NotImplementedError):
+            parts.append(_value_bytes(np.asarray(transform().get_matrix())))
+    return b"".join(parts)
 
 
 _GETTERS: dict[type, tuple[str, ...]] = {}
@@ -641,8 +715,13 @@ def render_figure(fig: Figure, targets: Sequence[tuple[Path, str, dict[str, Any]
 
 def _weight(fig: Figure) -> int:
     """A figure's rendering cost, roughly, in run figures: its axes, and its collections'
-    shapes by the five hundred (only the renderers' schedule depends on it)."""
-    shapes = sum(len(c.get_paths()) for ax in fig.axes for c in ax.collections)
+    shapes by the five hundred (only the renderers' schedule depends on it).
+
+    A collection's shapes are its paths or its offsets, the more numerous (a quiver makes its
+    arrows' paths only when drawn; a scatter has one path, drawn at every offset).
+    """
+    shapes = sum(max(len(c.get_paths()), int(np.shape(c.get_offsets())[0]))
+                 for ax in fig.axes for c in ax.collections)
     return max(1, len(fig.axes) + shapes // 500)
 
 

@@ -275,8 +275,11 @@ def plot_map(som: Any, links: Any, out: str | os.PathLike[str],
     fig = Figure(figsize=(width, height), layout="constrained")
     ax_u, ax_d = fig.subplots(1, 2)
     # interpolation_stage="rgba": colour the map's units, then enlarge them (the same pixels as
-    # enlarging the data first, at "nearest"; colouring every pixel of the figure is slow)
-    im = ax_u.imshow(umat, cmap="Greys", extent=extent, interpolation="nearest",
+    # enlarging the data first, at "nearest"; colouring every pixel of the figure is slow).
+    # interpolation="none" is "nearest" in the PNG (Agg falls back to it, pixel for pixel);
+    # the PDF embeds the map at its own rows x cols, each unit a cell the viewer scales,
+    # instead of an image enlarged to 150 dpi first (most of the PDF's time and size)
+    im = ax_u.imshow(umat, cmap="Greys", extent=extent, interpolation="none",
                      interpolation_stage="rgba")
     fig.colorbar(im, ax=ax_u, shrink=0.85, label="U-matrix: mean distance to neighbours (m)")
     outgoing = source == unit
@@ -304,7 +307,7 @@ def plot_map(som: Any, links: Any, out: str | os.PathLike[str],
                 frameon=False)
 
     im2 = ax_d.imshow(degree.reshape(rows, cols), cmap="viridis", extent=extent,
-                      interpolation="nearest", interpolation_stage="rgba")
+                      interpolation="none", interpolation_stage="rgba")
     fig.colorbar(im2, ax=ax_d, shrink=0.85, label="links per unit (in + out)")
     rr, cc = np.divmod(np.flatnonzero(no_in), cols)
     marker = ax_d.scatter(cc, rr, marker="x", s=14 if max(rows, cols) > 12 else 40,
@@ -325,8 +328,8 @@ def plot_map(som: Any, links: Any, out: str | os.PathLike[str],
     side = 11.0 if big else 8.0
     full = Figure(figsize=(side, side * rows / max(cols, 1) + 1.2), layout="constrained")
     ax_f = full.add_subplot()
-    ax_f.imshow(umat, cmap="Greys", extent=extent, interpolation="nearest",
-                interpolation_stage="rgba")
+    ax_f.imshow(umat, cmap="Greys", extent=extent, interpolation="none",
+                interpolation_stage="rgba")  # as above
     arrow_w = 0.0012 if big else (0.0022 if max(rows, cols) > 12 else 0.004)
     alpha = float(np.clip(500.0 / max(int(source.size), 1), 0.3, 0.8))
     full_handles = _quiver_links(ax_f, x, y, dx, dy, action, arrow_w, alpha)
@@ -608,20 +611,15 @@ def _draw_runs(arena: Any, items: Sequence[tuple[dict[str, Any], np.ndarray, Run
         return _draw_run(ax, length, rec, traj, run.start_pose, run.goal_pose, robot_radius_m,
                          run.title)
 
-    keys = []
-    for rec, traj, run in items:  # every fingerprint before any drawing (see fingerprint)
-        added = draw(rec, traj, run)
-        keys.append(layered.fingerprint(run.out))
-        for artist in added:
-            artist.remove()
-    for (rec, traj, run), key in zip(items, keys, strict=True):
+    for rec, traj, run in items:
         _write_csv(Path(run.out).with_suffix(".csv"), _RUN_CSV_HEADER, _run_table(rec, traj))
-        if layered.is_drawn(run.out, key):
-            continue
         added = draw(rec, traj, run)
-        # the legend (one of a few) belongs to the arena's pixels; the rest is the run's
-        labels = tuple(t.get_text() for t in added[-1].get_texts())
-        layered.save([*added[:-1], ax.title], run.out, key, layer_key=labels)
+        # the arena as it was before any run was drawn, the run (and the title) as it is now
+        key = layered.fingerprint(run.out, fresh=[*added, ax.title])
+        if not layered.is_drawn(run.out, key):
+            # the legend (one of a few) belongs to the arena's pixels; the rest is the run's
+            labels = tuple(t.get_text() for t in added[-1].get_texts())
+            layered.save([*added[:-1], ax.title], run.out, key, layer_key=labels)
         for artist in added:
             artist.remove()
 
