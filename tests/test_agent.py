@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
@@ -186,3 +187,51 @@ def test_the_counts_go_through_the_results_store(world: World, tmp_path: Path) -
             store.add({**row, "run": 2, "guess_plans": -1})
         with pytest.raises(TypeError, match="link_matches"):
             store.add({**row, "run": 3, "link_matches": 1.5})
+
+
+class _ViaPerceptions:
+    """A paper planner asked through plan(perceptions) only (its own plan() is not the base
+    class's, so the loop cannot ask it by unit)."""
+
+    def __init__(self, planner: Any) -> None:
+        self.inner = planner
+        self.name = planner.name
+        self.som = planner.som
+
+    def plan(self, start: np.ndarray, goal: np.ndarray, rng: np.random.Generator) -> Plan | None:
+        return self.inner.plan(start, goal, rng)
+
+
+@pytest.mark.parametrize("name", ["original", "neighbourhood", "rbf"])
+def test_planning_by_unit_is_planning_by_perception(model: Model, world: World, name: str) -> None:
+    """The loop asks a paper planner for the plan between the units it found itself; that is the
+    run the planner's own plan(perceptions) makes, action for action."""
+    tasks = [((3.0, 1.0, 0.3), (3.8, 1.4, 2.0)), ((3.6, 0.8, -1.0), (2.9, 1.6, 0.5))]
+    for seed, (start, goal) in enumerate(tasks):
+        planner = model.planner(name)
+        fast = run_task(world, model.som, planner, start, goal, np.random.default_rng(seed),
+                        time_limit_s=60.0)
+        slow = run_task(world, model.som, _ViaPerceptions(planner), start, goal,
+                        np.random.default_rng(seed), time_limit_s=60.0)
+        a, b = fast.to_dict(), slow.to_dict()
+        a.pop("wall_s"), b.pop("wall_s")
+        assert a == b
+        assert fast.plans >= 1
+
+
+def test_to_dict_is_asdict_and_a_copy() -> None:
+    from dataclasses import asdict
+
+    from subsymbolic.agent import RunRecord
+
+    record = RunRecord("rbf", True, "goal", 1, 2.5, 0.1, 3.0, 0, 1, 0, 7, 4,
+                       trajectory=[[0.0, 0.0, 0.0], [0.5, 0.0, 0.1]], actions_taken=[2],
+                       radii=[0], units=[4, 7])
+    out = record.to_dict()
+    assert out == asdict(record) and list(out) == list(asdict(record))
+    out["trajectory"][0][0] = 9.0
+    out["units"].append(1)
+    assert record.trajectory[0][0] == 0.0 and record.units == [4, 7]
+    odd = RunRecord("rbf", True, "goal", 1, 2.5, 0.1, 3.0, 0, 1, 0, 7, 4,
+                    trajectory=[(0.0, 0.0, 0.0)])  # type: ignore[list-item]
+    assert odd.to_dict() == asdict(odd)  # not lists of lists: asdict's own copy

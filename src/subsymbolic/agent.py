@@ -11,7 +11,7 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Sequence
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, fields
 from typing import Any
 
 import numpy as np
@@ -93,8 +93,38 @@ class RunRecord:
     units: list[int] = field(default_factory=list, metadata=_meta("int_list", optional=True))
 
     def to_dict(self) -> dict[str, Any]:
-        """A plain JSON-able dict (the results store's row)."""
-        return asdict(self)
+        """A plain JSON-able dict (the results store's row).
+
+        The same dict as :func:`dataclasses.asdict` gives, made without its recursive deep
+        copy: the list fields are copied (the trajectory's poses too), so changing the dict
+        leaves the record as it was.
+
+        Examples
+        --------
+        >>> record = RunRecord("rbf", True, "goal", 1, 2.5, 0.1, 3.0, 0, 1, 0, 7, 4,
+        ...                    trajectory=[[0.0, 0.0, 0.0], [0.5, 0.0, 0.0]], actions_taken=[0])
+        >>> record.to_dict() == asdict(record)
+        True
+        """
+        out = {name: getattr(self, name) for name in _FIELD_NAMES}
+        for name in _LIST_FIELD_NAMES:
+            value = out[name]
+            if type(value) is not list:
+                return asdict(self)  # not a plain list: leave it to asdict
+            if name == "trajectory":
+                if not all(type(p) is list for p in value):
+                    return asdict(self)
+                out[name] = [p.copy() for p in value]
+            else:
+                out[name] = value.copy()
+        return out
+
+
+#: :class:`RunRecord`'s field names, in order, and those of its list fields.
+_FIELD_NAMES: tuple[str, ...] = tuple(f.name for f in fields(RunRecord))
+_LIST_FIELD_NAMES: tuple[str, ...] = tuple(
+    f.name for f in fields(RunRecord) if f.metadata["kind"] in ("int_list", "trajectory")
+)
 
 
 def run_task(
@@ -150,6 +180,11 @@ def run_task(
     expected = -1  # the unit the last executed link leads to
     expected_guess = False
     reason = "goal"
+    # The planner's own plan() maps both perceptions to their units with its map; where that map
+    # is ``som`` and plan() is the base class's, the units are the ones found here, so the plan
+    # is asked for by unit (the goal's unit is found once, not at every step).
+    by_unit = type(planner).plan is Planner.plan and getattr(planner, "som", None) is som
+    goal_shape = np.shape(goal_perception)
     while True:
         perception = world.sense(rng)
         unit = int(som.bmu(perception))
@@ -165,7 +200,10 @@ def run_task(
         if sim_time_s >= time_limit_s:
             reason = "timeout"
             break
-        plan = planner.plan(perception, goal_perception, rng)
+        if by_unit and np.shape(perception) == goal_shape and len(goal_shape) == 1:
+            plan = planner.plan_units(unit, goal_unit, rng)
+        else:
+            plan = planner.plan(perception, goal_perception, rng)
         plans += 1
         if plan is None or not plan.known_path:
             missing_paths += 1
@@ -182,7 +220,11 @@ def run_task(
         sim_time_s += float(outcome.duration_s)
         reflexes += int(bool(outcome.reflex))
         actions.append(action)
-        trajectory.append([float(v) for v in outcome.pose])
+        pose = outcome.pose
+        if type(pose) is np.ndarray and pose.dtype == np.float64:
+            trajectory.append(pose.tolist())  # the same Python floats, made at once
+        else:
+            trajectory.append([float(v) for v in pose])
 
     final = world.pose
     gx, gy, gh = (float(v) for v in goal_pose)

@@ -212,3 +212,75 @@ def test_duplicate_specs_refused() -> None:
 
 def test_start_method_is_not_fork() -> None:
     assert default_start_method() in ("forkserver", "spawn")
+
+
+_IMPORT_RECORDER = '''
+import os
+from pathlib import Path
+
+Path(os.environ["IMPORTS_DIR"], str(os.getpid())).touch()  # who imported this module
+
+
+def run(payload, spec):
+    return {"pid": os.getpid(), "parent": os.getppid()}
+'''
+
+_PRELOAD_SCRIPT = '''
+import json, os, sys
+from subsymbolic.experiment.executors import run_all
+from subsymbolic.experiment.specs import experiment_specs
+import recorder
+
+pids = [r["pid"] for _, r in run_all(recorder.run, {"x": 1}, experiment_specs(2, 2, ("rbf",)),
+                                     executor="processes", workers=2)]
+print(json.dumps({"main": os.getpid(), "workers": sorted(set(pids))}))
+'''
+
+
+@pytest.mark.skipif(default_start_method() != "forkserver", reason="a fork server's preload")
+def test_workers_are_forked_with_the_run_function_module_imported(tmp_path: Path) -> None:
+    """The fork server imports the run function's module once; the workers it forks have it
+    and do not import it again."""
+    import json
+    import os
+    import subprocess
+
+    (tmp_path / "recorder.py").write_text(_IMPORT_RECORDER, encoding="utf-8")
+    imports = tmp_path / "imports"
+    imports.mkdir()
+    env = dict(os.environ, IMPORTS_DIR=str(imports), PYTHONPATH=str(tmp_path))
+    done = subprocess.run([sys.executable, "-c", _PRELOAD_SCRIPT], env=env, capture_output=True,
+                          text=True, timeout=120, check=True)
+    pids = json.loads(done.stdout)
+    importers = {int(p.name) for p in imports.iterdir()}
+    assert pids["main"] in importers
+    assert not importers & set(pids["workers"])  # no worker imported it itself
+    assert len(importers - {pids["main"]}) == 1  # the fork server did, once
+
+
+def test_the_fork_server_module_unblocks_sigint_and_says_it_is_ready(tmp_path: Path) -> None:
+    """Started with SIGINT blocked (so that Ctrl-C cannot interrupt its imports), the fork
+    server unblocks it for its workers once its imports are done, and then creates the file
+    the parent waits for."""
+    import os
+    import subprocess
+
+    script = (
+        "import os, signal\n"
+        "signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})\n"
+        "os.kill(os.getpid(), signal.SIGINT)  # a Ctrl-C during the imports: pending\n"
+        "import subsymbolic.experiment._forkserver\n"
+        "print(signal.SIGINT in signal.pthread_sigmask(signal.SIG_BLOCK, set()),\n"
+        "      signal.getsignal(signal.SIGINT) is signal.default_int_handler,\n"
+        "      'SUBSYMBOLIC_FORKSERVER_READY' in os.environ)\n"
+    )
+    ready = tmp_path / "ready"
+    env = dict(os.environ, SUBSYMBOLIC_FORKSERVER_READY=str(ready))
+    if not hasattr(__import__("signal"), "pthread_sigmask"):
+        pytest.skip("no signal masks here")
+    done = subprocess.run([sys.executable, "-c", script], env=env, capture_output=True,
+                          text=True, timeout=120)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.split() == ["False", "True", "False"]
+    assert "Traceback" not in done.stderr
+    assert ready.exists()

@@ -203,6 +203,29 @@ def test_malformed_result_refused(tmp_path: Path, change: dict[str, Any], error:
         assert store.count() == 0
 
 
+def test_plain_lists_are_stored_as_the_same_lists_in_other_forms() -> None:
+    """A run's own result (plain lists of floats and ints) gives the cells that the same values
+    in NumPy, tuple or integer form give; bools and short poses are refused either way."""
+    from subsymbolic.experiment.schema import row_from_result
+
+    r = fake_result(RunSpec(2, "rbf", 3), 1, PLANNERS)
+    r["units"] = [3, 4, 4]
+    other = dict(
+        r,
+        trajectory=np.array(r["trajectory"]),
+        actions_taken=tuple(np.int64(a) for a in r["actions_taken"]),
+        radii=np.array(r["radii"], dtype=np.int32),
+        units=[np.int64(u) for u in r["units"]],
+    )
+    assert row_from_result(r) == row_from_result(other)
+    whole = dict(r, trajectory=[[1, 2, 3], *r["trajectory"][1:]])  # ints are taken as floats
+    assert row_from_result(whole)["trajectory"].startswith("[[1.0,2.0,3.0]")
+    for change in ({"units": [1, True]}, {"radii": [False]}, {"trajectory": [[0.0, 1.0, True]]},
+                   {"trajectory": [[0.0, 1.0]]}, {"trajectory": [[0.0, 1.0, "x"]]}):
+        with pytest.raises(TypeError):
+            row_from_result(dict(r, **change))
+
+
 def test_missing_field_refused(tmp_path: Path) -> None:
     r = fake_result(RunSpec(1, "rbf", 2), 1, PLANNERS)
     del r["radii"]
@@ -513,6 +536,20 @@ def test_sigkill_midway_then_resume_runs_each_exactly_once(tmp_path: Path) -> No
         uninterrupted = store.results()
     assert canonical(resumed) == canonical(uninterrupted)
     assert len({(r["task"], r["planner"], r["run"]) for r in resumed}) == total
+
+
+def test_a_writer_commits_without_waiting_for_the_disk_and_reads_back(tmp_path: Path) -> None:
+    """WAL mode with synchronous=NORMAL: a commit is durable against a killed process (the
+    SIGKILL test above) without an fsync per run; a closed store is one file again."""
+    r = fake_result(RunSpec(1, "rbf", 1), 1, PLANNERS)
+    with ResultsStore(tmp_path, FINGERPRINT) as store:
+        conn = store._conn
+        assert str(conn.execute("PRAGMA journal_mode").fetchone()[0]).lower() == "wal"
+        assert conn.execute("PRAGMA synchronous").fetchone()[0] == 1  # NORMAL
+        store.add(r)
+    with ResultsStore.open_readonly(tmp_path) as store:
+        assert canonical(store.results()) == canonical([r])
+    assert sorted(p.name for p in tmp_path.iterdir()) == [DEFAULT_FILENAME]
 
 
 def test_path_may_be_a_new_run_directory(tmp_path: Path) -> None:

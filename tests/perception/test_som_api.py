@@ -52,10 +52,32 @@ def test_inputs_of_other_types_are_accepted(fitted: SelfOrganisingMap, data: np.
     assert np.array_equal(fitted.bmu(fortran), fitted.bmu(data))
 
 
+def test_one_vector_is_the_batch_unit_and_still_checked(
+    fitted: SelfOrganisingMap, data: np.ndarray
+) -> None:
+    """bmu of one float64 vector (the agent's call at every step, which takes a shorter way)
+    is the unit the batch gives it, as an int; what the longer way refuses is still refused."""
+    batch = np.asarray(fitted.bmu(data))
+    for i, row in enumerate(data[:40]):
+        unit = fitted.bmu(np.ascontiguousarray(row))
+        assert type(unit) is int and unit == batch[i]
+        assert fitted.bmu(data[: i + 1, 0:16][-1]) == unit  # a view into the batch
+    strided = np.ascontiguousarray(np.repeat(data[:5], 2, axis=1))[:, ::2]
+    assert np.array_equal([fitted.bmu(r) for r in strided], batch[:5])  # not contiguous
+    for bad, match in ((np.full(16, np.inf), "NaN or infinite"), (np.ones(15), "features"),
+                       (np.r_[np.ones(15), np.nan], "NaN")):
+        with pytest.raises(InputError, match=match):
+            fitted.bmu(bad)
+    huge = np.full(16, 1e200)  # finite, but its distances overflow: the longer way answers
+    assert fitted.bmu(huge) == int(np.asarray(fitted.bmu(huge[None, :]))[0])
+
+
 def test_replaced_weights_are_used(data: np.ndarray) -> None:
     som = SelfOrganisingMap(rows=2, cols=2, epochs=1, random_state=0).fit(data)
     som.weights_ = np.stack([data[3], data[9], data[4], data[1]])
     assert som.bmu(data[9]) == 1
+    som.weights_ = np.stack([data[3], data[9], data[4], data[1]]).astype(np.float32)
+    assert som.bmu(data[4]) == 2  # weights of another type, not the kernels' layout
 
 
 @pytest.mark.parametrize(

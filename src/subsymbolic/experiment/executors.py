@@ -15,7 +15,8 @@ only the forking thread: Numba's threading layers (workqueue, OpenMP, TBB), BLAS
 Dask's and Rich's background threads may hold a lock at that moment and the child then deadlocks.
 ``forkserver`` forks each worker from a small single-threaded server process started afresh, which
 is safe and cheaper than ``spawn``; Numba kernels load from their on-disk cache (``cache=True``)
-in each worker.
+in each worker. The fork server imports the run function's modules once and sets up Numba before
+it forks the first worker, so the workers start with them (:func:`_start_forkserver`).
 
 Failures
 --------
@@ -37,8 +38,11 @@ import contextlib
 import logging
 import multiprocessing
 import os
+import pickle
+import shutil
 import signal
 import sys
+import tempfile
 import threading
 import time
 import uuid
@@ -96,15 +100,22 @@ def default_start_method() -> str:
 _PAYLOAD: Any = None
 
 
-def _init_worker(payload: Any, parent_pid: int | None = None) -> None:
+def _init_worker(payload: bytes, parent_pid: int | None = None) -> None:
     """Process-pool initializer: keep the shared payload (sent once per worker) for every run.
+
+    ``payload`` is the payload as :class:`~multiprocessing.reduction.ForkingPickler` pickled it
+    in the parent (our own in-memory object, never a file), unpickled here rather than by
+    multiprocessing as the worker starts: the parent writes a worker's start-up data into a
+    pipe that the worker reads only while it unpickles it, so a payload whose unpickling imports
+    the run's modules (NumPy, Numba, the package: most of a worker's start-up) would hold the
+    parent until then, and the next worker would start only after this one's imports. As bytes,
+    it is read at once, and the workers import side by side.
 
     With ``parent_pid``, a watchdog thread ends the worker once that process (the one running
     :func:`run_all`) is gone: a parent killed with SIGKILL cannot shut its pool down, and its
     workers would otherwise wait for work forever.
     """
     global _PAYLOAD
-    _PAYLOAD = payload
     # Ctrl-C reaches the whole process group: the parent stops the runs and ends the workers,
     # so a worker ignores it (else each would print its own KeyboardInterrupt traceback).
     signal.signal(signal.SIGINT, signal.SIG_IGN)
@@ -113,6 +124,7 @@ def _init_worker(payload: Any, parent_pid: int | None = None) -> None:
         threading.Thread(
             target=_exit_without_parent, args=(parent_pid,), name="parent-watchdog", daemon=True
         ).start()
+    _PAYLOAD = pickle.loads(payload)
 
 
 def _parent_alive(parent_pid: int) -> bool:
@@ -358,14 +370,14 @@ def _run_serial(
 # -- local processes ------------------------------------------------------------------------------
 
 
-def _check_picklable(obj: Any, what: str) -> None:
-    """Fail early, with a clear message, for what multiprocessing could not send to a worker.
+def _check_picklable(obj: Any, what: str) -> bytes:
+    """``obj`` pickled for worker processes; a clear message for what could not be.
 
-    (The payload is our own in-memory object, serialised by multiprocessing for its own worker
-    processes; no file is ever unpickled.)
+    (The payload is our own in-memory object, serialised for our own worker processes; no file
+    is ever unpickled.)
     """
     try:
-        ForkingPickler.dumps(obj)
+        return bytes(ForkingPickler.dumps(obj))
     except Exception as e:
         raise TypeError(
             f"the {what} cannot be pickled for worker processes ({type(e).__name__}: {e}); "
@@ -384,17 +396,18 @@ def _run_processes(
     if not specs:
         return
     _check_picklable(fn, "run function")
-    _check_picklable(payload, "payload")
+    pickled_payload = _check_picklable(payload, "payload")
     n_workers = min(workers or usable_cores(), len(specs))
     context = multiprocessing.get_context(default_start_method())
     _quiet_resource_tracker()
+    _start_forkserver(context, fn, payload)
 
     def new_pool() -> ProcessPoolExecutor:
         return ProcessPoolExecutor(
             max_workers=n_workers,
             mp_context=context,
             initializer=_init_worker,
-            initargs=(payload, os.getpid()),
+            initargs=(pickled_payload, os.getpid()),
         )
 
     total = len(specs)
@@ -452,6 +465,89 @@ def _run_processes(
         raise
     finally:
         pool.shutdown(wait=True, cancel_futures=True)
+
+
+def _start_forkserver(context: Any, fn: RunFn, payload: Any) -> None:
+    """Start the fork server (if not yet running) with the run's modules imported, Ctrl-C-proof.
+
+    Each worker is forked from the fork server. Without a preload, every worker imports the
+    run's modules (NumPy, Numba, the package: most of a worker's start-up) as it starts, and the
+    next worker's start waits for those imports (the parent writes a worker's start-up data into
+    a pipe that the worker reads only as it unpickles it). So the server imports the modules of
+    ``fn`` and of the payload's type, and then :mod:`subsymbolic.experiment._forkserver`, once,
+    and the workers are forked with them. A module that cannot be imported there is skipped by
+    the server and imported by the worker as before.
+
+    The server is started with SIGINT blocked, as multiprocessing starts its resource tracker:
+    Ctrl-C reaches the whole process group, and the server, busy with those imports, would
+    print a ``KeyboardInterrupt`` traceback (it unblocks SIGINT for its workers once done:
+    :mod:`~subsymbolic.experiment._forkserver`). A server started here is waited
+    for until its imports are done (it says so by creating a file whose name it finds in its
+    environment), before any worker is asked for: a Ctrl-C while a worker is being started
+    would leave one that the server forks later, when its parent has gone, and it would print
+    a traceback. The preload and the mask apply when the server starts, i.e. with the first
+    pool of the process.
+    """
+    if context.get_start_method() != "forkserver":
+        return
+    from multiprocessing import forkserver, resource_tracker
+
+    names = ["__main__"]  # the default preload, kept
+    for module in (getattr(fn, "__module__", None), type(payload).__module__, _FORKSERVER_MODULE):
+        if isinstance(module, str) and module not in names and module != "builtins":
+            names.append(module)
+    context.set_forkserver_preload(names)
+    # the resource tracker first: starting it unblocks SIGINT again (it blocks and unblocks it
+    # around its own start), so it must already run when the server is started
+    resource_tracker.ensure_running()
+    server = getattr(forkserver, "_forkserver", None)
+    starting = server is not None and getattr(server, "_forkserver_pid", 0) is None
+    folder = None
+    if starting:
+        with contextlib.suppress(OSError):  # no temporary folder: start without waiting
+            folder = tempfile.mkdtemp(prefix="subsymbolic-forkserver-")
+    ready = None if folder is None else os.path.join(folder, "ready")
+    blocked = hasattr(signal, "pthread_sigmask")
+    old = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT}) if blocked else None
+    try:
+        if ready is not None:
+            os.environ[FORKSERVER_READY_ENV] = ready
+        try:
+            forkserver.ensure_running()
+        finally:
+            os.environ.pop(FORKSERVER_READY_ENV, None)
+            if old is not None:
+                signal.pthread_sigmask(signal.SIG_SETMASK, old)
+        if ready is not None:
+            _wait_for_file(ready, getattr(server, "_forkserver_pid", None))
+    finally:
+        if folder is not None:
+            shutil.rmtree(folder, ignore_errors=True)
+
+
+#: The module the fork server imports last (:mod:`subsymbolic.experiment._forkserver`).
+_FORKSERVER_MODULE = "subsymbolic.experiment._forkserver"
+#: The environment variable naming the file the fork server creates once its imports are done.
+FORKSERVER_READY_ENV = "SUBSYMBOLIC_FORKSERVER_READY"
+#: Seconds to wait at most for the fork server's imports (then the pool waits for them itself).
+_FORKSERVER_WAIT_S = 120.0
+
+
+def _wait_for_file(path: str, pid: int | None, timeout_s: float = _FORKSERVER_WAIT_S) -> None:
+    """Wait until ``path`` exists, process ``pid`` has ended, or ``timeout_s`` have passed."""
+    import psutil
+
+    deadline = time.monotonic() + timeout_s
+    process = None
+    with contextlib.suppress(psutil.Error, TypeError, ValueError):
+        process = psutil.Process(pid) if pid is not None else None
+    while not os.path.exists(path) and time.monotonic() < deadline:
+        try:
+            if process is not None and process.status() == psutil.STATUS_ZOMBIE:
+                return
+        except psutil.Error:
+            return
+        time.sleep(0.005)
 
 
 def _terminate_workers(pool: ProcessPoolExecutor) -> None:

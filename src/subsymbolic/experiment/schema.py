@@ -154,6 +154,8 @@ def _as_float(key: str, name: str, value: Any) -> float:
 
 
 def _int_list(key: str, name: str, value: Any) -> list[int]:
+    if type(value) is list and set(map(type, value)) <= _INT_ONLY:
+        return value  # already a list of plain ints (a run's own result): nothing to convert
     items = plain(value)
     if not isinstance(items, list) or not all(
         isinstance(v, int) and not isinstance(v, bool) for v in items
@@ -163,6 +165,12 @@ def _int_list(key: str, name: str, value: Any) -> list[int]:
 
 
 def _trajectory(key: str, name: str, value: Any) -> list[list[float]]:
+    if (
+        type(value) is list
+        and all(type(p) is list and len(p) == 3 for p in value)
+        and {type(c) for p in value for c in p} <= _FLOAT_ONLY
+    ):
+        return value  # already [x, y, heading] lists of plain floats: the general path's output
     items = plain(value)
     ok = isinstance(items, list) and all(
         isinstance(p, list)
@@ -173,6 +181,12 @@ def _trajectory(key: str, name: str, value: Any) -> list[list[float]]:
     if not ok:
         raise TypeError(f"run {key}: field {name!r} must be a list of [x, y, heading]")
     return [[float(c) for c in p] for p in items]
+
+
+#: The element types of a list that the fast paths of :func:`_int_list` and :func:`_trajectory`
+#: take as they are (``bool`` is not ``int`` here: ``type(True) is bool``).
+_INT_ONLY: Final = frozenset({int})
+_FLOAT_ONLY: Final = frozenset({float})
 
 
 def _cell(key: str, column: Column, value: Any) -> Any:

@@ -10,8 +10,14 @@ The columns of the ``runs`` table are the run schema, :class:`subsymbolic.agent.
 filled from the JSON ``extra`` column where older stores kept it) when opened for writing.
 
 The database is in WAL mode (readers such as a report never block the writer) with
-``synchronous=FULL``. A ``meta`` table holds the configuration fingerprint: a store is opened only
-by the configuration that created it, so results of two configurations are never mixed.
+``synchronous=NORMAL``: a committed run survives the experiment being killed (the commit is in
+the operating system's hands before :meth:`ResultsStore.add` returns), and no commit waits for
+the disk (an ``fsync`` per run, several milliseconds each on a busy disk, held the experiment's
+parent, and with it the workers waiting for new runs). An operating-system crash or power loss
+may roll back the last commits; the database stays consistent, and a resumed experiment makes
+those runs again, with identical results. A ``meta`` table holds the configuration fingerprint:
+a store is opened only by the configuration that created it, so results of two configurations
+are never mixed.
 
 Only one experiment may work in a run directory at a time: :meth:`ResultsStore.lock` (the same as
 :func:`subsymbolic.experiment.lock.acquire_lock`).
@@ -229,9 +235,11 @@ class ResultsStore:
             conn.execute("PRAGMA busy_timeout = 10000")
             if not readonly:
                 mode = conn.execute("PRAGMA journal_mode = WAL").fetchone()[0]
+                synchronous = "NORMAL"  # see the module notes: safe in WAL mode
                 if str(mode).lower() != "wal":  # pragma: no cover - e.g. some network file systems
                     conn.execute("PRAGMA journal_mode = DELETE")
-                conn.execute("PRAGMA synchronous = FULL")
+                    synchronous = "FULL"  # a rollback journal needs it to stay consistent
+                conn.execute(f"PRAGMA synchronous = {synchronous}")
         except sqlite3.DatabaseError as e:
             raise InputError(f"cannot open the results database ({e})", path) from None
         return conn

@@ -405,11 +405,39 @@ class SelfOrganisingMap:
         >>> som.bmu([0.1, 0.0, 0.9, 0.0]), som.bmu(np.eye(4)[::-1]).tolist()
         (2, [3, 2, 1, 0])
         """
+        unit = self._bmu_of_vector(X)
+        if unit >= 0:
+            return unit
         data = self._data(X, "X", min_rows=0)
         units, _ = kernels.best_units(self._fitted_weights_t(), np.atleast_2d(data))
         if data.ndim == 1:
             return int(units[0])
         return units
+
+    def _bmu_of_vector(self, X: Any) -> int:
+        """:meth:`bmu` of one perception that needs no conversion, or -1 to take the full path.
+
+        The agent asks for one perception's unit at every step; its perceptions are already
+        contiguous float64 vectors of the map's width, so the checks here are what is left to
+        check: a vector holding NaN or an infinity gives a non-finite distance (the weights are
+        finite), and -1 sends it through :meth:`_data`, which says what is wrong.
+        """
+        w = getattr(self, "weights_", None)
+        if (
+            type(X) is not np.ndarray
+            or X.dtype != np.float64
+            or X.ndim != 1
+            or not X.flags.c_contiguous
+            or type(w) is not np.ndarray
+        ):
+            return -1
+        wt = w.T
+        if wt.dtype != np.float64 or not wt.flags.c_contiguous or X.shape[0] != wt.shape[0]:
+            return -1
+        units, sq = kernels.best_units(wt, X.reshape(1, -1))
+        if not math.isfinite(sq[0]):
+            return -1
+        return int(units[0])
 
     def bmu2(self, X: npt.ArrayLike) -> tuple[int, int] | IntArray:
         """Best and second-best matching units (ties: lowest index first).

@@ -1,0 +1,50 @@
+"""Start-up work done once in the fork server of the local worker processes, not in each worker.
+
+:func:`subsymbolic.experiment.executors.run_all` has the fork server import this module (after
+the run function's module) when it starts the server; nothing else imports it. Where the run
+function's module uses Numba, Numba's CPU target is initialised here by loading one kernel from
+the on-disk cache: the first kernel a process loads sets up Numba's typing and lowering
+registries (about 0.3 s of CPU); a worker forked afterwards inherits them and loads its kernels
+in milliseconds. The fork server is started after the experiment's warm-up has filled the
+cache, so this loads and does not compile; its result is not used. Then SIGINT, blocked while
+the server imported, is unblocked for the workers (see below), and last the module creates the
+file named by ``SUBSYMBOLIC_FORKSERVER_READY`` (when set): the parent waits for it before it
+asks for a worker.
+
+The fork server is single-threaded and stays so: Numba starts no thread here (no parallel
+kernel runs), so forking from it is safe (see the start-method notes of the executors module).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import signal
+import sys
+
+if "numba" in sys.modules:  # the run function's module uses Numba
+    with contextlib.suppress(Exception):  # only a head start: a worker loads what it needs anyway
+        import numpy as np
+
+        from subsymbolic.perception import _som_kernels
+
+        _som_kernels.best_units(np.zeros((1, 1)), np.zeros((1, 1)))
+
+# The parent started the server with SIGINT blocked, so that a Ctrl-C does not interrupt the
+# imports above with a traceback. The workers are to take SIGINT as before, though: one that
+# Ctrl-C reaches while it is still starting ends there, silently (its KeyboardInterrupt is no
+# Exception, which the server would print); once started it ignores SIGINT. So SIGINT is
+# unblocked here, a Ctrl-C that came during the imports (pending) being dropped on the way;
+# the server itself then ignores SIGINT, as multiprocessing has it.
+if hasattr(signal, "pthread_sigmask") and signal.SIGINT in signal.pthread_sigmask(
+    signal.SIG_BLOCK, set()
+):
+    _handler = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})
+    signal.signal(signal.SIGINT, _handler)
+
+# the parent waits for this file before it asks for a worker (see executors._start_forkserver)
+_ready = os.environ.pop("SUBSYMBOLIC_FORKSERVER_READY", None)
+if _ready:
+    with contextlib.suppress(OSError):
+        os.close(os.open(_ready, os.O_CREAT | os.O_WRONLY, 0o600))
