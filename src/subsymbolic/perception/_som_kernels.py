@@ -311,8 +311,11 @@ def best_units(weights_t: FloatArray, data: FloatArray) -> tuple[IntArray, Float
     units = np.empty(n, np.int64)
     sq = np.empty(n)
     d = np.empty(n_units)
-    for i in range(n):
-        _sq_distances(weights_t, data[i], d)
+    x = np.empty(data.shape[1])  # each row copied into a buffer, as train_online does: one
+    for i in range(n):  # argument type for _sq_distances, so it is compiled once, not twice
+        for f in range(x.shape[0]):
+            x[f] = data[i, f]
+        _sq_distances(weights_t, x, d)
         b = _argmin(d)
         units[i] = b
         sq[i] = d[b]
@@ -330,8 +333,11 @@ def best_two_units(weights_t: FloatArray, data: FloatArray) -> tuple[IntArray, F
     units = np.empty((n, 2), np.int64)
     sq = np.empty((n, 2))
     d = np.empty(n_units)
+    x = np.empty(data.shape[1])  # a writable row buffer: see best_units
     for i in range(n):
-        _sq_distances(weights_t, data[i], d)
+        for f in range(x.shape[0]):
+            x[f] = data[i, f]
+        _sq_distances(weights_t, x, d)
         b1 = 0
         v1 = d[0]
         b2 = 1

@@ -96,6 +96,18 @@ def _as_float_array(
     return out
 
 
+def _readonly_rows(X: FloatArray) -> FloatArray:
+    """``X`` as a read-only 2-D view (no copy), the one array type the search kernels get.
+
+    Numba compiles a kernel once per argument type, and a writable array is another type than
+    a read-only one (a dataset loaded from disk is read-only, a fresh array is not): one type
+    saves a second compilation of each search kernel (about 0.9 CPU-s with an empty cache).
+    """
+    view = np.atleast_2d(X).view()
+    view.flags.writeable = False
+    return view
+
+
 class SelfOrganisingMap:
     """A (toroidal) self-organising feature map trained online with the paper's schedule.
 
@@ -355,7 +367,7 @@ class SelfOrganisingMap:
                 orders[i] = rng.permutation(n)
             kernels.train_online(
                 weights_t,
-                data,
+                _readonly_rows(data),
                 orders,
                 np.ascontiguousarray(alphas[start:stop]),
                 np.ascontiguousarray(radii[start:stop]),
@@ -409,7 +421,7 @@ class SelfOrganisingMap:
         if unit >= 0:
             return unit
         data = self._data(X, "X", min_rows=0)
-        units, _ = kernels.best_units(self._fitted_weights_t(), np.atleast_2d(data))
+        units, _ = kernels.best_units(self._fitted_weights_t(), _readonly_rows(data))
         if data.ndim == 1:
             return int(units[0])
         return units
@@ -434,7 +446,7 @@ class SelfOrganisingMap:
         wt = w.T
         if wt.dtype != np.float64 or not wt.flags.c_contiguous or X.shape[0] != wt.shape[0]:
             return -1
-        units, sq = kernels.best_units(wt, X.reshape(1, -1))
+        units, sq = kernels.best_units(wt, _readonly_rows(X))
         if not math.isfinite(sq[0]):
             return -1
         return int(units[0])
@@ -466,7 +478,7 @@ class SelfOrganisingMap:
         data = self._data(X, "X", min_rows=0)
         if self.n_units < 2:
             raise InputError("a map of one unit has no second-best matching unit")
-        units, _ = kernels.best_two_units(self._fitted_weights_t(), np.atleast_2d(data))
+        units, _ = kernels.best_two_units(self._fitted_weights_t(), _readonly_rows(data))
         if data.ndim == 1:
             return int(units[0, 0]), int(units[0, 1])
         return units
@@ -482,7 +494,7 @@ class SelfOrganisingMap:
         3.0
         """
         data = self._data(X, "X", min_rows=1)
-        _, sq = kernels.best_units(self._fitted_weights_t(), np.atleast_2d(data))
+        _, sq = kernels.best_units(self._fitted_weights_t(), _readonly_rows(data))
         return float(np.mean(np.sqrt(sq)))
 
     def topographic_error(self, X: npt.ArrayLike) -> float:
@@ -504,7 +516,7 @@ class SelfOrganisingMap:
         data = self._data(X, "X", min_rows=1)
         if self.n_units < 2:
             return float("nan")
-        units, _ = kernels.best_two_units(self._fitted_weights_t(), np.atleast_2d(data))
+        units, _ = kernels.best_two_units(self._fitted_weights_t(), _readonly_rows(data))
         d = self.grid_distance(units[:, 0], units[:, 1])
         return float(np.mean(np.asarray(d) > 1))
 
