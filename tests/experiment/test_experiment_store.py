@@ -558,3 +558,23 @@ def test_path_may_be_a_new_run_directory(tmp_path: Path) -> None:
     with ResultsStore(tmp_path / "elsewhere.db", FINGERPRINT) as store:
         assert store.path == tmp_path / "elsewhere.db"
     assert store.path.is_file()
+
+
+def test_a_store_whose_schema_does_not_decode_is_refused_by_readers_too(tmp_path: Path) -> None:
+    # found by the byte-flip fuzzer: a damaged column declaration was refused when opened for
+    # writing (the columns are read to bring them up to date) but read by export
+    from cli_helpers import invoke_bad
+
+    with ResultsStore(tmp_path, FINGERPRINT) as store:
+        store.add(fake_result(RunSpec(1, "original", 1), 1, PLANNERS))
+    db = tmp_path / "results.sqlite"
+    raw = bytearray(db.read_bytes())
+    at = raw.index(b"NOT NULL")
+    raw[at + 2] = 0xFF  # "NO\xffNULL": the schema text is no longer UTF-8
+    db.write_bytes(bytes(raw))
+    with pytest.raises(InputError, match="results database"):
+        ResultsStore.open_readonly(tmp_path).close()
+    with pytest.raises(InputError, match="results database"):
+        ResultsStore(tmp_path, FINGERPRINT).close()
+    invoke_bad(["export", str(tmp_path), "--out", str(tmp_path / "x.csv")], "results database")
+    assert not (tmp_path / "x.csv").exists()

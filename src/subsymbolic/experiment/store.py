@@ -261,6 +261,9 @@ class ResultsStore:
                 return None
             if not {"meta", "runs"} <= tables:
                 raise InputError("an SQLite file, but not a subsymbolic results store", path)
+            # the runs table's declared columns decode (a damaged schema is refused here, for
+            # readers too, not only when a writer reads the columns to bring them up to date)
+            conn.execute("PRAGMA table_info(runs)").fetchall()
             meta = cls._read_meta(conn)
         except sqlite3.DatabaseError as e:
             raise InputError(f"corrupt or not a results database ({e})", path) from None
