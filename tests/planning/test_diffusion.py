@@ -322,3 +322,33 @@ def test_stable_order_is_numpys_stable_argsort(values: list[int]) -> None:
     lv = np.array(values, dtype=np.int32)
     expected = np.argsort(lv, kind="stable")
     np.testing.assert_array_equal(_stable_order(lv), expected)
+
+
+def test_a_pickled_or_copied_searcher_plans_as_the_original() -> None:
+    # the searcher's index and work arrays are views into two packed buffers the kernels write
+    # through; a copy must keep them views of its own buffers, or it reads stale paths
+    import copy
+    import pickle
+
+    rng = np.random.default_rng(5)
+    n = 40
+    links = ActionLinks.from_units(rng.integers(0, n, 160), rng.integers(0, 4, 160),
+                                   rng.integers(0, n, 160), n_units=n)
+    original = Searcher.from_links(links)
+    original.path(0, 1, np.random.default_rng(0))  # a used searcher: its buffers hold a path
+    original.spread([3])
+    copies = [pickle.loads(pickle.dumps(original)), copy.deepcopy(original)]
+    for twin in copies:
+        assert np.shares_memory(twin.steps, twin._work)
+        assert np.shares_memory(twin.in_source, twin._graph)
+        assert not np.shares_memory(twin._work, original._work)
+        np.testing.assert_array_equal(twin.steps, original.steps)  # the last spread is kept
+    queries = [(int(a), int(b)) for a, b in rng.integers(0, n, (60, 2))]
+    expected = [original.path(a, b, np.random.default_rng(i)) for i, (a, b) in enumerate(queries)]
+    for twin in copies:
+        for i, (a, b) in enumerate(queries):
+            got = twin.path(a, b, np.random.default_rng(i))
+            want = expected[i]
+            assert (got is None) == (want is None), (a, b)
+            if got is not None and want is not None:
+                np.testing.assert_array_equal(got, want)

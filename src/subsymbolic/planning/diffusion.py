@@ -31,6 +31,8 @@ while scenting only what the climb reads (see there).
 
 from __future__ import annotations
 
+from typing import Any
+
 import numba
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -740,6 +742,24 @@ class Searcher:
         self._path = self._work[5 * n : 6 * n]
         self._stop_mask = np.zeros(n, dtype=np.bool_)
         self._n_scented = 0
+
+    def __reduce__(self) -> tuple[Any, ...]:
+        """Pickle (and copy) as the constructor's arguments plus the work buffers' contents.
+
+        The index and work arrays are views into two packed buffers that the kernels write
+        through; pickled attribute by attribute, each view would come back as an array of its
+        own, and the copy's kernels would write where its views do not read (stale paths).
+        """
+        graph = (self.in_indptr.copy(), self.in_source.copy(), self.out_indptr.copy(),
+                 self.out_target.copy())
+        state = {"work": self._work.copy(), "stop_mask": self._stop_mask.copy(),
+                 "n_scented": self._n_scented}
+        return (type(self), (self.n_units, *graph), state)
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        self._work[:] = state["work"]
+        self._stop_mask[:] = state["stop_mask"]
+        self._n_scented = int(state["n_scented"])
 
     @classmethod
     def from_links(cls, links: ActionLinks) -> Searcher:
