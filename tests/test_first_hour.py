@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import os
 import re
+import signal
 import subprocess
 import sys
 from pathlib import Path
@@ -156,3 +157,52 @@ def test_precompile_starts_nothing_when_cached_or_turned_off(
 def test_precompile_runs_the_training_and_planning_kernels() -> None:
     _precompile.compile_now()  # the kernels are cached by the suite: a load, then tiny runs
     assert _precompile.kernels_cached()
+
+
+def test_a_ctrl_c_while_the_command_line_loads_says_interrupted_without_a_traceback() -> None:
+    # the console script and python -m subsymbolic start in subsymbolic._entry, which imports
+    # nothing heavy: a KeyboardInterrupt from loading the CLI ends as one line and exit 130
+    from importlib.metadata import entry_points
+
+    scripts = {e.name: e.value for e in entry_points(group="console_scripts")}
+    assert scripts["subsymbolic"] == "subsymbolic._entry:main"
+    script = (
+        "import sys\n"
+        "class Interrupting:\n"
+        "    def find_spec(self, name, path=None, target=None):\n"
+        "        if name == 'subsymbolic.cli':\n"
+        "            raise KeyboardInterrupt\n"
+        "sys.meta_path.insert(0, Interrupting())\n"
+        "from subsymbolic._entry import main\n"
+        "main()\n"
+    )
+    done = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True,
+                          timeout=60)
+    assert done.returncode == 130
+    assert done.stderr == "error: interrupted; nothing was written\n"
+    assert done.stdout == ""
+    entry = subprocess.run([sys.executable, "-c", "import sys, subsymbolic._entry; "
+                            "print(sorted(m for m in ('numpy', 'scipy', 'numba', 'typer') "
+                            "if m in sys.modules))"], capture_output=True, text=True, timeout=60)
+    assert entry.stdout.strip() == "[]"  # only `import subsymbolic` itself comes first
+
+
+def test_a_ctrl_c_during_the_loading_arrives_once_it_is_loaded() -> None:
+    # a real SIGINT sent while the command line loads (SIGINT blocked): delivered at the unblock
+    script = (
+        "import os, signal, sys\n"
+        "class Interrupting:\n"
+        "    def find_spec(self, name, path=None, target=None):\n"
+        "        if name == 'subsymbolic.cli':\n"
+        "            os.kill(os.getpid(), signal.SIGINT)  # during the import: held\n"
+        "            print('sent', flush=True)\n"
+        "sys.meta_path.insert(0, Interrupting())\n"
+        "from subsymbolic._entry import main\n"
+        "main()\n"
+    )
+    done = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True,
+                          timeout=120, preexec_fn=lambda: signal.signal(signal.SIGINT,
+                                                                        signal.SIG_DFL))
+    assert done.stdout == "sent\n"  # the import went on after the signal
+    assert done.returncode == 130, done.stderr
+    assert done.stderr == "error: interrupted; nothing was written\n"

@@ -1,6 +1,6 @@
 """``python -m subsymbolic`` runs the command line."""
 
-from subsymbolic.cli import main
+from subsymbolic._entry import main
 
 if __name__ == "__main__":
     main()

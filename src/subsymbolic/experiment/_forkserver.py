@@ -21,6 +21,7 @@ import contextlib
 import os
 import signal
 import sys
+from types import TracebackType
 
 if "numba" in sys.modules:  # the run function's module uses Numba
     with contextlib.suppress(Exception):  # only a head start: a worker loads what it needs anyway
@@ -42,6 +43,28 @@ if hasattr(signal, "pthread_sigmask") and signal.SIGINT in signal.pthread_sigmas
     _handler = signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})
     signal.signal(signal.SIGINT, _handler)
+
+# A worker whose start the parent abandoned (a Ctrl-C while it was being started: the parent
+# stopped writing its start-up data, or removed the pool's semaphores, before the worker read
+# them) fails in multiprocessing's start-up code, and the server's child prints that with
+# sys.excepthook. Such a start has nobody left to serve: it ends silently (the parent already
+# said "interrupted"). Any other failure is printed as before.
+_print_exception = sys.excepthook
+
+
+def _quiet_when_abandoned(
+    kind: type[BaseException], error: BaseException, tb: TracebackType | None
+) -> None:
+    import pickle
+
+    abandoned = issubclass(kind, EOFError | FileNotFoundError | BrokenPipeError) or (
+        issubclass(kind, pickle.UnpicklingError) and "truncated" in str(error)
+    )
+    if not abandoned:
+        _print_exception(kind, error, tb)
+
+
+sys.excepthook = _quiet_when_abandoned
 
 # the parent waits for this file before it asks for a worker (see executors._start_forkserver)
 _ready = os.environ.pop("SUBSYMBOLIC_FORKSERVER_READY", None)

@@ -1,0 +1,30 @@
+"""The ``subsymbolic`` console script's entry point, and ``python -m subsymbolic``'s.
+
+Loading the command line takes a few tenths of a second (NumPy, SciPy, Numba and the package's
+modules). A Ctrl-C meanwhile would end with the traceback of whichever import it interrupted, or
+be lost in an import's cleanup ("Exception ignored in ..."). So :func:`main` loads it with SIGINT
+blocked and unblocks it once it is loaded: a Ctrl-C that came meanwhile arrives then, and ends the
+command with one line and exit code 130. This module imports nothing heavy; only
+``import subsymbolic`` itself comes before that.
+"""
+
+from __future__ import annotations
+
+import signal
+import sys
+
+
+def main() -> None:
+    """Run the command line (:func:`subsymbolic.cli.main`); a Ctrl-C while it loads exits 130."""
+    masking = hasattr(signal, "pthread_sigmask")
+    try:
+        previous = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT}) if masking else None
+        try:
+            from subsymbolic.cli import main as run
+        finally:
+            if previous is not None:
+                signal.pthread_sigmask(signal.SIG_SETMASK, previous)  # a pending Ctrl-C: now
+    except KeyboardInterrupt:
+        sys.stderr.write("error: interrupted; nothing was written\n")
+        sys.exit(130)
+    run()
