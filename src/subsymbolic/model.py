@@ -19,6 +19,7 @@ from typing import Any
 import numpy as np
 
 from subsymbolic import __version__
+from subsymbolic.actions import ACTION_NAMES
 from subsymbolic.config import Config, PlannerConfig, config_from_dict
 from subsymbolic.errors import InputError
 from subsymbolic.experience import Experience
@@ -228,8 +229,10 @@ def train_model(
         try:
             if progress:
                 progress("rbf")
+            # a thread per network: their epoch counts are known only once trained, so with a
+            # thread per core one core would idle while the other finishes the last network
             predictor = PerceptionPredictor.from_config(
-                cfg.rbf, random_state=phase_rng(root, "rbf")
+                cfg.rbf, random_state=phase_rng(root, "rbf"), n_jobs=len(ACTION_NAMES)
             )
             predictor.fit(experience.before, experience.action, experience.after)
         except BaseException:
