@@ -260,8 +260,9 @@ def test_workers_are_forked_with_the_run_function_module_imported(tmp_path: Path
 
 def test_the_fork_server_module_unblocks_sigint_and_says_it_is_ready(tmp_path: Path) -> None:
     """Started with SIGINT blocked (so that Ctrl-C cannot interrupt its imports), the fork
-    server unblocks it for its workers once its imports are done, and then creates the file
-    the parent waits for."""
+    server ignores and unblocks it once its imports are done (its workers are forked with it
+    ignored), dropping the Ctrl-C that came meanwhile, and then creates the file the parent
+    waits for."""
     import os
     import subprocess
 
@@ -271,7 +272,7 @@ def test_the_fork_server_module_unblocks_sigint_and_says_it_is_ready(tmp_path: P
         "os.kill(os.getpid(), signal.SIGINT)  # a Ctrl-C during the imports: pending\n"
         "import subsymbolic.experiment._forkserver\n"
         "print(signal.SIGINT in signal.pthread_sigmask(signal.SIG_BLOCK, set()),\n"
-        "      signal.getsignal(signal.SIGINT) is signal.default_int_handler,\n"
+        "      signal.getsignal(signal.SIGINT) is signal.SIG_IGN,\n"
         "      'SUBSYMBOLIC_FORKSERVER_READY' in os.environ)\n"
     )
     ready = tmp_path / "ready"

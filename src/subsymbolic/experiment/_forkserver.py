@@ -7,7 +7,7 @@ the on-disk cache: the first kernel a process loads sets up Numba's typing and l
 registries (about 0.3 s of CPU); a worker forked afterwards inherits them and loads its kernels
 in milliseconds. The fork server is started after the experiment's warm-up has filled the
 cache, so this loads and does not compile; its result is not used. Then SIGINT, blocked while
-the server imported, is unblocked for the workers (see below), and last the module creates the
+the server imported, is ignored and unblocked (see below), and last the module creates the
 file named by ``SUBSYMBOLIC_FORKSERVER_READY`` (when set): the parent waits for it before it
 asks for a worker.
 
@@ -32,17 +32,18 @@ if "numba" in sys.modules:  # the run function's module uses Numba
         _som_kernels.best_units(np.zeros((1, 1)), np.zeros((1, 1)))
 
 # The parent started the server with SIGINT blocked, so that a Ctrl-C does not interrupt the
-# imports above with a traceback. The workers are to take SIGINT as before, though: one that
-# Ctrl-C reaches while it is still starting ends there, silently (its KeyboardInterrupt is no
-# Exception, which the server would print); once started it ignores SIGINT. So SIGINT is
-# unblocked here, a Ctrl-C that came during the imports (pending) being dropped on the way;
-# the server itself then ignores SIGINT, as multiprocessing has it.
+# imports above with a traceback. From here on the server, and every worker it forks, ignores
+# SIGINT: multiprocessing gives a forked worker the handlers the server had before its loop
+# began (these), so no worker is ever, between its start and its initializer (which ignores
+# SIGINT too), where a Ctrl-C would raise KeyboardInterrupt in the middle of start-up code.
+# Ctrl-C reaches the parent, which stops the runs and ends the workers; a worker it abandoned
+# half started ends silently (below). A Ctrl-C that came during the imports (pending) is
+# dropped as SIGINT is unblocked.
 if hasattr(signal, "pthread_sigmask") and signal.SIGINT in signal.pthread_sigmask(
     signal.SIG_BLOCK, set()
 ):
-    _handler = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})
-    signal.signal(signal.SIGINT, _handler)
 
 # A worker whose start the parent abandoned (a Ctrl-C while it was being started: the parent
 # stopped writing its start-up data, or removed the pool's semaphores, before the worker read
@@ -55,10 +56,8 @@ _print_exception = sys.excepthook
 def _quiet_when_abandoned(
     kind: type[BaseException], error: BaseException, tb: TracebackType | None
 ) -> None:
-    import pickle
-
     abandoned = issubclass(kind, EOFError | FileNotFoundError | BrokenPipeError) or (
-        issubclass(kind, pickle.UnpicklingError) and "truncated" in str(error)
+        kind.__name__ == "UnpicklingError" and "truncated" in str(error)
     )
     if not abandoned:
         _print_exception(kind, error, tb)

@@ -38,7 +38,6 @@ import contextlib
 import logging
 import multiprocessing
 import os
-import pickle
 import shutil
 import signal
 import sys
@@ -100,22 +99,15 @@ def default_start_method() -> str:
 _PAYLOAD: Any = None
 
 
-def _init_worker(payload: bytes, parent_pid: int | None = None) -> None:
+def _init_worker(payload: Any, parent_pid: int | None = None) -> None:
     """Process-pool initializer: keep the shared payload (sent once per worker) for every run.
-
-    ``payload`` is the payload as :class:`~multiprocessing.reduction.ForkingPickler` pickled it
-    in the parent (our own in-memory object, never a file), unpickled here rather than by
-    multiprocessing as the worker starts: the parent writes a worker's start-up data into a
-    pipe that the worker reads only while it unpickles it, so a payload whose unpickling imports
-    the run's modules (NumPy, Numba, the package: most of a worker's start-up) would hold the
-    parent until then, and the next worker would start only after this one's imports. As bytes,
-    it is read at once, and the workers import side by side.
 
     With ``parent_pid``, a watchdog thread ends the worker once that process (the one running
     :func:`run_all`) is gone: a parent killed with SIGKILL cannot shut its pool down, and its
     workers would otherwise wait for work forever.
     """
     global _PAYLOAD
+    _PAYLOAD = payload
     # Ctrl-C reaches the whole process group: the parent stops the runs and ends the workers,
     # so a worker ignores it (else each would print its own KeyboardInterrupt traceback).
     signal.signal(signal.SIGINT, signal.SIG_IGN)
@@ -124,7 +116,6 @@ def _init_worker(payload: bytes, parent_pid: int | None = None) -> None:
         threading.Thread(
             target=_exit_without_parent, args=(parent_pid,), name="parent-watchdog", daemon=True
         ).start()
-    _PAYLOAD = pickle.loads(payload)
 
 
 def _parent_alive(parent_pid: int) -> bool:
@@ -370,14 +361,14 @@ def _run_serial(
 # -- local processes ------------------------------------------------------------------------------
 
 
-def _check_picklable(obj: Any, what: str) -> bytes:
-    """``obj`` pickled for worker processes; a clear message for what could not be.
+def _check_picklable(obj: Any, what: str) -> None:
+    """Fail early, with a clear message, for what multiprocessing could not send to a worker.
 
-    (The payload is our own in-memory object, serialised for our own worker processes; no file
-    is ever unpickled.)
+    (The payload is our own in-memory object, serialised by multiprocessing for its own worker
+    processes; no file is ever unpickled.)
     """
     try:
-        return bytes(ForkingPickler.dumps(obj))
+        ForkingPickler.dumps(obj)
     except Exception as e:
         raise TypeError(
             f"the {what} cannot be pickled for worker processes ({type(e).__name__}: {e}); "
@@ -396,7 +387,7 @@ def _run_processes(
     if not specs:
         return
     _check_picklable(fn, "run function")
-    pickled_payload = _check_picklable(payload, "payload")
+    _check_picklable(payload, "payload")
     n_workers = min(workers or usable_cores(), len(specs))
     context = multiprocessing.get_context(default_start_method())
     _quiet_resource_tracker()
@@ -407,7 +398,7 @@ def _run_processes(
             max_workers=n_workers,
             mp_context=context,
             initializer=_init_worker,
-            initargs=(pickled_payload, os.getpid()),
+            initargs=(payload, os.getpid()),
         )
 
     total = len(specs)
