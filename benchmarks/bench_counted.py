@@ -112,8 +112,8 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
 
     model, source = load_model(args.model)
-    planner = CountedPlanner.from_config(
-        model.som, model.links, model.predictor, model.config.planner
+    planner = CountedPlanner(
+        model.som, model.links, model.predictor, **model.config.planner.counted.model_dump()
     )
     original = OriginalPlanner(model.som, model.links)
     tm = planner.model
@@ -121,7 +121,7 @@ def main(argv: list[str] | None = None) -> int:
     rng = np.random.default_rng(0)
     goals = rng.choice(n, size=min(args.goals, n), replace=False).tolist()
     starts = rng.integers(n, size=len(goals)).tolist()
-    tol, dead = planner.tol, planner.dead_end_cost
+    tol, dead = planner.tolerance, planner.dead_end_cost
 
     planner.plan_units(0, 1, rng)  # compile / load the kernels
     solve_values(tm, 0)

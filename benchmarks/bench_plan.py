@@ -47,7 +47,7 @@ from subsymbolic.planning import (
     climb,
     scent,
 )
-from subsymbolic.planning.diffusion import _climb, _reset, _spread
+from subsymbolic.planning import _bfs_kernels as kernels
 
 
 class _Torus:
@@ -143,24 +143,24 @@ class _GoalOnlyScent:
         self.out_target = np.ascontiguousarray(links.out_target)
         self.steps = np.full(n, -1, dtype=np.int32)
         self.queue = np.empty(n, dtype=np.int32)
-        self.stop = np.zeros(n, dtype=np.bool_)
+        self.stop = np.full(n, -1, dtype=np.int8)  # 0 on the stop unit
         self.goal = np.zeros(1, dtype=np.int32)
         self.path = np.empty(n, dtype=np.int64)
 
     def __call__(self, start: int, goal: int, rng: np.random.Generator) -> object:
         self.goal[0] = goal
-        self.stop[start] = True
-        n, hit = _spread(
+        self.stop[start] = 0
+        n, hit = kernels.spread(
             self.in_indptr, self.in_source, self.goal, self.stop, self.steps, self.queue
         )
-        self.stop[start] = False
+        self.stop[start] = -1
         ids = None
         if hit > 0:
-            _climb(
+            kernels.climb(
                 self.steps, self.out_indptr, self.out_target, start, hit, rng.random(), self.path
             )
             ids = self.path[:hit].copy()
-        _reset(self.steps, self.queue, n)
+        kernels.reset(self.steps, self.queue, n)
         return ids
 
 

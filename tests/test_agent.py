@@ -172,7 +172,8 @@ def test_guesses_plans_and_link_reliability_are_counted(world: World) -> None:
 
 
 def test_the_counts_go_through_the_results_store(world: World, tmp_path: Path) -> None:
-    from subsymbolic.experiment.store import COUNT_FIELDS, ResultsStore
+    from subsymbolic.experiment.schema import OPTIONAL_FIELDS as COUNT_FIELDS
+    from subsymbolic.experiment.store import ResultsStore
 
     record = run_task(world, _NeverGoal(), _AlwaysLeft(), (3.0, 1.0, 0.0), (3.8, 1.5, 0.0),
                       np.random.default_rng(0), time_limit_s=10.0)

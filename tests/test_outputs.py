@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from subsymbolic.errors import InputError
+from subsymbolic.errors import InputError, os_error_message, write_error
 from subsymbolic.experiment.store import acquire_lock
 from subsymbolic.io import (
     WriteError,
@@ -19,13 +19,7 @@ from subsymbolic.io import (
     save_npz_with_metadata,
     write_group,
 )
-from subsymbolic.outputs import (
-    check_output,
-    check_run_directory,
-    os_error_message,
-    run_directory_in_use,
-    write_error,
-)
+from subsymbolic.outputs import check_output, check_run_directory, run_directory_in_use
 
 
 def test_a_new_path_and_missing_folders_are_fine(tmp_path: Path) -> None:

@@ -6,7 +6,7 @@ import numpy as np
 
 from subsymbolic import seeding
 from subsymbolic.experiment.specs import RunSpec
-from subsymbolic.experiment.study import study_seeds
+from subsymbolic.studies.design import study_seeds
 
 
 def _words(ss: np.random.SeedSequence) -> list[int]:

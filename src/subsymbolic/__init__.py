@@ -8,16 +8,10 @@ three planners (original, neighbourhood, RBF) find plans by scent diffusion.
 
 from __future__ import annotations
 
-from importlib.metadata import PackageNotFoundError, version
-
-try:
-    __version__ = version("subsymbolic")
-except PackageNotFoundError:  # pragma: no cover - running from a source tree
-    __version__ = "0.0.0+unknown"
-
 from typing import TYPE_CHECKING, Any
 
 from subsymbolic import world as world  # registers the Gymnasium environment (cheap import)
+from subsymbolic._version import __version__ as __version__
 from subsymbolic.actions import ACTION_NAMES, Action
 from subsymbolic.config import Config, load_config
 from subsymbolic.errors import InputError
@@ -37,7 +31,7 @@ _LAZY: dict[str, str] = {
     "PerceptionPredictor": "subsymbolic.prediction",
     "ActionLinks": "subsymbolic.planning",
     "Plan": "subsymbolic.planning.planners",
-    "make_planner": "subsymbolic.planning.planners",
+    "make_planner": "subsymbolic.planning.registry",
     "Model": "subsymbolic.model",
     "train_model": "subsymbolic.model",
     "RunRecord": "subsymbolic.agent",
@@ -54,7 +48,8 @@ if TYPE_CHECKING:
     from subsymbolic.perception.som import SelfOrganisingMap
     from subsymbolic.pipeline import RunDirectory
     from subsymbolic.planning import ActionLinks
-    from subsymbolic.planning.planners import Plan, make_planner
+    from subsymbolic.planning.planners import Plan
+    from subsymbolic.planning.registry import make_planner
     from subsymbolic.prediction import PerceptionPredictor
     from subsymbolic.world.arena import Arena, list_arenas, load_arena
     from subsymbolic.world.env import SonarRobotEnv

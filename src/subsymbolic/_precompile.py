@@ -55,8 +55,8 @@ _WITNESSES: tuple[tuple[str, str], ...] = (
     ("subsymbolic.perception._som_kernels", "best_two_units"),
     ("subsymbolic.prediction._rbf_kernels", "delta_rule_epochs"),
     ("subsymbolic.prediction._rbf_kernels", "competitive_learning"),
-    ("subsymbolic.planning.diffusion", "_path"),
-    ("subsymbolic.planning.diffusion", "_staged_path"),
+    ("subsymbolic.planning._bfs_kernels", "path"),
+    ("subsymbolic.planning._bfs_kernels", "staged_path"),
     ("subsymbolic.world.geometry", "ray_first_hit"),
 )
 

@@ -12,6 +12,7 @@ import math
 import time
 from collections.abc import Sequence
 from dataclasses import asdict, dataclass, field, fields
+from enum import StrEnum
 from typing import Any
 
 import numpy as np
@@ -20,8 +21,28 @@ from subsymbolic.angles import heading_difference_deg
 from subsymbolic.planning.planners import Planner
 from subsymbolic.protocols import PerceptionMap, RobotWorld
 
-#: Why a run ended (the one list: the results store and the report take it from here).
-REASONS: tuple[str, ...] = ("goal", "no-plan", "timeout")
+
+class EndReason(StrEnum):
+    """Why a run ended (the one owner: the results store and the report take it from here).
+
+    The members are strings (the values stored in the results store's ``reason`` column), in
+    the report's table order.
+
+    Examples
+    --------
+    >>> [str(r) for r in EndReason]
+    ['goal', 'no-plan', 'timeout']
+    >>> EndReason("no-plan") is EndReason.NO_PLAN, EndReason.GOAL == "goal"
+    (True, True)
+    """
+
+    #: The perception reached the goal's map unit (a complete run).
+    GOAL = "goal"
+    #: The planner found no plan.
+    NO_PLAN = "no-plan"
+    #: The time limit passed first.
+    TIMEOUT = "timeout"
+
 
 #: The kinds of value a run field holds (``field(metadata={"kind": ...})`` of :class:`RunRecord`):
 #: the results store's SQL columns and the export's column types are derived from them.
@@ -46,8 +67,8 @@ class RunRecord:
     made before runs recorded it may lack.
 
     ``complete`` is true when the robot's perception reached the goal's map unit. ``reason`` is
-    one of :data:`REASONS`. ``final_distance_m`` and ``final_heading_error_deg`` compare the true
-    final pose with the goal pose: a complete run that ends far from the goal pose reached a
+    an :class:`EndReason` value. ``final_distance_m`` and ``final_heading_error_deg`` compare the
+    true final pose with the goal pose: a complete run that ends far from the goal pose reached a
     perceptually aliased place.
 
     The guess counts (one plan per executed action; the last plan of a no-plan run is ``None``):

@@ -27,6 +27,7 @@ from pydantic import (
 )
 
 from subsymbolic.errors import InputError, format_validation_error
+from subsymbolic.plugins import BUILTIN_PLANNER_NAMES, planner_names
 
 
 def _tuples(value: Any) -> Any:
@@ -234,50 +235,91 @@ class RbfConfig(_Section):
         return (self.hidden_forward, self.hidden_backward, self.hidden_left, self.hidden_right)
 
 
-class PlannerConfig(_Section):
-    """Planner options the paper leaves open."""
+class NeighbourhoodPlannerConfig(_Section):
+    """The neighbourhood planner (paper, section 3.1).
 
-    neighbourhood_max_radius: int | None = Field(
+    The fields are the parameters of
+    :class:`~subsymbolic.planning.planners.NeighbourhoodPlanner`, by the same names, so
+    ``NeighbourhoodPlanner(som, links, **config.planner.neighbourhood.model_dump())`` builds the
+    configured planner.
+    """
+
+    max_radius: int | None = Field(
         None, ge=1, description="chosen: None means up to the whole map"
     )
-    rbf_only_without_known_path: bool = Field(
+
+
+class RbfPlannerConfig(_Section):
+    """The RBF planner (paper, section 3.2).
+
+    The fields are the parameters of :class:`~subsymbolic.planning.planners.RbfPlanner`, by the
+    same names.
+    """
+
+    only_without_known_path: bool = Field(
         True,
         description="paper, Fig. 3 caption: the RBF networks complete missing links only when "
         "there is no known path from start to goal",
     )
-    rbf_guess_units: Literal["scented", "no-incoming"] = Field(
+    guess_units: Literal["scented", "no-incoming"] = Field(
         "scented",
         description="chosen reading of section 3.2 (docs/paper-reading.md): 'scented' guesses "
         "four links into every unit the scent has reached once it stalls, stage by stage; "
         "'no-incoming' guesses only into units no link points to (the literal reading, whose "
         "guesses the scent can use only when the goal is such a unit)",
     )
-    counted_prior: float = Field(
+
+
+class CountedPlannerConfig(_Section):
+    """The counted planners beyond the paper (``counted``, ``counted_known``, ``uncounted``).
+
+    The fields are the parameters of :class:`~subsymbolic.planning.counted.CountedPlanner`
+    (and its two variants), by the same names.
+    """
+
+    prior: float = Field(
         1.0,
         ge=0,
         description="chosen (not paper): Dirichlet pseudo-count of the 'no progress' outcome of "
         "every (unit, action) pair of the counted planners (docs/planners.md)",
     )
-    counted_unobserved: Literal["rbf", "omit"] = Field(
+    unobserved: Literal["rbf", "omit"] = Field(
         "rbf",
         description="chosen (not paper): (unit, action) pairs never observed are filled from the "
         "RBF predictors ('rbf') or left out ('omit'); the counted_known planner always omits",
     )
-    counted_guess_weight: float = Field(
+    guess_weight: float = Field(
         1.0, gt=0, description="chosen (not paper): observations one RBF-guessed outcome is worth"
     )
-    counted_dead_end_cost: float = Field(
+    dead_end_cost: float = Field(
         100.0,
         gt=0,
         description="chosen (not paper): expected actions charged for a unit from which the "
         "model knows no way to the goal (about the actions of the 5-minute limit)",
     )
-    counted_tolerance: float = Field(
+    tolerance: float = Field(
         1e-6, gt=0, description="chosen: value iteration stops when no value moves by more"
     )
-    counted_max_sweeps: int = Field(
+    max_sweeps: int = Field(
         10_000, ge=1, description="chosen: cap on value-iteration sweeps per goal"
     )
+
+
+class PlannerConfig(_Section):
+    """Planner options the paper leaves open, one section per planner family.
+
+    Each section's field names are its planner class's constructor parameters
+    (``[planner.counted] prior = 2`` is ``CountedPlanner(..., prior=2)``).
+
+    Examples
+    --------
+    >>> load_config(overrides=["planner.counted.prior=2.0"]).planner.counted.prior
+    2.0
+    """
+
+    neighbourhood: NeighbourhoodPlannerConfig = NeighbourhoodPlannerConfig()
+    rbf: RbfPlannerConfig = RbfPlannerConfig()
+    counted: CountedPlannerConfig = CountedPlannerConfig()
 
 
 class ExperimentConfig(_Section):
@@ -304,6 +346,13 @@ class ExperimentConfig(_Section):
     far_from_goal_m: float = Field(
         0.5, gt=0, description="chosen: a complete run ending farther than this is aliased"
     )
+    arrival_heading_deg: float = Field(
+        45.0,
+        gt=0,
+        le=180,
+        description="chosen: a run arrived (what the experimenter saw) when it ended within "
+        "far_from_goal_m and this heading of the goal pose (docs/paper-reading.md)",
+    )
     task_poses: tuple[tuple[tuple[float, float, float], tuple[float, float, float]], ...] | None = (
         Field(
             None,
@@ -315,10 +364,8 @@ class ExperimentConfig(_Section):
     @field_validator("planners")
     @classmethod
     def _registered_planners(cls, names: tuple[str, ...]) -> tuple[str, ...]:
-        if set(names) <= {"original", "neighbourhood", "rbf"}:
-            return names  # the paper's: no need to load the planner registry
-        from subsymbolic.planning.registry import planner_names
-
+        if set(names) <= set(BUILTIN_PLANNER_NAMES):
+            return names  # built-ins: no need to look for plug-ins
         known = planner_names()
         unknown = [n for n in names if n not in known]
         if unknown:

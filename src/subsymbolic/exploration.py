@@ -20,7 +20,7 @@ from typing import Any
 
 import numpy as np
 
-from subsymbolic import __version__
+from subsymbolic._version import __version__
 from subsymbolic.actions import N_ACTIONS
 from subsymbolic.config import ExplorationConfig, RobotConfig
 from subsymbolic.errors import InputError

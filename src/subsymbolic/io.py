@@ -61,11 +61,11 @@ class WriteError(InputError):
 
     Raised by the atomic writers of this module for any ``OSError``; the message names the
     output the caller gave (never a temporary file) and says why in plain words
-    (:func:`subsymbolic.outputs.os_error_message`). The original error is ``__cause__``.
+    (:func:`subsymbolic.errors.os_error_message`). The original error is ``__cause__``.
     """
 
     def __init__(self, error: OSError, path: str | os.PathLike[str]) -> None:
-        from subsymbolic.outputs import os_error_message
+        from subsymbolic.errors import os_error_message
 
         self.errno = error.errno
         super().__init__(f"cannot write ({os_error_message(error)})", path)

@@ -18,7 +18,7 @@ from typing import Any
 
 import numpy as np
 
-from subsymbolic import __version__
+from subsymbolic._version import __version__
 from subsymbolic.actions import ACTION_NAMES
 from subsymbolic.config import Config, PlannerConfig, config_from_dict
 from subsymbolic.errors import InputError
@@ -31,13 +31,11 @@ from subsymbolic.io import (
     load_json,
     load_npz,
 )
+from subsymbolic.model_files import ModelFiles
 from subsymbolic.perception.som import SelfOrganisingMap
 from subsymbolic.planning import ActionLinks, Planner, make_planner
 from subsymbolic.prediction.predictor import PerceptionPredictor
 from subsymbolic.seeding import phase_rng
-
-MODEL_FORMAT = "subsymbolic-model"
-MODEL_FORMAT_VERSION = 1
 
 
 @dataclass
@@ -92,16 +90,17 @@ class Model:
         """Write the model directory atomically (previous model or new one, never a mix)."""
         target = Path(path)
         with atomic_directory(target) as tmp:
-            self.experience.save(tmp / "dataset.npz")
-            atomic_save_npz(tmp / "som.npz", self.som.to_arrays())
-            atomic_save_npz(tmp / "links.npz", self.links.to_arrays())
+            files = ModelFiles(tmp)
+            self.experience.save(files.dataset)
+            atomic_save_npz(files.som, self.som.to_arrays())
+            atomic_save_npz(files.links, self.links.to_arrays())
             if self.predictor is not None:
-                atomic_save_npz(tmp / "rbf.npz", self.predictor.to_arrays())
+                atomic_save_npz(files.rbf, self.predictor.to_arrays())
             atomic_write_json(
-                tmp / "model.json",
+                files.manifest,
                 {
-                    "format": MODEL_FORMAT,
-                    "format_version": MODEL_FORMAT_VERSION,
+                    "format": ModelFiles.FORMAT,
+                    "format_version": ModelFiles.FORMAT_VERSION,
                     "package_version": __version__,
                     "has_rbf": self.predictor is not None,
                     "config": self.config.model_dump(mode="json"),
@@ -114,26 +113,29 @@ class Model:
     def load(cls, path: str | os.PathLike[str]) -> Model:
         """Load and validate a model directory written by :meth:`save`."""
         root = Path(path)
+        files = ModelFiles(root)
         kind = file_kind(root)
         if kind == "missing":
             raise InputError("model directory not found", root)
         if kind != "directory":
             raise InputError("not a directory (a model is a directory)", root)
-        meta_path = root / "model.json"
-        if file_kind(meta_path) == "missing" and file_kind(root / "model" / "model.json") == "file":
+        meta_path = files.manifest
+        inner = ModelFiles(root / "model").manifest
+        if file_kind(meta_path) == "missing" and file_kind(inner) == "file":
             raise InputError(
                 f"not a model directory (no model.json); it looks like a run directory: its "
                 f"model is {root / 'model'}",
                 root,
             )
         meta = load_json(meta_path)
-        if not isinstance(meta, dict) or meta.get("format") != MODEL_FORMAT:
+        if not isinstance(meta, dict) or meta.get("format") != ModelFiles.FORMAT:
             raise InputError("not a subsymbolic model description", meta_path)
         version = meta.get("format_version")
-        if type(version) is not int or version != MODEL_FORMAT_VERSION:  # strict: not true, 1.0
+        # strict: not true, not 1.0
+        if type(version) is not int or version != ModelFiles.FORMAT_VERSION:
             raise InputError(
                 f"unsupported model format version {version!r} "
-                f"(this version reads {MODEL_FORMAT_VERSION})",
+                f"(this version reads {ModelFiles.FORMAT_VERSION})",
                 meta_path,
             )
         if not isinstance(meta.get("config"), dict):
@@ -141,26 +143,26 @@ class Model:
         if not isinstance(meta.get("has_rbf", True), bool):
             raise InputError("'has_rbf' must be true or false", meta_path)
         config = config_from_dict(meta["config"], meta_path)
-        experience = Experience.load(root / "dataset.npz")
-        som = SelfOrganisingMap.from_arrays(load_npz(root / "som.npz"), path=root / "som.npz")
+        experience = Experience.load(files.dataset)
+        som = SelfOrganisingMap.from_arrays(load_npz(files.som), path=files.som)
         if (som.rows, som.cols) != (config.som.rows, config.som.cols):
             raise InputError(
                 f"map is {som.rows}x{som.cols} but model.json's configuration says "
                 f"{config.som.rows}x{config.som.cols}",
-                root / "som.npz",
+                files.som,
             )
         n_features = som.weights_.shape[1]
         if n_features != experience.n_sensors:
             raise InputError(
                 f"map has {n_features} inputs but the dataset has {experience.n_sensors} sensors",
-                root / "som.npz",
+                files.som,
             )
         links = ActionLinks.from_arrays(
-            load_npz(root / "links.npz"), n_units=som.n_units, path=root / "links.npz"
+            load_npz(files.links), n_units=som.n_units, path=files.links
         )
         predictor = None
         if meta.get("has_rbf", True):
-            rbf_path = root / "rbf.npz"
+            rbf_path = files.rbf
             predictor = PerceptionPredictor.from_arrays(
                 load_npz(rbf_path), path=rbf_path, n_features=n_features
             )

@@ -13,9 +13,8 @@ Every command that writes a file or a directory asks :func:`check_output` first:
   directory holding only model files) be replaced; it never lets a directory that holds foreign
   files, a special file, the working directory or a run directory in use be replaced.
 
-:func:`os_error_message` is the one place that turns an ``OSError`` (read-only file system, no
-space left, is a directory, not a directory, permission denied, ...) into the words of the one-line
-message; :func:`write_error` makes the :class:`~subsymbolic.errors.InputError` naming the path.
+File-system faults are worded by :func:`subsymbolic.errors.os_error_message` and
+:func:`subsymbolic.errors.write_error` (the one place that turns an ``OSError`` into words).
 
 Examples
 --------
@@ -32,7 +31,6 @@ subsymbolic.errors.InputError: ...notes.txt: output exists and is not a JSON fil
 
 from __future__ import annotations
 
-import errno
 import json
 import os
 import stat
@@ -41,16 +39,13 @@ from collections.abc import Iterable
 from pathlib import Path
 from typing import Final, Literal
 
-from subsymbolic.errors import InputError
-from subsymbolic.experiment.rundir import CONFIG_FILE, LOCK_FILE
+from subsymbolic.errors import InputError, write_error
+from subsymbolic.experiment.layout import CONFIG_FILE, GUARD_FILE, LOCK_FILE
+from subsymbolic.model_files import ModelFiles
 
 #: The kinds of output the package writes.
 OutputKind = Literal["model", "dataset", "figure", "json", "csv", "parquet", "text"]
 
-#: The files of a model directory (``subsymbolic.model``).
-MODEL_FILES: Final = ("model.json", "dataset.npz", "som.npz", "links.npz", "rbf.npz")
-#: The ``format`` field of a model directory's ``model.json``.
-MODEL_FORMAT: Final = "subsymbolic-model"
 
 _KIND_WORDS: Final = {
     "model": "a model directory (with model.json)",
@@ -61,73 +56,6 @@ _KIND_WORDS: Final = {
     "parquet": "a Parquet file",
     "text": "a text file",
 }
-
-#: What an ``errno`` means, in the words of the one-line message.
-_ERRNO_WORDS: Final = {
-    errno.EROFS: "read-only file system",
-    errno.EACCES: "permission denied",
-    errno.EPERM: "operation not permitted",
-    errno.ENOSPC: "no space left on the device",
-    errno.EDQUOT: "disk quota exceeded",
-    errno.EFBIG: "file too large for the file system",
-    errno.EISDIR: "is a directory",
-    errno.ENOTDIR: "a part of the path is not a directory",
-    errno.EEXIST: "a file of that name is in the way",
-    errno.ENOENT: "no such file or directory",
-    errno.ENAMETOOLONG: "file name too long",
-    errno.ELOOP: "too many levels of symbolic links",
-    errno.EXDEV: "crosses file systems",
-    errno.EBUSY: "device or resource busy",
-    errno.EIO: "input/output error",
-    errno.EMLINK: "too many links",
-    errno.ENOTEMPTY: "directory not empty",
-    errno.ETXTBSY: "text file busy",
-    errno.EMFILE: "too many open files",
-    errno.ENFILE: "too many open files in the system",
-}
-
-
-def os_error_message(error: OSError) -> str:
-    """The words for ``error``: ``"read-only file system"``, ``"no space left on the device"`` ...
-
-    Examples
-    --------
-    >>> os_error_message(OSError(errno.ENOSPC, "No space left on device"))
-    'no space left on the device'
-    >>> os_error_message(IsADirectoryError(errno.EISDIR, "Is a directory"))
-    'is a directory'
-    """
-    if error.errno in _ERRNO_WORDS:
-        return _ERRNO_WORDS[error.errno]
-    return (error.strerror or str(error) or type(error).__name__).lower()
-
-
-def _user_path(name: object) -> str | None:
-    """The path a user named, for a temporary sibling ``.NAME.xxxx.tmp`` the writer used."""
-    if name is None:
-        return None
-    p = Path(os.fsdecode(name)) if isinstance(name, str | bytes | os.PathLike) else None
-    if p is None:
-        return str(name)
-    base = p.name
-    if base.startswith(".") and base.endswith(".tmp") and base.count(".") >= 3:
-        return str(p.with_name(base[1:].rsplit(".", 2)[0]))
-    return str(p)
-
-
-def write_error(
-    error: OSError, path: str | os.PathLike[str] | None = None, action: str = "cannot write"
-) -> InputError:
-    """The one-line :class:`InputError` for ``error``, naming ``path`` (else the error's file).
-
-    Examples
-    --------
-    >>> str(write_error(OSError(errno.EROFS, "Read-only file system"), "out/x.json"))
-    'out/x.json: cannot write (read-only file system)'
-    """
-    where = str(path) if path is not None else _user_path(error.filename)
-    return InputError(f"{action} ({os_error_message(error)})", where)
-
 
 # -- what a path holds ----------------------------------------------------------------------------
 
@@ -226,15 +154,16 @@ def _model_dir_state(path: Path) -> tuple[bool, list[str]]:
         entries = sorted(os.listdir(path))
     except OSError as e:
         raise write_error(e, path, "cannot list the existing output") from None
-    foreign = [e for e in entries if e not in MODEL_FILES]
-    manifest = path / "model.json"
+    foreign = [e for e in entries if e not in ModelFiles.NAMES]
+    manifest = ModelFiles(path).manifest
     ours = False
-    if "model.json" in entries and manifest.is_file() and manifest.stat().st_size < (1 << 26):
+    small = manifest.is_file() and manifest.stat().st_size < (1 << 26)
+    if ModelFiles.MANIFEST in entries and small:
         try:
             doc = json.loads(manifest.read_bytes().decode("utf-8"))
         except (OSError, UnicodeDecodeError, ValueError, RecursionError):
             doc = None
-        ours = isinstance(doc, dict) and doc.get("format") == MODEL_FORMAT
+        ours = isinstance(doc, dict) and doc.get("format") == ModelFiles.FORMAT
     return ours, foreign
 
 
@@ -427,7 +356,6 @@ def check_run_directory(path: str | os.PathLike[str]) -> Path:
         entries = os.listdir(p)
     except OSError as e:
         raise write_error(e, p, "cannot list the run directory") from None
-    from subsymbolic.experiment.lock import GUARD_FILE
 
     if set(entries) - {LOCK_FILE, GUARD_FILE} and CONFIG_FILE not in entries:
         raise InputError(
@@ -439,11 +367,8 @@ def check_run_directory(path: str | os.PathLike[str]) -> Path:
 
 
 __all__ = [
-    "MODEL_FILES",
     "OutputKind",
     "check_output",
     "check_run_directory",
-    "os_error_message",
     "run_directory_in_use",
-    "write_error",
 ]

@@ -18,10 +18,14 @@ directory resumes where it stopped; a directory made with another configuration 
 unless it is a larger experiment of the same settings and ``extend`` is asked for
 (:mod:`subsymbolic.experiment.extend`).
 
+The phase order is this module's: :meth:`RunDirectory.reproduce` runs them in order (explore,
+train, the Fig. 6 sweep, tasks, experiment, report), and the CLI, the studies and a script all
+call it; each phase can also be run alone, and runs the phases it needs first.
+
 Examples
 --------
->>> # rd = RunDirectory("runs/paper", Config()); rd.explore(); rd.train(); rd.tasks()
->>> # rd.experiment(); rd.report()
+>>> # rd = RunDirectory("runs/paper", Config()); rd.reproduce()
+>>> # or phase by phase: rd.explore(); rd.train(); rd.tasks(); rd.experiment(); rd.report()
 """
 
 from __future__ import annotations
@@ -31,6 +35,7 @@ import json
 import os
 import time
 from collections.abc import Callable, Iterator, Mapping, Sequence
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -53,7 +58,6 @@ from subsymbolic.io import (
 )
 from subsymbolic.model import Model, train_model
 from subsymbolic.prediction.predictor import PerceptionPredictor
-from subsymbolic.prediction.sweep import QUICK_SWEEP_SIZES as QUICK_SWEEP_SIZES  # re-exported
 from subsymbolic.prediction.sweep import (
     SWEEP_SIZES,  # Fig. 6: the one list of sizes
     TRAINED_COLUMNS,
@@ -61,26 +65,35 @@ from subsymbolic.prediction.sweep import (
 from subsymbolic.seeding import phase_rng
 from subsymbolic.world import Arena, World, load_arena
 
-#: Overrides of ``reproduce --quick``: a small smoke version of the whole experiment.
-QUICK_OVERRIDES: tuple[str, ...] = (
-    "exploration.steps=900",
-    "som.rows=12",
-    "som.cols=12",
-    "som.epochs=20",
-    "som.learning_rate_step=0.05",
-    "som.radius_start=6",
-    "rbf.hidden_forward=30",
-    "rbf.hidden_backward=30",
-    "rbf.hidden_left=25",
-    "rbf.hidden_right=25",
-    "rbf.max_iterations=400",
-    "experiment.tasks=2",
-    "experiment.runs=3",
-    "experiment.time_limit_s=120",
-)
-
-
 Progress = Callable[[int, int], None]
+
+
+@dataclass(frozen=True)
+class PhaseProgress:
+    """Where :meth:`RunDirectory.reproduce` reports each phase's progress (any may be None).
+
+    ``explore``, ``sweep`` and ``experiment`` are called as ``(done, total)``; ``train`` and
+    ``report`` get the name of each step as it starts.
+    """
+
+    explore: Progress | None = None
+    train: Callable[[str], None] | None = None
+    sweep: Progress | None = None
+    experiment: Progress | None = None
+    report: Callable[[str], None] | None = None
+
+
+@contextlib.contextmanager
+def _tidy_on_failure(folder: Path) -> Iterator[None]:
+    """Remove ``folder`` again if the block made it and failed before putting anything in it."""
+    existed = folder.exists()
+    try:
+        yield
+    except BaseException:
+        if not existed:
+            with contextlib.suppress(OSError):
+                folder.rmdir()  # only if empty
+        raise
 
 
 def mismatch_message(
@@ -449,6 +462,38 @@ class RunDirectory(RunDirFiles):
         from subsymbolic.report.report import write_report
 
         t0 = time.perf_counter()
-        paths = write_report(self.path, progress=progress)
+        with _tidy_on_failure(self.figures_dir):
+            paths = write_report(self.path, progress=progress)
         self._record(report_s=time.perf_counter() - t0)
         return paths
+
+    def reproduce(
+        self,
+        *,
+        sweep_sizes: Sequence[int] | None = SWEEP_SIZES,
+        report: bool = True,
+        executor: str | None = None,
+        workers: int | None = None,
+        scheduler: str | None = None,
+        progress: PhaseProgress | None = None,
+    ) -> int:
+        """Every phase in order: explore, train, the Fig. 6 sweep (unless ``sweep_sizes`` is
+        None), tasks, experiment, and the report (unless ``report`` is False).
+
+        Finished phases and runs are kept, so this resumes an interrupted directory. The lock
+        is held from the first phase, so a second experiment on the directory is refused at
+        once, not after it explored, trained and swept. Returns the runs made now.
+        """
+        p = progress or PhaseProgress()
+        with self.locked():
+            self.explore(p.explore)
+            self.train(p.train)
+            if sweep_sizes is not None:
+                self.sweep(tuple(sweep_sizes), p.sweep)
+            self.tasks()
+            made = self.experiment(
+                executor=executor, workers=workers, scheduler=scheduler, progress=p.experiment
+            )
+        if report:
+            self.report(p.report)
+        return made

@@ -16,7 +16,7 @@ from typing import Any
 
 import numpy as np
 
-from subsymbolic import __version__
+from subsymbolic._version import __version__
 from subsymbolic.actions import ACTION_NAMES, N_ACTIONS
 from subsymbolic.config import CameraConfig, InfraredConfig
 from subsymbolic.errors import InputError

@@ -7,7 +7,8 @@ families apart, so no two derivations can meet:
 what                          seed                                       function
 ============================  =========================================  ======================
 exploration                   ``SeedSequence(root)`` (no spawn key)      :func:`exploration_rng`
-a phase (som, rbf, tasks)     ``SeedSequence(root, spawn_key=(phase,))``  :func:`phase_rng`
+a phase (som, rbf, tasks)     ``SeedSequence(root, spawn_key=``          :func:`phase_rng`
+                              ``(phase,))``
 a study's seed ``i >= 1``     first 32-bit word of                       :func:`study_seed`
                               ``SeedSequence(root, spawn_key=(9, i))``
 a run                         ``SeedSequence(root, spawn_key=``          :func:`run_seed`

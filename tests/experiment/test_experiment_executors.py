@@ -20,12 +20,9 @@ from experiment_fakes import (
 )
 
 from subsymbolic.errors import InputError
-from subsymbolic.experiment.executors import (
-    RunFailedError,
-    default_start_method,
-    run_all,
-)
+from subsymbolic.experiment.executors import RunFailedError, run_all
 from subsymbolic.experiment.specs import RunSpec, experiment_specs
+from subsymbolic.processes import FORKSERVER_ENV, worker_start_method
 
 N_TASKS, N_RUNS = 2, 2
 SPECS = experiment_specs(N_TASKS, N_RUNS, PLANNERS)
@@ -211,7 +208,7 @@ def test_duplicate_specs_refused() -> None:
 
 
 def test_start_method_is_not_fork() -> None:
-    assert default_start_method() in ("forkserver", "spawn")
+    assert worker_start_method() in ("forkserver", "spawn")
 
 
 _IMPORT_RECORDER = '''
@@ -237,7 +234,7 @@ print(json.dumps({"main": os.getpid(), "workers": sorted(set(pids))}))
 '''
 
 
-@pytest.mark.skipif(default_start_method() != "forkserver", reason="a fork server's preload")
+@pytest.mark.skipif(worker_start_method() != "forkserver", reason="a fork server's preload")
 def test_workers_are_forked_with_the_run_function_module_imported(tmp_path: Path) -> None:
     """The fork server imports the run function's module once; the workers it forks have it
     and do not import it again."""
@@ -273,10 +270,10 @@ def test_the_fork_server_module_unblocks_sigint_and_says_it_is_ready(tmp_path: P
         "import subsymbolic.experiment._forkserver\n"
         "print(signal.SIGINT in signal.pthread_sigmask(signal.SIG_BLOCK, set()),\n"
         "      signal.getsignal(signal.SIGINT) is signal.SIG_IGN,\n"
-        "      'SUBSYMBOLIC_FORKSERVER_READY' in os.environ)\n"
+        f"      {FORKSERVER_ENV!r} in os.environ)\n"
     )
     ready = tmp_path / "ready"
-    env = dict(os.environ, SUBSYMBOLIC_FORKSERVER_READY=str(ready))
+    env = dict(os.environ, **{FORKSERVER_ENV: str(ready)})
     if not hasattr(__import__("signal"), "pthread_sigmask"):
         pytest.skip("no signal masks here")
     done = subprocess.run([sys.executable, "-c", script], env=env, capture_output=True,
@@ -285,3 +282,22 @@ def test_the_fork_server_module_unblocks_sigint_and_says_it_is_ready(tmp_path: P
     assert done.stdout.split() == ["False", "True", "False"]
     assert "Traceback" not in done.stderr
     assert ready.exists()
+
+
+def test_the_fork_server_module_changes_nothing_outside_a_fork_server() -> None:
+    """Imported in a process that is not a fork server being started, the start-up module
+    leaves the excepthook, SIGINT and the signal mask as they were."""
+    import os
+    import subprocess
+
+    script = (
+        "import signal, sys\n"
+        "hook, handler = sys.excepthook, signal.getsignal(signal.SIGINT)\n"
+        "import subsymbolic.experiment._forkserver\n"
+        "print(sys.excepthook is hook, signal.getsignal(signal.SIGINT) is handler)\n"
+    )
+    env = {k: v for k, v in os.environ.items() if k != FORKSERVER_ENV}
+    done = subprocess.run([sys.executable, "-c", script], env=env, capture_output=True,
+                          text=True, timeout=120)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.split() == ["True", "True"]

@@ -13,8 +13,9 @@ from typing import Any
 import pytest
 
 from subsymbolic.errors import InputError
-from subsymbolic.experiment.lock import GUARD_FILE, acquire_lock, lock_holder
-from subsymbolic.experiment.rundir import LOCK_FILE as LOCK_FILENAME
+from subsymbolic.experiment.layout import GUARD_FILE
+from subsymbolic.experiment.layout import LOCK_FILE as LOCK_FILENAME
+from subsymbolic.experiment.lock import acquire_lock, lock_holder
 from subsymbolic.experiment.store import ResultsStore
 
 

@@ -24,8 +24,8 @@ from hypothesis import strategies as st
 
 from subsymbolic.errors import InputError
 from subsymbolic.experiment.executors import run_pending
-from subsymbolic.experiment.rundir import LOCK_FILE as LOCK_FILENAME
-from subsymbolic.experiment.rundir import RESULTS_FILE as DEFAULT_FILENAME
+from subsymbolic.experiment.layout import LOCK_FILE as LOCK_FILENAME
+from subsymbolic.experiment.layout import RESULTS_FILE as DEFAULT_FILENAME
 from subsymbolic.experiment.schema import COLUMNS, OPTIONAL_FIELDS, RESULT_FIELDS
 from subsymbolic.experiment.specs import RunSpec, experiment_specs
 from subsymbolic.experiment.store import DuplicateRunError, ResultsStore, acquire_lock

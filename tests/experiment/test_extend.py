@@ -115,7 +115,7 @@ def test_sound_differences(old: list[str], new: list[str]) -> None:
         (["rbf.hidden_forward=10"], ["rbf.hidden_forward=12"], "rbf.hidden_forward", "sweep"),
         (["exploration.steps=500"], ["exploration.steps=600"], "exploration.steps", "dataset"),
         (["arena=lab"], ["arena=office"], "arena", "arena"),
-        (["planner.counted_prior=1.0"], ["planner.counted_prior=2.0"], "planner.counted_prior",
+        (["planner.counted.prior=1.0"], ["planner.counted.prior=2.0"], "planner.counted.prior",
          "planners"),
     ],
 )

@@ -11,8 +11,8 @@ import pytest
 
 from subsymbolic.config import Config, load_config
 from subsymbolic.errors import InputError
-from subsymbolic.experiment import rundir
-from subsymbolic.experiment.rundir import RunDirFiles
+from subsymbolic.experiment import layout
+from subsymbolic.experiment.rundir import RunDirFiles, model_content_hash
 from subsymbolic.experiment.store import ResultsStore
 from subsymbolic.experiment.tasks import Task
 
@@ -30,20 +30,18 @@ def _write(path: Path, data: object) -> Path:
 def test_layout_names_every_file_once(tmp_path: Path) -> None:
     files = RunDirFiles(tmp_path)
     paths = {
-        files.config_path: rundir.CONFIG_FILE, files.arena_path: rundir.ARENA_FILE,
-        files.dataset_path: rundir.DATASET_FILE, files.model_dir: rundir.MODEL_DIR,
-        files.sweep_path: rundir.SWEEP_FILE, files.tasks_path: rundir.TASKS_FILE,
-        files.store_path: rundir.RESULTS_FILE, files.timings_path: rundir.TIMINGS_FILE,
-        files.lock_path: rundir.LOCK_FILE, files.figures_dir: rundir.FIGURES_DIR,
-        files.report_md_path: rundir.REPORT_MD_FILE,
-        files.report_html_path: rundir.REPORT_HTML_FILE,
+        files.config_path: layout.CONFIG_FILE, files.arena_path: layout.ARENA_FILE,
+        files.dataset_path: layout.DATASET_FILE, files.model_dir: layout.MODEL_DIR,
+        files.sweep_path: layout.SWEEP_FILE, files.tasks_path: layout.TASKS_FILE,
+        files.store_path: layout.RESULTS_FILE, files.timings_path: layout.TIMINGS_FILE,
+        files.lock_path: layout.LOCK_FILE, files.figures_dir: layout.FIGURES_DIR,
+        files.report_md_path: layout.REPORT_MD_FILE,
+        files.report_html_path: layout.REPORT_HTML_FILE,
     }  # fmt: skip
     assert all(p.parent == tmp_path and p.name == name for p, name in paths.items())
     assert len({p.name for p in paths}) == 12
     assert RunDirFiles.of(files) is files and RunDirFiles.of(tmp_path).path == tmp_path
-    from subsymbolic.experiment import store  # its own names agree (until it imports these)
 
-    assert (store.DEFAULT_FILENAME, store.LOCK_FILENAME) == (rundir.RESULTS_FILE, rundir.LOCK_FILE)
 
 
 def test_missing_directory_and_required_files(tmp_path: Path) -> None:
@@ -155,7 +153,7 @@ def test_model_hash_follows_the_bytes(tmp_path: Path, tiny_model_dir: Path) -> N
     a, b = RunDirFiles(tmp_path / "a"), RunDirFiles(tmp_path / "b")
     shutil.copytree(tiny_model_dir, a.model_dir)
     shutil.copytree(tiny_model_dir, b.model_dir)
-    assert a.model_hash() == b.model_hash() == rundir.model_content_hash(tiny_model_dir)
+    assert a.model_hash() == b.model_hash() == model_content_hash(tiny_model_dir)
     assert a.read_model().som.n_units > 0
     first = sorted(p for p in b.model_dir.iterdir() if p.is_file())[0]
     first.write_bytes(first.read_bytes() + b" ")

@@ -1,7 +1,7 @@
 """Fixtures of the hardening tests: valid base files of every type a user can give, built once.
 
-Also prints, at the end of the session, how many corrupted and hostile cases were tried per file
-type (``pytest_terminal_summary``), whatever ``-s`` / ``-q`` say.
+With ``-v`` (or more), also prints at the end of the session how many corrupted and hostile cases
+were tried per file type (``pytest_terminal_summary``); a default or ``-q`` run stays quiet.
 """
 
 from __future__ import annotations
@@ -136,8 +136,8 @@ def targets(
 
 
 def pytest_terminal_summary(terminalreporter: pytest.TerminalReporter) -> None:
-    """Print the number of cases tried per file type."""
-    if not CASES:
+    """Print the number of cases tried per file type, only when the run is verbose (``-v``)."""
+    if not CASES or terminalreporter.config.get_verbosity() < 1:
         return
     terminalreporter.section("hardening: corrupted and hostile cases tried")
     grand = 0

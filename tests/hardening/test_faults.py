@@ -37,7 +37,7 @@ from typer.testing import CliRunner
 
 from subsymbolic.cli import app
 from subsymbolic.config import Config, load_config
-from subsymbolic.experiment.rundir import LOCK_FILE as LOCK_FILENAME
+from subsymbolic.experiment.layout import LOCK_FILE as LOCK_FILENAME
 from subsymbolic.exploration import Experience, explore_arena
 from subsymbolic.model import Model, train_model
 from subsymbolic.pipeline import RunDirectory

@@ -41,7 +41,7 @@ from subsymbolic.exploration import MAX_CSV_BYTES, Experience, explore_arena
 from subsymbolic.io import MAX_JSON_BYTES, MAX_NPZ_BYTES, load_json, load_npz, read_toml
 from subsymbolic.model import Model
 from subsymbolic.pipeline import RunDirectory
-from subsymbolic.prediction.rbf import PerceptionPredictor
+from subsymbolic.prediction import PerceptionPredictor
 from subsymbolic.world import load_arena
 from subsymbolic.world.arena import MAX_ARENA_BYTES
 

@@ -188,10 +188,10 @@ def test_set_params_is_symmetric_with_get_params(data: np.ndarray) -> None:
 
 def test_set_params_refuses_unknown_names_and_sets_nothing() -> None:
     som = SelfOrganisingMap(rows=3)
-    with pytest.raises(ValueError, match=r"'neighbourhood_function'.*valid parameters: rows"):
+    with pytest.raises(InputError, match=r"'neighbourhood_function'.*valid parameters: rows"):
         som.set_params(rows=5, neighbourhood_function="gaussian")
     assert som.rows == 3 and som.get_params()["neighbourhood"] == "bubble"
-    with pytest.raises(ValueError, match="'weights_'"):
+    with pytest.raises(InputError, match="'weights_'"):
         som.set_params(weights_=np.ones((9, 16)))
 
 

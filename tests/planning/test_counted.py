@@ -8,7 +8,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from planning_helpers import TablePredictor, grid_som
 
-from subsymbolic.config import PlannerConfig
+from subsymbolic.config import CountedPlannerConfig, PlannerConfig
 from subsymbolic.errors import InputError
 from subsymbolic.planning import ActionLinks, OriginalPlanner, make_planner, scent
 from subsymbolic.planning.counted import (
@@ -237,7 +237,9 @@ def test_start_is_goal_plans_the_way_back() -> None:
 
 def test_make_planner_reads_the_counted_options() -> None:
     links = triples_links(HAND, 4)
-    cfg = PlannerConfig(counted_prior=0.0, counted_dead_end_cost=7.0, counted_unobserved="omit")
+    cfg = PlannerConfig(
+        counted=CountedPlannerConfig(prior=0.0, dead_end_cost=7.0, unobserved="omit")
+    )
     planner = make_planner("counted", Ring(4), links, config=cfg)
     assert isinstance(planner, CountedPlanner) and planner.name == "counted"
     assert planner.dead_end_cost == 7.0 and planner.unobserved == "omit"

@@ -317,11 +317,11 @@ def _after_one_draw(seed: int) -> dict:
 @given(st.lists(st.integers(0, 40), min_size=1, max_size=200))
 def test_stable_order_is_numpys_stable_argsort(values: list[int]) -> None:
     """The staged search's counting sort orders seeds exactly as ``argsort(kind="stable")``."""
-    from subsymbolic.planning.diffusion import _stable_order
+    from subsymbolic.planning._bfs_kernels import stable_order
 
     lv = np.array(values, dtype=np.int32)
     expected = np.argsort(lv, kind="stable")
-    np.testing.assert_array_equal(_stable_order(lv), expected)
+    np.testing.assert_array_equal(stable_order(lv), expected)
 
 
 def test_a_pickled_or_copied_searcher_plans_as_the_original() -> None:

@@ -11,7 +11,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from planning_helpers import TablePredictor, grid_som, real_links, recording_som
 
-from subsymbolic.config import PlannerConfig
+from subsymbolic.config import NeighbourhoodPlannerConfig, PlannerConfig, RbfPlannerConfig
 from subsymbolic.errors import InputError
 from subsymbolic.perception.som import SelfOrganisingMap
 from subsymbolic.planning import (
@@ -539,15 +539,13 @@ def test_make_planner() -> None:
     som, links = gap_world()
     predictor = TablePredictor(som, np.tile(np.arange(8), (4, 1)))
     assert isinstance(make_planner("original", som, links), OriginalPlanner)
-    hood = make_planner(
-        "neighbourhood", som, links, config=PlannerConfig(neighbourhood_max_radius=2)
-    )
+    hood_cfg = PlannerConfig(neighbourhood=NeighbourhoodPlannerConfig(max_radius=2))
+    hood = make_planner("neighbourhood", som, links, config=hood_cfg)
     assert isinstance(hood, NeighbourhoodPlanner) and hood.max_radius == 2
     rbf = make_planner("rbf", som, links, predictor)
     assert isinstance(rbf, RbfPlanner) and rbf.guess_units == "scented"
-    literal = make_planner(
-        "rbf", som, links, predictor, config=PlannerConfig(rbf_guess_units="no-incoming")
-    )
+    literal_cfg = PlannerConfig(rbf=RbfPlannerConfig(guess_units="no-incoming"))
+    literal = make_planner("rbf", som, links, predictor, config=literal_cfg)
     assert isinstance(literal, RbfPlanner) and literal.guess_units == "no-incoming"
     with pytest.raises(InputError, match="guess_units"):
         RbfPlanner(som, links, predictor, guess_units="everywhere")

@@ -12,7 +12,7 @@ from subsymbolic.config import RbfConfig
 from subsymbolic.exploration import Experience, explore_arena
 from subsymbolic.perception.som import SelfOrganisingMap
 from subsymbolic.planning import ActionLinks, Plan, RbfPlanner, make_planner
-from subsymbolic.prediction.rbf import PerceptionPredictor
+from subsymbolic.prediction import PerceptionPredictor
 
 
 @pytest.fixture(scope="module")

@@ -18,6 +18,7 @@ import pytest
 from subsymbolic.config import load_config
 from subsymbolic.errors import InputError
 from subsymbolic.planning import ActionLinks, Planner, make_planner, registry
+from subsymbolic.plugins import BUILTIN_PLANNER_NAMES
 
 FIXTURE = Path(__file__).resolve().parents[1] / "fixtures" / "example_planner_pkg"
 REPO_SRC = Path(__file__).resolve().parents[2] / "src"
@@ -105,6 +106,7 @@ def test_builtins_in_order_and_usable() -> None:
     with pytest.raises(InputError, match="needs a perception predictor"):
         make_planner("rbf", Ring(), links)
     assert all(e.description for e in registry.BUILTIN_PLANNERS)
+    assert tuple(e.name for e in registry.BUILTIN_PLANNERS) == BUILTIN_PLANNER_NAMES
 
 
 def test_unknown_names_are_refused_naming_the_choices() -> None:
@@ -142,8 +144,10 @@ def test_broken_and_clashing_plug_ins_are_listed_not_fatal(tmp_path: Path) -> No
 
 
 def test_a_factory_must_return_a_planner(monkeypatch: pytest.MonkeyPatch) -> None:
-    bad = registry.PlannerEntry("bad", "plug-in test", "", _factory=lambda inputs: object())
-    monkeypatch.setattr(registry, "_cache", {"bad": bad})
+    from subsymbolic.plugins import CATALOGUE, Plugin
+
+    bad = Plugin("bad", "plug-in test", factory=lambda inputs: object())
+    monkeypatch.setattr(CATALOGUE, "_plugins", (bad,))
     with pytest.raises(InputError, match=r"returned object, not a subsymbolic\.planning\.Planner"):
         make_planner("bad", Ring(), ActionLinks.from_units([0], [0], [1], n_units=4))
 

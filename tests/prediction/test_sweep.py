@@ -7,19 +7,12 @@ import numpy as np
 from subsymbolic import pipeline
 from subsymbolic.cli import rbf as rbf_cli
 from subsymbolic.config import RbfConfig
-from subsymbolic.prediction.sweep import (
-    DEFAULT_SWEEP_SIZES,
-    QUICK_SWEEP_SIZES,
-    SWEEP_SIZES,
-    sweep_hidden_units,
-)
+from subsymbolic.prediction.sweep import SWEEP_SIZES, sweep_hidden_units
 
 
 def test_one_list_of_sweep_sizes() -> None:
     assert SWEEP_SIZES == (10, 25, 50, 100, 150, 200, 250, 300)  # the paper report's Fig. 6
-    assert DEFAULT_SWEEP_SIZES is SWEEP_SIZES
     assert pipeline.SWEEP_SIZES is SWEEP_SIZES
-    assert pipeline.QUICK_SWEEP_SIZES is QUICK_SWEEP_SIZES
     assert rbf_cli.DEFAULT_SIZES == ",".join(map(str, SWEEP_SIZES))
 
 

@@ -112,11 +112,11 @@ def test_phase_table_runs_in_order_with_report_and_total() -> None:
 
 def test_smoke_runs_are_recognised() -> None:
     from subsymbolic.config import Config, load_config
-    from subsymbolic.pipeline import QUICK_OVERRIDES
+    from subsymbolic.presets import QUICK_OVERRIDES, smoke_run_kind
 
-    assert report.smoke_run_kind(Config()) is None
-    assert report.smoke_run_kind(load_config(overrides=list(QUICK_OVERRIDES))) == "quick"
-    assert report.smoke_run_kind(load_config(overrides=["experiment.runs=5"])) == "reduced"
+    assert smoke_run_kind(Config()) is None
+    assert smoke_run_kind(load_config(overrides=list(QUICK_OVERRIDES))) == "quick"
+    assert smoke_run_kind(load_config(overrides=["experiment.runs=5"])) == "reduced"
     r = report.Report("t")
     report._scale_banner(r, load_config(overrides=list(QUICK_OVERRIDES)))
     assert "Smoke run" in r.blocks[0].text  # type: ignore[union-attr]

@@ -6,7 +6,7 @@ import sys
 
 import typer
 
-from subsymbolic import __version__
+from subsymbolic._version import __version__
 from subsymbolic.cli import (
     arena,
     data,

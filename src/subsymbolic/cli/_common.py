@@ -127,13 +127,13 @@ def handle_input_errors(fn: F, interrupted: str = INTERRUPTED) -> F:
     """Decorate a command so that its failures end it with one line and no traceback.
 
     :class:`InputError` and any ``OSError`` (read-only file system, disk full, a path in the way:
-    :func:`subsymbolic.outputs.write_error` words it, naming the path) give exit code 2; another
+    :func:`subsymbolic.errors.write_error` words it, naming the path) give exit code 2; another
     :class:`SubsymbolicError` exit code 1; Ctrl-C prints ``interrupted`` and gives exit code 130.
     """
 
     @functools.wraps(fn)
     def wrapper(*args: Any, **kwargs: Any) -> Any:
-        from subsymbolic.outputs import write_error
+        from subsymbolic.errors import write_error
 
         with _watch_interrupts() as interrupts:
             try:

@@ -1,4 +1,5 @@
-"""Command-line options of the Gymnasium path (``--env ID``, ``--env-arg key=value``)."""
+"""Command-line options of the Gymnasium path: ``--env ID``, ``--env-arg key=value``,
+``--wrapper module:Class``, ``--obs-key NAME``, ``--actions 0,1,2``."""
 
 from __future__ import annotations
 
@@ -12,8 +13,8 @@ EnvOpt = Annotated[
     str | None,
     typer.Option(
         "--env",
-        help="A Gymnasium environment id (Box observation, Discrete(<=4) actions), e.g. "
-        "MountainCar-v0 or subsymbolic/SonarRobot-v0, instead of the built-in world.",
+        help="A Gymnasium environment id with Discrete actions (e.g. MountainCar-v0, "
+        "MiniGrid-FourRooms-v0, subsymbolic/SonarRobot-v0), instead of the built-in world.",
     ),
 ]
 EnvArgOpt = Annotated[
@@ -23,6 +24,50 @@ EnvArgOpt = Annotated[
         help="A keyword argument of gymnasium.make: key=value (value read as TOML); repeatable.",
     ),
 ]
+
+WrapperOpt = Annotated[
+    list[str] | None,
+    typer.Option(
+        "--wrapper",
+        help="A Gymnasium wrapper module:Class applied after make, e.g. "
+        "minigrid.wrappers:ImgObsWrapper; repeatable, applied in order.",
+    ),
+]
+ObsKeyOpt = Annotated[
+    str | None,
+    typer.Option(
+        "--obs-key",
+        help="The entry of a Dict observation to use (e.g. image); or flatten the whole Dict "
+        "with --wrapper gymnasium.wrappers:FlattenObservation.",
+    ),
+]
+ActionsOpt = Annotated[
+    str | None,
+    typer.Option(
+        "--actions",
+        help="The environment's action ids to explore with, e.g. 0,1,2 (Minigrid's left, right, "
+        "forward); at most four (default: all, if at most four).",
+    ),
+]
+
+
+def env_spec(
+    env: str,
+    env_arg: list[str] | None = None,
+    wrapper: list[str] | None = None,
+    obs_key: str | None = None,
+    actions: str | None = None,
+) -> Any:
+    """The :class:`~subsymbolic.gym.EnvSpec` of the command line's environment options."""
+    from subsymbolic.gym import EnvSpec, parse_action_subset
+
+    return EnvSpec(
+        env,
+        parse_env_args(env_arg),
+        tuple(wrapper or ()),
+        obs_key,
+        None if actions is None else parse_action_subset(actions),
+    )
 
 
 def parse_env_args(items: list[str] | None) -> dict[str, Any]:
@@ -70,21 +115,24 @@ def parse_numbers(text: str, option: str) -> tuple[float, ...]:
 
 def check_dataset_env(experience: Any, env_id: str, no_rbf: bool, path: Any = None) -> bool:
     """Refuse a dataset not gathered from ``env_id``; return ``no_rbf``, set where the dataset
-    lacks one of the four actions (the RBF predictors need all four)."""
+    uses fewer than four action ids (the RBF predictor is one network for each of four)."""
     import numpy as np
 
     from subsymbolic.actions import N_ACTIONS
     from subsymbolic.cli._common import say
-    from subsymbolic.gym_method import env_metadata
+    from subsymbolic.gym import dataset_env
 
     try:
-        recorded, _, _ = env_metadata(experience)
+        spec, _ = dataset_env(experience)
     except InputError as e:
         raise InputError(e.message, path) from None
-    if recorded != env_id:
-        raise InputError(f"the dataset was gathered from {recorded!r}, not {env_id!r}", "--env")
-    if not no_rbf and np.count_nonzero(experience.action_counts()) < N_ACTIONS:
-        say(f"{env_id} has fewer than {N_ACTIONS} actions: training without the RBF predictors")
+    if spec.env_id != env_id:
+        raise InputError(f"the dataset was gathered from {spec.env_id!r}, not {env_id!r}",
+                         "--env")
+    used = int(np.count_nonzero(experience.action_counts()))
+    if not no_rbf and used < N_ACTIONS:
+        say(f"{env_id} was explored with {used} actions: training without the RBF predictors "
+            f"(they are one network for each of {N_ACTIONS} actions)")
         return True
     return no_rbf
 
@@ -105,7 +153,7 @@ def plan_env(
     import math
 
     from subsymbolic.cli._common import parse_pose, say
-    from subsymbolic.gym_method import SONAR_ENV_ID, compare_with_random, env_metadata
+    from subsymbolic.gym import SONAR_ENV_ID, compare_with_random, dataset_env
     from subsymbolic.io import atomic_write_json
     from subsymbolic.model import Model
 
@@ -115,11 +163,11 @@ def plan_env(
         raise InputError(f"must be at least 1 (got {max_actions})", "--max-actions")
     model = Model.load(model_dir)
     try:
-        recorded, _, _ = env_metadata(model.experience)
+        spec, _ = dataset_env(model.experience)
     except InputError as e:
         raise InputError(e.message, model_dir) from None
-    if recorded != env_id:
-        raise InputError(f"the model was trained on {recorded!r}, not {env_id!r}", "--env")
+    if spec.env_id != env_id:
+        raise InputError(f"the model was trained on {spec.env_id!r}, not {env_id!r}", "--env")
     kwargs = parse_env_args(env_args) if env_args else None
     if env_id == SONAR_ENV_ID:
         goal_pose = parse_pose(goal, "goal")
@@ -138,16 +186,22 @@ def plan_env(
             max_actions=max_actions, env_kwargs=kwargs,
         )
     s = result.summary()
+    n = s["episodes"]
 
-    def actions(v: float) -> str:
-        return "-" if math.isnan(v) else f"{v:.1f}"
+    def line(who: str, key: str) -> str:
+        mean = s[f"{key}_mean_actions"]
+        after = "" if math.isnan(mean) else f", after {mean:.1f} actions on average"
+        env_ok = round(s[f"{key}_env_success_pct"] * n / 100)
+        return (f"{who}: reached the goal unit in {s[f'{key}_goal_unit_pct']:.1f} % of the "
+                f"episodes{after}; reached the environment's own goal in {env_ok} of {n}")
 
-    say(
-        f"{env_id}, {s['episodes']} episodes: {planner} reached the goal unit in "
-        f"{s['planner_success_pct']:.1f} % (mean {actions(s['planner_mean_actions'])} actions), "
-        f"random actions in {s['random_success_pct']:.1f} % "
-        f"(mean {actions(s['random_mean_actions'])} actions); the environment itself ended "
-        f"{s['planner_env_terminated']} and {s['random_env_terminated']} episodes"
-    )
+    say(f"{spec.describe()}, {n} episodes from the same start states, each ending at the goal "
+        "unit (the paper's criterion) or when the environment ends it:")
+    say("  " + line(planner, "planner"))
+    say("  " + line("random actions", "random"))
+    ended = (s["planner_env_ended"], s["random_env_ended"])
+    if any(ended):
+        say(f"  the environment ended {ended[0]} of the {planner} episodes and {ended[1]} of "
+            "the random ones itself (its goal or its time limit)")
     if json_out is not None:
         atomic_write_json(json_out, result.to_dict())

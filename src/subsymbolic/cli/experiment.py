@@ -3,16 +3,13 @@
 from __future__ import annotations
 
 import time
-from collections.abc import Iterator
-from contextlib import contextmanager, suppress
+from collections.abc import Callable
 from pathlib import Path
 from typing import Annotated
 
 import typer
 from rich.markup import escape
-from rich.progress import (
-    Progress,
-)
+from rich.progress import Progress
 
 from subsymbolic.cli._common import (
     ConfigOpt,
@@ -25,7 +22,6 @@ from subsymbolic.cli._common import (
     check_count,
     command,
     console,
-    progress_bar,
     progress_bars,
 )
 from subsymbolic.config import Config
@@ -49,14 +45,16 @@ _REPORT_STEPS = 11
 
 
 class _ReportBar:
-    """A bar over the steps the report announces (``write_report``'s ``progress``)."""
+    """A bar over the steps the report announces (``write_report``'s ``progress``), shown from
+    the first step."""
 
     def __init__(self, progress: Progress) -> None:
         self.progress = progress
-        self.task = progress.add_task("report", total=_REPORT_STEPS)
+        self.task = progress.add_task("report", total=_REPORT_STEPS, visible=False)
         self.seen = 0
 
     def __call__(self, step: str) -> None:
+        self.progress.update(self.task, visible=True)
         done = self.seen
         self.seen += 1
         total = max(_REPORT_STEPS, done + 1)
@@ -68,22 +66,48 @@ class _ReportBar:
         self.progress.update(self.task, completed=total, total=total, description="report")
 
 
-@contextmanager
-def _tidy_on_failure(folder: Path) -> Iterator[None]:
-    """Remove ``folder`` again if the block made it and failed before putting anything in it."""
-    existed = folder.exists()
-    try:
-        yield
-    except BaseException:
-        if not existed:
-            with suppress(OSError):
-                folder.rmdir()  # only if empty
-        raise
+def _phase_bar(
+    progress: Progress, name: str, total: int | None = None
+) -> Callable[[int, int], None]:
+    """A bar ``name`` in its place among the phases, shown from the phase's first progress."""
+    task = progress.add_task(name, total=total, visible=False)
+
+    def update(done: int, total_now: int) -> None:
+        progress.update(task, completed=done, total=total_now, visible=True)
+
+    return update
+
+
+class _ExperimentBar:
+    """The experiment's bar; with a Dask scheduler, a line saying what it waits for until the
+    first runs come back (so a slow connection is not a freeze)."""
+
+    def __init__(self, progress: Progress, scheduler: str | None) -> None:
+        self.progress = progress
+        self.task = progress.add_task("experiment", total=None, visible=False)
+        self.calls = 0
+        self.waiting = (
+            None
+            if scheduler is None
+            else progress.add_task(f"  connecting to {escape(scheduler)}", total=None,
+                                   visible=False)
+        )
+
+    def __call__(self, done: int, total: int) -> None:
+        self.calls += 1
+        if self.waiting is not None:
+            # the first call only shows the runs already stored
+            self.progress.update(self.waiting, visible=self.calls == 1)
+        self.progress.update(self.task, completed=done, total=total, visible=True)
+
+    def finish(self) -> None:
+        if self.waiting is not None:
+            self.progress.update(self.waiting, visible=False)
 
 
 def _resolve(config: Path | None, set_: list[str] | None, quick: bool = False) -> Config:
     from subsymbolic.config import load_config
-    from subsymbolic.pipeline import QUICK_OVERRIDES
+    from subsymbolic.presets import QUICK_OVERRIDES
 
     overrides = (list(QUICK_OVERRIDES) if quick else []) + list(set_ or [])
     return load_config(config, overrides)
@@ -115,7 +139,8 @@ def _run_phases(
     extend: bool = False,
 ) -> None:
     from subsymbolic.outputs import check_run_directory
-    from subsymbolic.pipeline import QUICK_SWEEP_SIZES, SWEEP_SIZES, RunDirectory
+    from subsymbolic.pipeline import PhaseProgress, RunDirectory
+    from subsymbolic.prediction.sweep import QUICK_SWEEP_SIZES, SWEEP_SIZES
 
     check_count(workers, "--workers")
     t0 = time.perf_counter()
@@ -131,44 +156,39 @@ def _run_phases(
     )
     if rd.extension is not None and rd.extension.differences:
         console.print(f"extended: {escape(str(rd.extension))}")
-    # the lock is taken before any phase: a second experiment on this directory is refused at
-    # once, not after it explored, trained and swept
-    with rd.locked(), progress_bars() as progress:
-        experience = rd.explore(progress_bar(progress, "explore", cfg.exploration.steps))
-        phase = progress.add_task("train", total=2)
+    with progress_bars() as progress:
+        explore_bar = _phase_bar(progress, "explore", cfg.exploration.steps)
         stages = iter(range(2))  # a stage is announced as it starts: done = announced - 1
-        model = rd.train(
-            lambda name: progress.update(phase, completed=next(stages, 1),
-                                         description=f"train {name}")
+        train_bar = progress.add_task("train", total=2, visible=False)
+
+        def train_stage(name: str) -> None:
+            progress.update(train_bar, visible=True, completed=next(stages, 1),
+                            description=f"train {name}")
+
+        sweep_bar = _phase_bar(progress, "rbf sweep")
+        experiment_bar = _ExperimentBar(progress, scheduler)
+        report_bar = _ReportBar(progress)
+        made = rd.reproduce(
+            sweep_sizes=(QUICK_SWEEP_SIZES if quick else SWEEP_SIZES) if sweep else None,
+            report=report,
+            executor=executor,
+            workers=workers,
+            scheduler=scheduler,
+            progress=PhaseProgress(
+                explore=explore_bar,
+                train=train_stage,
+                sweep=sweep_bar,
+                experiment=experiment_bar,
+                report=report_bar,
+            ),
         )
-        progress.update(phase, completed=2, description="train")
-        if sweep:
-            sizes = QUICK_SWEEP_SIZES if quick else SWEEP_SIZES
-            rd.sweep(sizes, progress_bar(progress, "rbf sweep"))
-        tasks = rd.tasks()
-        total = len(tasks) * exp.runs * len(exp.planners)
-        bar = progress_bar(progress, "experiment", total)
-        if scheduler is not None:  # say what it waits for, so a slow connection is not a freeze
-            waiting = progress.add_task(f"  connecting to {escape(scheduler)}", total=None)
-            first, calls = bar, [0]
-
-            def bar(done: int, total_now: int) -> None:
-                calls[0] += 1
-                if calls[0] > 1:  # the first call only shows the runs already stored
-                    progress.update(waiting, visible=False)
-                first(done, total_now)
-
-        try:
-            made = rd.experiment(
-                executor=executor,
-                workers=workers,
-                scheduler=scheduler,
-                progress=bar,
-            )
-        finally:
-            if scheduler is not None:
-                progress.update(waiting, visible=False)
-    summary = model.summary()
+        progress.update(train_bar, visible=True, completed=2, description="train")
+        experiment_bar.finish()
+        if report:
+            report_bar.finish()
+    summary = rd.train().summary()
+    experience = rd.explore()
+    total = len(rd.tasks()) * exp.runs * len(exp.planners)
     console.print(
         f"exploration: {experience.n_samples} triples, "
         f"{experience.metadata.get('resets', 0)} resets; "
@@ -177,11 +197,10 @@ def _run_phases(
     )
     console.print(f"experiment: {made} runs made now, {rd.count()} of {total} in the store")
     if report:
-        with _tidy_on_failure(rd.figures_dir), progress_bars() as progress:
-            report_bar = _ReportBar(progress)
-            md, html = rd.report(report_bar)
-            report_bar.finish()
-        console.print(f"report: [bold]{escape(str(html))}[/] (and {escape(md.name)})")
+        console.print(
+            f"report: [bold]{escape(str(rd.report_html_path))}[/] "
+            f"(and {escape(rd.report_md_path.name)})"
+        )
     console.print(f"done in {time.perf_counter() - t0:.1f} s")
 
 
@@ -243,8 +262,7 @@ def report(
     from subsymbolic.pipeline import RunDirectory
 
     rd = RunDirectory(run_dir)
-    with _tidy_on_failure(rd.figures_dir):
-        md, html = rd.report()
+    md, html = rd.report()
     console.print(f"report: {escape(str(html))} (and {escape(md.name)})")
 
 
@@ -255,7 +273,8 @@ def export(
     force: ForceOpt = False,
 ) -> None:
     """Export the results store as CSV or Parquet."""
-    from subsymbolic.experiment.rundir import RESULTS_FILE, RunDirFiles
+    from subsymbolic.experiment.layout import RESULTS_FILE
+    from subsymbolic.experiment.rundir import RunDirFiles
     from subsymbolic.experiment.store import ResultsStore
     from subsymbolic.io import file_kind
     from subsymbolic.outputs import check_output

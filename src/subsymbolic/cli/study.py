@@ -23,13 +23,7 @@ from subsymbolic.cli._common import (
     progress_bar,
     progress_bars,
 )
-from subsymbolic.errors import InputError
-
-#: ``--quick`` without ``--vary``: the map size, small.
-QUICK_VARY: tuple[str, ...] = ("som.rows,som.cols=8;12",)
-#: Seeds per condition without ``--seeds`` (``--quick``: 2).
-DEFAULT_SEEDS = 3
-QUICK_SEEDS = 2
+from subsymbolic.presets import QUICK_STUDY_SEEDS, QUICK_STUDY_VARY, STUDY_SEEDS
 
 _VARY_HELP = (
     "A varied setting: KEY=V1,V2,... (e.g. som.rows=10,15,20,30), or several keys varied "
@@ -44,7 +38,7 @@ def study(
     vary: Annotated[list[str] | None, typer.Option("--vary", help=_VARY_HELP)] = None,
     seeds: Annotated[
         int | None,
-        typer.Option(help=f"Seeds per condition (default {DEFAULT_SEEDS}; {QUICK_SEEDS} with "
+        typer.Option(help=f"Seeds per condition (default {STUDY_SEEDS}; {QUICK_STUDY_SEEDS} with "
                      "--quick), derived from the root seed; the first is the root seed."),
     ] = None,
     seed: Annotated[
@@ -58,7 +52,7 @@ def study(
     quick: Annotated[
         bool,
         typer.Option("--quick", help="A seconds-long smoke version: the quick configuration, "
-                     f"{QUICK_SEEDS} seeds, and map 8x8 vs 12x12 unless --vary is given."),
+                     f"{QUICK_STUDY_SEEDS} seeds, and map 8x8 vs 12x12 unless --vary is given."),
     ] = False,
     executor: ExecutorOpt = None,
     workers: WorkersOpt = None,
@@ -78,17 +72,8 @@ def study(
 
     Without --vary: the base configuration alone, at every seed.
     """
-    from subsymbolic.config import config_from_dict, load_config
-    from subsymbolic.experiment.study import (
-        INDEX_NAME,
-        Study,
-        check_executor,
-        grid,
-        parse_vary,
-        study_seeds,
-    )
-    from subsymbolic.pipeline import QUICK_OVERRIDES, QUICK_SWEEP_SIZES, SWEEP_SIZES
-    from subsymbolic.report.study_report import write_study_report
+    from subsymbolic.prediction.sweep import QUICK_SWEEP_SIZES, SWEEP_SIZES
+    from subsymbolic.studies.study import Study, check_executor
 
     t0 = time.perf_counter()
     check_count(seeds, "--seeds")
@@ -101,26 +86,17 @@ def study(
         or bool(set_)
         or any(v is not None for v in (seeds, seed, arena, config))
     )
-    if not design_given and (path / INDEX_NAME).is_file():
-        the_study = Study.open(path)
-    else:
-        overrides = (list(QUICK_OVERRIDES) if quick else []) + list(set_ or [])
-        base = load_config(config, overrides)
-        if arena is not None:
-            if not arena.strip():
-                raise InputError("the arena name is empty", "--arena")
-            data = base.model_dump(mode="json")
-            data["arena"] = arena
-            base = config_from_dict(data, "--arena")
-        if seed is not None:
-            data = base.model_dump(mode="json")
-            data["seed"] = seed
-            base = config_from_dict(data, "--seed")
-        texts = list(vary or (QUICK_VARY if quick else ()))
-        factors = [parse_vary(t) for t in texts]
-        conditions = grid(factors)
-        n_seeds = seeds if seeds is not None else (QUICK_SEEDS if quick else DEFAULT_SEEDS)
-        the_study = Study(path, base, conditions, study_seeds(base.seed, n_seeds))
+    the_study = Study.open_or_create(
+        path,
+        design_given,
+        config=config,
+        overrides=list(set_ or []),
+        vary=list(vary or (QUICK_STUDY_VARY if quick else ())),
+        seeds=seeds if seeds is not None else (QUICK_STUDY_SEEDS if quick else STUDY_SEEDS),
+        seed=seed,
+        arena=arena,
+        quick=quick,
+    )
     n_cells = len(the_study.cells)
     exp = the_study.base_config.experiment
     arenas = ", ".join(sorted({c.config.arena for c in the_study.cells}))
@@ -138,7 +114,7 @@ def study(
             sweep_sizes=(QUICK_SWEEP_SIZES if quick else SWEEP_SIZES) if sweep else None,
             reports=reports,
         )
-    files = write_study_report(the_study)
+    files = the_study.write_report()
     console.print(f"cells: {made} made now, {len(the_study.done())} of {n_cells} finished")
     for sentence in files.sentences:
         console.print(escape(sentence))
@@ -183,26 +159,24 @@ def hypothesis(
     per condition and seed under OUT/cells/); writes OUT/hypothesis.md, .html and .csv. Started
     again on the same directory (with the same options, or none) it resumes.
     """
-    from subsymbolic.config import config_from_dict, load_config
-    from subsymbolic.experiment.hypothesis import hypothesis_study, write_hypothesis_report
-    from subsymbolic.experiment.study import INDEX_NAME, Study, study_seeds
-    from subsymbolic.pipeline import QUICK_OVERRIDES
+    from subsymbolic.studies.hypothesis import hypothesis_conditions, write_hypothesis_report
+    from subsymbolic.studies.study import Study
 
     t0 = time.perf_counter()
     check_count(seeds, "--seeds")
     check_seed(seed)
     check_count(workers, "--workers")
     design_given = any(v not in (None, False, []) for v in (seeds, seed, config, set_, quick))
-    if not design_given and (out / INDEX_NAME).is_file():
-        study = Study.open(out)
-    else:
-        base = load_config(config, (list(QUICK_OVERRIDES) if quick else []) + list(set_ or []))
-        if seed is not None:
-            data = base.model_dump(mode="json")
-            data["seed"] = seed
-            base = config_from_dict(data, "--seed")
-        n = seeds if seeds is not None else HYPOTHESIS_SEEDS
-        study = hypothesis_study(out, base, study_seeds(base.seed, n))
+    study = Study.open_or_create(
+        out,
+        design_given,
+        config=config,
+        overrides=list(set_ or []),
+        seeds=seeds if seeds is not None else HYPOTHESIS_SEEDS,
+        seed=seed,
+        quick=quick,
+        conditions=hypothesis_conditions(),
+    )
     exp = study.base_config.experiment
     console.print(
         f"hypothesis [bold]{escape(str(out))}[/]: 2 arenas x 2 perceptions x "

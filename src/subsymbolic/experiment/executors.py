@@ -9,14 +9,12 @@ results, in whatever order runs finish.
 
 Start method
 ------------
-Local worker processes are started with ``forkserver`` where the platform has it (Linux, macOS) and
-``spawn`` otherwise, never with ``fork``. Forking copies a process with all its threads' locks but
-only the forking thread: Numba's threading layers (workqueue, OpenMP, TBB), BLAS thread pools,
-Dask's and Rich's background threads may hold a lock at that moment and the child then deadlocks.
-``forkserver`` forks each worker from a small single-threaded server process started afresh, which
-is safe and cheaper than ``spawn``; Numba kernels load from their on-disk cache (``cache=True``)
-in each worker. The fork server imports the run function's modules once and sets up Numba before
-it forks the first worker, so the workers start with them (:func:`_start_forkserver`).
+Local worker processes are started as :mod:`subsymbolic.processes` starts every process that runs
+the package's code (its fork rule): forked from a fork server, a small single-threaded process
+started afresh that imports the run function's modules and sets up Numba once before it forks the
+first worker, or spawned where there is no fork server; never forked from the caller, whose threads
+(Numba's, BLAS's, Dask's, Rich's) may hold a lock at that moment. Numba kernels load from their
+on-disk cache (``cache=True``) in each worker.
 
 Failures
 --------
@@ -34,16 +32,9 @@ yet). A run that still fails raises
 
 from __future__ import annotations
 
-import contextlib
+import contextvars
 import logging
-import multiprocessing
 import os
-import shutil
-import signal
-import sys
-import tempfile
-import threading
-import time
 import uuid
 from collections import Counter, deque
 from collections.abc import Callable, Generator, Sequence
@@ -55,6 +46,13 @@ from typing import TYPE_CHECKING, Any, Literal
 from subsymbolic.cores import usable_cores
 from subsymbolic.errors import InputError, SubsymbolicError
 from subsymbolic.experiment.specs import RunSpec, pending_specs
+from subsymbolic.processes import (
+    become_worker,
+    quiet_resource_tracker,
+    start_forkserver,
+    terminate_workers,
+    worker_context,
+)
 
 if TYPE_CHECKING:
     from subsymbolic.experiment.store import ResultsStore
@@ -88,86 +86,26 @@ class RunFailedError(SubsymbolicError, RuntimeError):
         super().__init__(f"run {spec.key} failed after {attempts} attempt(s): {detail}")
 
 
-def default_start_method() -> str:
-    """``"forkserver"`` where available, else ``"spawn"`` (never ``"fork"``; see module notes)."""
-    methods = multiprocessing.get_all_start_methods()
-    return "forkserver" if "forkserver" in methods else "spawn"
-
-
 # -- worker side of the process pool --------------------------------------------------------------
 
-_PAYLOAD: Any = None
+#: The payload of the runs of this worker process, set once by :func:`_init_worker` (unset in
+#: the parent and in a serial run, which pass it on themselves).
+_WORKER_PAYLOAD: contextvars.ContextVar[Any] = contextvars.ContextVar("worker_payload")
 
 
 def _init_worker(payload: Any, parent_pid: int | None = None) -> None:
     """Process-pool initializer: keep the shared payload (sent once per worker) for every run.
 
-    With ``parent_pid``, a watchdog thread ends the worker once that process (the one running
-    :func:`run_all`) is gone: a parent killed with SIGKILL cannot shut its pool down, and its
-    workers would otherwise wait for work forever.
+    The worker ignores Ctrl-C and ends with its parent
+    (:func:`subsymbolic.processes.become_worker`). The payload is held in the worker's context:
+    the pool's worker loop runs every run in the thread and context its initializer ran in.
     """
-    global _PAYLOAD
-    _PAYLOAD = payload
-    # Ctrl-C reaches the whole process group: the parent stops the runs and ends the workers,
-    # so a worker ignores it (else each would print its own KeyboardInterrupt traceback).
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-    if parent_pid is not None:
-        sys.stderr = _QuietWhenOrphaned(sys.stderr, parent_pid)
-        threading.Thread(
-            target=_exit_without_parent, args=(parent_pid,), name="parent-watchdog", daemon=True
-        ).start()
-
-
-def _parent_alive(parent_pid: int) -> bool:
-    import psutil
-
-    try:
-        parent = psutil.Process(parent_pid)
-        return parent.is_running() and parent.status() != psutil.STATUS_ZOMBIE
-    except psutil.Error:
-        return False
-
-
-class _QuietWhenOrphaned:
-    """A worker's stderr that stays silent once the parent is gone.
-
-    A parent killed with SIGKILL leaves its workers reading a broken task pipe; before the
-    watchdog ends them they would print a traceback (``UnpicklingError``, ``EOFError``) about
-    it. What a worker writes to stderr while its parent lives is passed on unchanged.
-    """
-
-    def __init__(self, stream: Any, parent_pid: int) -> None:
-        self._stream = stream
-        self._parent_pid = parent_pid
-
-    def write(self, text: str) -> int:
-        if _parent_alive(self._parent_pid):
-            return int(self._stream.write(text))
-        return len(text)
-
-    def flush(self) -> None:
-        with contextlib.suppress(Exception):
-            self._stream.flush()
-
-    def __getattr__(self, name: str) -> Any:
-        return getattr(self._stream, name)
-
-
-def _exit_without_parent(parent_pid: int, interval_s: float = 0.5) -> None:
-    """End this process as soon as process ``parent_pid`` no longer runs (PID reuse detected)."""
-    import psutil
-
-    try:
-        parent = psutil.Process(parent_pid)
-        while parent.is_running() and parent.status() != psutil.STATUS_ZOMBIE:
-            time.sleep(interval_s)
-    except psutil.NoSuchProcess:
-        pass
-    os._exit(1)
+    _WORKER_PAYLOAD.set(payload)
+    become_worker(parent_pid)
 
 
 def _call_in_worker(fn: RunFn, spec: RunSpec) -> dict[str, Any]:
-    return _checked(fn(_PAYLOAD, spec), spec)
+    return _checked(fn(_WORKER_PAYLOAD.get(), spec), spec)
 
 
 def _checked(result: Any, spec: RunSpec) -> dict[str, Any]:
@@ -389,9 +327,11 @@ def _run_processes(
     _check_picklable(fn, "run function")
     _check_picklable(payload, "payload")
     n_workers = min(workers or usable_cores(), len(specs))
-    context = multiprocessing.get_context(default_start_method())
-    _quiet_resource_tracker()
-    _start_forkserver(context, fn, payload)
+    context = worker_context()
+    quiet_resource_tracker()
+    # the fork server imports the run function's module and the payload's type's once
+    modules = (getattr(fn, "__module__", None), type(payload).__module__)
+    start_forkserver(context, [m for m in modules if isinstance(m, str)])
 
     def new_pool() -> ProcessPoolExecutor:
         return ProcessPoolExecutor(
@@ -452,114 +392,10 @@ def _run_processes(
     except BaseException:
         # Ctrl-C, a run that failed for good, or the generator closed early: the runs in
         # flight are not wanted any more, so end the workers now instead of waiting for them.
-        _terminate_workers(pool)
+        terminate_workers(pool)
         raise
     finally:
         pool.shutdown(wait=True, cancel_futures=True)
-
-
-def _start_forkserver(context: Any, fn: RunFn, payload: Any) -> None:
-    """Start the fork server (if not yet running) with the run's modules imported, Ctrl-C-proof.
-
-    Each worker is forked from the fork server. Without a preload, every worker imports the
-    run's modules (NumPy, Numba, the package: most of a worker's start-up) as it starts, and the
-    next worker's start waits for those imports (the parent writes a worker's start-up data into
-    a pipe that the worker reads only as it unpickles it). So the server imports the modules of
-    ``fn`` and of the payload's type, and then :mod:`subsymbolic.experiment._forkserver`, once,
-    and the workers are forked with them. A module that cannot be imported there is skipped by
-    the server and imported by the worker as before.
-
-    The server is started with SIGINT blocked, as multiprocessing starts its resource tracker:
-    Ctrl-C reaches the whole process group, and the server, busy with those imports, would
-    print a ``KeyboardInterrupt`` traceback (it unblocks SIGINT for its workers once done:
-    :mod:`~subsymbolic.experiment._forkserver`). A server started here is waited
-    for until its imports are done (it says so by creating a file whose name it finds in its
-    environment), before any worker is asked for: a Ctrl-C while a worker is being started
-    would leave one that the server forks later, when its parent has gone, and it would print
-    a traceback. The preload and the mask apply when the server starts, i.e. with the first
-    pool of the process.
-    """
-    if context.get_start_method() != "forkserver":
-        return
-    from multiprocessing import forkserver, resource_tracker
-
-    names = ["__main__"]  # the default preload, kept
-    for module in (getattr(fn, "__module__", None), type(payload).__module__, _FORKSERVER_MODULE):
-        if isinstance(module, str) and module not in names and module != "builtins":
-            names.append(module)
-    context.set_forkserver_preload(names)
-    # the resource tracker first: starting it unblocks SIGINT again (it blocks and unblocks it
-    # around its own start), so it must already run when the server is started
-    resource_tracker.ensure_running()
-    server = getattr(forkserver, "_forkserver", None)
-    starting = server is not None and getattr(server, "_forkserver_pid", 0) is None
-    folder = None
-    if starting:
-        with contextlib.suppress(OSError):  # no temporary folder: start without waiting
-            folder = tempfile.mkdtemp(prefix="subsymbolic-forkserver-")
-    ready = None if folder is None else os.path.join(folder, "ready")
-    blocked = hasattr(signal, "pthread_sigmask")
-    old = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT}) if blocked else None
-    try:
-        if ready is not None:
-            os.environ[FORKSERVER_READY_ENV] = ready
-        try:
-            forkserver.ensure_running()
-        finally:
-            os.environ.pop(FORKSERVER_READY_ENV, None)
-            if old is not None:
-                signal.pthread_sigmask(signal.SIG_SETMASK, old)
-        if ready is not None:
-            _wait_for_file(ready, getattr(server, "_forkserver_pid", None))
-    finally:
-        if folder is not None:
-            shutil.rmtree(folder, ignore_errors=True)
-
-
-#: The module the fork server imports last (:mod:`subsymbolic.experiment._forkserver`).
-_FORKSERVER_MODULE = "subsymbolic.experiment._forkserver"
-#: The environment variable naming the file the fork server creates once its imports are done.
-FORKSERVER_READY_ENV = "SUBSYMBOLIC_FORKSERVER_READY"
-#: Seconds to wait at most for the fork server's imports (then the pool waits for them itself).
-_FORKSERVER_WAIT_S = 120.0
-
-
-def _wait_for_file(path: str, pid: int | None, timeout_s: float = _FORKSERVER_WAIT_S) -> None:
-    """Wait until ``path`` exists, process ``pid`` has ended, or ``timeout_s`` have passed."""
-    import psutil
-
-    deadline = time.monotonic() + timeout_s
-    process = None
-    with contextlib.suppress(psutil.Error, TypeError, ValueError):
-        process = psutil.Process(pid) if pid is not None else None
-    while not os.path.exists(path) and time.monotonic() < deadline:
-        try:
-            if process is not None and process.status() == psutil.STATUS_ZOMBIE:
-                return
-        except psutil.Error:
-            return
-        time.sleep(0.005)
-
-
-def _terminate_workers(pool: ProcessPoolExecutor) -> None:
-    """SIGTERM every worker process of ``pool`` (they hold no state worth keeping)."""
-    processes = getattr(pool, "_processes", None) or {}
-    for proc in list(processes.values()):
-        with contextlib.suppress(Exception):
-            proc.terminate()
-
-
-def _quiet_resource_tracker() -> None:
-    """Keep multiprocessing's resource tracker from warning about "leaked" semaphores.
-
-    When the parent is killed (SIGKILL) the tracker, a separate process, removes the pool's
-    semaphores itself and warns that it did so; the warning is noise, not a fault. The tracker
-    takes its warning filters from this process's ``-W`` options when it starts, so the filter
-    is added there before the first pool starts it.
-    """
-    rule = "ignore:resource_tracker:UserWarning"
-    if rule not in sys.warnoptions:
-        sys.warnoptions.append(rule)
 
 
 # -- Dask -----------------------------------------------------------------------------------------

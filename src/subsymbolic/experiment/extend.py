@@ -57,7 +57,8 @@ from typing import Any, Final
 
 from subsymbolic.config import Config, config_differences, config_to_toml
 from subsymbolic.errors import InputError
-from subsymbolic.experiment.rundir import MODEL_DIR, RunDirFiles, model_content_hash
+from subsymbolic.experiment.layout import MODEL_DIR
+from subsymbolic.experiment.rundir import RunDirFiles, model_content_hash
 from subsymbolic.experiment.tasks import Task, draw_tasks
 from subsymbolic.io import atomic_write_json, atomic_write_text, file_kind, load_json
 

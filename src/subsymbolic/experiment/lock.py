@@ -1,6 +1,6 @@
 """The run-directory lock: one experiment at a time works in a run directory.
 
-:func:`acquire_lock` creates ``experiment.lock`` (:data:`~subsymbolic.experiment.rundir.LOCK_FILE`)
+:func:`acquire_lock` creates ``experiment.lock`` (:data:`~subsymbolic.experiment.layout.LOCK_FILE`)
 exclusively with the owner's PID, host and start time; a lock left behind by a process that is
 gone (killed, crashed) is recovered automatically, one held by a live process is refused.
 """
@@ -20,12 +20,11 @@ from pathlib import Path
 from typing import Any, Final
 
 from subsymbolic.errors import InputError
-from subsymbolic.experiment.rundir import LOCK_FILE
+from subsymbolic.experiment.layout import GUARD_FILE, LOCK_FILE
 
 __all__ = ["GUARD_FILE", "LOCK_FILE", "RunDirLock", "acquire_lock", "lock_holder", "utc_now"]
 
 #: The guard file that serialises taking the lock (removed by the releasing experiment).
-GUARD_FILE: Final = f".{LOCK_FILE}.guard"
 
 
 def utc_now() -> str:
@@ -175,7 +174,7 @@ def _guard_once(fcntl: Any, guard: Path) -> Iterator[bool]:
     try:
         fd = os.open(guard, flags, 0o644)
     except OSError as e:
-        from subsymbolic.outputs import os_error_message, write_error
+        from subsymbolic.errors import os_error_message, write_error
 
         if e.errno in (errno.EISDIR, errno.ELOOP, errno.ENXIO, errno.EEXIST):
             raise InputError(
@@ -257,7 +256,7 @@ def acquire_lock(run_dir: str | os.PathLike[str]) -> RunDirLock:
             except FileExistsError:
                 fd = -1
             except OSError as e:  # a read-only file system, no space for the entry, ...
-                from subsymbolic.outputs import write_error
+                from subsymbolic.errors import write_error
 
                 raise write_error(e, path, "cannot create the lock file") from None
             if fd < 0:
@@ -291,7 +290,7 @@ def acquire_lock(run_dir: str | os.PathLike[str]) -> RunDirLock:
                 with contextlib.suppress(OSError):
                     path.unlink()
                 if isinstance(e, OSError):
-                    from subsymbolic.outputs import write_error
+                    from subsymbolic.errors import write_error
 
                     raise write_error(e, path, "cannot write the lock file") from None
                 raise

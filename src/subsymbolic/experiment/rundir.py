@@ -41,54 +41,42 @@ import math
 import os
 from collections.abc import Mapping, Sequence
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, Final
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from subsymbolic.actions import ACTION_NAMES
 from subsymbolic.config import Config, load_config
 from subsymbolic.errors import InputError
+from subsymbolic.experiment.layout import (
+    ARENA_FILE,
+    CONFIG_FILE,
+    DATASET_FILE,
+    FIGURES_DIR,
+    LOCK_FILE,
+    MODEL_DIR,
+    REPORT_HTML_FILE,
+    REPORT_MD_FILE,
+    RESULTS_FILE,
+    SWEEP_FILE,
+    SWEEP_PARTIAL_FILE,
+    SWEEP_PARTIAL_FORMAT,
+    TASKS_FILE,
+    TIMINGS_FILE,
+)
 from subsymbolic.experiment.tasks import Task
 from subsymbolic.io import file_kind, load_json
+from subsymbolic.model_files import ModelFiles
 
 if TYPE_CHECKING:
     from subsymbolic.model import Model
     from subsymbolic.world import Arena
 
 __all__ = [
-    "ARENA_FILE",
-    "CONFIG_FILE",
-    "DATASET_FILE",
-    "FIGURES_DIR",
-    "LOCK_FILE",
-    "MODEL_DIR",
-    "REPORT_HTML_FILE",
-    "REPORT_MD_FILE",
-    "RESULTS_FILE",
     "SWEEP_COLUMNS",
-    "SWEEP_FILE",
-    "SWEEP_PARTIAL_FILE",
-    "TASKS_FILE",
-    "TIMINGS_FILE",
     "RunDirFiles",
     "model_content_hash",
 ]
-
-CONFIG_FILE: Final = "config.toml"
-ARENA_FILE: Final = "arena.toml"
-DATASET_FILE: Final = "dataset.npz"
-MODEL_DIR: Final = "model"
-SWEEP_FILE: Final = "rbf_sweep.csv"
-#: The networks an interrupted Fig. 6 sweep finished (removed once ``rbf_sweep.csv`` is written).
-SWEEP_PARTIAL_FILE: Final = "rbf_sweep.partial.json"
-_SWEEP_PARTIAL_FORMAT: Final = "subsymbolic-sweep-partial-1"
-TASKS_FILE: Final = "tasks.json"
-RESULTS_FILE: Final = "results.sqlite"
-TIMINGS_FILE: Final = "timings.json"
-LOCK_FILE: Final = "experiment.lock"
-FIGURES_DIR: Final = "figures"
-REPORT_MD_FILE: Final = "report.md"
-REPORT_HTML_FILE: Final = "report.html"
 
 #: Columns of ``rbf_sweep.csv`` a reader needs (written by ``subsymbolic rbf sweep``).
 SWEEP_COLUMNS: tuple[str, ...] = ("action", "n_hidden", "val_rms")
@@ -119,12 +107,10 @@ def model_content_hash(
     >>> model_content_hash(d, {"model.json": b"{}"}) == model_content_hash(d)
     False
     """
-    from subsymbolic.outputs import MODEL_FILES
-
     root = Path(model_dir)
     swap = dict(replaced or {})
     h = hashlib.sha256()
-    for name in MODEL_FILES:
+    for name in ModelFiles.NAMES:
         path = root / name
         if name in swap:
             h.update(name.encode() + b"\0" + swap[name] + b"\0")
@@ -399,7 +385,7 @@ class RunDirFiles:
             return {}
         try:
             data = load_json(path, max_bytes=1 << 20)
-            if not isinstance(data, dict) or data.get("format") != _SWEEP_PARTIAL_FORMAT:
+            if not isinstance(data, dict) or data.get("format") != SWEEP_PARTIAL_FORMAT:
                 return {}
             if data.get("identity") != dict(identity):
                 return {}
@@ -420,7 +406,7 @@ class RunDirFiles:
 
         atomic_write_json(
             self.sweep_partial_path,
-            {"format": _SWEEP_PARTIAL_FORMAT, "identity": dict(identity),
+            {"format": SWEEP_PARTIAL_FORMAT, "identity": dict(identity),
              "rows": [dict(r) for r in rows]},
         )
 

@@ -26,7 +26,7 @@ from typing import Any, Final
 
 import numpy as np
 
-from subsymbolic.agent import REASONS, RunRecord
+from subsymbolic.agent import EndReason, RunRecord
 from subsymbolic.experiment.specs import RunSpec
 
 __all__ = [
@@ -36,7 +36,6 @@ __all__ = [
     "LIST_FIELDS",
     "MODEL_HASH_FIELD",
     "OPTIONAL_FIELDS",
-    "REASONS",
     "RESULT_FIELDS",
     "Column",
     "dumps",
@@ -105,6 +104,8 @@ INT_FIELDS: Final = tuple(
 FLOAT_FIELDS: Final = tuple(c.name for c in COLUMNS if c.kind == "float")
 #: List-valued fields, stored as JSON text.
 LIST_FIELDS: Final = tuple(c.name for c in COLUMNS if c.kind in ("int_list", "trajectory"))
+#: The values of the ``reason`` column (:class:`~subsymbolic.agent.EndReason`'s).
+_REASONS: Final = tuple(r.value for r in EndReason)
 _BY_NAME: Final = {c.name: c for c in COLUMNS}
 _OWN: Final = frozenset((*_BY_NAME, MODEL_HASH_FIELD))
 
@@ -220,8 +221,8 @@ def row_from_result(result: Mapping[str, Any]) -> dict[str, Any]:
     spec = RunSpec(result["task"], result["planner"], result["run"])
     key = spec.key
     reason = result["reason"]
-    if not isinstance(reason, str) or reason not in REASONS:
-        raise ValueError(f"run {key}: reason must be one of {REASONS}, got {reason!r}")
+    if not isinstance(reason, str) or reason not in _REASONS:
+        raise ValueError(f"run {key}: reason must be one of {_REASONS}, got {reason!r}")
     row: dict[str, Any] = {"task": spec.task, "planner": spec.planner, "run": spec.run}
     for column in COLUMNS[3:]:
         value = result.get(column.name)
@@ -229,7 +230,7 @@ def row_from_result(result: Mapping[str, Any]) -> dict[str, Any]:
             row[column.name] = None
         else:
             row[column.name] = _cell(key, column, value)
-    if bool(row["complete"]) != (reason == "goal"):
+    if bool(row["complete"]) != (reason == EndReason.GOAL):
         raise ValueError(
             f"run {key}: complete={bool(row['complete'])} contradicts reason={reason!r}"
         )

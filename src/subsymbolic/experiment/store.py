@@ -34,13 +34,12 @@ from typing import Any, Final
 
 from subsymbolic.errors import InputError, SubsymbolicError
 from subsymbolic.experiment import export
+from subsymbolic.experiment.layout import RESULTS_FILE
 from subsymbolic.experiment.lock import RunDirLock, acquire_lock, utc_now
-from subsymbolic.experiment.rundir import LOCK_FILE, RESULTS_FILE
 from subsymbolic.experiment.schema import (
     FLOAT_FIELDS,
     INT_FIELDS,
     MODEL_HASH_FIELD,
-    OPTIONAL_FIELDS,
     migrate_sql,
     missing_columns,
     result_from_row,
@@ -52,15 +51,9 @@ from subsymbolic.io import file_kind
 
 __all__ = ["SCHEMA_VERSION", "DuplicateRunError", "ResultsStore"]
 
-#: The database's name inside a run directory (an alias of ``rundir.RESULTS_FILE``).
-DEFAULT_FILENAME: Final = RESULTS_FILE
-#: The lock's name inside a run directory (an alias of ``rundir.LOCK_FILE``).
-LOCK_FILENAME: Final = LOCK_FILE
 #: Version of the database layout; a store with another version is refused. (Columns added to
 #: the run schema do not change it: older stores of this version get them when opened.)
 SCHEMA_VERSION: Final = 1
-#: The optional fields (kept as nullable columns); an alias of ``schema.OPTIONAL_FIELDS``.
-COUNT_FIELDS: Final = OPTIONAL_FIELDS
 
 _META_SQL: Final = "CREATE TABLE meta (key TEXT PRIMARY KEY, value TEXT NOT NULL)"
 
@@ -284,7 +277,7 @@ class ResultsStore:
         return {str(r[0]): str(r[1]) for r in conn.execute("SELECT key, value FROM meta")}
 
     def _create(self, fingerprint: str, config_json: str | None) -> None:
-        from subsymbolic import __version__
+        from subsymbolic._version import __version__
 
         meta = {
             "schema_version": str(SCHEMA_VERSION),

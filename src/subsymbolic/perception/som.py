@@ -37,14 +37,14 @@ from __future__ import annotations
 import math
 import os
 from collections.abc import Mapping
-from typing import Any, Literal
+from typing import Any, ClassVar, Literal
 
 import numpy as np
 import numpy.typing as npt
 
 from subsymbolic.config import SomConfig
 from subsymbolic.errors import InputError
-from subsymbolic.estimator import NotFittedError, check_is_fitted
+from subsymbolic.estimator import Estimator, NotFittedError, check_is_fitted
 from subsymbolic.perception import _som_kernels as kernels
 
 __all__ = ["NotFittedError", "SelfOrganisingMap"]
@@ -61,13 +61,6 @@ _MAX_ORDER_ENTRIES = 1 << 24
 
 #: The defaults of every parameter: :class:`~subsymbolic.config.SomConfig` is their only owner.
 _DEFAULTS = SomConfig()
-#: The constructor's parameters: the configuration's fields, then ``random_state``.
-_PARAM_NAMES: tuple[str, ...] = (*SomConfig.model_fields, "random_state")
-#: Parameters stored under another attribute name. ``neighbourhood`` is the configuration's name
-#: (TOML key, fingerprint) and the constructor's, but ``som.neighbourhood(unit, radius)`` is the
-#: method listing a unit's grid neighbours, so the value lives in ``neighbourhood_function``.
-#: :meth:`SelfOrganisingMap.get_params` and :meth:`~SelfOrganisingMap.set_params` map it back.
-_ATTRIBUTE_OF: dict[str, str] = {"neighbourhood": "neighbourhood_function"}
 
 
 def _as_float_array(
@@ -108,12 +101,12 @@ def _readonly_rows(X: FloatArray) -> FloatArray:
     return view
 
 
-class SelfOrganisingMap:
+class SelfOrganisingMap(Estimator):
     """A (toroidal) self-organising feature map trained online with the paper's schedule.
 
     The parameters are the fields of :class:`~subsymbolic.config.SomConfig`, with its defaults
     (the only place they are written), plus ``random_state``; :meth:`get_params` and
-    :meth:`set_params` follow scikit-learn.
+    :meth:`set_params` follow scikit-learn (:class:`~subsymbolic.estimator.Estimator`).
 
     Parameters
     ----------
@@ -163,6 +156,12 @@ class SelfOrganisingMap:
     True
     """
 
+    #: ``neighbourhood`` is the configuration's name (TOML key, fingerprint) and the
+    #: constructor's, but ``som.neighbourhood(unit, radius)`` is the method listing a unit's grid
+    #: neighbours, so the value lives in ``neighbourhood_function``; ``get_params`` and
+    #: ``set_params`` map it back.
+    _param_attributes: ClassVar[Mapping[str, str]] = {"neighbourhood": "neighbourhood_function"}
+
     def __init__(
         self,
         rows: int = _DEFAULTS.rows,
@@ -184,7 +183,7 @@ class SelfOrganisingMap:
         self.learning_rate_step = learning_rate_step
         self.radius_start = radius_start
         self.radius_end = radius_end
-        # The one parameter whose attribute has another name (see _ATTRIBUTE_OF).
+        # The one parameter whose attribute has another name (see _param_attributes).
         self.neighbourhood_function = neighbourhood
         self.init = init
         self.toroidal = toroidal
@@ -206,47 +205,6 @@ class SelfOrganisingMap:
         (30, 30, 50, 'bubble')
         """
         return cls(**cfg.model_dump(), random_state=random_state)
-
-    def get_params(self, deep: bool = True) -> dict[str, Any]:
-        """The constructor parameters, as a dictionary (scikit-learn semantics).
-
-        ``SelfOrganisingMap(**som.get_params())`` is an unfitted copy of ``som``. ``deep`` is
-        accepted for scikit-learn compatibility (the map holds no nested estimators).
-
-        Examples
-        --------
-        >>> SelfOrganisingMap(rows=4).get_params()["rows"]
-        4
-        """
-        return {name: getattr(self, _ATTRIBUTE_OF.get(name, name)) for name in _PARAM_NAMES}
-
-    def set_params(self, **params: Any) -> SelfOrganisingMap:
-        """Set constructor parameters by name (scikit-learn semantics) and return ``self``.
-
-        Names are checked (all of them before anything is set); values are checked, as for the
-        constructor, when they are used (:meth:`fit`, :meth:`training_schedule`). Learned
-        attributes (``weights_`` ...) are left as they are, as in scikit-learn: refit to update.
-
-        Raises
-        ------
-        ValueError
-            If a name is not a parameter of the map (the message lists the valid ones).
-
-        Examples
-        --------
-        >>> som = SelfOrganisingMap().set_params(rows=4, neighbourhood="gaussian")
-        >>> som.rows, som.get_params()["neighbourhood"]
-        (4, 'gaussian')
-        """
-        unknown = sorted(set(params) - set(_PARAM_NAMES))
-        if unknown:
-            raise ValueError(
-                f"invalid parameter(s) {', '.join(map(repr, unknown))} for "
-                f"{type(self).__name__}; valid parameters: {', '.join(_PARAM_NAMES)}"
-            )
-        for name, value in params.items():
-            setattr(self, _ATTRIBUTE_OF.get(name, name), value)
-        return self
 
     def _check_grid(self) -> None:
         for name in ("rows", "cols"):

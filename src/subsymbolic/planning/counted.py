@@ -13,13 +13,13 @@ The model of a pair ``(u, a)`` observed ``N`` times, ``n_v`` of them ending in u
     P(u | u, a) = (n_u + alpha) / (N + alpha)  ("no progress", self-links included)
 
 the posterior mean of a Dirichlet whose prior puts the pseudo-count ``alpha``
-(``planner.counted_prior``) on "no progress": a link seen once is worth ``(1 + alpha) / 1``
+(``planner.counted.prior``) on "no progress": a link seen once is worth ``(1 + alpha) / 1``
 expected actions, one seen ten times out of ten ``(10 + alpha) / 10``. Pairs never observed are
-filled from the RBF predictors (each guessed outcome counts ``counted_guess_weight``
+filled from the RBF predictors (each guessed outcome counts ``planner.counted.guess_weight``
 observations; the same backward networks the RBF planner uses) or left out. A unit from which the
-model knows no way to the goal costs ``counted_dead_end_cost`` actions (a finite dead-end penalty,
-Kolobov, Mausam & Weld 2012), so a single observation into a dead end penalises an action rather
-than forbidding it.
+model knows no way to the goal costs ``planner.counted.dead_end_cost`` actions (a finite dead-end
+penalty, Kolobov, Mausam & Weld 2012), so a single observation into a dead end penalises an
+action rather than forbidding it.
 
 The value function depends only on the goal unit, so it is solved once per goal (a Numba
 Gauss-Seidel value iteration, started from the breadth-first lower bound and swept in order of
@@ -42,8 +42,9 @@ import numba
 import numpy as np
 from numpy.typing import NDArray
 
-from subsymbolic.config import PlannerConfig
+from subsymbolic.config import CountedPlannerConfig
 from subsymbolic.errors import InputError
+from subsymbolic.planning._bfs_kernels import lower_bound
 from subsymbolic.planning.links import ActionLinks
 from subsymbolic.planning.planners import Plan, Planner, PlanStep
 from subsymbolic.protocols import PerceptionMap, PerceptionPredictorLike
@@ -58,36 +59,10 @@ __all__ = [
 
 Unobserved = Literal["rbf", "omit"]
 
+#: The defaults of the counted planners' options: the configuration is their only owner.
+_COUNTED = CountedPlannerConfig()
+
 # ---------------------------------------------------------------------------------- kernels
-
-
-@numba.njit(cache=True)
-def _lower_bound(
-    goal: int,
-    rev_indptr: NDArray[np.int64],
-    rev_src: NDArray[np.int32],
-    order: NDArray[np.int64],
-    dist: NDArray[np.int64],
-) -> int:  # pragma: no cover - compiled
-    """Breadth-first search backwards from ``goal`` over the model's support.
-
-    Fills ``dist`` (actions on the shortest support chain, -1 where unreached) and ``order``
-    (the reached units, nearest first); returns how many units were reached.
-    """
-    dist[:] = -1
-    dist[goal] = 0
-    order[0] = goal
-    head, tail = 0, 1
-    while head < tail:
-        v = order[head]
-        head += 1
-        for j in range(rev_indptr[v], rev_indptr[v + 1]):
-            u = rev_src[j]
-            if dist[u] < 0:
-                dist[u] = dist[v] + 1
-                order[tail] = u
-                tail += 1
-    return tail
 
 
 @numba.njit(cache=True)
@@ -418,7 +393,7 @@ def solve_values(
         raise InputError(f"goal unit {goal} is outside 0..{n - 1}")
     order = np.empty(n, dtype=np.int64)
     dist = np.empty(n, dtype=np.int64)
-    n_reached = int(_lower_bound(goal, model.rev_indptr, model.rev_source, order, dist))
+    n_reached = int(lower_bound(goal, model.rev_indptr, model.rev_source, order, dist))
     values = np.full(n, float(dead_end_cost))
     reached = dist >= 0
     values[reached] = np.minimum(dist[reached].astype(np.float64), float(dead_end_cost))
@@ -477,6 +452,10 @@ def rbf_guesses(som: PerceptionMap, predictor: PerceptionPredictorLike, n_action
 class CountedPlanner(Planner):
     """Minimise the expected number of actions to the goal unit over the counted links.
 
+    The defaults of ``prior`` to ``max_sweeps`` are ``[planner.counted]``'s
+    (:class:`~subsymbolic.config.CountedPlannerConfig`), whose fields have these names:
+    ``CountedPlanner(som, links, predictor, **config.planner.counted.model_dump())``.
+
     Parameters
     ----------
     som
@@ -489,14 +468,16 @@ class CountedPlanner(Planner):
     prior
         Dirichlet pseudo-count of "no progress" (see the module docstring).
     unobserved
-        ``"rbf"``: fill unobserved pairs from the predictor; ``"omit"``: leave them out.
+        ``"rbf"``: fill unobserved pairs from the predictor; ``"omit"``: leave them out
+        (``counted_known`` always omits).
     use_counts
-        ``False`` for the count-free model (each distinct link once, self-links ignored).
+        ``False`` for the count-free model (each distinct link once, self-links ignored);
+        ``None``: the class's (``uncounted``: ``False``).
     guess_weight
         Observations a guessed outcome is worth.
     dead_end_cost
         Expected actions charged for a unit with no known way to the goal.
-    tol, max_sweeps
+    tolerance, max_sweeps
         Value-iteration stopping rule.
     cache_goals
         How many goals' value functions are kept (the goal of a run never changes).
@@ -533,13 +514,13 @@ class CountedPlanner(Planner):
         links: ActionLinks,
         predictor: PerceptionPredictorLike | None = None,
         *,
-        prior: float = 1.0,
-        unobserved: Unobserved = "rbf",
+        prior: float = _COUNTED.prior,
+        unobserved: Unobserved = _COUNTED.unobserved,
         use_counts: bool | None = None,
-        guess_weight: float = 1.0,
-        dead_end_cost: float = 100.0,
-        tol: float = 1e-6,
-        max_sweeps: int = 10_000,
+        guess_weight: float = _COUNTED.guess_weight,
+        dead_end_cost: float = _COUNTED.dead_end_cost,
+        tolerance: float = _COUNTED.tolerance,
+        max_sweeps: int = _COUNTED.max_sweeps,
         cache_goals: int = 32,
     ) -> None:
         super().__init__(som, links)
@@ -549,10 +530,13 @@ class CountedPlanner(Planner):
             raise InputError(f"unobserved must be 'rbf' or 'omit', got {unobserved!r}")
         if not (np.isfinite(dead_end_cost) and dead_end_cost > 0):
             raise InputError(f"dead_end_cost must be a positive number, got {dead_end_cost!r}")
+        self.predictor = predictor
+        self.prior = prior
         self.unobserved: Unobserved = unobserved
         self.use_counts = self.use_counts_default if use_counts is None else bool(use_counts)
+        self.guess_weight = guess_weight
         self.dead_end_cost = float(dead_end_cost)
-        self.tol = float(tol)
+        self.tolerance = float(tolerance)
         self.max_sweeps = int(max_sweeps)
         self.cache_goals = max(1, int(cache_goals))
         guesses = None
@@ -571,27 +555,6 @@ class CountedPlanner(Planner):
         self.last_sweeps = 0
         self._buf = np.empty((self.n_units, 3), dtype=np.int64)
 
-    @classmethod
-    def from_config(
-        cls,
-        som: PerceptionMap,
-        links: ActionLinks,
-        predictor: PerceptionPredictorLike | None,
-        config: PlannerConfig,
-    ) -> CountedPlanner:
-        """Build the planner with the ``counted_*`` options of ``config``."""
-        return cls(
-            som,
-            links,
-            predictor,
-            prior=config.counted_prior,
-            unobserved=config.counted_unobserved,
-            guess_weight=config.counted_guess_weight,
-            dead_end_cost=config.counted_dead_end_cost,
-            tol=config.counted_tolerance,
-            max_sweeps=config.counted_max_sweeps,
-        )
-
     def values(self, goal: int) -> tuple[NDArray[np.float64], NDArray[np.bool_]]:
         """Expected actions to ``goal`` from every unit, and which units reach it (cached)."""
         goal = int(goal)
@@ -603,7 +566,7 @@ class CountedPlanner(Planner):
             self.model,
             goal,
             dead_end_cost=self.dead_end_cost,
-            tol=self.tol,
+            tol=self.tolerance,
             max_sweeps=self.max_sweeps,
         )
         values.setflags(write=False)

@@ -23,7 +23,9 @@ value picks among the equally strong links at each step (so every climb costs th
 exactly one ``random()`` draw, whatever its length or outcome).
 
 The kernels are Numba functions over plain arrays (the CSR indexes of
-:class:`~subsymbolic.planning.links.ActionLinks`); :func:`scent` and :func:`climb` are the
+:class:`~subsymbolic.planning.links.ActionLinks`), in :mod:`subsymbolic.planning._bfs_kernels`
+(one breadth-first level expansion, shared with the counted planners); :func:`scent` and
+:func:`climb` are the
 allocating conveniences. :class:`Searcher` keeps packed work buffers across the replans of a run,
 and its :meth:`Searcher.path` computes the same plan as :func:`scent` followed by :func:`climb`
 while scenting only what the climb reads (see there).
@@ -33,484 +35,17 @@ from __future__ import annotations
 
 from typing import Any
 
-import numba
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from subsymbolic.errors import InputError
+from subsymbolic.planning import _bfs_kernels as kernels
 from subsymbolic.planning.links import ActionLinks
 
-__all__ = ["Searcher", "StagedSearcher", "climb", "scent", "scent_steps"]
+__all__ = ["Searcher", "StagedSearcher", "climb", "scent"]
 
 _UNSCENTED = np.int32(-1)
 _INT32_MAX = np.iinfo(np.int32).max
-
-# SplitMix64 constants (Steele, Lea & Flood 2014), as uint64 so Numba keeps the arithmetic exact.
-_GOLDEN = np.uint64(0x9E3779B97F4A7C15)
-_MIX1 = np.uint64(0xBF58476D1CE4E5B9)
-_MIX2 = np.uint64(0x94D049BB133111EB)
-_S11, _S27, _S30, _S31 = np.uint64(11), np.uint64(27), np.uint64(30), np.uint64(31)
-_TWO53 = 9007199254740992.0
-
-
-# ---------------------------------------------------------------------------------- kernels
-
-
-@numba.njit(cache=True)
-def _seed(u: float) -> np.uint64:  # pragma: no cover - compiled
-    """A SplitMix64 state from a uniform draw in [0, 1)."""
-    return np.uint64(u * _TWO53)
-
-
-@numba.njit(cache=True)
-def _pick(state: np.uint64, c: int | np.int64) -> tuple[np.uint64, int]:  # pragma: no cover
-    """Advance the SplitMix64 ``state``; a uniform index in ``0 .. c-1``.
-
-    Callers count ``c`` from ``np.int64(0)``: from a literal ``0`` Numba would also compile
-    this function for the literal type while it types the caller's loop.
-    """
-    state = state + _GOLDEN
-    z = state
-    z = (z ^ (z >> _S30)) * _MIX1
-    z = (z ^ (z >> _S27)) * _MIX2
-    z = z ^ (z >> _S31)
-    k = int(float(z >> _S11) / _TWO53 * c)
-    if k >= c:
-        k = int(c) - 1
-    return state, k
-
-
-@numba.njit(cache=True)
-def _spread(
-    in_indptr: np.ndarray,
-    in_source: np.ndarray,
-    goals: np.ndarray,
-    stop_mask: np.ndarray,
-    steps: np.ndarray,
-    queue: np.ndarray,
-) -> tuple[int, int]:  # pragma: no cover - compiled
-    """Backward BFS from ``goals``; ``steps`` must be all -1 on entry.
-
-    Returns ``(n_scented, hit)``: the scented units are ``queue[:n_scented]`` in scent order;
-    ``hit`` is the length of the shortest path (>= 1 link) from a stop unit to a goal, or -1.
-    """
-    n = 0
-    for g in goals:
-        if steps[g] < 0:
-            steps[g] = 0
-            queue[n] = g
-            n += 1
-    head = 0
-    level = 0
-    while head < n:
-        end = n
-        found = False
-        while head < end:
-            u = queue[head]
-            head += 1
-            for j in range(in_indptr[u], in_indptr[u + 1]):
-                s = in_source[j]
-                if stop_mask[s]:
-                    found = True
-                if steps[s] < 0:
-                    steps[s] = level + 1
-                    queue[n] = s
-                    n += 1
-        if found:
-            return n, level + 1
-        level += 1
-    return n, -1
-
-
-@numba.njit(cache=True)
-def _climb(
-    steps: np.ndarray,
-    out_indptr: np.ndarray,
-    out_target: np.ndarray,
-    start: int,
-    length: int,
-    u: float,
-    path: np.ndarray,
-) -> int:  # pragma: no cover - compiled
-    """Climb the scent ``length`` steps from ``start``; link ids into ``path``. Returns the hops.
-
-    At each unit the links to units with ``steps == remaining - 1`` are the candidates, in
-    out-index order; the SplitMix64 stream seeded by ``u`` picks one. Returns -1 if some unit
-    has no candidate (``length`` does not match the scent).
-    """
-    state = _seed(u)
-    at = start
-    for i in range(length):
-        want = length - i - 1
-        lo = out_indptr[at]
-        hi = out_indptr[at + 1]
-        c = np.int64(0)
-        for j in range(lo, hi):
-            if steps[out_target[j]] == want:
-                c += 1
-        if c == 0:
-            return -1
-        state, k = _pick(state, c)
-        for j in range(lo, hi):
-            if steps[out_target[j]] == want:
-                if k == 0:
-                    path[i] = j
-                    at = out_target[j]
-                    break
-                k -= 1
-    return length
-
-
-@numba.njit(cache=True)
-def _reset(steps: np.ndarray, queue: np.ndarray, n: int) -> None:  # pragma: no cover - compiled
-    for i in range(n):
-        steps[queue[i]] = -1
-
-
-@numba.njit(cache=True)
-def _best_starts(
-    steps: np.ndarray,
-    out_indptr: np.ndarray,
-    out_target: np.ndarray,
-    stops: np.ndarray,
-    hit: int,
-    out: np.ndarray,
-) -> int:  # pragma: no cover - compiled
-    """Stop units with a path of exactly ``hit`` (>= 1) links to a goal, into ``out``."""
-    n = 0
-    for s in stops:
-        ok = steps[s] == hit
-        if not ok and steps[s] == 0:
-            for j in range(out_indptr[s], out_indptr[s + 1]):
-                if steps[out_target[j]] == hit - 1:
-                    ok = True
-                    break
-        if ok:
-            out[n] = s
-            n += 1
-    return n
-
-
-@numba.njit(cache=True)
-def _path(
-    graph: np.ndarray, n: int, m: int, work: np.ndarray, goal: int, start: int, u: float
-) -> int:  # pragma: no cover - compiled
-    """One replan between two units (``start != goal``) over the packed buffers of a Searcher.
-
-    ``graph`` holds ``in_indptr | out_indptr | in_source | out_target`` (int32), ``work`` holds
-    ``steps | fwd | good | back_queue | fwd_queue | path`` (int32, ``n`` each); ``steps`` and
-    ``fwd`` are all -1 and ``good`` all 0 on entry and on return. Returns the path length (link
-    ids in the path slot) or -1.
-
-    The scent (backward search from the goal) and a forward search from the start expand level
-    by level, the smaller frontier first, until they meet. With the backward levels complete up
-    to ``kb`` and the forward ones up to ``kf`` at the first meeting, the shortest path has
-    ``d = kb + kf + 1`` links. Of the path ``v_0 = start, ..., v_d = goal``, the units past
-    ``v_kf`` have ``steps <= kb`` and the climb reads their scent as usual. A forward unit ``t``
-    at forward level ``i + 1 <= kf`` is a link of the climb from ``v_i`` exactly when it lies on
-    a shortest path (then ``steps[t] == d - i - 1``); ``good`` marks those units, computed from
-    the forward frontier (a link into scent level ``kb``) back to the start. The candidates at
-    every step, in out-index order, are therefore those of the full scent, and the same stream
-    picks the same links as :func:`_climb` on the output of :func:`_spread`.
-    """
-    in_indptr = graph[0 : n + 1]
-    out_indptr = graph[n + 1 : 2 * n + 2]
-    in_source = graph[2 * n + 2 : 2 * n + 2 + m]
-    out_target = graph[2 * n + 2 + m : 2 * n + 2 + 2 * m]
-    steps = work[0:n]
-    fwd = work[n : 2 * n]
-    good = work[2 * n : 3 * n]
-    qb = work[3 * n : 4 * n]
-    qf = work[4 * n : 5 * n]
-    path = work[5 * n : 6 * n]
-
-    steps[goal] = 0
-    qb[0] = goal
-    nb = 1
-    fwd[start] = 0
-    qf[0] = start
-    nf = 1
-    kb = 0
-    kf = 0
-    b_lo, b_hi, f_lo, f_hi = 0, 1, 0, 1
-    met = False
-    while b_hi > b_lo and f_hi > f_lo:
-        if b_hi - b_lo <= f_hi - f_lo:
-            for qi in range(b_lo, b_hi):
-                x = qb[qi]
-                for j in range(in_indptr[x], in_indptr[x + 1]):
-                    s = in_source[j]
-                    if steps[s] < 0:
-                        steps[s] = kb + 1
-                        qb[nb] = s
-                        nb += 1
-                        if fwd[s] >= 0:
-                            met = True
-                            break
-                if met:
-                    break
-            if met:
-                break
-            b_lo, b_hi = b_hi, nb
-            kb += 1
-        else:
-            for qi in range(f_lo, f_hi):
-                x = qf[qi]
-                for j in range(out_indptr[x], out_indptr[x + 1]):
-                    t = out_target[j]
-                    if fwd[t] < 0:
-                        fwd[t] = kf + 1
-                        qf[nf] = t
-                        nf += 1
-                        if steps[t] >= 0:
-                            met = True
-                            break
-                if met:
-                    break
-            if met:
-                break
-            f_lo, f_hi = f_hi, nf
-            kf += 1
-
-    d = -1
-    if met:
-        d = kb + kf + 1
-        if kf > 0:
-            for qi in range(f_lo, f_hi):  # forward frontier: a link into scent level kb
-                x = qf[qi]
-                for j in range(out_indptr[x], out_indptr[x + 1]):
-                    if steps[out_target[j]] == kb:
-                        good[x] = 1
-                        break
-            for qi in range(f_lo - 1, -1, -1):  # earlier levels: a link to a good unit
-                x = qf[qi]
-                want = fwd[x] + 1
-                for j in range(out_indptr[x], out_indptr[x + 1]):
-                    t = out_target[j]
-                    if fwd[t] == want and good[t] == 1:
-                        good[x] = 1
-                        break
-        state = _seed(u)
-        at = start
-        for i in range(d):
-            lo = out_indptr[at]
-            hi = out_indptr[at + 1]
-            c = np.int64(0)
-            if i < kf:  # forward part: units one level on that lie on a shortest path
-                for j in range(lo, hi):
-                    t = out_target[j]
-                    if fwd[t] == i + 1 and good[t] == 1:
-                        c += 1
-                state, k = _pick(state, c)
-                for j in range(lo, hi):
-                    t = out_target[j]
-                    if fwd[t] == i + 1 and good[t] == 1:
-                        if k == 0:
-                            path[i] = j
-                            at = t
-                            break
-                        k -= 1
-            else:  # scented part: the usual climb
-                want = d - i - 1
-                for j in range(lo, hi):
-                    if steps[out_target[j]] == want:
-                        c += 1
-                state, k = _pick(state, c)
-                for j in range(lo, hi):
-                    t = out_target[j]
-                    if steps[t] == want:
-                        if k == 0:
-                            path[i] = j
-                            at = t
-                            break
-                        k -= 1
-    for i in range(nb):
-        steps[qb[i]] = -1
-    for i in range(nf):
-        fwd[qf[i]] = -1
-        good[qf[i]] = 0
-    return d
-
-
-@numba.njit(cache=True)
-def _stable_order(values: np.ndarray) -> np.ndarray:  # pragma: no cover - compiled
-    """``np.argsort(values, kind="stable")`` of a non-empty array of small non-negative ints.
-
-    A counting sort: the same permutation as NumPy's stable sort (equal values keep their
-    order), in time linear in the length plus the value range, and much cheaper to compile
-    than Numba's merge sort.
-    """
-    n = values.shape[0]
-    lo = values[0]
-    hi = values[0]
-    for i in range(1, n):
-        v = values[i]
-        if v < lo:
-            lo = v
-        elif v > hi:
-            hi = v
-    start = np.zeros(hi - lo + 2, dtype=np.int64)  # start[k]: where value lo + k goes first
-    for i in range(n):
-        start[values[i] - lo + 1] += 1
-    for k in range(1, start.shape[0]):
-        start[k] += start[k - 1]
-    order = np.empty(n, dtype=np.int64)
-    for i in range(n):
-        k = values[i] - lo
-        order[start[k]] = i
-        start[k] += 1
-    return order
-
-
-@numba.njit(cache=True)
-def _staged_path(
-    n: int,
-    in_indptr: np.ndarray,
-    in_source: np.ndarray,
-    guess_source: np.ndarray,
-    out_indptr: np.ndarray,
-    out_target: np.ndarray,
-    out_guessed: np.ndarray,
-    work: np.ndarray,
-    goal: int,
-    start: int,
-    u: float,
-) -> tuple[int, int]:  # pragma: no cover - compiled
-    """A staged scent search with guessed links (the RBF planner, see :class:`StagedSearcher`).
-
-    ``in_indptr``/``in_source`` index the known links by target; ``guess_source[w, a]`` is the
-    guessed source of the link labelled ``a`` into ``w`` (-1: none); ``out_*`` index the known
-    and guessed links together by source, ``out_guessed`` marking the guessed ones. ``work``
-    holds ``steps | active | tent | seeds | queue | path`` (int32, ``n`` each); ``steps`` and
-    ``tent`` are all -1 and ``active`` all 0 on entry and on return.
-
-    Stage 0 spreads the scent from the goal over the known links. When it stalls, every scented
-    unit not yet *active* becomes active: each of its guessed sources that is not scented yet is
-    seeded with ``steps`` one more than the unit's. Stage ``k`` spreads from those seeds over the
-    known links, level by level (a seed enters at its own level, so ``steps`` stays the length
-    of the shortest chain of known and active guessed links to the goal); when it stalls, the
-    units it scented become active, and so on, until the start is scented or a stall scents
-    nothing new. The plan climbs from the start to units one step nearer, over known links where
-    there are any, else over guessed links into active units (one SplitMix64 stream seeded by
-    ``u`` picks among equals, in out-index order).
-
-    Returns ``(length, stages)``: the path length (link ids in the path slot) or -1, and how
-    many stalls were bridged by guesses.
-    """
-    steps = work[0:n]
-    active = work[n : 2 * n]
-    tent = work[2 * n : 3 * n]
-    seeds = work[3 * n : 4 * n]
-    queue = work[4 * n : 5 * n]
-    path = work[5 * n : 6 * n]
-    n_actions = guess_source.shape[1]
-
-    nq = 0  # scented units, queue[0:nq]
-    n_active = 0  # queue[0:n_active] are active
-    seeds[0] = goal
-    tent[goal] = 0
-    ns = 1
-    stage = 0
-    found = False
-    while ns > 0:
-        lv = np.empty(ns, dtype=np.int32)
-        for i in range(ns):
-            lv[i] = tent[seeds[i]]
-        order = _stable_order(lv)
-        si = 0
-        level = lv[order[0]]
-        lo = nq
-        while True:
-            while si < ns and lv[order[si]] == level:
-                x = seeds[order[si]]
-                si += 1
-                tent[x] = -1
-                if steps[x] < 0:
-                    steps[x] = level
-                    queue[nq] = x
-                    nq += 1
-            hi = nq
-            if steps[start] >= 0:
-                found = True
-                break
-            if hi == lo:
-                if si >= ns:
-                    break
-                level = lv[order[si]]
-                continue
-            for qi in range(lo, hi):
-                x = queue[qi]
-                for j in range(in_indptr[x], in_indptr[x + 1]):
-                    s = in_source[j]
-                    if steps[s] < 0:
-                        steps[s] = level + 1
-                        queue[nq] = s
-                        nq += 1
-            lo = hi
-            level += 1
-        for i in range(si, ns):  # seeds left when the start was found
-            tent[seeds[order[i]]] = -1
-        if found:
-            break
-        # the scent stalled: every newly scented unit gets its guessed links
-        ns = 0
-        for qi in range(n_active, nq):
-            w = queue[qi]
-            active[w] = 1
-            for a in range(n_actions):
-                s = guess_source[w, a]
-                if s >= 0 and steps[s] < 0:
-                    if tent[s] < 0:
-                        seeds[ns] = s
-                        ns += 1
-                        tent[s] = steps[w] + 1
-                    elif steps[w] + 1 < tent[s]:
-                        tent[s] = steps[w] + 1
-        n_active = nq
-        if ns > 0:
-            stage += 1
-
-    d = -1
-    if found:
-        d = steps[start]
-        state = _seed(u)
-        at = start
-        for i in range(d):
-            want = d - i - 1
-            lo = out_indptr[at]
-            hi = out_indptr[at + 1]
-            c = np.int64(0)
-            for j in range(lo, hi):
-                if out_guessed[j] == 0 and steps[out_target[j]] == want:
-                    c += 1
-            pick_guess = c == 0
-            if pick_guess:
-                for j in range(lo, hi):
-                    t = out_target[j]
-                    if out_guessed[j] != 0 and active[t] == 1 and steps[t] == want:
-                        c += 1
-            if c == 0:  # cannot happen: every scented unit has a link one step nearer
-                d = -1
-                break
-            state, k = _pick(state, c)
-            for j in range(lo, hi):
-                t = out_target[j]
-                ok = steps[t] == want
-                if pick_guess:
-                    ok = ok and out_guessed[j] != 0 and active[t] == 1
-                else:
-                    ok = ok and out_guessed[j] == 0
-                if ok:
-                    if k == 0:
-                        path[i] = j
-                        at = t
-                        break
-                    k -= 1
-    for i in range(nq):
-        x = queue[i]
-        steps[x] = -1
-        active[x] = 0
-    return d, stage
 
 
 # ---------------------------------------------------------------------------------- helpers
@@ -582,17 +117,14 @@ def scent(
     source = _index_array(in_source, "in_source", np.int32, n_units)
     _check_csr(indptr, source, n_units, "in")
     goals = _index_array(goal_units, "goal_units", np.int32, n_units)
-    stop_mask = np.zeros(n_units, dtype=np.bool_)
+    stop_mark = np.full(n_units, -1, dtype=np.int8)
     if stop_units is not None:
-        stop_mask[_index_array(stop_units, "stop_units", np.int32, n_units)] = True
+        stop_mark[_index_array(stop_units, "stop_units", np.int32, n_units)] = 0
     steps = np.full(n_units, _UNSCENTED, dtype=np.int32)
     queue = np.empty(n_units, dtype=np.int32)
-    _spread(indptr, source, goals, stop_mask, steps, queue)
+    kernels.spread(indptr, source, goals, stop_mark, steps, queue)
     return steps
 
-
-#: The name used in ``docs/architecture.md``.
-scent_steps = scent
 
 
 def climb(
@@ -657,7 +189,7 @@ def climb(
     if length < 0:
         raise InputError(f"length must not be negative, got {length}")
     path = np.empty(length, dtype=np.int64)
-    if _climb(st, indptr, target, start, length, u, path) < 0:
+    if kernels.climb(st, indptr, target, start, length, u, path) < 0:
         return None
     out = []
     u = start
@@ -740,7 +272,7 @@ class Searcher:
         self.steps = self._work[0:n]
         self._queue = self._work[3 * n : 4 * n]
         self._path = self._work[5 * n : 6 * n]
-        self._stop_mask = np.zeros(n, dtype=np.bool_)
+        self._stop_mark = np.full(n, -1, dtype=np.int8)  # 0 on the stop units of a spread
         self._n_scented = 0
 
     def __reduce__(self) -> tuple[Any, ...]:
@@ -752,13 +284,13 @@ class Searcher:
         """
         graph = (self.in_indptr.copy(), self.in_source.copy(), self.out_indptr.copy(),
                  self.out_target.copy())
-        state = {"work": self._work.copy(), "stop_mask": self._stop_mask.copy(),
+        state = {"work": self._work.copy(), "stop_mark": self._stop_mark.copy(),
                  "n_scented": self._n_scented}
         return (type(self), (self.n_units, *graph), state)
 
     def __setstate__(self, state: dict[str, Any]) -> None:
         self._work[:] = state["work"]
-        self._stop_mask[:] = state["stop_mask"]
+        self._stop_mark[:] = state["stop_mark"]
         self._n_scented = int(state["n_scented"])
 
     @classmethod
@@ -771,7 +303,7 @@ class Searcher:
     def clear(self) -> None:
         """Reset the scent of the last :meth:`spread` (all ``steps`` back to -1)."""
         if self._n_scented:
-            _reset(self.steps, self._queue, self._n_scented)
+            kernels.reset(self.steps, self._queue, self._n_scented)
             self._n_scented = 0
 
     def path(self, start: int, goal: int, rng: np.random.Generator) -> NDArray[np.int32] | None:
@@ -801,7 +333,7 @@ class Searcher:
             return np.zeros(0, dtype=np.int32)
         if self._n_scented:
             self.clear()
-        d = _path(self._graph, self.n_units, self.n_links, self._work, goal, start, u)
+        d = kernels.path(self._graph, self.n_units, self.n_links, self._work, goal, start, u)
         if d < 0:
             return None
         return self._path[:d].copy()
@@ -844,13 +376,13 @@ class Searcher:
             if stop_units is None
             else _index_array(stop_units, "stop_units", np.int32, self.n_units)
         )
-        self._stop_mask[stops] = True
+        self._stop_mark[stops] = 0
         try:
-            n, hit = _spread(
-                self.in_indptr, self.in_source, goals, self._stop_mask, self.steps, self._queue
+            n, hit = kernels.spread(
+                self.in_indptr, self.in_source, goals, self._stop_mark, self.steps, self._queue
             )
         finally:
-            self._stop_mask[stops] = False
+            self._stop_mark[stops] = -1
         self._n_scented = n
         return int(hit)
 
@@ -862,7 +394,7 @@ class Searcher:
         """
         stops = np.unique(_index_array(stop_units, "stop_units", np.int32, self.n_units))
         out = np.empty(stops.size, dtype=np.int32)
-        n = _best_starts(self.steps, self.out_indptr, self.out_target, stops, int(length), out)
+        n = kernels.best_starts(self.steps, self.out_indptr, self.out_target, stops, int(length), out)
         return out[:n]
 
     def climb(
@@ -874,7 +406,7 @@ class Searcher:
         """
         length = int(length)
         path = np.empty(length, dtype=np.int32)
-        if _climb(
+        if kernels.climb(
             self.steps, self.out_indptr, self.out_target, int(start), length, rng.random(), path
         ) < 0:
             return None
@@ -970,7 +502,7 @@ class StagedSearcher:
         self.last_stages = 0
         if start == goal:
             return np.zeros(0, dtype=np.int32)
-        d, stages = _staged_path(
+        d, stages = kernels.staged_path(
             n,
             self._in_indptr,
             self._in_source,

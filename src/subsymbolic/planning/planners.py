@@ -27,8 +27,9 @@ from typing import Any, ClassVar, NamedTuple
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from subsymbolic.config import PlannerConfig
+from subsymbolic.config import NeighbourhoodPlannerConfig, RbfPlannerConfig
 from subsymbolic.errors import InputError
+from subsymbolic.estimator import Estimator
 from subsymbolic.planning.diffusion import Searcher, StagedSearcher
 from subsymbolic.planning.links import ActionLinks
 from subsymbolic.protocols import PerceptionMap, PerceptionPredictorLike
@@ -41,12 +42,15 @@ __all__ = [
     "PlanStep",
     "Planner",
     "RbfPlanner",
-    "make_planner",
 ]
 
 #: The paper's planner names, in the paper's order (every usable name, plug-ins included:
 #: :func:`subsymbolic.planning.registry.planner_names`).
 PLANNER_NAMES: tuple[str, ...] = ("original", "neighbourhood", "rbf")
+
+#: The defaults of the planners' options: the configuration is their only owner.
+_NEIGHBOURHOOD = NeighbourhoodPlannerConfig()
+_RBF = RbfPlannerConfig()
 
 
 class PlanStep(NamedTuple):
@@ -125,8 +129,13 @@ class Plan:
         return bool(self.steps) and self.steps[0].guessed
 
 
-class Planner(ABC):
+class Planner(Estimator, ABC):
     """Common interface: perceptions (or units) in, :class:`Plan` or ``None`` out.
+
+    A planner is an :class:`~subsymbolic.estimator.Estimator`: its parameters are its
+    constructor's arguments (the map and the links first), so ``type(p)(**p.get_params())`` is
+    an equal planner, and :meth:`set_params` builds the planner anew with the new parameters
+    (its searchers and guessed links depend on them).
 
     Parameters
     ----------
@@ -147,6 +156,13 @@ class Planner(ABC):
         self.som = som
         self.links = links
         self.n_units = n_units
+
+    def _set_own_params(self, params: dict[str, Any]) -> None:
+        """Build the planner anew with ``params`` (what it derived from the old ones goes)."""
+        rebuilt = type(self)(**{**self.get_params(), **params})
+        state = vars(self)
+        state.clear()
+        state.update(vars(rebuilt))
 
     def plan(
         self,
@@ -291,7 +307,8 @@ class NeighbourhoodPlanner(Planner):
     links
         The action-links.
     max_radius
-        Largest neighbourhood radius to try; ``None`` for up to the whole map.
+        Largest neighbourhood radius to try; ``None`` for up to the whole map (default:
+        ``[planner.neighbourhood]`` of the configuration).
 
     Examples
     --------
@@ -313,7 +330,10 @@ class NeighbourhoodPlanner(Planner):
     name = "neighbourhood"
 
     def __init__(
-        self, som: PerceptionMap, links: ActionLinks, max_radius: int | None = None
+        self,
+        som: PerceptionMap,
+        links: ActionLinks,
+        max_radius: int | None = _NEIGHBOURHOOD.max_radius,
     ) -> None:
         super().__init__(som, links)
         if max_radius is not None and int(max_radius) < 1:
@@ -394,7 +414,8 @@ class RbfPlanner(Planner):
         planner does. ``False`` searches the known and all guessed links together every time,
         so a guessed link may shorten a plan that the known links could make.
     guess_units
-        ``"scented"`` or ``"no-incoming"`` (see above).
+        ``"scented"`` or ``"no-incoming"`` (see above). The defaults of both options are
+        ``[planner.rbf]``'s (:class:`~subsymbolic.config.RbfPlannerConfig`).
 
     Attributes
     ----------
@@ -430,8 +451,8 @@ class RbfPlanner(Planner):
         som: PerceptionMap,
         links: ActionLinks,
         predictor: PerceptionPredictorLike,
-        only_without_known_path: bool = True,
-        guess_units: str = "scented",
+        only_without_known_path: bool = _RBF.only_without_known_path,
+        guess_units: str = _RBF.guess_units,
     ) -> None:
         super().__init__(som, links)
         if guess_units not in self.GUESS_UNITS:
@@ -490,60 +511,3 @@ class RbfPlanner(Planner):
         steps = self._steps(ids, start)
         used = any(step.guessed for step in steps)
         return Plan(steps, start, goal, 0, guess_stages=int(used))
-
-
-def make_planner(
-    name: str,
-    som: PerceptionMap,
-    links: ActionLinks,
-    predictor: PerceptionPredictorLike | None = None,
-    config: PlannerConfig | None = None,
-) -> Planner:
-    """Build a planner by name.
-
-    Parameters
-    ----------
-    name
-        ``"original"``, ``"neighbourhood"``, ``"rbf"``, or any other name of
-        :func:`subsymbolic.planning.registry.planner_names` (built beyond the paper, or a
-        plug-in of the entry-point group ``subsymbolic.planners``).
-    som
-        The trained self-organising map.
-    links
-        The observed action-links.
-    predictor
-        The perception predictor (required for ``"rbf"``).
-    config
-        Planner options (``neighbourhood_max_radius``); defaults if ``None``.
-
-    Returns
-    -------
-    Planner
-
-    Raises
-    ------
-    InputError
-        Unknown or broken name, ``"rbf"`` without a predictor, a factory that fails on bad input
-        or one that returns something other than a :class:`Planner`.
-
-    Examples
-    --------
-    >>> class Ring:
-    ...     rows, cols = 1, 4
-    >>> links = ActionLinks.from_units([0], [0], [1], n_units=4)
-    >>> make_planner("original", Ring(), links).name
-    'original'
-    """
-    # every name, the paper's three included, goes through the registry's factories (the
-    # registry imports this module, hence the import here)
-    from subsymbolic.planning.registry import PlannerInputs, planner_entry
-
-    entry = planner_entry(name)
-    inputs = PlannerInputs(som, links, predictor, config if config is not None else PlannerConfig())
-    planner = entry.factory()(inputs)
-    if not isinstance(planner, Planner):
-        raise InputError(
-            f"planner {name!r} ({entry.origin}) returned {type(planner).__name__}, "
-            "not a subsymbolic.planning.Planner"
-        )
-    return planner

@@ -19,10 +19,8 @@ plug-in of the same name.
 from __future__ import annotations
 
 import importlib.metadata
-import re
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any
 
 from subsymbolic.config import PlannerConfig
 from subsymbolic.errors import InputError
@@ -34,6 +32,14 @@ from subsymbolic.planning.planners import (
     Planner,
     RbfPlanner,
 )
+from subsymbolic.plugins import (
+    BUILTIN_PLANNER_NAMES,
+    CATALOGUE,
+    ENTRY_POINT_GROUP,
+    first_line,
+    load_entry_point,
+    planner_names,
+)
 from subsymbolic.protocols import PerceptionMap, PerceptionPredictorLike
 
 __all__ = [
@@ -44,14 +50,10 @@ __all__ = [
     "PlannerInputs",
     "available_planners",
     "clear_cache",
+    "make_planner",
     "planner_entry",
     "planner_names",
 ]
-
-#: The entry-point group plug-in planners are published under.
-ENTRY_POINT_GROUP = "subsymbolic.planners"
-
-_NAME_RE = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
 
 
 @dataclass(frozen=True)
@@ -122,15 +124,10 @@ class PlannerEntry:
         if self._factory is not None:
             return self._factory
         assert self._entry_point is not None
-        loaded = _load(self._entry_point)
+        loaded = load_entry_point(self._entry_point)
         if isinstance(loaded, str):
             raise InputError(f"planner {self.name!r} cannot be used: {loaded}")
         return loaded
-
-
-def _first_line(obj: Any) -> str:
-    doc = (getattr(obj, "__doc__", None) or "").strip()
-    return doc.splitlines()[0].strip() if doc else ""
 
 
 def _original(inputs: PlannerInputs) -> Planner:
@@ -140,44 +137,39 @@ def _original(inputs: PlannerInputs) -> Planner:
 
 def _neighbourhood(inputs: PlannerInputs) -> Planner:
     """Paper, section 3.1: without a path, search between growing neighbourhoods."""
-    return NeighbourhoodPlanner(
-        inputs.som, inputs.links, max_radius=inputs.config.neighbourhood_max_radius
-    )
+    options = inputs.config.neighbourhood.model_dump()
+    return NeighbourhoodPlanner(inputs.som, inputs.links, **options)
 
 
 def _rbf(inputs: PlannerInputs) -> Planner:
     """Paper, section 3.2: RBF predictors guess the links the experience lacks."""
     if inputs.predictor is None:
         raise InputError("the rbf planner needs a perception predictor")
-    return RbfPlanner(
-        inputs.som,
-        inputs.links,
-        inputs.predictor,
-        only_without_known_path=inputs.config.rbf_only_without_known_path,
-        guess_units=inputs.config.rbf_guess_units,
-    )
+    options = inputs.config.rbf.model_dump()
+    return RbfPlanner(inputs.som, inputs.links, inputs.predictor, **options)
 
 
 def _counted(inputs: PlannerInputs) -> Planner:
     """Beyond the paper: minimise expected actions over the links' counts (+ RBF fill)."""
-    return CountedPlanner.from_config(inputs.som, inputs.links, inputs.predictor, inputs.config)
+    options = inputs.config.counted.model_dump()
+    return CountedPlanner(inputs.som, inputs.links, inputs.predictor, **options)
 
 
 def _counted_known(inputs: PlannerInputs) -> Planner:
     """Beyond the paper: counted, unobserved (unit, action) pairs left out."""
-    return CountedKnownPlanner.from_config(
-        inputs.som, inputs.links, inputs.predictor, inputs.config
-    )
+    options = inputs.config.counted.model_dump()
+    return CountedKnownPlanner(inputs.som, inputs.links, inputs.predictor, **options)
 
 
 def _uncounted(inputs: PlannerInputs) -> Planner:
     """Beyond the paper: counted's method on the de-duplicated links (count-free)."""
-    return UncountedPlanner.from_config(inputs.som, inputs.links, inputs.predictor, inputs.config)
+    options = inputs.config.counted.model_dump()
+    return UncountedPlanner(inputs.som, inputs.links, inputs.predictor, **options)
 
 
 #: The built-in planners in order: the paper's three, then those beyond it.
 BUILTIN_PLANNERS: tuple[PlannerEntry, ...] = tuple(
-    PlannerEntry(name, "built-in", _first_line(f), needs, _factory=f)
+    PlannerEntry(name, "built-in", first_line(f), needs, _factory=f)
     for name, f, needs in (
         ("original", _original, False),
         ("neighbourhood", _neighbourhood, False),
@@ -188,80 +180,28 @@ BUILTIN_PLANNERS: tuple[PlannerEntry, ...] = tuple(
     )
 )
 
-_cache: dict[str, PlannerEntry] | None = None
-
-
-def _load(ep: importlib.metadata.EntryPoint) -> PlannerFactory | str:
-    """The entry point's object, or why it cannot be loaded."""
-    try:
-        obj = ep.load()
-    except Exception as e:  # any import-time failure of a foreign package
-        return f"importing {ep.value} failed: {type(e).__name__}: {e}"
-    if not callable(obj):
-        return f"{ep.value} is not callable"
-    return obj
-
-
-def _origin(ep: importlib.metadata.EntryPoint) -> str:
-    dist = getattr(ep, "dist", None)
-    who = f"{dist.name} {dist.version}" if dist is not None else "unknown distribution"
-    return f"plug-in {who} ({ep.value})"
-
-
-def _discover() -> dict[str, PlannerEntry]:
-    entries = {e.name: e for e in BUILTIN_PLANNERS}
-    eps = sorted(
-        importlib.metadata.entry_points(group=ENTRY_POINT_GROUP), key=lambda ep: ep.name
-    )
-    for ep in eps:
-        name = ep.name
-        origin = _origin(ep)
-        if name in entries:
-            if not entries[name].builtin:
-                continue  # the first distribution found wins
-            shadowed = PlannerEntry(
-                f"{name}", origin, "", error=f"shadowed by the built-in planner {name!r}"
-            )
-            entries[f"{name} (shadowed)"] = shadowed
-            continue
-        if not _NAME_RE.match(name):
-            entries[name] = PlannerEntry(
-                name, origin, "", error="a planner name must be letters, digits and '_'"
-            )
-            continue
-        loaded = _load(ep)
-        if isinstance(loaded, str):
-            entries[name] = PlannerEntry(name, origin, "", error=loaded)
-        else:
-            entries[name] = PlannerEntry(
-                name, origin, _first_line(loaded), _factory=loaded, _entry_point=ep
-            )
-    return entries
+if tuple(e.name for e in BUILTIN_PLANNERS) != BUILTIN_PLANNER_NAMES:  # pragma: no cover
+    raise RuntimeError("subsymbolic.plugins.BUILTIN_PLANNER_NAMES disagrees with the registry")
 
 
 def clear_cache() -> None:
     """Forget the discovered plug-ins (after installing one into a running process)."""
-    global _cache
-    _cache = None
+    CATALOGUE.refresh()
 
 
 def available_planners() -> tuple[PlannerEntry, ...]:
     """Every registered planner: built-ins first, then plug-ins by name (broken ones too)."""
-    global _cache
-    if _cache is None:
-        _cache = _discover()
-    return tuple(_cache.values())
-
-
-def planner_names() -> tuple[str, ...]:
-    """Names of the usable planners: built-ins first, then plug-ins by name.
-
-    Examples
-    --------
-    >>> planner_names()[:4]
-    ('original', 'neighbourhood', 'rbf', 'counted')
-    """
-    return tuple(e.name for e in available_planners() if e.error is None)
+    return BUILTIN_PLANNERS + tuple(
+        PlannerEntry(
+            p.name,
+            p.origin,
+            p.description,
+            error=p.error,
+            _factory=p.factory,
+            _entry_point=p.entry_point,
+        )
+        for p in CATALOGUE.plugins()
+    )
 
 
 def planner_entry(name: str) -> PlannerEntry:
@@ -282,3 +222,58 @@ def planner_entry(name: str) -> PlannerEntry:
         f"unknown planner {name!r}; choose one of {', '.join(planner_names())} "
         "(`subsymbolic planners` lists them)"
     )
+
+
+def make_planner(
+    name: str,
+    som: PerceptionMap,
+    links: ActionLinks,
+    predictor: PerceptionPredictorLike | None = None,
+    config: PlannerConfig | None = None,
+) -> Planner:
+    """Build a planner by name.
+
+    Parameters
+    ----------
+    name
+        ``"original"``, ``"neighbourhood"``, ``"rbf"``, or any other name of
+        :func:`subsymbolic.planning.registry.planner_names` (built beyond the paper, or a
+        plug-in of the entry-point group ``subsymbolic.planners``).
+    som
+        The trained self-organising map.
+    links
+        The observed action-links.
+    predictor
+        The perception predictor (required for ``"rbf"``).
+    config
+        The ``[planner]`` section (``config.neighbourhood.max_radius``, ...); defaults if
+        ``None``.
+
+    Returns
+    -------
+    Planner
+
+    Raises
+    ------
+    InputError
+        Unknown or broken name, ``"rbf"`` without a predictor, a factory that fails on bad input
+        or one that returns something other than a :class:`Planner`.
+
+    Examples
+    --------
+    >>> class Ring:
+    ...     rows, cols = 1, 4
+    >>> links = ActionLinks.from_units([0], [0], [1], n_units=4)
+    >>> make_planner("original", Ring(), links).name
+    'original'
+    """
+    # every name, the paper's three included, goes through the registry's factories
+    entry = planner_entry(name)
+    inputs = PlannerInputs(som, links, predictor, config if config is not None else PlannerConfig())
+    planner = entry.factory()(inputs)
+    if not isinstance(planner, Planner):
+        raise InputError(
+            f"planner {name!r} ({entry.origin}) returned {type(planner).__name__}, "
+            "not a subsymbolic.planning.Planner"
+        )
+    return planner

@@ -10,15 +10,9 @@
 
 from subsymbolic.prediction.network import RBFNetwork, gaussian_activations, rbf_widths
 from subsymbolic.prediction.predictor import PerceptionPredictor
-from subsymbolic.prediction.sweep import (
-    DEFAULT_SWEEP_SIZES,
-    QUICK_SWEEP_SIZES,
-    SWEEP_SIZES,
-    sweep_hidden_units,
-)
+from subsymbolic.prediction.sweep import QUICK_SWEEP_SIZES, SWEEP_SIZES, sweep_hidden_units
 
 __all__ = [
-    "DEFAULT_SWEEP_SIZES",
     "QUICK_SWEEP_SIZES",
     "SWEEP_SIZES",
     "PerceptionPredictor",

@@ -48,7 +48,7 @@ from scipy.spatial.distance import cdist
 
 from subsymbolic.config import RbfConfig
 from subsymbolic.errors import InputError
-from subsymbolic.estimator import check_is_fitted
+from subsymbolic.estimator import Estimator, check_is_fitted
 from subsymbolic.prediction import _rbf_kernels as kern
 
 __all__ = [
@@ -208,12 +208,13 @@ def validation_split(
 # --------------------------------------------------------------------------------------------
 
 
-class RBFNetwork:
+class RBFNetwork(Estimator):
     """A Gaussian radial-basis-function network trained as in the paper (section 4.2).
 
     The training parameters have the names of the :class:`~subsymbolic.config.RbfConfig` fields
     and their defaults (the paper's), so ``RBFNetwork.from_config(n, cfg)`` is
-    ``RBFNetwork(n, **<those fields of cfg>)``.
+    ``RBFNetwork(n, **<those fields of cfg>)``; :meth:`get_params` and :meth:`set_params` follow
+    scikit-learn (:class:`~subsymbolic.estimator.Estimator`).
 
     Parameters
     ----------

@@ -21,7 +21,7 @@ from subsymbolic.actions import ACTION_NAMES, N_ACTIONS
 from subsymbolic.config import RbfConfig
 from subsymbolic.cores import usable_cores
 from subsymbolic.errors import InputError, format_validation_error
-from subsymbolic.estimator import check_is_fitted
+from subsymbolic.estimator import Estimator, check_is_fitted
 from subsymbolic.io import atomic_save_npz, load_npz, parse_json
 from subsymbolic.prediction.network import (
     RandomState,
@@ -174,8 +174,12 @@ def _fit_all(
     yield from results
 
 
-class PerceptionPredictor:
+class PerceptionPredictor(Estimator):
     """Four RBF networks, one per motor action, predicting perceptions (paper, Fig. 3).
+
+    :meth:`get_params` and :meth:`set_params` follow scikit-learn
+    (:class:`~subsymbolic.estimator.Estimator`): the parameters are ``config``,
+    ``random_state`` and ``n_jobs``.
 
     Parameters
     ----------

@@ -19,7 +19,6 @@ from subsymbolic.prediction.network import RandomState, RBFNetwork
 from subsymbolic.prediction.predictor import PerceptionPredictor, _fit_all, _Subset, _subsets
 
 __all__ = [
-    "DEFAULT_SWEEP_SIZES",
     "QUICK_SWEEP_SIZES",
     "SWEEP_SIZES",
     "TRAINED_COLUMNS",
@@ -30,15 +29,13 @@ __all__ = [
 SWEEP_SIZES: tuple[int, ...] = (10, 25, 50, 100, 150, 200, 250, 300)
 #: The sizes of a ``--quick`` run (a small smoke version).
 QUICK_SWEEP_SIZES: tuple[int, ...] = (5, 10, 20, 40)
-#: The sizes :func:`sweep_hidden_units` tries by default: :data:`SWEEP_SIZES`.
-DEFAULT_SWEEP_SIZES: tuple[int, ...] = SWEEP_SIZES
 
 
 def sweep_hidden_units(
     before: Any,
     action: Any,
     after: Any,
-    sizes: Sequence[int] = DEFAULT_SWEEP_SIZES,
+    sizes: Sequence[int] = SWEEP_SIZES,
     config: RbfConfig | None = None,
     random_state: RandomState = None,
     progress: Callable[[int, int, str], None] | None = None,

@@ -22,14 +22,15 @@ from collections.abc import Callable, Iterator, Mapping, Sequence
 from pathlib import Path
 from typing import Any, TypeGuard
 
-from subsymbolic import __version__
+from subsymbolic._version import __version__
 from subsymbolic.actions import ACTION_NAMES
-from subsymbolic.agent import REASONS
-from subsymbolic.config import Config, load_config
-from subsymbolic.experiment import rundir, stats
+from subsymbolic.agent import EndReason
+from subsymbolic.config import Config
+from subsymbolic.experiment import layout, stats
 from subsymbolic.experiment.rundir import RunDirFiles
 from subsymbolic.experiment.tasks import Task
 from subsymbolic.io import atomic_write_text
+from subsymbolic.presets import smoke_run_kind
 from subsymbolic.report import figures
 from subsymbolic.report.blocks import (
     Bullets,
@@ -56,16 +57,13 @@ __all__ = ["REPORT_FILES", "build_report", "render_html", "render_markdown", "wr
 
 #: Files of a run directory the report reads (``timings.json`` and ``rbf_sweep.csv`` optional).
 REPORT_FILES: tuple[str, ...] = (
-    rundir.CONFIG_FILE,
-    rundir.MODEL_DIR,
-    rundir.TASKS_FILE,
-    rundir.RESULTS_FILE,
-    rundir.TIMINGS_FILE,
-    rundir.SWEEP_FILE,
+    layout.CONFIG_FILE,
+    layout.MODEL_DIR,
+    layout.TASKS_FILE,
+    layout.RESULTS_FILE,
+    layout.TIMINGS_FILE,
+    layout.SWEEP_FILE,
 )
-
-#: Why a run can end, in table order: :data:`subsymbolic.agent.REASONS` is the one owner.
-REASON_ORDER: tuple[str, ...] = REASONS
 
 
 # ----------------------------------------------------------------------------- formatting
@@ -88,30 +86,6 @@ def _duration(seconds: float) -> str:
 
 
 # ------------------------------------------------------------------------------ the content
-
-
-def smoke_run_kind(config: Config) -> str | None:
-    """``"quick"`` for ``reproduce --quick``'s configuration, ``"reduced"`` for another run
-    smaller than the paper's (fewer tasks, runs, exploration steps or map units), else None.
-
-    Examples
-    --------
-    >>> from subsymbolic.pipeline import QUICK_OVERRIDES
-    >>> smoke_run_kind(Config()), smoke_run_kind(load_config(overrides=list(QUICK_OVERRIDES)))
-    (None, 'quick')
-    """
-    from subsymbolic.pipeline import QUICK_OVERRIDES
-
-    if config.fingerprint() == load_config(overrides=list(QUICK_OVERRIDES)).fingerprint():
-        return "quick"
-    paper = Config()
-    smaller = (
-        config.experiment.tasks < paper.experiment.tasks
-        or config.experiment.runs < paper.experiment.runs
-        or config.exploration.steps < paper.exploration.steps
-        or config.som.rows * config.som.cols < paper.som.rows * paper.som.cols
-    )
-    return "reduced" if smaller else None
 
 
 def _scale_banner(report: Report, config: Config) -> None:
@@ -185,18 +159,18 @@ def _what_was_run(report: Report, config: Config, model: Any, tasks: list[Task],
 
 
 def _rbf_reading(config: Config) -> str:
-    planner = config.planner
+    planner = config.planner.rbf
     reading = (
         "guessed links into every unit the scent has reached, at each stall of the search"
-        if planner.rbf_guess_units == "scented"
+        if planner.guess_units == "scented"
         else "guessed links only into units no link points to"
     )
     when = (
         "only when the observed links hold no path"
-        if planner.rbf_only_without_known_path
+        if planner.only_without_known_path
         else "searched together with the observed links every time"
     )
-    return f"{planner.rbf_guess_units}: {reading}; {when}"
+    return f"{planner.guess_units}: {reading}; {when}"
 
 
 def _arena_text(arena: Any, configured: str) -> str:
@@ -593,7 +567,8 @@ def _study_section(report: Report, root: Path, config: Config) -> None:
 def _reasons_section(report: Report, results: list[dict[str, Any]], planners: Sequence[str],
                      n_tasks: int) -> None:
     seen = {str(r["reason"]) for r in results}
-    reasons = [x for x in REASON_ORDER if x in seen] + sorted(seen - set(REASON_ORDER))
+    known = [r.value for r in EndReason]
+    reasons = [x for x in known if x in seen] + sorted(seen - set(known))
     if not reasons:
         reasons = ["goal"]
     rows = []

@@ -1,7 +1,7 @@
 """The files of a sensitivity study: ``study.csv``, ``study.md``, ``study.html`` and its figure.
 
 :func:`write_study_report` reads only the study directory (``study.json`` and each cell's
-``results.sqlite``, through :class:`~subsymbolic.experiment.study.Study`) and writes:
+``results.sqlite``, through :class:`~subsymbolic.studies.study.Study`) and writes:
 
 * ``study.csv`` -- one row per condition, seed and planner (:meth:`Study.results`): the varied
   settings, ``n`` runs, failures, failure rate, end reasons, mean and SD of the actions of the
@@ -14,34 +14,40 @@
   blocks, as for the run report).
 
 "Matched" means the paper's pooled value lies inside our 95 % interval of the mean over seeds
-(see :func:`~subsymbolic.experiment.study.summarise`).
+(see :func:`~subsymbolic.experiment.summary.summarise`).
 """
 
 from __future__ import annotations
 
-import csv
-import io
 import math
 import os
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, NamedTuple
+from typing import Any, NamedTuple, Protocol
 
 from matplotlib.figure import Figure
 
+from subsymbolic.config import Config
 from subsymbolic.errors import InputError
-from subsymbolic.experiment.study import PaperLevel, Study, paper_levels, summarise
-from subsymbolic.io import atomic_write_json, atomic_write_text, load_json
+from subsymbolic.experiment.study_files import StudyFiles, find_studies
+from subsymbolic.experiment.summary import PaperLevel, paper_levels, summarise
+from subsymbolic.fmt import num as _num
+from subsymbolic.io import (
+    atomic_write_csv,
+    atomic_write_json,
+    atomic_write_text,
+    csv_text,
+    load_json,
+)
 from subsymbolic.report.arena_plot import save_figure
 from subsymbolic.report.blocks import Block, Bullets, Heading, Image, Paragraph, Report
 from subsymbolic.report.render import render_html, render_markdown
 from subsymbolic.report.tables import Table
-from subsymbolic.report.tables import num as _num
 
 __all__ = [
-    "SUMMARY_NAME",
-    "StudyFiles",
+    "StudyReportFiles",
+    "StudyView",
     "match_sentences",
     "paper_report_blocks",
     "plot_study",
@@ -49,15 +55,26 @@ __all__ = [
     "write_study_report",
 ]
 
-#: The sentences of the last study report, for :func:`paper_report_blocks`.
-SUMMARY_NAME = "study_summary.json"
+class StudyView(Protocol):
+    """What the study pages read of a study (:class:`subsymbolic.studies.study.Study` is one)."""
+
+    path: Path
+    base_config: Config
+    conditions: tuple[Any, ...]
+    seeds: tuple[int, ...]
+    cells: list[Any]
+
+    def done(self) -> set[str]: ...
+
+    def results(self) -> list[dict[str, Any]]: ...
+
 
 #: Colours of the series (combinations of the factors other than the x-axis's).
 SERIES_COLOURS = ("#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b",
                   "#e377c2", "#17becf", "#bcbd22", "#7f7f7f")
 
 
-class StudyFiles(NamedTuple):
+class StudyReportFiles(NamedTuple):
     """The files :func:`write_study_report` wrote, and its two sentences on where the paper's
     level is matched (:func:`match_sentences`)."""
 
@@ -66,29 +83,6 @@ class StudyFiles(NamedTuple):
     html: Path
     figure: Path
     sentences: tuple[str, str]
-
-
-def _cell(value: Any) -> str:
-    if value is None:
-        return ""
-    if isinstance(value, bool):
-        return "true" if value else "false"
-    if isinstance(value, float):
-        return "" if math.isnan(value) else repr(value)
-    if isinstance(value, list | tuple | dict):
-        import json
-
-        return json.dumps(value)
-    return str(value)
-
-
-def _csv_text(header: Sequence[str], rows: Sequence[Sequence[Any]]) -> str:
-    buf = io.StringIO()
-    writer = csv.writer(buf, lineterminator="\n")
-    writer.writerow(header)
-    for row in rows:
-        writer.writerow([_cell(v) for v in row])
-    return buf.getvalue()
 
 
 def write_study_csv(records: Sequence[Mapping[str, Any]], path: str | os.PathLike[str]) -> Path:
@@ -102,7 +96,7 @@ def write_study_csv(records: Sequence[Mapping[str, Any]], path: str | os.PathLik
     'a,b\\n1,\\n'
     """
     header = list(records[0]) if records else ["condition", "seed", "planner", "n"]
-    return atomic_write_text(path, _csv_text(header, [[r[k] for k in header] for r in records]))
+    return atomic_write_csv(path, header, [[r[k] for k in header] for r in records])
 
 
 # ----------------------------------------------------------------------------------- layout
@@ -118,7 +112,7 @@ class _Layout:
     place: dict[int, tuple[int, int]]  # condition index (from 1) -> (x index, series index)
 
 
-def _layout(study: Study) -> _Layout:
+def _layout(study: StudyView) -> _Layout:
     conds = study.conditions
     factors = [f for f, _ in conds[0].levels]
     same_factors = all([f for f, _ in c.levels] == factors for c in conds)
@@ -143,12 +137,12 @@ def _layout(study: Study) -> _Layout:
 
 
 def plot_study(
-    study: Study, summary: Sequence[Mapping[str, Any]], out: str | os.PathLike[str]
+    study: StudyView, summary: Sequence[Mapping[str, Any]], out: str | os.PathLike[str]
 ) -> tuple[Path, Path, Path]:
     """Failure rate and mean actions against the varied settings, one column per planner.
 
     Rows: failure rate (%) and mean actions of complete runs. Each point is the mean over seeds
-    with its 95 % interval (:func:`~subsymbolic.experiment.study.summarise`); faint dots are the
+    with its 95 % interval (:func:`~subsymbolic.experiment.summary.summarise`); faint dots are the
     single seeds; the grey band is the paper's level pooled over its five tasks with its 95 %
     interval, the dashed line its value. The x-axis is the first varied setting; the other
     settings' combinations are the coloured series. A CSV of every plotted number is written
@@ -255,7 +249,7 @@ def plot_study(
     png, pdf = save_figure(fig, out)
     table = atomic_write_text(
         png.with_suffix(".csv"),
-        _csv_text(
+        csv_text(
             ("planner", "measure", "x", "series", "condition", "seeds", "mean", "low", "high",
              "by_seed", "paper"),
             rows_csv,
@@ -330,7 +324,7 @@ def match_sentences(summary: Sequence[Mapping[str, Any]]) -> tuple[str, str]:
     """Where the paper's failure rate and mean actions are matched, as two sentences.
 
     A planner's level is matched at a condition when the paper's pooled value
-    (:func:`~subsymbolic.experiment.study.paper_levels`) lies inside our 95 % interval of the mean
+    (:func:`~subsymbolic.experiment.summary.paper_levels`) lies inside our 95 % interval of the mean
     over seeds.
 
     Examples
@@ -365,7 +359,9 @@ def _interval(lo: Any, hi: Any) -> str:
     return f"{float(lo):.1f}–{float(hi):.1f}"
 
 
-def build_study_report(study: Study, summary: Sequence[Mapping[str, Any]], figure: str) -> Report:
+def build_study_report(
+    study: StudyView, summary: Sequence[Mapping[str, Any]], figure: str
+) -> Report:
     """The study report's blocks (rendered by :func:`write_study_report`)."""
     cfg = study.base_config
     exp = cfg.experiment
@@ -460,7 +456,7 @@ def build_study_report(study: Study, summary: Sequence[Mapping[str, Any]], figur
     return report
 
 
-def write_study_report(study: Study) -> StudyFiles:
+def write_study_report(study: StudyView) -> StudyReportFiles:
     """Write ``study.csv``, ``figures/study.png`` (PDF, CSV), ``study.md`` and ``study.html``.
 
     Cells without results yet are left out of the means (``study.csv`` lists them with
@@ -472,21 +468,22 @@ def write_study_report(study: Study) -> StudyFiles:
     """
     records = study.results()
     summary = summarise(records)
-    csv_path = write_study_csv(records, study.path / "study.csv")
-    png, _, _ = plot_study(study, summary, study.path / "figures" / "study.png")
+    files = StudyFiles(study.path)
+    csv_path = write_study_csv(records, files.csv)
+    png, _, _ = plot_study(study, summary, files.figure)
     report = build_study_report(study, summary, str(png.relative_to(study.path)))
-    md = atomic_write_text(study.path / "study.md", render_markdown(report))
-    page = atomic_write_text(study.path / "study.html", render_html(report, study.path))
+    md = atomic_write_text(files.markdown, render_markdown(report))
+    page = atomic_write_text(files.html, render_html(report, study.path))
     sentences = match_sentences(summary)
-    atomic_write_json(study.path / SUMMARY_NAME, {"sentences": list(sentences)})
-    return StudyFiles(csv_path, md, page, png, sentences)
+    atomic_write_json(files.summary, {"sentences": list(sentences)})
+    return StudyReportFiles(csv_path, md, page, png, sentences)
 
 
 def paper_report_blocks(run_dir: str | os.PathLike[str]) -> list[Block]:
     """Blocks for a run directory's report: the studies of its arena found beside it.
 
-    For each study :func:`~subsymbolic.experiment.study.find_studies` finds whose report has been
-    written: a heading (once), a paragraph naming the study and linking its ``study.html``, its
+    For each study :func:`~subsymbolic.experiment.study_files.find_studies` finds whose report
+    has been written: a heading (once), a paragraph naming the study and linking its ``study.html``, its
     sentences on where the paper's level is matched, and its figure (paths relative to
     ``run_dir``, as the run report's renderers expect). No study: no blocks.
 
@@ -496,8 +493,6 @@ def paper_report_blocks(run_dir: str | os.PathLike[str]) -> list[Block]:
     >>> paper_report_blocks(tempfile.mkdtemp())
     []
     """
-    from subsymbolic.experiment.study import find_studies
-
     root = Path(run_dir)
     blocks: list[Block] = []
     for info in find_studies(root):
@@ -507,7 +502,7 @@ def paper_report_blocks(run_dir: str | os.PathLike[str]) -> list[Block]:
             blocks.append(Heading("What moves the failure level: sensitivity studies", 2))
         sentences: list[str] = []
         try:
-            data = load_json(info.path / SUMMARY_NAME)
+            data = load_json(StudyFiles(info.path).summary)
             if isinstance(data, dict) and isinstance(data.get("sentences"), list):
                 sentences = [str(x) for x in data["sentences"]]
         except InputError:

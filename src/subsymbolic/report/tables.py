@@ -3,7 +3,8 @@
 A :class:`Table` is a header, rows of text cells and an optional caption. The statistics of
 :mod:`subsymbolic.experiment.stats` are plain data; the functions ``*_block`` below turn each of
 them into a :class:`Table` (the experiment report, the study and hypothesis reports and the tests
-all use these), and :func:`markdown_table` / :func:`html_table` render any table.
+all use these), and :func:`markdown_table` / :func:`html_table` render any table. The numbers in
+the cells are spelled by :mod:`subsymbolic.fmt`.
 
 Examples
 --------
@@ -19,12 +20,11 @@ Examples
 from __future__ import annotations
 
 import html
-import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from typing import Any
 
 from subsymbolic.experiment import stats
+from subsymbolic.fmt import num, p_value
 
 __all__ = [
     "Table",
@@ -36,8 +36,6 @@ __all__ = [
     "fisher_block",
     "html_table",
     "markdown_table",
-    "num",
-    "p_value",
     "run_list",
     "welch_block",
     "yes_no",
@@ -54,35 +52,6 @@ class Table:
 
 
 # -- cells ----------------------------------------------------------------------------------------
-
-
-def num(value: Any, digits: int = 1) -> str:
-    """A number for a table cell; ``n/a`` for None / NaN.
-
-    Examples
-    --------
-    >>> num(2.345), num(None), num(float("nan")), num(3, 0)
-    ('2.3', 'n/a', 'n/a', '3')
-    """
-    if value is None:
-        return "n/a"
-    v = float(value)
-    if math.isnan(v):
-        return "n/a"
-    return f"{v:.{digits}f}"
-
-
-def p_value(value: float) -> str:
-    """A p-value: three significant digits, scientific below 0.001.
-
-    Examples
-    --------
-    >>> p_value(0.04567), p_value(2e-5), p_value(float("nan"))
-    ('0.0457', '2.0e-05', 'n/a')
-    """
-    if math.isnan(value):
-        return "n/a"
-    return f"{value:.3g}" if value >= 1e-3 else f"{value:.1e}"
 
 
 def yes_no(value: bool | None) -> str:

@@ -1,0 +1,225 @@
+"""The hypothesis page: ``hypothesis.md``/``.html``/``.csv`` and its figure (paper, section 5).
+
+It renders a :class:`HypothesisPage` -- plain data gathered by
+:mod:`subsymbolic.studies.hypothesis` -- and writes nothing else.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, NamedTuple
+
+import numpy as np
+from matplotlib.figure import Figure
+
+from subsymbolic.config import Config
+from subsymbolic.experiment import stats
+from subsymbolic.experiment.hypothesis_stats import (
+    ALPHA,
+    Comparison,
+    Verdict,
+    complete_actions,
+    p_text,
+)
+from subsymbolic.experiment.stats import Z_95, wilson_interval
+from subsymbolic.experiment.study_files import StudyFiles
+from subsymbolic.io import atomic_write_text
+from subsymbolic.report.arena_plot import save_figure
+from subsymbolic.report.blocks import Bullets, Heading, Image, Paragraph, Report
+from subsymbolic.report.figures import planner_colour
+from subsymbolic.report.render import render_html, render_markdown
+from subsymbolic.report.study_report import write_study_csv
+from subsymbolic.report.tables import Table, actions_block, failure_block
+
+__all__ = ["CellRuns", "HypothesisFiles", "HypothesisPage", "plot_hypothesis",
+           "write_hypothesis_page"]
+
+
+class HypothesisFiles(NamedTuple):
+    """What :func:`write_hypothesis_report` wrote."""
+
+    csv: Path
+    markdown: Path
+    html: Path
+    figure: Path
+    verdicts: tuple[Verdict, ...]
+
+
+@dataclass(frozen=True)
+class CellRuns:
+    """One cell of the hypothesis study: its condition, seed, run directory and runs."""
+
+    condition: str
+    condition_index: int
+    seed: int
+    run_dir: Path
+    n_tasks: int
+    runs: tuple[dict[str, Any], ...]
+
+
+@dataclass(frozen=True)
+class HypothesisPage:
+    """What the hypothesis page shows (gathered by :mod:`subsymbolic.studies.hypothesis`)."""
+
+    root: Path
+    base: Config
+    seeds: tuple[int, ...]
+    cells_total: int
+    cells_done: int
+    comparisons: tuple[Comparison, ...]
+    verdicts: tuple[Verdict, ...]
+    cells: tuple[CellRuns, ...]
+
+
+def plot_hypothesis(page: HypothesisPage, out: Path) -> Path:
+    """Failure rate and mean actions per condition and planner (pooled), with 95 % intervals."""
+    comparisons = page.comparisons
+    planners = list(page.base.experiment.planners)
+    fig = Figure(figsize=(8.0, 6.0), layout="constrained")
+    ax_f, ax_a = fig.subplots(2, 1, sharex=True)
+    width = 0.8 / max(1, len(planners))
+    x = np.arange(len(comparisons))
+    for j, planner in enumerate(planners):
+        rates, lo, hi, means, half = [], [], [], [], []
+        for ci in range(len(comparisons)):
+            runs = [
+                r for c in page.cells if c.condition_index == ci for r in c.runs
+                if r["planner"] == planner
+            ]
+            n = len(runs)
+            k = sum(1 for r in runs if not r["complete"])
+            low, high = wilson_interval(k, n) if n else (math.nan, math.nan)
+            rate = 100.0 * k / n if n else math.nan
+            rates.append(rate)
+            lo.append(rate - 100.0 * low if n else 0.0)
+            hi.append(100.0 * high - rate if n else 0.0)
+            acts = complete_actions(runs)
+            means.append(float(acts.mean()) if acts.size else math.nan)
+            half.append(Z_95 * float(acts.std(ddof=1)) / math.sqrt(acts.size)
+                        if acts.size >= 2 else 0.0)
+        pos = x + (j - (len(planners) - 1) / 2) * width
+        colour = planner_colour(planner, planners)
+        ax_f.bar(pos, rates, width, yerr=[lo, hi], color=colour, label=planner, capsize=3)
+        ax_a.bar(pos, means, width, yerr=half, color=colour, label=planner, capsize=3)
+    ax_f.set_ylabel("failure rate (%)")
+    ax_f.set_ylim(0, 115)
+    ax_f.set_yticks(range(0, 101, 20))
+    ax_a.set_ylabel("actions per complete run")
+    ax_a.set_xticks(x, [c.condition.replace(", ", "\n") for c in comparisons])
+    ax_f.legend(loc="upper center", fontsize=8, frameon=False, ncols=len(planners))
+    ax_f.set_title("Failure rate (Wilson 95 % CI) and actions (normal 95 % CI), pooled over tasks"
+                   " and seeds", fontsize=9)
+    png, _ = save_figure(fig, out)
+    return png
+
+
+def _num(v: float, digits: int = 1) -> str:
+    return "n/a" if not math.isfinite(v) else f"{v:.{digits}f}"
+
+
+def write_hypothesis_page(page: HypothesisPage) -> HypothesisFiles:
+    """Write ``hypothesis.csv``, ``figures/hypothesis.png`` (and PDF), ``hypothesis.md`` and a
+    self-contained ``hypothesis.html`` into the study directory, each atomically."""
+    comparisons, judged = page.comparisons, page.verdicts
+    root = page.root
+    files = StudyFiles(root)
+    csv_path = write_study_csv([c.to_record() for c in comparisons], files.hypothesis(".csv"))
+    png = plot_hypothesis(page, files.hypothesis(".png"))
+    exp = page.base.experiment
+    planners = tuple(exp.planners)
+
+    rep = Report("The paper's hypothesis, tested")
+    rep.add(Heading("The paper's hypothesis, tested: arena x perception", 1))
+    rep.add(Paragraph(
+        "Pisokas & Nehmzow (section 5): \"the RBF-planner will result in less failures and much "
+        "shorter paths compared to the neighbourhood-planner when operating in environments where "
+        "small changes in the robot's physical location often cause large changes on its sensory "
+        "perception and vice versa\", to be tested in an environment richer in perceptual clues "
+        "with infrared range detectors and a colour camera added. This 2 x 2 design separates the "
+        "two changes: arena **lab** / **rich** x perception **sonar** / **sonar+ir+camera**. "
+        f"Each condition is a whole pipeline per seed (seeds {', '.join(map(str, page.seeds))}):"
+        f" exploration of {page.base.exploration.steps} steps, a "
+        f"{page.base.som.rows}x{page.base.som.cols} map, {exp.tasks} tasks x "
+        f"{exp.runs} runs x {len(planners)} planners, time limit {exp.time_limit_s:g} s. "
+        f"{page.cells_done} of {page.cells_total} cells are finished."
+    ))
+    rep.add(Heading("Verdict", 2))
+    rep.add(Table(
+        ("half of the hypothesis", "verdict (rich, sonar+ir+camera)", "evidence",
+         "plain condition (lab, sonar)"),
+        tuple((v.claim, v.verdict, v.evidence, v.plain_evidence) for v in judged),
+        f"Rule: a half holds when RBF is lower than neighbourhood and the two-sided test (Fisher "
+        f"exact on failures, Welch t on actions of complete runs; all tasks and seeds pooled) "
+        f"gives p < {ALPHA:g}; does not hold when it is higher with p < {ALPHA:g}; otherwise not "
+        "shown. 'Much' is not quantified by the paper: the ratio of mean actions is reported, not "
+        "judged.",
+    ))
+    rep.add(Heading("RBF against neighbourhood, per condition", 2))
+    rep.add(Table(
+        ("condition", "readings", "perception change / action", "RBF failures",
+         "neighbourhood failures", "Fisher p", "RBF actions", "neighbourhood actions",
+         "ratio", "Welch p", "aliasing RBF", "aliasing neighbourhood", "aliasing all"),
+        tuple(
+            (
+                c.condition,
+                str(c.readings),
+                _num(c.perception_change, 3),
+                f"{_num(c.rbf_rate_pct)} % ({c.rbf_failures}/{c.rbf_n})",
+                f"{_num(c.nb_rate_pct)} % ({c.nb_failures}/{c.nb_n})",
+                p_text(c.fisher_p),
+                f"{_num(c.rbf_actions_mean)} ± {_num(c.rbf_actions_sd)} (n {c.rbf_complete})",
+                f"{_num(c.nb_actions_mean)} ± {_num(c.nb_actions_sd)} (n {c.nb_complete})",
+                _num(c.actions_ratio, 2),
+                p_text(c.welch_p),
+                f"{_num(c.aliasing_rbf_pct)} %",
+                f"{_num(c.aliasing_nb_pct)} %",
+                f"{_num(c.aliasing_all_pct)} %",
+            )
+            for c in comparisons
+        ),
+        "Pooled over tasks and seeds. Actions: mean ± SD over complete runs. Ratio: RBF mean / "
+        "neighbourhood mean. Aliasing: complete runs (the goal's map unit reached) that ended more "
+        f"than {exp.far_from_goal_m:g} m from the goal position, in % of complete runs. "
+        "Perception change: mean over the exploration's actions of the RMS change of one reading "
+        "(map units; a sonar metre each) — how strongly one action changes the perception.",
+    ))
+    rep.add(Image(
+        str(png.relative_to(root)),
+        "Failure rate (top) and actions per complete run (bottom) per condition and planner.",
+    ))
+    for cell in sorted(page.cells, key=lambda c: c.condition_index):
+        runs = list(cell.runs)
+        rep.add(Heading(f"{cell.condition} (seed {cell.seed})", 2))
+        if not runs:
+            rep.add(Paragraph("No results yet."))
+            continue
+        t1 = stats.failure_table(runs, planners, cell.n_tasks)
+        t2 = stats.actions_table(runs, planners, cell.n_tasks)
+        rep.add(Paragraph(
+            f"Run directory **{cell.run_dir}** (subsymbolic report on it gives "
+            "its full report). Table 1, failure rate per task:"
+        ))
+        rep.add(failure_block(t1))
+        rep.add(Paragraph("Table 2, actions of complete runs per task:"))
+        rep.add(actions_block(t2))
+    rep.add(Heading("How to read this", 2))
+    rep.add(Bullets((
+        "The lab/sonar condition with the configuration's seed is exactly the run of "
+        "subsymbolic reproduce; the other three change only the arena and/or the sensor suite "
+        "(docs/robot-model.md, docs/arena-format.md).",
+        "The paper's numbers in Tables 1 and 2 are those of its own lab with sonar; they are "
+        "quoted for the lab/sonar condition's sake only.",
+        "Tasks are drawn at random inside the task area from each cell's seed, so the four "
+        "conditions of one seed share start and goal poses only where the arena leaves the same "
+        "free space (lab and rich share the task area).",
+        "Actions count complete runs only. A planner that fails more often may complete only "
+        "its easier runs, so a shorter mean next to many more failures is no sign of a better "
+        "planner by itself; read both halves together (the n of each mean is in the tables).",
+        "P-values are uncorrected, as in the paper; one condition's verdict is one test per half.",
+    )))
+    md = atomic_write_text(files.hypothesis(".md"), render_markdown(rep))
+    html = atomic_write_text(files.hypothesis(".html"), render_html(rep, root))
+    return HypothesisFiles(csv_path, md, html, png, tuple(judged))
+
