@@ -31,7 +31,7 @@ from pathlib import Path
 import numpy as np
 
 from subsymbolic.world import World, load_arena
-from subsymbolic.world import geometry as g
+from subsymbolic.world import _kernels as kernels
 from subsymbolic.world.robot import wrap_angle
 
 TARGET_US = 20.0
@@ -50,10 +50,10 @@ class NumpyReference:
         self.mount = world.sonars.mount_rad
         self.offsets = world.sonars.ray_offsets_rad
         p = world.sonars.params
-        self.radius = float(p[g.SP_RADIUS_M])
-        self.rmin, self.rmax = float(p[g.SP_MIN_M]), float(p[g.SP_MAX_M])
-        self.cos_lim = float(p[g.SP_COS_MAX_INCIDENCE])
-        self.sd, self.frac = float(p[g.SP_NOISE_SD_M]), float(p[g.SP_NOISE_FRAC])
+        self.radius = float(p[kernels.SP_RADIUS_M])
+        self.rmin, self.rmax = float(p[kernels.SP_MIN_M]), float(p[kernels.SP_MAX_M])
+        self.cos_lim = float(p[kernels.SP_COS_MAX_INCIDENCE])
+        self.sd, self.frac = float(p[kernels.SP_NOISE_SD_M]), float(p[kernels.SP_NOISE_FRAC])
         from subsymbolic.world.robot import motion_parameters
 
         self.mp = motion_parameters(world.robot)
@@ -168,31 +168,31 @@ class NumpyReference:
     def step(self, pose: np.ndarray, action: int, z: np.ndarray) -> tuple[np.ndarray, float, bool]:
         mp = self.mp
         x, y, h = (float(v) for v in pose)
-        reflex_m = mp[g.MP_REFLEX_M]
+        reflex_m = mp[kernels.MP_REFLEX_M]
         if action in (0, 1):
-            base = mp[g.MP_FORWARD_M] if action == 0 else mp[g.MP_BACKWARD_M]
-            length = base * max(0.0, 1.0 + mp[g.MP_TRANS_FRAC] * z[0])
-            drift = mp[g.MP_HEADING_SD_RAD] * z[1]
+            base = mp[kernels.MP_FORWARD_M] if action == 0 else mp[kernels.MP_BACKWARD_M]
+            length = base * max(0.0, 1.0 + mp[kernels.MP_TRANS_FRAC] * z[0])
+            drift = mp[kernels.MP_HEADING_SD_RAD] * z[1]
             phi = h + 0.5 * drift + (math.pi if action == 1 else 0.0)
             dx, dy = math.cos(phi), math.sin(phi)
             run = self.free_run(x, y, dx, dy)
             reflex = run - length < reflex_m
             travel = min(length, max(0.0, run - reflex_m)) if reflex else length
-            travel = min(travel, max(0.0, run - g.SKIN_M))
+            travel = min(travel, max(0.0, run - kernels.SKIN_M))
             x1, y1 = x + travel * dx, y + travel * dy
             back = 0.0
             if reflex:
-                back = mp[g.MP_BACK_M] * max(0.0, 1.0 + mp[g.MP_TRANS_FRAC] * z[2])
-                back = min(back, max(0.0, self.free_run(x1, y1, -dx, -dy) - g.SKIN_M))
+                back = mp[kernels.MP_BACK_M] * max(0.0, 1.0 + mp[kernels.MP_TRANS_FRAC] * z[2])
+                back = min(back, max(0.0, self.free_run(x1, y1, -dx, -dy) - kernels.SKIN_M))
                 x1, y1 = x1 - back * dx, y1 - back * dy
             h1 = h + (drift * travel / length if length > 0 else 0.0)
-            dt = (travel + back) / mp[g.MP_LIN_SPEED] + mp[g.MP_OVERHEAD_S]
+            dt = (travel + back) / mp[kernels.MP_LIN_SPEED] + mp[kernels.MP_OVERHEAD_S]
             return np.array([x1, y1, wrap_angle(h1)]), dt, reflex
         sign = 1.0 if action == 2 else -1.0
-        angle = mp[g.MP_TURN_RAD] * max(0.0, 1.0 + mp[g.MP_ROT_FRAC] * z[0])
+        angle = mp[kernels.MP_TURN_RAD] * max(0.0, 1.0 + mp[kernels.MP_ROT_FRAC] * z[0])
         turned, back, reflex = angle, 0.0, False
         if self.clearance(x, y) - self.radius < reflex_m and angle > 0:
-            n = max(1, math.ceil(angle / g.TURN_SUBSTEP_RAD))
+            n = max(1, math.ceil(angle / kernels.TURN_SUBSTEP_RAD))
             prev = self.free_run(x, y, math.cos(h), math.sin(h))
             for k in range(1, n + 1):
                 a = h + sign * angle * k / n
@@ -203,9 +203,9 @@ class NumpyReference:
                 prev = f
         h1 = h + sign * turned
         if reflex:
-            back = mp[g.MP_BACK_RAD] * max(0.0, 1.0 + mp[g.MP_ROT_FRAC] * z[2])
+            back = mp[kernels.MP_BACK_RAD] * max(0.0, 1.0 + mp[kernels.MP_ROT_FRAC] * z[2])
             h1 -= sign * back
-        dt = (turned + back) / mp[g.MP_ANG_SPEED_RAD] + mp[g.MP_OVERHEAD_S]
+        dt = (turned + back) / mp[kernels.MP_ANG_SPEED_RAD] + mp[kernels.MP_OVERHEAD_S]
         return np.array([x, y, wrap_angle(h1)]), dt, reflex
 
 
@@ -504,7 +504,7 @@ def _cross_check(world: World, ref: NumpyReference, n: int = 300) -> tuple[float
         worst_r = max(worst_r, float(np.abs(world.true_ranges() - ref.sense(pose, None)).max()))
         action = int(rng.integers(4))
         z = rng.standard_normal(3)
-        ours = g.step_kernel(pose[0], pose[1], pose[2], action, z, ref.mp, ref.segs,
+        ours = kernels.step_kernel(pose[0], pose[1], pose[2], action, z, ref.mp, ref.segs,
                              ref.circles, ref.poly_xy, ref.poly_start)
         theirs, _, _ = ref.step(pose, action, z)
         dh = abs(wrap_angle(ours[2] - theirs[2]))

@@ -27,7 +27,7 @@ from subsymbolic import __version__  # noqa: E402
 
 project = "subsymbolic"
 author = "the subsymbolic developers"
-copyright = f"2026, {author}"  # noqa: A001
+copyright = f"2026, {author}"
 version = release = __version__
 
 extensions = [
@@ -53,7 +53,6 @@ autosummary_generate_overwrite = True
 autosummary_ignore_module_all = True
 autodoc_default_options = {"member-order": "bysource"}
 autodoc_typehints = "description"
-autodoc_class_signature = "separated"
 autodoc_preserve_defaults = True
 
 # numpydoc-style docstrings (Parameters / Returns / Raises / Examples sections).

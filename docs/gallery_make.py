@@ -54,7 +54,8 @@ def shrink(source: Path, target: Path, max_bytes: int = MAX_BYTES) -> int:
         size = target.stat().st_size
         if size <= max_bytes:
             return size
-        image = image.resize((int(image.width * 0.9), int(image.height * 0.9)), Image.LANCZOS)
+        smaller = (int(image.width * 0.9), int(image.height * 0.9))
+        image = image.resize(smaller, Image.Resampling.LANCZOS)
 
 
 def main(argv: list[str] | None = None) -> None:

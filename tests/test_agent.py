@@ -9,7 +9,7 @@ from typing import Any
 import numpy as np
 import pytest
 
-from subsymbolic.agent import run_task
+from subsymbolic.agent import RunRecord, run_episode
 from subsymbolic.angles import heading_difference_deg, wrap_angle
 from subsymbolic.model import Model
 from subsymbolic.planning.planners import Plan
@@ -66,15 +66,18 @@ def test_start_at_goal_completes_without_acting(model: Model, world: World) -> N
         def bmu(self, x: np.ndarray) -> int:
             return 5
 
-    record = run_task(world, SameUnit(), _NoPlan(), pose, pose, np.random.default_rng(0))
+    record = run_episode(
+        world, SameUnit(), _NoPlan(), pose, pose, np.random.default_rng(0), time_limit_s=300.0
+    )
     assert record.complete and record.reason == "goal"
     assert record.actions == 0 and record.plans == 0
     assert record.final_distance_m == pytest.approx(0.0)
 
 
 def test_no_plan_ends_incomplete(world: World) -> None:
-    record = run_task(
-        world, _NeverGoal(), _NoPlan(), (3.0, 1.0, 0.0), (3.8, 1.5, 0.0), np.random.default_rng(0)
+    record = run_episode(
+        world, _NeverGoal(), _NoPlan(), (3.0, 1.0, 0.0), (3.8, 1.5, 0.0), np.random.default_rng(0),
+        time_limit_s=300.0,
     )
     assert not record.complete and record.reason == "no-plan"
     assert record.plans == 1 and record.actions == 0
@@ -84,7 +87,7 @@ def test_no_plan_ends_incomplete(world: World) -> None:
 def test_time_limit_applies_to_simulated_seconds(world: World) -> None:
     planner = _AlwaysLeft()
     limit = 30.0
-    record = run_task(
+    record = run_episode(
         world,
         _NeverGoal(),
         planner,
@@ -107,11 +110,13 @@ def test_time_limit_applies_to_simulated_seconds(world: World) -> None:
 
 def test_same_seed_same_run(model: Model, world: World) -> None:
     planner = model.planner("neighbourhood")
-    a = run_task(
-        world, model.som, planner, (3.0, 1.0, 0.3), (3.8, 1.4, 2.0), np.random.default_rng(9)
+    a = run_episode(
+        world, model.som, planner, (3.0, 1.0, 0.3), (3.8, 1.4, 2.0), np.random.default_rng(9),
+        time_limit_s=300.0,
     )
-    b = run_task(
-        world, model.som, planner, (3.0, 1.0, 0.3), (3.8, 1.4, 2.0), np.random.default_rng(9)
+    b = run_episode(
+        world, model.som, planner, (3.0, 1.0, 0.3), (3.8, 1.4, 2.0), np.random.default_rng(9),
+        time_limit_s=300.0,
     )
     da, db = a.to_dict(), b.to_dict()
     da.pop("wall_s"), db.pop("wall_s")
@@ -158,8 +163,8 @@ def test_guesses_plans_and_link_reliability_are_counted(world: World) -> None:
     planner = _Scripted([known, guess_later, guess_now, guess_now, None])
     # goal perception 9; then the robot is at 3, 4 (as planned), 6 (not 5), 7 (as guessed), 8
     som = _ScriptedUnits([9, 3, 4, 6, 7, 8])
-    record = run_task(world, som, planner, (3.0, 1.0, 0.0), (3.8, 1.5, 0.0),
-                      np.random.default_rng(0))
+    record = run_episode(world, som, planner, (3.0, 1.0, 0.0), (3.8, 1.5, 0.0),
+                         np.random.default_rng(0), time_limit_s=300.0)
     assert record.reason == "no-plan" and record.actions == 4 and record.plans == 5
     assert record.units == [3, 4, 6, 7, 8] and len(record.units) == len(record.trajectory)
     assert record.guesses == 2  # the executed link itself was a guess: both guess_now
@@ -175,7 +180,7 @@ def test_the_counts_go_through_the_results_store(world: World, tmp_path: Path) -
     from subsymbolic.experiment.schema import OPTIONAL_FIELDS as COUNT_FIELDS
     from subsymbolic.experiment.store import ResultsStore
 
-    record = run_task(world, _NeverGoal(), _AlwaysLeft(), (3.0, 1.0, 0.0), (3.8, 1.5, 0.0),
+    record = run_episode(world, _NeverGoal(), _AlwaysLeft(), (3.0, 1.0, 0.0), (3.8, 1.5, 0.0),
                       np.random.default_rng(0), time_limit_s=10.0)
     row = {"task": 1, "run": 1, **record.to_dict()}
     with ResultsStore(tmp_path, fingerprint="f") as store:
@@ -210,9 +215,9 @@ def test_planning_by_unit_is_planning_by_perception(model: Model, world: World, 
     tasks = [((3.0, 1.0, 0.3), (3.8, 1.4, 2.0)), ((3.6, 0.8, -1.0), (2.9, 1.6, 0.5))]
     for seed, (start, goal) in enumerate(tasks):
         planner = model.planner(name)
-        fast = run_task(world, model.som, planner, start, goal, np.random.default_rng(seed),
+        fast = run_episode(world, model.som, planner, start, goal, np.random.default_rng(seed),
                         time_limit_s=60.0)
-        slow = run_task(world, model.som, _ViaPerceptions(planner), start, goal,
+        slow = run_episode(world, model.som, _ViaPerceptions(planner), start, goal,
                         np.random.default_rng(seed), time_limit_s=60.0)
         a, b = fast.to_dict(), slow.to_dict()
         a.pop("wall_s"), b.pop("wall_s")
@@ -236,3 +241,51 @@ def test_to_dict_is_asdict_and_a_copy() -> None:
     odd = RunRecord("rbf", True, "goal", 1, 2.5, 0.1, 3.0, 0, 1, 0, 7, 4,
                     trajectory=[(0.0, 0.0, 0.0)])  # type: ignore[list-item]
     assert odd.to_dict() == asdict(odd)  # not lists of lists: asdict's own copy
+
+
+class _Corridor:
+    """A world on a line: the perception is the position, every action moves +1 in 10 s."""
+
+    def __init__(self) -> None:
+        self.pose = np.zeros(3)
+
+    def set_pose(self, pose: tuple[float, float, float]) -> None:
+        self.pose = np.asarray(pose, dtype=float)
+
+    def sense(self, rng: np.random.Generator) -> np.ndarray:
+        return np.array([self.pose[0]])
+
+    def step(self, action: int, rng: np.random.Generator) -> object:
+        from types import SimpleNamespace
+
+        self.pose = self.pose + np.array([1.0, 0.0, 0.0])
+        return SimpleNamespace(pose=self.pose.copy(), duration_s=10.0, reflex=False)
+
+
+class _Position:
+    def bmu(self, x: np.ndarray) -> int:
+        return round(float(x[0]))
+
+
+@pytest.mark.parametrize(("limit", "reason"), [(20.0, "goal"), (19.0, "timeout")])
+def test_a_goal_reached_exactly_at_the_time_limit_counts(limit: float, reason: str) -> None:
+    # two actions of 10 s reach the goal unit at 20 s: at the limit still in time, past it not
+    record = run_episode(
+        _Corridor(), _Position(), _AlwaysLeft(), (0.0, 0.0, 0.0), (2.0, 0.0, 0.0),
+        np.random.default_rng(0), time_limit_s=limit,
+    )
+    assert record.reason == reason and record.complete == (reason == "goal")
+    assert record.actions == 2 and record.sim_time_s == pytest.approx(20.0)
+
+
+def test_end_reasons_are_an_enum_of_the_stored_strings() -> None:
+    from subsymbolic.agent import EndReason
+    from subsymbolic.experiment.schema import row_from_result
+
+    assert [r.value for r in EndReason] == ["goal", "no-plan", "timeout"]  # stored rows unchanged
+    assert EndReason("timeout") is EndReason.TIMEOUT and f"{EndReason.NO_PLAN}" == "no-plan"
+    record = RunRecord("original", False, EndReason.NO_PLAN, 0, 0.0, 1.0, 0.0, 0, 1, 0, 3, 4)
+    row = row_from_result({"task": 1, "run": 1, **record.to_dict()})
+    assert row["reason"] == "no-plan" and row["complete"] == 0
+    with pytest.raises(ValueError, match=r"reason must be one of \('goal', 'no-plan', 'timeout'\)"):
+        row_from_result({"task": 1, "run": 1, **record.to_dict(), "reason": "lost"})

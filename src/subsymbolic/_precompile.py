@@ -57,7 +57,7 @@ _WITNESSES: tuple[tuple[str, str], ...] = (
     ("subsymbolic.prediction._rbf_kernels", "competitive_learning"),
     ("subsymbolic.planning._bfs_kernels", "path"),
     ("subsymbolic.planning._bfs_kernels", "staged_path"),
-    ("subsymbolic.world.geometry", "ray_first_hit"),
+    ("subsymbolic.world._kernels", "ray_first_hit"),
 )
 
 
@@ -102,7 +102,7 @@ def compile_now(stage: Callable[[str], None] | None = None) -> None:
     from subsymbolic.perception.som import SelfOrganisingMap
     from subsymbolic.planning import ActionLinks
     from subsymbolic.prediction import PerceptionPredictor
-    from subsymbolic.world import geometry
+    from subsymbolic.world import _kernels as world_kernels
 
     tell = stage or (lambda _name: None)
     rng = np.random.default_rng(0)
@@ -156,7 +156,9 @@ def compile_now(stage: Callable[[str], None] | None = None) -> None:
             for goal_unit in range(som.n_units):
                 planner.plan_units(start_unit, goal_unit, rng)
     # the task checks (a start or goal must lie inside the arena)
-    geometry.ray_first_hit(0.0, 0.0, 1.0, 0.0, np.array([[1.0, -1.0, 1.0, 1.0]]), np.zeros((0, 3)))
+    world_kernels.ray_first_hit(
+        0.0, 0.0, 1.0, 0.0, np.array([[1.0, -1.0, 1.0, 1.0]]), np.zeros((0, 3))
+    )
     tell(DONE_STAGE)
 
 

@@ -18,6 +18,7 @@ from typing import Any
 import numpy as np
 
 from subsymbolic.angles import heading_difference_deg
+from subsymbolic.model import Model
 from subsymbolic.planning.planners import Planner
 from subsymbolic.protocols import PerceptionMap, RobotWorld
 
@@ -150,15 +151,62 @@ _LIST_FIELD_NAMES: tuple[str, ...] = tuple(
 
 def run_task(
     world: RobotWorld,
+    model: Model,
+    planner: str | Planner,
+    start_pose: Sequence[float],
+    goal_pose: Sequence[float],
+    rng: np.random.Generator,
+    *,
+    time_limit_s: float | None = None,
+) -> RunRecord:
+    """Run one task with a trained model, under the model's configuration (its time limit).
+
+    Parameters
+    ----------
+    world
+        The robot's world (e.g. ``model.world()``).
+    model
+        The trained model: its map tells when the goal unit is reached.
+    planner
+        A planner's name (``"rbf"``; any name :func:`subsymbolic.plugins.planner_names` lists)
+        or a :class:`~subsymbolic.planning.planners.Planner`.
+    start_pose, goal_pose
+        ``(x_m, y_m, heading_rad)``.
+    rng
+        The run's Generator.
+    time_limit_s
+        Simulated seconds allowed; default the configuration's ``experiment.time_limit_s``
+        (the paper's 5 minutes).
+
+    Returns
+    -------
+    RunRecord
+
+    Examples
+    --------
+    >>> # record = run_task(model.world(), model, "rbf", start, goal, np.random.default_rng(0))
+    """
+    the_planner = model.planner(planner) if isinstance(planner, str) else planner
+    limit = model.config.experiment.time_limit_s if time_limit_s is None else time_limit_s
+    return run_episode(
+        world, model.som, the_planner, start_pose, goal_pose, rng, time_limit_s=limit
+    )
+
+
+def run_episode(
+    world: RobotWorld,
     som: PerceptionMap,
     planner: Planner,
     start_pose: Sequence[float],
     goal_pose: Sequence[float],
     rng: np.random.Generator,
     *,
-    time_limit_s: float = 300.0,
+    time_limit_s: float,
 ) -> RunRecord:
     """Run one task: record the goal perception, then perceive, plan and act until done.
+
+    The loop itself, over any map and planner (:func:`run_task` is the same with a trained
+    model's parts and configuration).
 
     Parameters
     ----------
@@ -182,7 +230,8 @@ def run_task(
 
     Examples
     --------
-    >>> # record = run_task(world, model.som, model.planner("rbf"), start, goal, rng)
+    >>> # record = run_episode(world, model.som, model.planner("rbf"), start, goal, rng,
+    >>> #                      time_limit_s=300.0)
     """
     t0 = time.perf_counter()
     world.set_pose(goal_pose)

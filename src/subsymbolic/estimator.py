@@ -141,7 +141,7 @@ class Estimator:
             bad = sorted({k.partition("__")[0] for k in sub_params} - set(inner_names))
             if bad:
                 raise InputError(
-                    f"invalid parameter(s) {', '.join(f'{name}__{k}' for k in bad)} for "
+                    f"invalid parameter(s) {', '.join(repr(f'{name}__{k}') for k in bad)} for "
                     f"{type(self).__name__}; valid parameters of {name}: {', '.join(inner_names)}"
                 )
         for name, sub_params in nested.items():

@@ -39,7 +39,7 @@ ARRAY_NAMES: tuple[str, ...] = (
     "duration_s",
 )
 #: Where a dataset can come from.
-SOURCES: tuple[str, ...] = ("simulation", "csv")
+SOURCES: tuple[str, ...] = ("simulation", "csv", "rosbag")
 
 _FLOAT_ARRAYS = ("before", "after", "pose_before", "pose_after", "duration_s")
 

@@ -22,7 +22,7 @@ import numpy as np
 
 from subsymbolic._version import __version__
 from subsymbolic.actions import N_ACTIONS
-from subsymbolic.config import ExplorationConfig, RobotConfig
+from subsymbolic.config import Config, ExplorationConfig, RobotConfig
 from subsymbolic.errors import InputError
 from subsymbolic.experience import ARRAY_NAMES, FORMAT_NAME, FORMAT_VERSION, SOURCES, Experience
 from subsymbolic.protocols import ExplorableWorld
@@ -186,9 +186,9 @@ def explore(
 
 
 def explore_arena(
-    arena: str,
-    steps: int,
-    seed: int,
+    arena: str | Config,
+    steps: int | None = None,
+    seed: int | None = None,
     robot: RobotConfig | None = None,
     config: ExplorationConfig | None = None,
     *,
@@ -202,13 +202,16 @@ def explore_arena(
     Parameters
     ----------
     arena
-        Arena name (``"lab"``) or path to an arena TOML file.
+        Arena name (``"lab"``) or path to an arena TOML file; or a whole
+        :class:`~subsymbolic.config.Config`, whose arena, steps, seed, robot and exploration
+        settings are the defaults of the other parameters.
     steps
-        Number of actions, at least 1.
+        Number of actions, at least 1 (default: the configuration's, the paper's 2823).
     seed
-        Non-negative integer seed; recorded in ``metadata["seed"]``.
+        Non-negative integer seed; recorded in ``metadata["seed"]`` (default: the
+        configuration's root seed).
     robot, config
-        Robot and exploration settings (defaults: the paper's).
+        Robot and exploration settings (defaults: the configuration's, or the paper's).
     progress
         As in :func:`explore`.
 
@@ -217,7 +220,17 @@ def explore_arena(
     >>> exp = explore_arena("lab", 50, seed=1)
     >>> exp.metadata["arena"], exp.metadata["seed"], len(exp)
     ('lab', 1, 50)
+    >>> from subsymbolic.config import load_config
+    >>> len(explore_arena(load_config(overrides=["exploration.steps=40"])))
+    40
     """
+    whole = arena if isinstance(arena, Config) else Config()
+    if isinstance(arena, Config):
+        arena = whole.arena
+        robot = whole.robot if robot is None else robot
+        config = whole.exploration if config is None else config
+    steps = (config or whole.exploration).steps if steps is None else steps
+    seed = whole.seed if seed is None else seed
     if isinstance(seed, bool) or not isinstance(seed, int | np.integer) or seed < 0:
         raise InputError(f"seed must be a non-negative integer, got {seed!r}")
     world = World(load_arena(arena), robot)

@@ -9,6 +9,7 @@ checked against a size limit *before* its data is allocated.
 from __future__ import annotations
 
 import contextlib
+import contextvars
 import csv
 import ctypes
 import errno
@@ -80,8 +81,11 @@ def _make_parent(target: Path) -> None:
         ) from None
 
 
-#: Writes deferred by :func:`write_group`: ``(temporary file, target)`` pairs, or None.
-_GROUP: list[tuple[str, Path]] | None = None
+#: The writes deferred by the :func:`write_group` block of this context: ``(temporary file,
+#: target)`` pairs; None outside a block. Held by the block's context, not by the process: a
+#: thread of its own, or a forked renderer (see below), writes outside it.
+_GROUP: contextvars.ContextVar[list[tuple[str, Path]] | None] = contextvars.ContextVar(
+    "write_group", default=None)
 
 
 @contextlib.contextmanager
@@ -107,21 +111,20 @@ def write_group() -> Iterator[None]:
     >>> (d / "a.txt").exists()
     False
     """
-    global _GROUP
-    if _GROUP is not None:  # nested: the outer group decides
+    if _GROUP.get() is not None:  # nested: the outer group decides
         yield
         return
     group: list[tuple[str, Path]] = []
-    _GROUP = group
+    token = _GROUP.set(group)
     try:
         yield
     except BaseException:
-        _GROUP = None
+        _GROUP.reset(token)
         for tmp, _ in group:
             with contextlib.suppress(OSError):
                 os.unlink(tmp)
         raise
-    _GROUP = None
+    _GROUP.reset(token)
     for i, (tmp, target) in enumerate(group):
         try:
             os.replace(tmp, target)
@@ -135,8 +138,7 @@ def write_group() -> Iterator[None]:
 
 def _forget_group_in_child() -> None:
     """A forked child (a figure renderer) renames its own files: it is in no group."""
-    global _GROUP
-    _GROUP = None
+    _GROUP.set(None)
 
 
 if hasattr(os, "register_at_fork"):
@@ -164,8 +166,9 @@ def atomic_write_bytes(path: str | os.PathLike[str], data: bytes) -> Path:
             fh.write(data)
             fh.flush()
             os.fsync(fh.fileno())
-        if _GROUP is not None:
-            _GROUP.append((tmp, target))
+        group = _GROUP.get()
+        if group is not None:
+            group.append((tmp, target))
             return target
         os.replace(tmp, target)
     except BaseException as e:
@@ -340,8 +343,7 @@ def atomic_directory(path: str | os.PathLike[str]) -> Iterator[Path]:
         os.chmod(tmp, 0o777 & ~_current_umask())
     except OSError as e:
         raise WriteError(e, target) from e
-    global _GROUP
-    outer, _GROUP = _GROUP, None  # the files inside are renamed into the folder at once
+    token = _GROUP.set(None)  # the files inside are renamed into the folder at once
     try:
         yield tmp
         if target.exists() and _exchange(tmp, target):
@@ -368,7 +370,7 @@ def atomic_directory(path: str | os.PathLike[str]) -> Iterator[Path]:
             raise WriteError(e, target) from e
         raise
     finally:
-        _GROUP = outer
+        _GROUP.reset(token)
 
 
 def file_kind(path: str | os.PathLike[str]) -> str:

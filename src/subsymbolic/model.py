@@ -36,6 +36,7 @@ from subsymbolic.perception.som import SelfOrganisingMap
 from subsymbolic.planning import ActionLinks, Planner, make_planner
 from subsymbolic.prediction.predictor import PerceptionPredictor
 from subsymbolic.seeding import phase_rng
+from subsymbolic.world.robot import World
 
 
 @dataclass
@@ -69,6 +70,27 @@ class Model:
         return make_planner(
             name, self.som, self.links, self.predictor, config=config or self.config.planner
         )
+
+    def world(self, arena: str | os.PathLike[str] | None = None) -> World:
+        """A new world of the model's configuration (its robot, and its arena unless ``arena``
+        names another), to run tasks in.
+
+        Raises
+        ------
+        InputError
+            The simulated robot of the configuration gives perceptions of another length than
+            the map was trained on (a model of a real robot's log with other sensors).
+        """
+        world = World(self.config.arena if arena is None else arena, self.config.robot)
+        trained_on = self.som.n_features_in_
+        if world.n_sensors != trained_on:
+            modalities = ", ".join(self.config.robot.sensors.modalities)
+            raise InputError(
+                f"the model's map was trained on perceptions of {trained_on} readings, but the "
+                f"simulated robot of its configuration ({modalities}) gives {world.n_sensors}; "
+                "plan with the robot the data came from (or --env, for a Gymnasium environment)"
+            )
+        return world
 
     def summary(self) -> dict[str, Any]:
         """Numbers worth printing: map errors, link counts, per-action RBF results."""

@@ -35,6 +35,12 @@ QUICK_OVERRIDES: Final[tuple[str, ...]] = (
     "experiment.time_limit_s=120",
 )
 
+#: Explorations of ``reproduce`` by default: the root seed's and four more derived from it (one
+#: exploration never decides a claim).
+EXPLORATIONS: Final = 5
+#: Explorations of ``reproduce --quick``.
+QUICK_EXPLORATIONS: Final = 2
+
 #: ``study --quick`` without ``--vary``: the map size, small.
 QUICK_STUDY_VARY: Final[tuple[str, ...]] = ("som.rows,som.cols=8;12",)
 #: Seeds per condition of ``study`` without ``--seeds`` (``--quick``: :data:`QUICK_STUDY_SEEDS`).

@@ -19,8 +19,11 @@ its planner / random policy   ``SeedSequence(root, spawn_key=(e, k))``   :func:`
 ``subsymbolic plan``'s run    ``SeedSequence(seed)``, its ``--seed``       :func:`plan_rng`
 ============================  =========================================  ======================
 
-The Gymnasium runner (:mod:`subsymbolic.gym_method`) is rooted at its own ``--seed``, never at an
+The Gymnasium runner (:mod:`subsymbolic.gym`) is rooted at its own ``--seed``, never at an
 experiment's, so its keys may share lengths with the phases' and studies' without meeting them.
+``subsymbolic benchmark`` explores and trains from its root seed and roots its episodes at the
+first word of ``SeedSequence(root, spawn_key=(10,))``
+(:func:`subsymbolic.studies.benchmark.episodes_root`).
 
 Exploration draws from the root itself, so ``subsymbolic explore --seed S`` makes the same
 dataset as an experiment with seed ``S``. A run's seed depends on its identity only (see

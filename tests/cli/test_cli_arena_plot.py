@@ -13,8 +13,9 @@ from typer.testing import CliRunner
 
 from subsymbolic.cli import app
 from subsymbolic.errors import InputError
-from subsymbolic.report.arena_plot import arena_figure, plot_arena, save_figure
+from subsymbolic.report.saver import save_figure
 from subsymbolic.world import load_arena
+from subsymbolic.world.drawing import arena_figure, plot_arena
 
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 runner = CliRunner()

@@ -1,4 +1,5 @@
-"""Tables 1 and 2, Welch and Fisher tests, aliasing: against hand computation and oracles."""
+"""Tables 1 and 2, Welch and Fisher tests, aliasing: against hand computation and oracles
+(the claims: test_claims.py; why runs fail: test_diagnostics.py)."""
 
 from __future__ import annotations
 
@@ -13,26 +14,22 @@ from hypothesis import strategies as st
 from scipy import optimize
 from scipy import stats as sps
 
+from subsymbolic.config import ExperimentConfig
 from subsymbolic.experiment.stats import (
     PAPER_ACTIONS,
     PAPER_FAILURE_RATE,
     Z_95,
     actions_table,
     aliasing_summary,
-    claim_table,
-    diagnostics_table,
     failure_table,
     fisher_tests,
-    reversal_counts,
-    verdict,
     welch_tests,
     wilson_interval,
 )
+from subsymbolic.experiment.success import GOAL_UNIT, arrival_reading
 from subsymbolic.report.tables import (
     actions_block,
     aliasing_block,
-    claims_block,
-    diagnostics_block,
     failure_block,
     fisher_block,
     markdown_table,
@@ -311,184 +308,31 @@ def test_tables_accept_numpy_bools_and_ints() -> None:
     assert failure_table(results, ("rbf",), 1)[0].failures == 1
 
 
-# ------------------------------------------------------------------------------ did it reproduce?
 
 
-def grid(
-    fail: dict[str, list[int]],
-    reason: dict[str, str] | None = None,
-    actions: dict[str, list[int]] | None = None,
-    n: int = 10,
-) -> list[dict[str, Any]]:
-    """``n`` runs per task and planner, ``fail[p][t - 1]`` of them failed (first ones)."""
-    reason = reason or {}
-    out = []
-    for p, per_task in fail.items():
-        for t, k in enumerate(per_task, start=1):
-            for i in range(1, n + 1):
-                failed = i <= k
-                a = (actions or {}).get(p, [5] * len(per_task))[t - 1] + (i % 2)
-                out.append({
-                    "task": t, "planner": p, "run": i, "complete": not failed,
-                    "reason": reason.get(p, "timeout") if failed else "goal", "actions": a,
-                    "final_distance_m": 0.1,
-                })
-    return out
+# -- the two readings of success ---------------------------------------------------------------
 
 
-PAPERLIKE = grid(
-    {"original": [8, 7, 9, 9, 6], "neighbourhood": [2, 3, 3, 4, 1], "rbf": [4, 5, 5, 6, 4]},
-    reason={"original": "no-plan", "neighbourhood": "timeout", "rbf": "timeout"},
-    actions={"original": [5, 5, 5, 5, 5], "neighbourhood": [20, 20, 20, 20, 20],
-             "rbf": [10, 10, 10, 10, 10]},
-)
-
-
-def test_verdict_wording() -> None:
-    assert verdict(5, 5) == "holds" and verdict(4, 5) == "holds in 4 of 5 tasks"
-    assert verdict(3, 5, "most") == "holds" and verdict(2, 5, "most") == "holds in 2 of 5 tasks"
-    assert verdict(0, 5, "most") == "does not hold" and verdict(0, 0) == "not testable"
-    assert verdict(3, 15, unit="values") == "holds in 3 of 15 values"
-    with pytest.raises(ValueError, match="quantifier"):
-        verdict(1, 2, "some")
-    with pytest.raises(ValueError, match="k <= n"):
-        verdict(3, 2)
-
-
-def test_every_claim_holds_on_paperlike_runs() -> None:
-    claims = claim_table(PAPERLIKE, PLANNERS, 5).by_key()
-    for key in ("original_fails_most", "neighbourhood_fails_less", "rbf_fails_less",
-                "rbf_fails_more_than_neighbourhood", "neighbourhood_failures_timeouts",
-                "original_failures_no_plan", "original_fewest_actions",
-                "neighbourhood_most_actions", "rbf_actions_between"):
-        assert claims[key].verdict == "holds", key
-        assert (claims[key].holds_in, claims[key].out_of) == (5, 5), key
-    # the paper's own tables, tested the same way
-    assert claims["original_fails_most"].paper_holds_in == 5  # the task-5 tie counts
-    assert claims["rbf_fails_less"].paper_holds_in == 4  # task 5: 14 % against 14 %
-    assert claims["rbf_fails_more_than_neighbourhood"].paper_holds_in == 4  # task 2: 18 = 18
-    assert claims["rbf_actions_between"].paper_holds_in == 5
-    assert claims["original_failures_no_plan"].ours == "5 of 5 tasks; 39 of 39 failures"
-
-
-def test_claims_that_fail_say_so() -> None:
-    runs = grid(
-        # rbf fails *more* than original in tasks 1-3, neighbourhood more in task 4
-        {"original": [5, 5, 5, 5, 5], "neighbourhood": [1, 1, 1, 6, 1], "rbf": [7, 7, 7, 1, 1]},
-        reason={"original": "timeout", "neighbourhood": "no-plan"},
-        actions={"original": [30, 30, 30, 30, 30], "neighbourhood": [20, 20, 20, 20, 20],
-                 "rbf": [10, 10, 10, 10, 10]},
-    )
-    claims = claim_table(runs, PLANNERS, 5).by_key()
-    assert claims["original_fails_most"].verdict == "holds in 1 of 5 tasks"  # task 5 only
-    assert claims["neighbourhood_fails_less"].verdict == "holds in 4 of 5 tasks"
-    assert claims["rbf_fails_less"].verdict == "holds in 2 of 5 tasks"  # most: needs 3
-    assert claims["rbf_fails_more_than_neighbourhood"].verdict == "holds"  # 3 of 5
-    assert claims["neighbourhood_failures_timeouts"].verdict == "does not hold"
-    assert claims["original_failures_no_plan"].verdict == "does not hold"
-    assert claims["original_fewest_actions"].verdict == "does not hold"
-    assert claims["neighbourhood_most_actions"].verdict == "does not hold"
-    assert claims["rbf_actions_between"].verdict == "does not hold"
-
-
-def test_table1_interval_claim_counts_paper_values_inside() -> None:
-    # 22 runs per cell with exactly the paper's failure counts: every value lies inside
-    counts = {p: [round(PAPER_FAILURE_RATE[t][p] * 22 / 100) for t in range(1, 6)]
-              for p in PLANNERS}
-    claims = claim_table(grid(counts, n=22), PLANNERS, 5).by_key()
-    row = claims["table1_in_intervals"]
-    assert (row.holds_in, row.out_of, row.verdict) == (15, 15, "holds")
-    # every run failed: the Wilson interval of 22/22 is [84.6 %, 100 %], so only the paper's
-    # 91 % (task 4, original) lies inside
-    everything = grid({p: [10] * 5 for p in PLANNERS}, n=22)
-    everything = [dict(r, complete=False, reason="timeout") for r in everything]
-    row = claim_table(everything, PLANNERS, 5).by_key()["table1_in_intervals"]
-    lo, _ = wilson_interval(22, 22)
-    inside = sum(PAPER_FAILURE_RATE[t][p] >= 100 * lo for t in range(1, 6) for p in PLANNERS)
-    assert inside == 1 and (row.holds_in, row.verdict) == (1, "holds in 1 of 15 values")
-
-
-def test_claims_on_planners_not_run_are_not_testable() -> None:
-    runs = [r for r in PAPERLIKE if r["planner"] != "rbf"]
-    claims = claim_table(runs, ("original", "neighbourhood"), 5).by_key()
-    for key in ("rbf_fails_less", "rbf_fails_more_than_neighbourhood", "rbf_actions_between"):
-        assert claims[key].verdict == "not testable" and claims[key].ours == "not run: rbf"
-    assert claims["original_fails_most"].verdict == "holds"
-    md = markdown_table(claims_block(claim_table(runs, ("original", "neighbourhood"), 5)))
-    assert md.count("not testable") == 3
-    assert md.startswith("| claim (where the paper makes it) |")
-
-
-def test_action_claims_skip_tasks_without_complete_runs() -> None:
-    runs = grid({p: [0, 0, 0, 0, 0] for p in PLANNERS},
-                actions={"original": [5] * 5, "neighbourhood": [20] * 5, "rbf": [10] * 5})
-    runs = [dict(r, complete=False, reason="no-plan")
-            if r["planner"] == "original" and r["task"] in (2, 5) else r for r in runs]
-    row = claim_table(runs, PLANNERS, 5).by_key()["rbf_actions_between"]
-    assert (row.holds_in, row.out_of, row.verdict) == (3, 3, "holds")
-    assert "original 5.5 / – / 5.5 / 5.5 / –" in row.ours
-
-
-# ------------------------------------------------------------------------------ why runs fail
-
-
-def test_reversal_counts() -> None:
-    assert reversal_counts([]) == (0, 0) and reversal_counts([2]) == (0, 0)
-    assert reversal_counts([0, 1, 1, 0, 2, 3, 2, 0]) == (4, 7)  # 0-1, 1-0, 2-3, 3-2
-    assert reversal_counts([0, 0, 2, 2]) == (0, 3)
-
-
-def test_diagnostics_by_hand() -> None:
-    base = {"task": 1, "planner": "rbf", "final_distance_m": 0.2, "final_heading_error_deg": 0}
-    runs = [
-        dict(base, run=1, complete=True, reason="goal", actions=4, sim_time_s=10.0,
-             actions_taken=[0, 1, 2, 3], units=[3, 4, 3, 99, 7], link_predictions=4,
-             link_matches=2, guesses=2, guess_link_matches=1, missing_paths=2,
-             final_distance_m=0.9),
-        dict(base, run=2, complete=False, reason="no-plan", actions=2, sim_time_s=5.0,
-             actions_taken=[2, 2], units=[3, 4, 99], link_predictions=2, link_matches=0,
-             guesses=0, guess_link_matches=0, missing_paths=1),
-        dict(base, run=3, complete=False, reason="timeout", actions=4, sim_time_s=11.0,
-             actions_taken=[0, 0, 0, 1], units=[3, 3, 3, 3, 4], link_predictions=4,
-             link_matches=4, guesses=1, guess_link_matches=1, missing_paths=1),
+def test_tables_under_the_arrival_reading() -> None:
+    """A complete run that ended 1.7 m away fails under the arrival reading, as does one that
+    ended 80 deg off the goal heading; an incomplete run fails wherever it ended."""
+    base = {"task": 1, "planner": "rbf", "actions": 4, "final_heading_error_deg": 10.0}
+    results = [
+        dict(base, run=1, complete=True, final_distance_m=0.2),
+        dict(base, run=2, complete=True, final_distance_m=1.7, actions=9),
+        dict(base, run=3, complete=False, final_distance_m=0.3, actions=6),
+        dict(base, run=4, complete=True, final_distance_m=0.1, final_heading_error_deg=80.0),
     ]
-    table = diagnostics_table(runs, ("rbf",), 1, mapped_units=[3, 4, 7], far_from_goal_m=0.5,
-                              time_limit_s=100.0)
-    row = table.overall("rbf")
-    assert table[0].task == 1 and row.task == 0 and len(table) == 2
-    assert (row.runs, row.goal, row.no_plan, row.timeout, row.other_end) == (3, 1, 1, 1, 0)
-    assert row.unmapped_share == pytest.approx(2 / 13)
-    assert row.no_plan_unmapped == 1
-    assert row.link_reliability == pytest.approx(6 / 10)
-    assert row.guess_reliability == pytest.approx(2 / 3)
-    assert row.reversal_rate == pytest.approx(3 / 7)  # 0-1, 2-3 and 0-1 of 7 pairs
-    assert row.aliasing_share == 1.0
-    assert row.seconds_per_action == pytest.approx(2.6)
-    assert row.budget_actions == pytest.approx(100 / 2.6)
-    assert (row.runs_missing_path, row.runs_guessing) == (3, 2)
-    assert (row.runs_past_gap, row.runs_past_gap_guessing) == (2, 2)
-    md = markdown_table(diagnostics_block(table))
-    assert "| all | rbf | 3 | 1 | 1 | 1 | 3 / 2 | 15.4 | 60.0 | 66.7 | 42.9 | 100.0 |" in md
-
-
-def test_diagnostics_of_old_stores_are_nan_not_zero() -> None:
-    runs = [run(1, "original", i, complete=i % 2 == 0) for i in range(1, 5)]
-    for r in runs:
-        r.update(reason="goal" if r["complete"] else "no-plan", sim_time_s=3.0,
-                 actions_taken=[0, 1, 0])
-    row = diagnostics_table(runs, ("original",), 1, [1, 2], 0.5, 300.0).overall("original")
-    assert math.isnan(row.unmapped_share) and math.isnan(row.link_reliability)
-    assert row.reversal_rate == 1.0 and row.no_plan == 2
-    with pytest.raises(KeyError):
-        diagnostics_table(runs, ("original",), 1, [1], 0.5, 300.0).overall("rbf")
-
-
-def test_planners_beyond_the_paper_do_not_change_the_claims() -> None:
-    """An extra planner (the extended experiment's ``counted``) stays out of the paper's claims."""
-    extra = [dict(r, planner="counted", complete=False, reason="timeout")
-             for r in PAPERLIKE if r["planner"] == "rbf"]
-    plain = claim_table(PAPERLIKE, PLANNERS, 5).by_key()
-    wider = claim_table([*PAPERLIKE, *extra], (*PLANNERS, "counted"), 5).by_key()
-    assert wider.keys() == plain.keys()
-    for key, row in plain.items():
-        assert (wider[key].verdict, wider[key].ours) == (row.verdict, row.ours), key
+    reading = arrival_reading(ExperimentConfig())
+    goal = failure_table(results, ("rbf",), 1)[0]
+    seen = failure_table(results, ("rbf",), 1, reading)[0]
+    assert (goal.failures, seen.failures) == (1, 3)
+    assert failure_table(results, ("rbf",), 1, reading).reading is reading
+    acts = actions_table(results, ("rbf",), 1, reading)[0]
+    assert (acts.n_complete, acts.mean) == (1, 4.0)  # run 1
+    assert actions_table(results, ("rbf",), 1)[0].n_complete == 3
+    assert failure_table(results, ("rbf",), 1).reading is GOAL_UNIT
+    other = [dict(r, planner="original", complete=False) for r in results]
+    row = fisher_tests([*results, *other], ("original", "rbf"), 1, reading=reading)[0]
+    assert (row.failures_a, row.failures_b) == (4, 3)
+    assert welch_tests([*results, *other], ("original", "rbf"), 1, reading=reading)[0].n_b == 1

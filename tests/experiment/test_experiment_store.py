@@ -22,6 +22,7 @@ from experiment_fakes import FINGERPRINT, PLANNERS, fake_result
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from subsymbolic.config import ExperimentConfig
 from subsymbolic.errors import InputError
 from subsymbolic.experiment.executors import run_pending
 from subsymbolic.experiment.layout import LOCK_FILE as LOCK_FILENAME
@@ -385,8 +386,8 @@ def test_exports_take_their_types_from_the_record(tmp_path: Path) -> None:
     with ResultsStore(tmp_path, FINGERPRINT) as store:
         for r in results:
             store.add(r)
-        schema = pq.read_table(store.to_parquet(tmp_path / "r.parquet")).schema
-        text = store.to_csv(tmp_path / "r.csv").read_text()
+        schema = pq.read_table(store.to_parquet(tmp_path / "r.parquet", ExperimentConfig())).schema
+        text = store.to_csv(tmp_path / "r.csv", ExperimentConfig()).read_text()
     kinds = {c.name: c.kind for c in COLUMNS}
     want = {"int": pa.int64(), "float": pa.float64(), "bool": pa.bool_(), "str": pa.string(),
             "int_list": pa.string(), "trajectory": pa.string()}
@@ -436,7 +437,7 @@ def test_csv_export(tmp_path: Path) -> None:
         for r in results_for(1, 2):
             store.add(r)
         expected = store.results()
-        out = store.to_csv(tmp_path / "out" / "results.csv")
+        out = store.to_csv(tmp_path / "out" / "results.csv", ExperimentConfig())
     with out.open(newline="") as fh:
         rows = list(csv.DictReader(fh))
     assert list(rows[0])[:3] == ["task", "planner", "run"]
@@ -457,7 +458,7 @@ def test_parquet_export(tmp_path: Path) -> None:
         for r in results_for(1, 2):
             store.add(r)
         expected = store.results()
-        out = store.to_parquet(tmp_path / "results.parquet")
+        out = store.to_parquet(tmp_path / "results.parquet", ExperimentConfig())
     table = pq.read_table(out)
     assert table.schema.metadata[b"subsymbolic.fingerprint"] == FINGERPRINT.encode()
     assert str(table.schema.field("complete").type) == "bool"
@@ -474,7 +475,7 @@ def test_parquet_without_pyarrow(tmp_path: Path, monkeypatch: pytest.MonkeyPatch
     monkeypatch.setitem(sys.modules, "pyarrow.parquet", None)
     with ResultsStore(tmp_path, FINGERPRINT) as store:
         with pytest.raises(InputError, match=r"subsymbolic\[parquet\]"):
-            store.to_parquet(tmp_path / "results.parquet")
+            store.to_parquet(tmp_path / "results.parquet", ExperimentConfig())
     assert not (tmp_path / "results.parquet").exists()
 
 

@@ -189,7 +189,7 @@ def test_4_names_with_dollar_signs_are_drawn_literally(tmp_path: Path) -> None:
     assert (tmp_path / "odd.png").stat().st_size > 0
 
     from subsymbolic.experiment.tasks import Task
-    from subsymbolic.report.figures import plot_tasks
+    from subsymbolic.report.arena_figures import plot_tasks
     from subsymbolic.world import load_arena
 
     task = Task(1, (3.0, 1.0, 1.57), (3.8, 1.5, 0.0))

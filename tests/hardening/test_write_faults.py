@@ -29,8 +29,9 @@ from typer.testing import CliRunner
 from subsymbolic.cli import app
 from subsymbolic.config import Config
 from subsymbolic.experiment.store import ResultsStore
-from subsymbolic.report.arena_plot import arena_figure, save_figure
+from subsymbolic.report.saver import save_figure
 from subsymbolic.world import load_arena
+from subsymbolic.world.drawing import arena_figure
 
 runner = CliRunner()
 
@@ -78,7 +79,7 @@ def inputs(
     prev_csv = base / "previous.csv"
     prev_csv.write_text("a,b\n1,2\n", encoding="utf-8")
     with ResultsStore.open_readonly(store_dir / "results.sqlite") as store:
-        prev_parquet = store.to_parquet(base / "previous.parquet")
+        prev_parquet = store.to_parquet(base / "previous.parquet", Config().experiment)
     prev_json = base / "previous.json"
     prev_json.write_text('{"previous": true}\n', encoding="utf-8")
     return Inputs(

@@ -262,7 +262,7 @@ def test_bad_arguments_are_refused() -> None:
 
 
 def test_the_agent_loop_runs_it_on_a_trained_model(tiny_model_dir) -> None:
-    from subsymbolic.agent import run_task
+    from subsymbolic.agent import run_episode
     from subsymbolic.model import Model
     from subsymbolic.world import World
 
@@ -270,7 +270,7 @@ def test_the_agent_loop_runs_it_on_a_trained_model(tiny_model_dir) -> None:
     world = World("lab", model.config.robot)
     for name in ("counted", "counted_known", "uncounted"):
         planner = model.planner(name)
-        rec = run_task(
+        rec = run_episode(
             world, model.som, planner, (3.0, 1.0, 0.0), (3.4, 1.5, 1.0),
             np.random.default_rng(1), time_limit_s=30.0,
         )
@@ -305,3 +305,50 @@ def test_adding_planners_keeps_the_paper_planners_runs(tiny_model_dir) -> None:
             assert ra == rb
     counted = run_one(b, RunSpec(1, "counted", 1))
     assert counted["planner"] == "counted" and counted["actions"] == len(counted["actions_taken"])
+
+
+# ------------------------------------------------------------------------------ as estimators
+
+
+@pytest.mark.parametrize("cls", [CountedPlanner, CountedKnownPlanner, UncountedPlanner])
+def test_the_counted_section_is_the_constructors_parameters(cls: type[CountedPlanner]) -> None:
+    import inspect
+
+    options = CountedPlannerConfig().model_dump()
+    params = inspect.signature(cls).parameters
+    assert {name: params[name].default for name in options} == options  # one owner: the config
+    planner = cls(Ring(4), triples_links(HAND, 4), **PlannerConfig().counted.model_dump())
+    assert {k: v for k, v in planner.get_params().items() if k in options} == options | (
+        {"unobserved": "omit"} if cls is CountedKnownPlanner else {}
+    )
+
+
+@pytest.mark.parametrize("cls", [CountedPlanner, CountedKnownPlanner, UncountedPlanner])
+def test_a_counted_planner_rebuilt_from_its_params_plans_the_same(
+    cls: type[CountedPlanner],
+) -> None:
+    links = triples_links(HAND, 4)
+    planner = cls(Ring(4), links, prior=0.5, dead_end_cost=9.0, tolerance=1e-9, cache_goals=2)
+    params = planner.get_params()
+    assert params["use_counts"] is (cls is not UncountedPlanner)
+    twin = cls(**params)
+    assert twin.get_params() == params
+    for goal in range(4):
+        np.testing.assert_array_equal(twin.values(goal)[0], planner.values(goal)[0])
+        for start in range(4):
+            got = twin.plan_units(start, goal, np.random.default_rng(start))
+            assert got == planner.plan_units(start, goal, np.random.default_rng(start))
+
+
+def test_set_params_on_a_counted_planner_solves_anew() -> None:
+    links = triples_links(HAND, 4)
+    planner = CountedPlanner(Ring(4), links)
+    assert planner.values(2)[0][1] != pytest.approx(4 / 3)
+    assert planner.set_params(prior=0.0, unobserved="omit") is planner
+    assert planner.prior == 0.0
+    assert planner.values(2)[0][1] == pytest.approx(4 / 3)  # prior 0: P(2 | 1, 0) = 3 / 4
+    with pytest.raises(InputError, match="invalid parameter 'tol' for CountedPlanner"):
+        planner.set_params(tol=1e-3)
+    with pytest.raises(InputError, match="dead_end_cost"):
+        planner.set_params(dead_end_cost=-1.0)
+    assert planner.dead_end_cost == 100.0 and planner.unobserved == "omit"

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import inspect
 from collections import deque
 
 import networkx as nx
@@ -19,6 +20,7 @@ from subsymbolic.planning import (
     NeighbourhoodPlanner,
     OriginalPlanner,
     Plan,
+    Planner,
     PlanStep,
     RbfPlanner,
     make_planner,
@@ -557,3 +559,72 @@ def test_make_planner() -> None:
         make_planner("rbf", som, links)
     with pytest.raises(InputError, match="unknown planner 'astar'"):
         make_planner("astar", som, links)
+
+
+# ------------------------------------------------------------------------------ as estimators
+
+
+@pytest.mark.parametrize(
+    ("cls", "section"), [(NeighbourhoodPlanner, "neighbourhood"), (RbfPlanner, "rbf")]
+)
+def test_config_sections_are_the_constructors_parameters(cls: type, section: str) -> None:
+    options = getattr(PlannerConfig(), section).model_dump()
+    params = inspect.signature(cls).parameters
+    # every option is a parameter of that name, whose default is the configuration's
+    assert {name: params[name].default for name in options} == options
+
+
+def _planners() -> tuple[
+    OriginalPlanner, NeighbourhoodPlanner, NeighbourhoodPlanner, RbfPlanner, RbfPlanner
+]:
+    som, links = gap_world()
+    table = np.tile(np.arange(8), (4, 1))
+    table[3, 4] = 3
+    predictor = TablePredictor(som, table)
+    cfg = PlannerConfig()
+    return (
+        OriginalPlanner(som, links),
+        NeighbourhoodPlanner(som, links, **cfg.neighbourhood.model_dump()),
+        NeighbourhoodPlanner(som, links, max_radius=1),
+        RbfPlanner(som, links, predictor, **cfg.rbf.model_dump()),
+        RbfPlanner(som, links, predictor, only_without_known_path=False, guess_units="no-incoming"),
+    )
+
+
+@pytest.mark.parametrize("index", range(5))
+def test_a_planner_rebuilt_from_its_params_plans_the_same(index: int) -> None:
+    planners: tuple[Planner, ...] = _planners()
+    planner = planners[index]
+    params = planner.get_params()
+    assert list(params)[:2] == ["som", "links"] and params["links"] is planner.links
+    twin = type(planner)(**params)
+    assert twin.get_params() == params
+    for start, goal in [(0, 4), (0, 3), (6, 2), (5, 1)]:
+        assert twin.plan_units(start, goal, rng(goal)) == planner.plan_units(start, goal, rng(goal))
+    deep = planner.get_params(deep=True)
+    assert deep["som__rows"] == 1 and deep["som__cols"] == 8 and deep["som"] is planner.som
+
+
+def test_set_params_builds_the_planner_anew() -> None:
+    _, _, _, rbf, literal = _planners()
+    assert rbf.set_params(only_without_known_path=False, guess_units="no-incoming") is rbf
+    assert rbf.get_params() == {**literal.get_params(), "predictor": rbf.predictor}
+    np.testing.assert_array_equal(rbf.guess_sources_, literal.guess_sources_)  # guessed anew
+    assert rbf.links_.n_links == literal.links_.n_links
+    for goal in range(8):
+        assert rbf.plan_units(0, goal, rng(goal)) == literal.plan_units(0, goal, rng(goal))
+    hood = NeighbourhoodPlanner(*gap_world())
+    assert hood.set_params(max_radius=1).radius_limit == 1
+
+
+def test_set_params_refuses_bad_names_and_values_leaving_the_planner_as_it_was() -> None:
+    _, hood, _, rbf, _ = _planners()
+    before = (rbf.get_params(), rbf.guess_sources_)
+    with pytest.raises(InputError, match="invalid parameter 'max_radius' for RbfPlanner"):
+        rbf.set_params(max_radius=2)
+    with pytest.raises(InputError, match="guess_units must be one of"):
+        rbf.set_params(guess_units="everywhere")
+    assert rbf.get_params() == before[0] and rbf.guess_sources_ is before[1]
+    with pytest.raises(InputError, match="max_radius must be at least 1"):
+        hood.set_params(max_radius=0)
+    assert hood.max_radius is None and hood.radius_limit == 4

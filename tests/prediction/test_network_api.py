@@ -95,3 +95,31 @@ def test_unfitted_estimators_raise_not_fitted_error() -> None:
         with pytest.raises(NotFittedError, match="not fitted yet"):
             call()
     assert not issubclass(NotFittedError, InputError)  # a programming error, not user input
+
+
+def test_get_and_set_params_follow_scikit_learn() -> None:
+    X, Y = _data()
+    net = RBFNetwork(6, eta_o=0.05, solver="lstsq", ridge=0.1, random_state=3)
+    params = net.get_params()
+    assert list(params) == [n for n in inspect.signature(RBFNetwork).parameters]
+    assert params["n_hidden"] == 6 and params["ridge"] == 0.1 and params["random_state"] == 3
+    twin = RBFNetwork(**params)  # an unfitted copy: fits to the same weights
+    np.testing.assert_array_equal(twin.fit(X, Y).weights_, net.fit(X, Y).weights_)
+    fitted_weights = net.weights_
+    assert net.set_params(n_hidden=9, solver="delta") is net
+    assert net.n_hidden == 9 and net.weights_ is fitted_weights  # learned state stays till refit
+    assert net.fit(X, Y).centres_.shape == (9, 2)
+    with pytest.raises(InputError, match="invalid parameter 'hidden' for RBFNetwork"):
+        net.set_params(hidden=3)
+    with pytest.raises(InputError, match="solver must be one of"):  # checked when used
+        net.set_params(solver="adam").fit(X, Y)
+
+
+def test_the_predictor_params_round_trip() -> None:
+    cfg = RbfConfig(hidden_forward=4, hidden_backward=4, hidden_left=3, hidden_right=3)
+    pp = PerceptionPredictor(cfg, random_state=7, n_jobs=1)
+    assert pp.get_params() == {"config": cfg, "random_state": 7, "n_jobs": 1}
+    assert PerceptionPredictor(**pp.get_params()).get_params() == pp.get_params()
+    assert pp.set_params(n_jobs=2).n_jobs == 2
+    with pytest.raises(InputError, match="invalid parameter 'networks_' for PerceptionPredictor"):
+        pp.set_params(networks_=[])

@@ -14,16 +14,11 @@ from subsymbolic.agent import RunRecord
 from subsymbolic.experiment.tasks import Task
 from subsymbolic.perception.som import SelfOrganisingMap
 from subsymbolic.planning.links import ActionLinks
+from subsymbolic.report.arena_figures import plot_run, plot_tasks
+from subsymbolic.report.bar_figures import plot_failure_rates, plot_mean_actions
 from subsymbolic.report.blocks import Heading, Image, Paragraph, Report, Table
-from subsymbolic.report.figures import (
-    link_segments,
-    plot_failure_rates,
-    plot_map,
-    plot_mean_actions,
-    plot_run,
-    plot_tasks,
-    read_csv,
-)
+from subsymbolic.report.figures import read_csv
+from subsymbolic.report.map_figure import link_segments, plot_map
 from subsymbolic.report.render import render_html, render_markdown
 from subsymbolic.world import Arena, load_arena
 

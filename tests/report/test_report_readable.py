@@ -14,9 +14,15 @@ from matplotlib.text import Annotation
 
 from subsymbolic.errors import SubsymbolicError
 from subsymbolic.model import Model
-from subsymbolic.report import arena_plot, figures, report
-from subsymbolic.report.arena_plot import background_rendering, label_offsets, save_figure
+from subsymbolic.report import arena_figures, bar_figures, map_figure, saver
+from subsymbolic.report.blocks import Image, Report
+from subsymbolic.report.render import render_html
+from subsymbolic.report.render_pool import background_rendering
+from subsymbolic.report.saver import save_figure
+from subsymbolic.report.sections.front import scale_banner
+from subsymbolic.report.sections.timings import phase_table
 from subsymbolic.world import load_arena
+from subsymbolic.world.drawing import arena_figure, label_offsets, plot_arena
 
 
 def test_labels_of_close_poses_go_different_ways() -> None:
@@ -31,7 +37,7 @@ def test_task_labels_do_not_all_take_the_same_corner(tmp_path: Path) -> None:
     fig = Figure()
     ax = fig.add_subplot()
     tasks = [((3.0, 1.0, 0.0), (3.1, 1.05, 1.0)), ((3.05, 1.1, 2.0), (3.2, 1.0, 0.5))]
-    arena_plot.plot_arena(ax, load_arena("lab"), tasks=tasks)
+    plot_arena(ax, load_arena("lab"), tasks=tasks)
     offsets = {a.get_text(): a.xyann for a in ax.texts if isinstance(a, Annotation)}
     assert set(offsets) == {"S1", "G1", "S2", "G2"}
     assert len(set(offsets.values())) > 1
@@ -40,20 +46,21 @@ def test_task_labels_do_not_all_take_the_same_corner(tmp_path: Path) -> None:
 def test_map_draws_one_units_links_and_keeps_the_full_drawing(tmp_path: Path,
                                                               tiny_model_dir: Path) -> None:
     model = Model.load(tiny_model_dir)
-    files = figures.plot_map(model.som, model.links, tmp_path / "map.png")
-    full = figures.full_links_path(files.png)
+    files = map_figure.plot_map(model.som, model.links, tmp_path / "map.png")
+    full = map_figure.full_links_path(files.png)
     assert full == tmp_path / "map_links.png"
     assert full.stat().st_size > 0 and full.with_suffix(".pdf").stat().st_size > 0
     with pytest.raises(ValueError, match="not on the"):
-        figures.plot_map(model.som, model.links, tmp_path / "bad.png", unit=10**6)
+        map_figure.plot_map(model.som, model.links, tmp_path / "bad.png", unit=10**6)
 
 
 def _bars(paper: float, ours: float) -> Figure:
     fig = Figure()
     ax = fig.add_subplot()
     nan = math.nan
-    figures._grouped_bars(ax, ["rbf"], 2, {(1, "rbf"): (ours, nan, nan), (2, "rbf"): (nan,) * 3},
-                          {(1, "rbf"): (paper, nan, nan), (2, "rbf"): (5.0, nan, nan)})
+    bar_figures._grouped_bars(ax, ["rbf"], 2,
+                              {(1, "rbf"): (ours, nan, nan), (2, "rbf"): (nan,) * 3},
+                              {(1, "rbf"): (paper, nan, nan), (2, "rbf"): (5.0, nan, nan)})
     return fig
 
 
@@ -76,37 +83,38 @@ def test_na_labels_are_horizontal_and_readable() -> None:
 def test_pose_legend_entries_are_dot_and_arrow() -> None:
     fig = Figure()
     ax = fig.add_subplot()
-    handle = figures._pose_handle("tab:green", "start")
-    legend = ax.legend(handles=[handle], handler_map={figures._PoseHandle: figures._PoseHandler()})
+    handle = arena_figures._pose_handle("tab:green", "start")
+    legend = ax.legend(handles=[handle],
+                       handler_map={arena_figures._PoseHandle: arena_figures._PoseHandler()})
     assert len(legend.legend_handles) == 1
-    artists = figures._PoseHandler().create_artists(legend, handle, 0, 0, 20, 7, 10,
-                                                     fig.transFigure)
+    artists = arena_figures._PoseHandler().create_artists(legend, handle, 0, 0, 20, 7, 10,
+                                                           fig.transFigure)
     assert {type(a) for a in artists} == {FancyArrow, Line2D}
 
 
 def test_background_rendering_writes_the_same_bytes(tmp_path: Path) -> None:
     arena = load_arena("lab")
-    serial = save_figure(arena_plot.arena_figure(arena), tmp_path / "serial" / "a.png")
+    serial = save_figure(arena_figure(arena), tmp_path / "serial" / "a.png")
     with background_rendering(2):
-        forked = save_figure(arena_plot.arena_figure(arena), tmp_path / "forked" / "a.png")
+        forked = save_figure(arena_figure(arena), tmp_path / "forked" / "a.png")
     for one, two in zip(serial, forked, strict=True):
         assert one.read_bytes() == two.read_bytes()
 
 
 def test_a_failing_renderer_is_reported(tmp_path: Path) -> None:
     with pytest.raises(SubsymbolicError, match="could not render"), background_rendering(2):
-        arena_plot.render_figure(Figure(), ((tmp_path / "x.png", "no-such-format", None),))
+        saver.render_figure(Figure(), ((tmp_path / "x.png", "no-such-format", None),))
     assert not (tmp_path / "x.png").exists()
 
 
 def test_phase_table_runs_in_order_with_report_and_total() -> None:
-    table = report._phase_table({"report_s": 9.0, "train_s": 2.0, "explore_s": 1.0,
-                                 "experiment_s": 4.0, "sweep_s": 3.0, "sim_time_s": 99.0}, 0.5)
+    table = phase_table({"report_s": 9.0, "train_s": 2.0, "explore_s": 1.0,
+                         "experiment_s": 4.0, "sweep_s": 3.0, "sim_time_s": 99.0}, 0.5)
     assert table is not None
     assert [r[0] for r in table.rows] == ["explore", "train", "rbf sweep", "experiment",
                                           "report", "total"]
     assert table.rows[-1][1] == "10.5 s"
-    kept = report._phase_table({"report_s": 9.0})
+    kept = phase_table({"report_s": 9.0})
     assert kept is not None and kept.rows[0][1] == "9.0 s (an earlier write)"
 
 
@@ -117,32 +125,31 @@ def test_smoke_runs_are_recognised() -> None:
     assert smoke_run_kind(Config()) is None
     assert smoke_run_kind(load_config(overrides=list(QUICK_OVERRIDES))) == "quick"
     assert smoke_run_kind(load_config(overrides=["experiment.runs=5"])) == "reduced"
-    r = report.Report("t")
-    report._scale_banner(r, load_config(overrides=list(QUICK_OVERRIDES)))
-    assert "Smoke run" in r.blocks[0].text  # type: ignore[union-attr]
+    (banner,) = scale_banner(load_config(overrides=list(QUICK_OVERRIDES)))
+    assert "Smoke run" in banner.text
+    assert scale_banner(Config()) == []
 
 
 def test_html_figures_link_to_their_full_size_files(tmp_path: Path) -> None:
-    save_figure(arena_plot.arena_figure(load_arena("lab")), tmp_path / "figures" / "a")
-    page = report.render_html(report.Report("t", [report.Image("figures/a.png", "cap")]),
-                              tmp_path)
+    save_figure(arena_figure(load_arena("lab")), tmp_path / "figures" / "a")
+    page = render_html(Report("t", [Image("figures/a.png", "cap")]), tmp_path)
     assert '<a href="figures/a.png">' in page and '<a href="figures/a.pdf">PDF</a>' in page
 
 
 def test_an_unchanged_figure_is_not_drawn_again(tmp_path: Path,
                                                 monkeypatch: pytest.MonkeyPatch) -> None:
     drawn: list[str] = []
-    real = arena_plot._render
+    real = saver._render
 
     def counting(fig: Figure, targets: object, dpi: int) -> None:
         drawn.append(fig.axes[0].get_title())
         real(fig, targets, dpi)  # type: ignore[arg-type]
 
-    monkeypatch.setattr(arena_plot, "_render", counting)
+    monkeypatch.setattr(saver, "_render", counting)
     lab = load_arena("lab")
 
     def figure(title: str) -> Figure:
-        fig = arena_plot.arena_figure(lab)
+        fig = arena_figure(lab)
         fig.axes[0].set_title(title)
         return fig
 
@@ -153,13 +160,13 @@ def test_an_unchanged_figure_is_not_drawn_again(tmp_path: Path,
     (tmp_path / "f.pdf").unlink()
     save_figure(figure("b"), tmp_path / "f.png")  # a file missing: drawn again
     assert drawn == ["a", "b", "b"]
-    assert arena_plot.figure_fingerprint(figure("c"), (), 150) == arena_plot.figure_fingerprint(
+    assert saver.figure_fingerprint(figure("c"), (), 150) == saver.figure_fingerprint(
         figure("c"), (), 150)
 
 
 @pytest.mark.parametrize("complete", [True, False])
 def test_a_run_title_fits_the_figure_whole(tmp_path: Path, complete: bool) -> None:
-    from PIL import Image
+    from PIL import Image as PILImage
 
     # the longest titles the paper's experiment makes: two-digit task and run numbers, the
     # longest planner name and end reason, three-digit actions and seconds
@@ -169,8 +176,8 @@ def test_a_run_title_fits_the_figure_whole(tmp_path: Path, complete: bool) -> No
         "trajectory": [[3.0, 1.0, 0.0], [3.2, 1.1, 0.5]],
     }
     out = tmp_path / "run.png"
-    figures.plot_run(load_arena("lab"), rec, (3.0, 1.0, 0.0), (3.8, 1.5, 1.0), out)
-    pixels = np.asarray(Image.open(out).convert("L"))
+    arena_figures.plot_run(load_arena("lab"), rec, (3.0, 1.0, 0.0), (3.8, 1.5, 1.0), out)
+    pixels = np.asarray(PILImage.open(out).convert("L"))
     band = pixels[: pixels.shape[0] // 10]  # the title's two lines
     inked = np.flatnonzero((band < 128).any(axis=0))
     assert inked.size and inked[0] > 0 and inked[-1] < band.shape[1] - 1  # no letter cut off

@@ -15,9 +15,11 @@ from matplotlib.figure import Figure
 from PIL import Image
 
 from subsymbolic.errors import SubsymbolicError
-from subsymbolic.report import arena_plot, figures
-from subsymbolic.report.arena_plot import background_rendering, save_figure
+from subsymbolic.report import arena_figures, render_pool, saver
+from subsymbolic.report.render_pool import RenderPool, background_rendering
+from subsymbolic.report.saver import save_figure
 from subsymbolic.world import Arena, load_arena
+from subsymbolic.world.drawing import arena_figure
 
 
 @pytest.fixture(scope="module")
@@ -37,26 +39,26 @@ def _run(planner: str, traj: list[list[float]], complete: bool, n: int) -> dict[
             "actions_taken": [n % 4] * max(0, len(traj) - 1)}
 
 
-def _runs(out: Path) -> list[figures.RunPlot]:
+def _runs(out: Path) -> list[arena_figures.RunPlot]:
     start, goal = (3.0, 1.0, 0.0), (3.8, 1.5, math.pi / 2)
     return [
-        figures.RunPlot(_run("original", [[3.0, 1.0, 0.0], [3.4, 1.1, 0.3], [3.7, 1.4, 1.2]],
+        arena_figures.RunPlot(_run("original", [[3.0, 1.0, 0.0], [3.4, 1.1, 0.3], [3.7, 1.4, 1.2]],
                              True, 1), start, goal, out / "a.png"),
         # no trajectory: no end pose, another legend
-        figures.RunPlot(_run("rbf", [], False, 2), start, goal, out / "b.png"),
-        figures.RunPlot(_run("neighbourhood", [[3.0, 1.0, 0.0], [2.5, 0.8, 2.0],
+        arena_figures.RunPlot(_run("rbf", [], False, 2), start, goal, out / "b.png"),
+        arena_figures.RunPlot(_run("neighbourhood", [[3.0, 1.0, 0.0], [2.5, 0.8, 2.0],
                                                [2.2, 1.6, 2.5], [2.6, 1.9, 1.0]], False, 3),
                         start, goal, out / "c.png", title="a title of its own"),
-        figures.RunPlot(_run("original", [[3.0, 1.0, 0.0], [3.2, 1.3, 0.9]], True, 4), start,
+        arena_figures.RunPlot(_run("original", [[3.0, 1.0, 0.0], [3.2, 1.3, 0.9]], True, 4), start,
                         goal, out / "d.png"),
     ]
 
 
 def test_png_pixels_are_savefigs(tmp_path: Path, lab: Arena) -> None:
-    fig = arena_plot.arena_figure(lab, trajectory=np.array([[1.0, 1.0], [2.0, 1.5]]))
+    fig = arena_figure(lab, trajectory=np.array([[1.0, 1.0], [2.0, 1.5]]))
     png, _ = save_figure(fig, tmp_path / "a.png")
     reference = io.BytesIO()
-    arena_plot.arena_figure(lab, trajectory=np.array([[1.0, 1.0], [2.0, 1.5]])).savefig(
+    arena_figure(lab, trajectory=np.array([[1.0, 1.0], [2.0, 1.5]])).savefig(
         reference, format="png", dpi=150)
     reference.seek(0)
     with Image.open(reference) as image:
@@ -68,10 +70,10 @@ def test_png_pixels_are_savefigs(tmp_path: Path, lab: Arena) -> None:
 
 def test_plot_runs_draws_plot_runs_figures(tmp_path: Path, lab: Arena) -> None:
     runs = _runs(tmp_path / "many")
-    files = figures.plot_runs(lab, runs, robot_radius_m=0.2)
+    files = arena_figures.plot_runs(lab, runs, robot_radius_m=0.2)
     assert [f.png for f in files] == [r.out for r in runs]
     for run, made in zip(runs, files, strict=True):
-        one = figures.plot_run(lab, run.record, run.start_pose, run.goal_pose,
+        one = arena_figures.plot_run(lab, run.record, run.start_pose, run.goal_pose,
                                tmp_path / "one" / run.out.name, robot_radius_m=0.2,
                                title=run.title)
         assert np.array_equal(_pixels(made.png), _pixels(one.png)), run.out.name
@@ -80,23 +82,23 @@ def test_plot_runs_draws_plot_runs_figures(tmp_path: Path, lab: Arena) -> None:
 
 
 def test_plot_runs_in_the_background_draws_the_same(tmp_path: Path, lab: Arena) -> None:
-    here = figures.plot_runs(lab, _runs(tmp_path / "here"))
+    here = arena_figures.plot_runs(lab, _runs(tmp_path / "here"))
     with background_rendering(2):
-        away = figures.plot_runs(lab, _runs(tmp_path / "away"))
-        assert arena_plot.background_workers() == 2
-    assert arena_plot.background_workers() == 1
+        away = arena_figures.plot_runs(lab, _runs(tmp_path / "away"))
+        assert render_pool.background_workers() == 2
+    assert render_pool.background_workers() == 1
     for one, two in zip(here, away, strict=True):
         assert np.array_equal(_pixels(one.png), _pixels(two.png))
 
 
 def test_plot_runs_draws_nothing_that_is_drawn_already(tmp_path: Path, lab: Arena) -> None:
-    files = figures.plot_runs(lab, _runs(tmp_path))
+    files = arena_figures.plot_runs(lab, _runs(tmp_path))
     before = {f.png: (f.png.stat().st_ino, f.pdf.stat().st_ino) for f in files}
-    again = figures.plot_runs(lab, _runs(tmp_path))  # files are replaced, never rewritten
+    again = arena_figures.plot_runs(lab, _runs(tmp_path))  # files are replaced, never rewritten
     assert {f.png: (f.png.stat().st_ino, f.pdf.stat().st_ino) for f in again} == before
     changed = _runs(tmp_path)
     changed[1] = changed[1]._replace(title="changed")
-    figures.plot_runs(lab, changed)
+    arena_figures.plot_runs(lab, changed)
     assert files[1].png.stat().st_ino != before[files[1].png][0]
     assert files[0].png.stat().st_ino == before[files[0].png][0]
 
@@ -105,10 +107,10 @@ def test_a_run_figures_fingerprint_does_not_depend_on_the_runs_before_it(
         tmp_path: Path, lab: Arena) -> None:
     # each run is drawn after the others on one reused figure; its fingerprint is that of the
     # run alone, so a later report with fewer (or other) runs before it keeps its files
-    files = figures.plot_runs(lab, _runs(tmp_path))
+    files = arena_figures.plot_runs(lab, _runs(tmp_path))
     before = [(f.png.stat().st_ino, f.pdf.stat().st_ino) for f in files]
     for k in range(1, len(files)):
-        again = figures.plot_runs(lab, _runs(tmp_path)[k:k + 1])
+        again = arena_figures.plot_runs(lab, _runs(tmp_path)[k:k + 1])
         assert (again[0].png.stat().st_ino, again[0].pdf.stat().st_ino) == before[k], k
 
 
@@ -119,15 +121,42 @@ def test_plot_runs_lays_a_figure_out_again_when_its_title_grows(tmp_path: Path,
     runs = _runs(tmp_path / "many")
     runs.insert(1, runs[0]._replace(out=tmp_path / "many" / "tall.png",
                                     title="a title\nof three lines"))
-    files = figures.plot_runs(lab, runs)
+    files = arena_figures.plot_runs(lab, runs)
     for run, made in zip(runs, files, strict=True):
-        one = figures.plot_run(lab, run.record, run.start_pose, run.goal_pose,
+        one = arena_figures.plot_run(lab, run.record, run.start_pose, run.goal_pose,
                                tmp_path / "one" / run.out.name, title=run.title)
         assert np.array_equal(_pixels(made.png), _pixels(one.png)), run.out.name
 
 
-def test_small_waiting_figures_go_to_one_renderer(tmp_path: Path) -> None:
-    pool = arena_plot._Background(2)
+class _Gate:
+    """A pipe that forked renderers wait on until the test opens it: a job that blocks on it
+    keeps its renderer busy for exactly as long as the test wants, with no sleep."""
+
+    def __init__(self) -> None:
+        self.read_end, self.write_end = os.pipe()
+
+    def wait(self) -> None:
+        """In a renderer: block until the gate opens."""
+        assert os.read(self.read_end, 1) == b"1"
+
+    def open(self, waiting: int) -> None:
+        """Let ``waiting`` renderers through."""
+        os.write(self.write_end, b"1" * waiting)
+
+    def close(self) -> None:
+        os.close(self.read_end)
+        os.close(self.write_end)
+
+
+@pytest.fixture
+def gate() -> Any:
+    g = _Gate()
+    yield g
+    g.close()
+
+
+def _counting_forks(pool: RenderPool) -> list[list[str]]:
+    """Record what each renderer the pool forks is given."""
     forks: list[list[str]] = []
     fork = pool._fork
 
@@ -136,18 +165,25 @@ def test_small_waiting_figures_go_to_one_renderer(tmp_path: Path) -> None:
         fork(batch)
 
     pool._fork = counted  # type: ignore[method-assign]
+    return forks
 
-    def write(name: str, pause_s: float = 0.0) -> None:
-        import time
 
-        time.sleep(pause_s)
+def test_small_waiting_figures_go_to_one_renderer(tmp_path: Path, gate: _Gate) -> None:
+    pool = RenderPool(2)
+    forks = _counting_forks(pool)
+
+    def write(name: str, wait: bool = False) -> None:
+        if wait:
+            gate.wait()
         (tmp_path / name).write_text("x")
 
-    pool.submit(lambda: write("busy", 0.5), "busy")
-    pool.submit(lambda: write("busy too", 0.5), "busy too")
-    for name in ("a", "b", "c", "d"):  # both renderers are busy: these wait
+    pool.submit(lambda: write("busy", wait=True), "busy")
+    pool.submit(lambda: write("busy too", wait=True), "busy too")
+    for name in ("a", "b", "c", "d"):  # both renderers are busy (at the gate): these wait
         pool.submit(lambda name=name: write(name), name)
-    pool.submit(lambda: write("big"), "big", weight=arena_plot._MIN_SHARE + 1)
+    pool.submit(lambda: write("big"), "big", weight=render_pool._MIN_SHARE + 1)
+    assert forks == [["busy"], ["busy too"]] and len(pool.pending) == 5
+    gate.open(2)
     pool.drain()
     assert not pool.failures
     # a share each: the small ones together (a fork costs about as much as drawing a small
@@ -162,9 +198,9 @@ def test_a_figures_weight_counts_its_arrows_and_markers() -> None:
     ax = fig.add_subplot()
     n = 1200
     ax.quiver(np.zeros(n), np.zeros(n), np.ones(n), np.ones(n))  # its paths: made when drawn
-    assert arena_plot._weight(fig) == 1 + n // 500
+    assert saver.figure_weight(fig) == 1 + n // 500
     ax.scatter(np.zeros(n), np.zeros(n))  # one path, n offsets
-    assert arena_plot._weight(fig) == 1 + 2 * (n // 500)
+    assert saver.figure_weight(fig) == 1 + 2 * (n // 500)
 
 
 def test_an_unsampled_image_is_nearest_in_the_png_and_its_own_size_in_the_pdf(
@@ -195,51 +231,60 @@ def _pdf_image_sizes(pdf: Path) -> list[tuple[int, int]]:
 
 
 def test_a_failing_figure_in_a_batch_is_named_and_the_others_are_written(
-        tmp_path: Path) -> None:
-    pool = arena_plot._Background(1)
+        tmp_path: Path, gate: _Gate) -> None:
+    pool = RenderPool(1)
+    forks = _counting_forks(pool)
 
-    def write(name: str) -> None:
+    def write(name: str, wait: bool = False) -> None:
+        if wait:
+            gate.wait()
         (tmp_path / name).write_text("x")
 
     def fail() -> None:
         raise RuntimeError("no such thing")
 
-    pool.submit(lambda: write("first"), "first")
-    # one worker busy: the next three wait, then go to renderers in batches
+    pool.submit(lambda: write("first", wait=True), "first")
+    # the one worker is busy (at the gate): the next three wait, then go to one renderer
     pool.submit(lambda: write("second"), "second")
     pool.submit(fail, "the broken one")
     pool.submit(lambda: write("fourth"), "fourth")
+    gate.open(1)
     pool.drain()
+    assert forks == [["first"], ["second", "the broken one", "fourth"]]
     assert pool.failures == ["the broken one: RuntimeError: no such thing"]
     assert {p.name for p in tmp_path.iterdir()} == {"first", "second", "fourth"}
 
 
-def test_after_an_error_no_waiting_figure_is_drawn(tmp_path: Path) -> None:
-    pool = arena_plot._Background(1)
+def test_after_an_error_no_waiting_figure_is_drawn(tmp_path: Path, gate: _Gate) -> None:
+    pool = RenderPool(1)
 
-    def write(name: str, pause_s: float = 0.0) -> None:
-        import time
-
-        time.sleep(pause_s)
+    def write(name: str, wait: bool = False) -> None:
+        if wait:
+            gate.wait()
         (tmp_path / name).write_text("x")
 
-    pool.submit(lambda: write("running", 0.3), "running")
+    pool.submit(lambda: write("running", wait=True), "running")
     pool.submit(lambda: write("waiting"), "waiting")  # the one worker is busy: it waits
+    assert len(pool.pending) == 1
+    gate.open(1)
     pool.drain(render_pending=False)  # what background_rendering does after an error
     assert [p.name for p in tmp_path.iterdir()] == ["running"]
 
 
-def test_renderers_do_not_reap_other_children(tmp_path: Path, lab: Arena) -> None:
+def test_renderers_do_not_reap_other_children(tmp_path: Path, lab: Arena,
+                                              gate: _Gate) -> None:
     pid = os.fork()
     if pid == 0:  # a child of the caller's own, alive while the renderers come and go
-        import time
-
-        time.sleep(1.0)
-        os._exit(7)
+        try:
+            gate.wait()
+        finally:
+            os._exit(7)
     try:
         with background_rendering(2):
-            save_figure(arena_plot.arena_figure(lab), tmp_path / "a.png")
+            save_figure(arena_figure(lab), tmp_path / "a.png")
+        assert os.waitpid(pid, os.WNOHANG) == (0, 0)  # still there, not reaped by the pool
     finally:
+        gate.open(1)
         _, status = os.waitpid(pid, 0)
     assert os.WEXITSTATUS(status) == 7
 
@@ -253,33 +298,62 @@ def test_the_fingerprint_sees_tick_labels_without_making_ticks() -> None:
         return fig
 
     one, two = figure(["a", "b"]), figure(["a", "c"])
-    key = arena_plot.figure_fingerprint(one, (), 150)
-    assert key != arena_plot.figure_fingerprint(two, (), 150)
-    assert key == arena_plot.figure_fingerprint(figure(["a", "b"]), (), 150)
-    assert key == arena_plot.figure_fingerprint(one, (), 150)  # asking again changes nothing
+    key = saver.figure_fingerprint(one, (), 150)
+    assert key != saver.figure_fingerprint(two, (), 150)
+    assert key == saver.figure_fingerprint(figure(["a", "b"]), (), 150)
+    assert key == saver.figure_fingerprint(one, (), 150)  # asking again changes nothing
 
 
 def test_a_renderer_failure_raises(tmp_path: Path) -> None:
     with pytest.raises(SubsymbolicError, match=r"could not render.*x\.png"), \
             background_rendering(2):
-        arena_plot.run_in_background(lambda: save_figure(Figure(), tmp_path / "y.txt"), "x.png")
+        render_pool.run_in_background(lambda: save_figure(Figure(), tmp_path / "y.txt"), "x.png")
 
 
 def test_the_report_leaves_the_collector_as_it_found_it(tmp_path: Path) -> None:
-    from subsymbolic.report.report import build_report
+    from subsymbolic.report.report import write_report
 
     assert gc.get_freeze_count() == 0
     with pytest.raises(SubsymbolicError):
-        build_report(tmp_path / "missing")
+        write_report(tmp_path / "missing")
     assert gc.get_freeze_count() == 0  # what it froze, it unfroze
-    gc.freeze()  # the caller's own frozen objects stay frozen
+    own = [object()]  # the caller's own frozen objects stay frozen
+    gc.freeze()
     try:
-        frozen = gc.get_freeze_count()
         with pytest.raises(SubsymbolicError):
-            build_report(tmp_path / "missing")
-        assert gc.get_freeze_count() >= frozen > 0
+            write_report(tmp_path / "missing")
+        assert gc.get_freeze_count() > 0
+        assert all(o is not own for o in gc.get_objects())  # not back in a generation
     finally:
         gc.unfreeze()
+    assert any(o is own for o in gc.get_objects())
+
+
+def test_building_a_report_writes_nothing_and_names_every_figure_it_draws(
+        tmp_path: Path, tiny_model_dir: Path) -> None:
+    from report_rundir import build_run_dir
+
+    from subsymbolic.experiment.rundir import RunDirFiles
+    from subsymbolic.report.blocks import Gallery, Image
+    from subsymbolic.report.report import DRAW_ORDER, build_report
+    from subsymbolic.report.sections import ReportInputs
+
+    files = RunDirFiles.of(build_run_dir(tmp_path, tiny_model_dir))
+    config = files.read_config()
+    inputs = ReportInputs(root=files.path, figures_dir=files.figures_dir, config=config,
+                          tasks=files.read_tasks(), results=files.read_results(config),
+                          arena=files.read_arena(config), model=files.read_model(),
+                          timings=files.read_timings(), sweep=files.read_sweep())
+    before = sorted(p.relative_to(files.path) for p in files.path.rglob("*"))
+    report = build_report(inputs)
+    assert sorted(p.relative_to(files.path) for p in files.path.rglob("*")) == before
+    steps = [job.step for job in report.figures]
+    assert steps == sorted(steps, key=DRAW_ORDER.index)  # the example runs first
+    for job in report.figures:
+        job.draw()
+    images = [b for b in report.blocks if isinstance(b, Image)]
+    images += [i for b in report.blocks if isinstance(b, Gallery) for i in b.images]
+    assert images and all((files.path / i.path).is_file() for i in images)
 
 
 def test_a_bad_model_stops_the_report_before_any_figure_is_written(
@@ -300,11 +374,11 @@ def test_a_bad_model_stops_the_report_before_any_figure_is_written(
 
 
 def test_held_figures_are_written_on_release(tmp_path: Path, lab: Arena) -> None:
-    with background_rendering(2, hold=True):
-        assert arena_plot.writes_held()
-        png, _ = save_figure(arena_plot.arena_figure(lab), tmp_path / "a.png")
-        arena_plot.release_writes()
-        assert not arena_plot.writes_held()
-        later, _ = save_figure(arena_plot.arena_figure(lab), tmp_path / "b.png")
+    with background_rendering(2, hold=True) as pool:
+        assert pool.held
+        png, _ = save_figure(arena_figure(lab), tmp_path / "a.png")
+        pool.release()
+        assert not pool.held
+        later, _ = save_figure(arena_figure(lab), tmp_path / "b.png")
     assert png.is_file() and later.is_file()
-    assert not arena_plot.writes_held()
+    assert not render_pool.active().held

@@ -397,14 +397,16 @@ def test_user_arena_file_and_find_studies(tmp_path: Path) -> None:
     assert "data:image/png;base64," in render_html(Report("r", blocks), same.path)
     assert paper_report_blocks(other.path) == []
     # and the paper report's study section is made of exactly these blocks
-    from subsymbolic.report.report import _study_section
+    from subsymbolic.report.sections import ReportInputs
+    from subsymbolic.report.sections.studies import studies
 
-    section = Report("r", [])
-    _study_section(section, same.path, base)
+    def inputs(root: Path, config: Config) -> ReportInputs:
+        return ReportInputs(root=root, figures_dir=root / "figures", config=config, tasks=[],
+                            results=[], arena=None, model=None, timings=None, sweep=None)
+
+    section = studies(inputs(same.path, base))
     assert render_markdown(section) == text
-    empty = Report("r", [])
-    _study_section(empty, other.path, _tiny())
-    assert empty.blocks == []
+    assert studies(inputs(other.path, _tiny())).blocks == []
 
 
 def test_a_malformed_index_is_refused(tmp_path: Path) -> None:

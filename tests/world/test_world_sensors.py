@@ -19,7 +19,7 @@ from world_helpers import write_arena
 from subsymbolic.config import RobotConfig, load_config
 from subsymbolic.errors import InputError
 from subsymbolic.world import SonarRobotEnv, World, load_arena
-from subsymbolic.world import geometry as g
+from subsymbolic.world import _kernels as kernels
 from subsymbolic.world.arena import DEFAULT_COLOUR, arena_from_dict
 from subsymbolic.world.sensors import SensorSuite
 
@@ -165,7 +165,7 @@ def test_default_suite_is_the_sonar_ring_bit_for_bit() -> None:
         z = rng_b.standard_normal(16)
         theirs = np.empty(16)
         s = world.sonars
-        g.sonar_readings(pose[0], pose[1], world.pose[2], s.mount_dir, s.ray_dir,
+        kernels.sonar_readings(pose[0], pose[1], world.pose[2], s.mount_dir, s.ray_dir,
                          world.geometry.segments, world.geometry.circles, s.params, z, theirs)
         assert np.array_equal(ours, theirs)
     assert rng_a.bit_generator.state == rng_b.bit_generator.state
@@ -342,13 +342,13 @@ def test_joined_panels_are_the_same_surfaces() -> None:
         x, y, h = world.random_pose_near_wall(rng, 0.2, 1.5)
         joined, panels = np.empty(16), np.empty(16)
         for segs, out in ((geo.segments, joined), (geo.look_segments, panels)):
-            g.sonar_readings(x, y, h, s.mount_dir, s.ray_dir, segs, geo.circles, s.params,
+            kernels.sonar_readings(x, y, h, s.mount_dir, s.ray_dir, segs, geo.circles, s.params,
                              np.zeros(0), out)
         np.testing.assert_allclose(joined, panels, rtol=0, atol=1e-9)
         a, z = int(rng.integers(4)), rng.standard_normal(3)
-        one = g.step_kernel(x, y, h, a, z, mp, geo.segments, geo.circles, geo.poly_xy,
+        one = kernels.step_kernel(x, y, h, a, z, mp, geo.segments, geo.circles, geo.poly_xy,
                             geo.poly_start)
-        two = g.step_kernel(x, y, h, a, z, mp, geo.look_segments, geo.circles, geo.poly_xy,
+        two = kernels.step_kernel(x, y, h, a, z, mp, geo.look_segments, geo.circles, geo.poly_xy,
                             geo.poly_start)
         np.testing.assert_allclose(one[:4], two[:4], rtol=0, atol=1e-9)
         assert one[4] == two[4]

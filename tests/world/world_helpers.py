@@ -1,7 +1,7 @@
 """Independent oracles and small arenas for the world tests.
 
 The oracles are deliberately plain Python / NumPy and share no code with the Numba kernels of
-``subsymbolic.world.geometry``.
+``subsymbolic.world._kernels``.
 """
 
 from __future__ import annotations

@@ -9,11 +9,13 @@ import typer
 from subsymbolic._version import __version__
 from subsymbolic.cli import (
     arena,
+    benchmark,
     data,
     experiment,
     model,
     planners,
     rbf,
+    rosbag,
     study,
 )
 from subsymbolic.cli._common import print_error
@@ -44,7 +46,7 @@ def _root(
     """Subsymbolic action planning for mobile robots (Pisokas & Nehmzow)."""
 
 
-for _module in (arena, data, model, rbf, experiment, study, planners):
+for _module in (arena, data, model, rbf, experiment, study, planners, benchmark, rosbag):
     _module.register(app)
 
 

@@ -45,8 +45,9 @@ def show_command(
     """Draw an arena: walls, objects, task area (grey), exploration region (dashed)."""
     from subsymbolic.io import write_group
     from subsymbolic.outputs import check_output
-    from subsymbolic.report.arena_plot import arena_figure, save_figure
+    from subsymbolic.report.saver import save_figure
     from subsymbolic.world.arena import load_arena
+    from subsymbolic.world.drawing import arena_figure
 
     check_output(out, "figure", force=force, beside=(".png", ".pdf"))
     world_arena = load_arena(arena)

@@ -14,7 +14,6 @@ import numpy as np
 import typer
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
 
-from subsymbolic.actions import ACTION_NAMES
 from subsymbolic.cli._common import (
     ForceOpt,
     check_count,
@@ -24,7 +23,7 @@ from subsymbolic.cli._common import (
     printable,
     say,
 )
-from subsymbolic.cli.env import EnvArgOpt, EnvOpt, parse_env_args
+from subsymbolic.cli.env import ActionsOpt, EnvArgOpt, EnvOpt, ObsKeyOpt, WrapperOpt, env_spec
 from subsymbolic.errors import InputError
 from subsymbolic.exploration import Experience, explore_arena
 from subsymbolic.outputs import check_output
@@ -47,11 +46,14 @@ def _save_saying_folders(exp: Experience, out: Path) -> None:
 
 
 def _counts_text(exp: Experience) -> str:
-    counts = exp.action_counts()
+    from subsymbolic.gym import action_names_of
+
+    names = action_names_of(exp)
+    counts = exp.action_counts()[: len(names)]
     n = max(exp.n_samples, 1)
     return ", ".join(
         f"{name} {int(c)} ({100.0 * int(c) / n:.1f} %)"
-        for name, c in zip(ACTION_NAMES, counts, strict=True)
+        for name, c in zip(names, counts, strict=True)
     )
 
 
@@ -95,6 +97,9 @@ def explore(
     force: ForceOpt = False,
     env: EnvOpt = None,
     env_arg: EnvArgOpt = None,
+    wrapper: WrapperOpt = None,
+    obs_key: ObsKeyOpt = None,
+    actions: ActionsOpt = None,
 ) -> None:
     """Explore an arena (or, with --env, a Gymnasium environment) at random; save the triples.
 
@@ -103,6 +108,9 @@ def explore(
 
     if env is not None and arena is not None:
         raise InputError("give --arena or --env, not both", "--arena")
+    for option, value in (("--wrapper", wrapper), ("--obs-key", obs_key), ("--actions", actions)):
+        if env is None and value is not None:
+            raise InputError("is used only with --env", option)
 
     check_count(steps, "--steps", MAX_STEPS)
     check_seed(seed)
@@ -120,13 +128,12 @@ def explore(
     ) as bar:
         task = bar.add_task("explore", total=n_steps)
         if env is not None:
-            from subsymbolic.gym_method import explore_env
+            from subsymbolic.gym import explore_env
 
             exp = explore_env(
-                env,
+                env_spec(env, env_arg, wrapper, obs_key, actions),
                 n_steps,
                 seed if seed is not None else cfg.seed,
-                env_kwargs=parse_env_args(env_arg),
                 progress=lambda n: bar.advance(task, n),
             )
         else:
@@ -175,10 +182,13 @@ def dataset_info(
     say(str(path))
     for line in _summary_lines(exp):
         say(line)
+    from subsymbolic.gym import reading_unit
+
     both = np.concatenate([exp.before, exp.after])
-    say(
-        f"ranges: min {both.min():.3f} m, max {both.max():.3f} m, mean {both.mean():.3f} m"
-    )
+    unit = f" {reading_unit(exp)}" if reading_unit(exp) else ""
+    what = "ranges" if unit else "readings (no unit)"
+    say(f"{what}: min {both.min():.3f}{unit}, max {both.max():.3f}{unit}, "
+        f"mean {both.mean():.3f}{unit}")
     if np.isfinite(exp.duration_s).any():
         say(
             f"time: {np.nansum(exp.duration_s):.1f} s "

@@ -26,6 +26,7 @@ from subsymbolic.cli._common import (
 )
 from subsymbolic.config import Config
 from subsymbolic.errors import InputError
+from subsymbolic.presets import EXPLORATIONS, QUICK_EXPLORATIONS
 
 config_app = typer.Typer(help="Show the resolved configuration.", no_args_is_help=True)
 
@@ -137,22 +138,31 @@ def _run_phases(
     sweep: bool = False,
     report: bool = False,
     extend: bool = False,
+    explorations: int = 1,
 ) -> None:
     from subsymbolic.outputs import check_run_directory
-    from subsymbolic.pipeline import PhaseProgress, RunDirectory
+    from subsymbolic.pipeline import PhaseProgress
     from subsymbolic.prediction.sweep import QUICK_SWEEP_SIZES, SWEEP_SIZES
+    from subsymbolic.studies.reproduction import Reproduction
 
     check_count(workers, "--workers")
+    check_count(explorations, "--seeds")
     t0 = time.perf_counter()
     cfg_now = _resolve(config, set_, quick)
     check_run_directory(run_dir)
-    rd = RunDirectory(run_dir, cfg_now, extend=extend)
+    reproduction = Reproduction(run_dir, cfg_now, explorations=explorations, extend=extend)
+    rd = reproduction.run_directory
     cfg = rd.config
     exp = cfg.experiment
+    others = (
+        "" if explorations == 1 else
+        f"; and {explorations - 1} more exploration{'s' if explorations > 2 else ''} (seeds "
+        f"{', '.join(map(str, reproduction.seeds[1:]))}) in {escape(str(rd.explorations_dir))}"
+    )
     console.print(
         f"run directory [bold]{escape(str(rd.path))}[/]: arena {escape(cfg.arena)}, "
         f"seed {cfg.seed}, "
-        f"{exp.tasks} tasks x {exp.runs} runs x {len(exp.planners)} planners"
+        f"{exp.tasks} tasks x {exp.runs} runs x {len(exp.planners)} planners{others}"
     )
     if rd.extension is not None and rd.extension.differences:
         console.print(f"extended: {escape(str(rd.extension))}")
@@ -167,11 +177,13 @@ def _run_phases(
 
         sweep_bar = _phase_bar(progress, "rbf sweep")
         experiment_bar = _ExperimentBar(progress, scheduler)
+        explorations_bar = _phase_bar(progress, "explorations")
         report_bar = _ReportBar(progress)
-        made = rd.reproduce(
+        made = reproduction.run(
+            explorations_progress=explorations_bar,
             sweep_sizes=(QUICK_SWEEP_SIZES if quick else SWEEP_SIZES) if sweep else None,
             report=report,
-            executor=executor,
+            executor=executor,  # type: ignore[arg-type]
             workers=workers,
             scheduler=scheduler,
             progress=PhaseProgress(
@@ -196,6 +208,12 @@ def _run_phases(
         f"{summary['links']} links"
     )
     console.print(f"experiment: {made} runs made now, {rd.count()} of {total} in the store")
+    if explorations > 1:
+        kept = len(rd.read_explorations(cfg))
+        console.print(
+            f"explorations: {kept + 1} of {explorations} finished (the root seed's and "
+            f"{kept} more); the report judges every claim over all of them"
+        )
     if report:
         console.print(
             f"report: [bold]{escape(str(rd.report_html_path))}[/] "
@@ -216,6 +234,16 @@ def reproduce(
     scheduler: SchedulerOpt = None,
     sweep: Annotated[bool, typer.Option(help="Make Fig. 6 (RBF size sweep).")] = True,
     extend: ExtendOpt = False,
+    seeds: Annotated[
+        int | None,
+        typer.Option(
+            "--seeds",
+            help=f"Explorations in all (default {EXPLORATIONS}; {QUICK_EXPLORATIONS} with "
+            "--quick): the root seed's (full report, figures, sweep) and seeds-1 more derived "
+            "from it (runs only, under OUT/explorations/); the verdicts pool them. 1: the "
+            "single exploration of the paper.",
+        ),
+    ] = None,
 ) -> None:
     """The paper's whole experiment: explore, train, experiment (5 x 22 x 3 runs), report.
 
@@ -234,6 +262,9 @@ def reproduce(
         scheduler=scheduler,
         report=True,
         extend=extend,
+        explorations=seeds if seeds is not None else (
+            QUICK_EXPLORATIONS if quick else EXPLORATIONS
+        ),
     )
 
 
@@ -281,16 +312,18 @@ def export(
 
     if format_ not in ("csv", "parquet"):
         raise InputError(f"unknown format {format_!r}; choose csv or parquet", "--format")
-    store_path = RunDirFiles(run_dir).store_path
+    files = RunDirFiles(run_dir)
+    store_path = files.store_path
     if file_kind(store_path) != "file":
         raise InputError(f"no {RESULTS_FILE} here; run `subsymbolic experiment` first", run_dir)
     target = out or run_dir / f"results.{format_}"
     check_output(target, "csv" if format_ == "csv" else "parquet", force=force, busy_ok=out is None)
     with ResultsStore.open_readonly(store_path) as store:
+        experiment = files.read_config().experiment  # the tolerances of the `arrived` column
         if format_ == "csv":
-            store.to_csv(target)
+            store.to_csv(target, experiment)
         else:
-            store.to_parquet(target)
+            store.to_parquet(target, experiment)
         n = store.count()
     console.print(f"{n} runs written to {escape(str(target))}")
 

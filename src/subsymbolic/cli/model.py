@@ -28,9 +28,11 @@ map_app = typer.Typer(help="Inspect a trained map.", no_args_is_help=True)
 
 
 
-def _print_summary(summary: dict[str, object]) -> None:
+def _print_summary(summary: dict[str, object], unit: str = "m") -> None:
+    """Print the training summary; ``unit`` is the readings' (``""`` for scaled readings)."""
+    u, per = (f" {unit}", f" ({unit})") if unit else (" (scaled readings)", "")
     console.print(
-        f"map {summary['map']}: quantisation error {summary['quantisation_error_m']:.4f} m, "
+        f"map {summary['map']}: quantisation error {summary['quantisation_error_m']:.4f}{u}, "
         f"topographic error {summary['topographic_error']:.4f}"
     )
     console.print(
@@ -45,9 +47,9 @@ def _print_summary(summary: dict[str, object]) -> None:
             "action",
             "hidden",
             "stop iter",
-            "train RMS (m)",
-            "val RMS (m)",
-            "mean RMS (m)",
+            f"train RMS{per}",
+            f"val RMS{per}",
+            f"mean RMS{per}",
         ):
             table.add_column(col, justify="right")
         for row in rbf:
@@ -82,6 +84,7 @@ def train(
     """
     from subsymbolic.config import load_config
     from subsymbolic.exploration import Experience
+    from subsymbolic.gym import reading_unit
     from subsymbolic.model import train_model
 
     check_seed(seed)
@@ -100,7 +103,7 @@ def train(
         )
     check_output(out, "model", force=force)  # again: the path may have changed meanwhile
     model.save(out)
-    _print_summary(model.summary())
+    _print_summary(model.summary(), reading_unit(model.experience))
     console.print(f"model written to {escape(str(out))}")
 
 
@@ -160,7 +163,6 @@ def plan(
     from subsymbolic.io import atomic_write_json
     from subsymbolic.model import Model
     from subsymbolic.seeding import plan_rng
-    from subsymbolic.world import World, load_arena
 
     check_seed(seed)
     if time_limit_s is not None and not (math.isfinite(time_limit_s) and time_limit_s > 0):
@@ -180,27 +182,20 @@ def plan(
             model_dir, env, env_arg, planner, start, goal, seed, episodes, max_actions, json_out
         )
         return
+    goal_pose = parse_pose(goal, "goal")
     if start is None:
         raise InputError("a start pose is needed (x,y,deg)", "--start")
     start_pose = parse_pose(start, "start")
-    goal_pose = parse_pose(goal, "goal")
     model = Model.load(model_dir)
-    world = World(load_arena(arena or model.config.arena), model.config.robot)
-    trained_on = model.som.n_features_in_
-    if world.n_sensors != trained_on:  # e.g. a model of a real robot's log with other sensors
-        modalities = ", ".join(model.config.robot.sensors.modalities)
-        raise InputError(
-            f"the model's map was trained on perceptions of {trained_on} readings, but the "
-            f"simulated robot of its configuration ({modalities}) gives {world.n_sensors}; "
-            "plan with the robot the data came from (or --env, for a Gymnasium environment)",
-            model_dir,
-        )
+    try:
+        world = model.world(arena)
+    except InputError as e:
+        raise InputError(e.message, e.path or model_dir) from None
     for what, pose in (("start", start_pose), ("goal", goal_pose)):
         check_pose(world, pose, what, f"--{what}")
-    the_planner = model.planner(planner)
-    rng = plan_rng(seed)
-    limit = time_limit_s if time_limit_s is not None else model.config.experiment.time_limit_s
-    record = run_task(world, model.som, the_planner, start_pose, goal_pose, rng, time_limit_s=limit)
+    record = run_task(
+        world, model, planner, start_pose, goal_pose, plan_rng(seed), time_limit_s=time_limit_s
+    )
     status = "[green]complete[/]" if record.complete else "[red]incomplete[/]"
     console.print(
         f"{record.planner}: {status} ({record.reason}) after {record.actions} actions, "
@@ -217,7 +212,7 @@ def plan(
     if json_out is not None:
         atomic_write_json(json_out, record.to_dict())
     if plot is not None:
-        from subsymbolic.report.figures import plot_run
+        from subsymbolic.report.arena_figures import plot_run
 
         with write_group():
             plot_run(world.arena, record, start_pose, goal_pose, plot)
@@ -232,7 +227,7 @@ def map_show(
     """Draw the map's U-matrix with one unit's action-links and per-unit link counts; every
     link at once goes to a second figure beside it (``<stem>_links.png`` and ``.pdf``)."""
     from subsymbolic.model import Model
-    from subsymbolic.report.figures import full_links_path, plot_map
+    from subsymbolic.report.map_figure import full_links_path, plot_map
 
     check_output(out, "figure", force=force, beside=(".png", ".pdf", ".csv"))
     full = full_links_path(out)

@@ -9,7 +9,12 @@
 * :mod:`~subsymbolic.experiment.lock` — the run directory's lock.
 * :mod:`~subsymbolic.experiment.rundir` — every run-directory file name and reader.
 * :mod:`~subsymbolic.experiment.export` — the store as CSV or Parquet.
-* :mod:`~subsymbolic.experiment.stats` — Tables 1 and 2, t-tests, Fisher tests, aliasing, claims.
+* :mod:`~subsymbolic.experiment.stats` — Tables 1 and 2, intervals, t-tests, Fisher tests, aliasing.
+* :mod:`~subsymbolic.experiment.success` — the two readings of success (goal unit, arrived).
+* :mod:`~subsymbolic.experiment.claims` — the paper's claims judged by one rule
+  (:mod:`~subsymbolic.experiment.judge`, :mod:`~subsymbolic.experiment.claim_kinds`,
+  :mod:`~subsymbolic.experiment.significance`).
+* :mod:`~subsymbolic.experiment.diagnostics` — why runs fail.
 * :mod:`~subsymbolic.experiment.study` — ``subsymbolic study``: conditions x seeds.
 * :mod:`~subsymbolic.experiment.hypothesis` — the paper's hypothesis: arena x perception.
 """

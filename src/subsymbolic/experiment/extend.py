@@ -17,8 +17,8 @@ those, and only those, are *sound to extend*:
 ``experiment.planners`` appended to
     A planner's runs are seeded by its position in the list: planners added *after* the existing
     ones leave the existing planners' runs unchanged (inserting or reordering does not).
-``experiment.far_from_goal_m``
-    Only the report uses it (the aliasing threshold).
+``experiment.far_from_goal_m``, ``experiment.arrival_heading_deg``
+    Only the report uses them (the aliasing threshold, the arrival tolerances).
 
 Anything else (the seed, the arena, the robot, the exploration, the map, the RBF networks, the
 planner settings, the time limit, fewer runs, tasks or planners, ...) changes what is already
@@ -79,7 +79,8 @@ EXTEND_FLAG: Final = "--extend"
 _WHAT_EXTENDS: Final = (
     f"{EXTEND_FLAG} only adds runs, tasks or planners (a larger experiment.runs or "
     "experiment.tasks, planners appended to experiment.planners, poses appended to "
-    "experiment.task_poses) or takes a new experiment.far_from_goal_m"
+    "experiment.task_poses) or takes a new experiment.far_from_goal_m or "
+    "experiment.arrival_heading_deg"
 )
 
 #: Why a key outside ``experiment`` cannot change in an existing directory, by its first part.
@@ -172,8 +173,8 @@ def _reason(key: str, old: Any, new: Any, saved: Config, wanted: Config) -> str 
             return None
         return ("a run's seed follows its planner's position in experiment.planners: keep the "
                 f"planners {', '.join(old_t)} first, in that order, and append the new ones")
-    if key == "experiment.far_from_goal_m":
-        return None  # only the report's aliasing analysis uses it
+    if key in ("experiment.far_from_goal_m", "experiment.arrival_heading_deg"):
+        return None  # only the report's aliasing and arrival readings use them
     if key in _EXPERIMENT_REASONS:
         return _EXPERIMENT_REASONS[key]
     section = key.split(".", 1)[0]

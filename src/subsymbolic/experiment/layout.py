@@ -12,6 +12,7 @@ __all__ = [
     "ARENA_FILE",
     "CONFIG_FILE",
     "DATASET_FILE",
+    "EXPLORATIONS_DIR",
     "FIGURES_DIR",
     "GUARD_FILE",
     "LOCK_FILE",
@@ -41,5 +42,7 @@ LOCK_FILE: Final = "experiment.lock"
 #: The guard file that makes taking the lock atomic (``subsymbolic.experiment.lock``).
 GUARD_FILE: Final = f".{LOCK_FILE}.guard"
 FIGURES_DIR: Final = "figures"
+#: The other explorations of ``reproduce`` (a study directory: seeds derived from the root seed).
+EXPLORATIONS_DIR: Final = "explorations"
 REPORT_MD_FILE: Final = "report.md"
 REPORT_HTML_FILE: Final = "report.html"

@@ -12,6 +12,7 @@ One experiment lives in one directory::
     timings.json     seconds per phase, optional
     experiment.lock  held while an experiment writes
     figures/         every figure of the report (PNG, PDF, CSV)
+    explorations/    the other explorations of ``reproduce`` (a study directory), optional
     report.md, report.html
 
 :class:`RunDirFiles` names every path and reads every file back with the same rules wherever
@@ -52,6 +53,7 @@ from subsymbolic.experiment.layout import (
     ARENA_FILE,
     CONFIG_FILE,
     DATASET_FILE,
+    EXPLORATIONS_DIR,
     FIGURES_DIR,
     LOCK_FILE,
     MODEL_DIR,
@@ -64,6 +66,8 @@ from subsymbolic.experiment.layout import (
     TASKS_FILE,
     TIMINGS_FILE,
 )
+from subsymbolic.experiment.store import ResultsStore
+from subsymbolic.experiment.study_files import StudyFiles, read_index
 from subsymbolic.experiment.tasks import Task
 from subsymbolic.io import file_kind, load_json
 from subsymbolic.model_files import ModelFiles
@@ -207,6 +211,11 @@ class RunDirFiles:
         return self.path / FIGURES_DIR
 
     @property
+    def explorations_dir(self) -> Path:
+        """``explorations/``: the study of the other explorations ``reproduce`` makes."""
+        return self.path / EXPLORATIONS_DIR
+
+    @property
     def report_md_path(self) -> Path:
         """``report.md``."""
         return self.path / REPORT_MD_FILE
@@ -275,8 +284,6 @@ class RunDirFiles:
         InputError
             Naming the store: missing, or made for another configuration than ``config``.
         """
-        from subsymbolic.experiment.store import ResultsStore
-
         path = self._require(self.store_path, "results store", _HINT_EXPERIMENT)
         with ResultsStore.open_readonly(path) as store:
             if store.fingerprint != config.fingerprint():
@@ -286,6 +293,38 @@ class RunDirFiles:
                     path,
                 )
             return store.results()
+
+    def read_explorations(self, config: Config) -> dict[int, list[dict[str, Any]]]:
+        """The finished runs of the other explorations (``explorations/``), by their seed.
+
+        Only the explorations whose cell is finished count, and each must be this run
+        directory's configuration with another seed; none (no ``explorations/``): ``{}``.
+
+        Raises
+        ------
+        InputError
+            Naming the file: a malformed index, or an exploration of another configuration.
+        """
+        files = StudyFiles(self.explorations_dir)
+        if file_kind(files.index) != "file":
+            return {}
+        data = read_index(files.index)
+        mine = config.model_dump(mode="json")
+        out: dict[int, list[dict[str, Any]]] = {}
+        for key, status in sorted(data["cells"].items()):
+            if not (isinstance(status, dict) and status.get("done")):
+                continue
+            cell = RunDirFiles(files.cells / key)
+            cell_config = load_config(cell.config_path)
+            theirs = cell_config.model_dump(mode="json")
+            if {**theirs, "seed": 0} != {**mine, "seed": 0}:
+                raise InputError(
+                    "an exploration of another configuration than the run directory's (only the "
+                    "seed may differ); remove explorations/ to make them again",
+                    cell.config_path,
+                )
+            out[cell_config.seed] = cell.read_results(cell_config)
+        return out
 
     def read_timings(self) -> dict[str, Any] | None:
         """Seconds per phase from ``timings.json``; ``None`` without the file.

@@ -11,7 +11,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
-from subsymbolic.agent import run_task
+from subsymbolic.agent import run_episode
 from subsymbolic.config import Config
 from subsymbolic.experiment.executors import offset_progress, run_pending
 from subsymbolic.experiment.specs import RunSpec, experiment_specs, pending_specs
@@ -93,7 +93,7 @@ def run_one(context: RunContext, spec: RunSpec) -> dict[str, Any]:
     cfg = context.config
     rng = spec.rng(cfg.seed, cfg.experiment.planners)
     task = context.tasks[spec.task - 1]
-    record = run_task(
+    record = run_episode(
         context.world(),
         context.model.som,
         context.planner(spec.planner),

@@ -24,11 +24,13 @@ import numpy as np
 __all__ = [
     "CmhResult",
     "UResult",
+    "brown_forsythe",
     "cmh_test",
     "holm",
     "mann_whitney",
     "stratified_mann_whitney",
     "t_power",
+    "welch",
     "welch_tost",
 ]
 
@@ -116,17 +118,26 @@ class UResult:
     n_b: int
 
 
-def _u_parts(a: np.ndarray, b: np.ndarray) -> tuple[float, float, float]:
-    from scipy import stats as sps
+def _average_ranks(x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Ranks from 1 (ties: their mean rank) and the size of every group of equal values."""
+    order = np.argsort(x, kind="mergesort")
+    xs = x[order]
+    starts = np.flatnonzero(np.r_[True, xs[1:] != xs[:-1]])
+    counts = np.diff(np.r_[starts, x.size])
+    mean_rank = starts + (counts + 1) / 2.0
+    ranks = np.empty(x.size)
+    ranks[order] = np.repeat(mean_rank, counts)
+    return ranks, counts
 
+
+def _u_parts(a: np.ndarray, b: np.ndarray) -> tuple[float, float, float]:
     na, nb = a.size, b.size
     both = np.concatenate([a, b])
-    ranks = sps.rankdata(both)
+    ranks, counts = _average_ranks(both)
     # U of "a smaller": pairs (x in a, y in b) with x < y, ties a half
     u = na * nb + na * (na + 1) / 2 - float(ranks[:na].sum())
     n = na + nb
-    _, counts = np.unique(both, return_counts=True)
-    ties = float((counts**3 - counts).sum())
+    ties = float((counts.astype(float) ** 3 - counts).sum())
     variance = na * nb / 12 * ((n + 1) - ties / (n * (n - 1))) if n > 1 else 0.0
     return u, na * nb / 2, variance
 
@@ -138,8 +149,7 @@ def _u_result(u: float, expected: float, variance: float, na: int, nb: int) -> U
         effect = u / (na * nb) if na and nb else math.nan
         return UResult(u, expected, variance, math.nan, math.nan, effect, na, nb)
     z = (u - expected) / math.sqrt(variance)
-    return UResult(u, expected, variance, z, float(2 * sps.norm.sf(abs(z))), u / (na * nb),
-                   na, nb)
+    return UResult(u, expected, variance, z, float(2 * sps.norm.sf(abs(z))), u / (na * nb), na, nb)
 
 
 def mann_whitney(a: Sequence[float], b: Sequence[float]) -> UResult:
@@ -191,11 +201,69 @@ def stratified_mann_whitney(pairs: Sequence[tuple[Sequence[float], Sequence[floa
     if not pairs_total:
         return UResult(math.nan, math.nan, 0.0, math.nan, math.nan, math.nan, na, nb)
     res = _u_result(u, expected, variance, na, nb)
-    return UResult(res.u, res.expected, res.variance, res.z, res.p_value, u / pairs_total,
-                   na, nb)
+    return UResult(res.u, res.expected, res.variance, res.z, res.p_value, u / pairs_total, na, nb)
 
 
-def welch_tost(a: Sequence[float], b: Sequence[float], low: float, high: float) -> float:
+def welch(a: Sequence[float] | np.ndarray, b: Sequence[float] | np.ndarray) -> tuple[float, float]:
+    """Welch's t of ``mean(a) - mean(b)`` and its two-sided p-value (what
+    ``scipy.stats.ttest_ind(a, b, equal_var=False)`` gives, without its per-call overhead).
+
+    ``(nan, nan)`` when either sample has fewer than 2 values or both are the same constant;
+    ``(±inf, 0)`` when both are constant and differ.
+
+    Examples
+    --------
+    >>> t, p = welch([5, 6, 7], [9, 12, 15])
+    >>> round(t, 3), round(p, 4)
+    (-3.286, 0.062)
+    """
+    from scipy import stats as sps
+
+    x = np.asarray(a, dtype=float)
+    y = np.asarray(b, dtype=float)
+    if x.size < 2 or y.size < 2:
+        return math.nan, math.nan
+    va, vb = x.var(ddof=1) / x.size, y.var(ddof=1) / y.size
+    se2 = va + vb
+    diff = float(x.mean() - y.mean())
+    if se2 <= 0:  # both constant: as scipy, an infinite t for different values
+        return (math.copysign(math.inf, diff), 0.0) if diff else (math.nan, math.nan)
+    df = se2 * se2 / (va * va / (x.size - 1) + vb * vb / (y.size - 1))
+    t = diff / math.sqrt(se2)
+    return t, float(2 * sps.t.sf(abs(t), df))
+
+
+def brown_forsythe(a: Sequence[float] | np.ndarray, b: Sequence[float] | np.ndarray) -> float:
+    """p-value of the Brown–Forsythe test of equal spread (Levene's test about the median) of
+    two samples: ``scipy.stats.levene(a, b, center="median")``, computed directly.
+
+    NaN when either sample has fewer than 2 values or the deviations from the medians do not
+    vary at all; 0 when they vary only between the samples.
+
+    Examples
+    --------
+    >>> round(brown_forsythe([9, 10, 11, 10], [1, 20, 40, 10]), 4)
+    0.0485
+    """
+    from scipy import stats as sps
+
+    x = np.asarray(a, dtype=float)
+    y = np.asarray(b, dtype=float)
+    if x.size < 2 or y.size < 2:
+        return math.nan
+    dx, dy = np.abs(x - np.median(x)), np.abs(y - np.median(y))
+    n = x.size + y.size
+    within = float(((dx - dx.mean()) ** 2).sum() + ((dy - dy.mean()) ** 2).sum()) / (n - 2)
+    grand = (dx.sum() + dy.sum()) / n
+    between = x.size * (dx.mean() - grand) ** 2 + y.size * (dy.mean() - grand) ** 2
+    if within <= 0:  # every deviation equals its sample's mean deviation
+        return 0.0 if between > 0 else math.nan
+    return float(sps.f.sf(between / within, 1, n - 2))
+
+
+def welch_tost(
+    a: Sequence[float] | np.ndarray, b: Sequence[float] | np.ndarray, low: float, high: float
+) -> float:
     """p-value of two one-sided Welch tests that ``mean(a) - mean(b)`` lies in ``(low, high)``.
 
     Equivalence is shown at level alpha when the returned p is below alpha. NaN when either

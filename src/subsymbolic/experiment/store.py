@@ -30,7 +30,7 @@ import os
 import sqlite3
 from collections.abc import Iterator, Mapping, Sequence
 from pathlib import Path
-from typing import Any, Final
+from typing import TYPE_CHECKING, Any, Final
 
 from subsymbolic.errors import InputError, SubsymbolicError
 from subsymbolic.experiment import export
@@ -48,6 +48,9 @@ from subsymbolic.experiment.schema import (
 )
 from subsymbolic.experiment.specs import RunSpec
 from subsymbolic.io import file_kind
+
+if TYPE_CHECKING:
+    from subsymbolic.config import ExperimentConfig
 
 __all__ = ["SCHEMA_VERSION", "DuplicateRunError", "ResultsStore"]
 
@@ -519,33 +522,37 @@ class ResultsStore:
 
     # -- export --------------------------------------------------------------------------------
 
-    def to_csv(self, path: str | os.PathLike[str]) -> Path:
-        """Export all results to CSV, atomically (:func:`subsymbolic.experiment.export.write_csv`).
+    def to_csv(self, path: str | os.PathLike[str], experiment: ExperimentConfig) -> Path:
+        """Export all results to CSV, atomically (:func:`subsymbolic.experiment.export.write_csv`;
+        ``experiment`` gives the tolerances of its ``arrived`` column).
 
         Examples
         --------
         >>> import tempfile, pathlib
+        >>> from subsymbolic.config import ExperimentConfig
         >>> d = pathlib.Path(tempfile.mkdtemp())
         >>> with ResultsStore(d, fingerprint="abc123") as store:
-        ...     out = store.to_csv(d / "results.csv")
+        ...     out = store.to_csv(d / "results.csv", ExperimentConfig())
         >>> out.read_text().split(",")[:3]
         ['task', 'planner', 'run']
         """
-        return export.write_csv(self.results(), path)
+        return export.write_csv(self.results(), path, experiment)
 
-    def to_parquet(self, path: str | os.PathLike[str]) -> Path:
+    def to_parquet(self, path: str | os.PathLike[str], experiment: ExperimentConfig) -> Path:
         """Export all results to Parquet, atomically; the configuration fingerprint goes in the
-        schema metadata (:func:`subsymbolic.experiment.export.write_parquet`; needs pyarrow).
+        schema metadata (:func:`subsymbolic.experiment.export.write_parquet`; needs pyarrow;
+        ``experiment`` gives the tolerances of its ``arrived`` column).
 
         Examples
         --------
         >>> import tempfile, pathlib
+        >>> from subsymbolic.config import ExperimentConfig
         >>> d = pathlib.Path(tempfile.mkdtemp())
         >>> with ResultsStore(d, fingerprint="abc123") as store:
-        ...     store.to_parquet(d / "results.parquet").name
+        ...     store.to_parquet(d / "results.parquet", ExperimentConfig()).name
         'results.parquet'
         """
-        return export.write_parquet(self.results(), path, self.fingerprint)
+        return export.write_parquet(self.results(), path, self.fingerprint, experiment)
 
     # -- life cycle ----------------------------------------------------------------------------
 

@@ -6,14 +6,18 @@ area was chosen so that "areas of the environment that give the same sensory per
 (aliasing) can be easily identified by the experimenter" (section 4.1). Two readings follow:
 
 * :data:`GOAL_UNIT` -- "goal unit reached (the robot's own criterion)": the stored ``complete``;
-* :func:`arrival_reading` -- "arrived (what the experimenter saw)": the run ended within
+* :func:`arrival_reading` -- "arrived (what the experimenter saw)": the robot stopped at the
+  goal (the run is complete) and the experimenter saw it there: it ended within
   ``experiment.far_from_goal_m`` of the goal position and within
   ``experiment.arrival_heading_deg`` of its heading (:func:`arrived`, the one owner of the rule).
 
-``arrived`` is derived from the stored ``final_distance_m`` and ``final_heading_error_deg``; it
-needs no stored column of its own. It is a physical reading: it does not ask whether the robot
-thought it had arrived (an incomplete run that stopped at the goal pose arrived; a complete run
-that stopped at an aliased place did not). docs/paper-reading.md explains which reading the
+``arrived`` is derived from the stored ``complete``, ``final_distance_m`` and
+``final_heading_error_deg``; it needs no stored column of its own. The experimenter checks the
+robot's own claim of arrival (the paper's §4.1: aliasing "can be easily identified by the
+experimenter"), so a complete run that stopped at an aliased place did not arrive, and an
+incomplete run did not arrive wherever it ended: it stopped for want of a plan or ran out of
+time, both failures by the paper's definition, and ending near the goal then is chance (15 of
+the 330 runs of the paper-default run end so). docs/paper-reading.md explains which reading the
 tables lead with.
 """
 
@@ -34,32 +38,37 @@ def _field(row: Any, name: str) -> Any:
 
 
 def arrived(row: Any, config: ExperimentConfig) -> bool:
-    """Whether a run ended at the goal pose, as the experimenter would have seen it.
+    """Whether a run arrived: the robot stopped at the goal and the experimenter saw it there.
 
     Parameters
     ----------
     row
         A stored result (a mapping) or a :class:`~subsymbolic.agent.RunRecord`, with
-        ``final_distance_m`` (metres) and ``final_heading_error_deg`` (degrees).
+        ``complete``, ``final_distance_m`` (metres) and ``final_heading_error_deg`` (degrees).
     config
         The experiment section: ``far_from_goal_m`` and ``arrival_heading_deg``.
 
     Returns
     -------
     bool
-        ``final_distance_m <= far_from_goal_m`` and ``|final_heading_error_deg| <=
-        arrival_heading_deg``; False where either is NaN (not measured).
+        ``complete``, ``final_distance_m <= far_from_goal_m`` and ``|final_heading_error_deg| <=
+        arrival_heading_deg``; False where the distance or heading is NaN (not measured).
 
     Examples
     --------
     >>> cfg = ExperimentConfig()
-    >>> arrived({"final_distance_m": 0.3, "final_heading_error_deg": 20.0}, cfg)
+    >>> done = {"complete": True, "final_distance_m": 0.3, "final_heading_error_deg": 20.0}
+    >>> arrived(done, cfg)
     True
-    >>> arrived({"final_distance_m": 0.3, "final_heading_error_deg": 79.0}, cfg)
+    >>> arrived({**done, "final_heading_error_deg": 79.0}, cfg)
     False
-    >>> arrived({"final_distance_m": 1.68, "final_heading_error_deg": 5.0}, cfg)
+    >>> arrived({**done, "final_distance_m": 1.68}, cfg)  # an aliased place
+    False
+    >>> arrived({**done, "complete": False}, cfg)  # gave up (or timed out) near the goal
     False
     """
+    if not _field(row, "complete"):
+        return False
     distance = float(_field(row, "final_distance_m"))
     heading = abs(float(_field(row, "final_heading_error_deg")))
     if math.isnan(distance) or math.isnan(heading):

@@ -13,7 +13,9 @@ Two criteria are recorded side by side:
 With ``stop_at_goal_unit`` (``subsymbolic plan --env``) an episode ends at the goal unit as in the
 paper; otherwise (``subsymbolic benchmark``) it runs until the environment ends it or the step
 limit, and at the goal unit the planner takes the goal's completing action where one is known
-(Minigrid's ``forward`` into the goal tile) and a random one otherwise. A planner without a plan
+(Minigrid's ``forward`` into the goal tile) -- once per arrival: if it leaves the agent on the goal
+unit (an aliased perception facing a wall), a random action follows -- and a random one
+otherwise. A planner without a plan
 ends its episode (``no-plan``), as in the paper.
 
 :func:`compare_with_random` runs a planner and random actions on the same episodes.
@@ -199,8 +201,9 @@ def run_env_episode(
     start_unit = goal_step = -1
     success, reward = False, 0.0
     reason = "step-limit"
+    unit = -1
     while True:
-        unit = int(som.bmu(scaling.apply(obs)))
+        last_unit, unit = unit, int(som.bmu(scaling.apply(obs)))
         if start_unit < 0:
             start_unit = unit
         if unit == goal_unit and goal_step < 0:
@@ -219,8 +222,11 @@ def run_env_episode(
                 reason = "no-plan"
                 break
             action = route[0]
-        elif unit == goal_unit:
-            action = goal_action if goal_action is not None else int(rng.integers(k))
+        elif unit == goal_unit:  # the completing action once per arrival, else a random one
+            tried = goal_action is not None and bool(taken) and taken[-1] == goal_action \
+                and last_unit == goal_unit
+            action = goal_action if goal_action is not None and not tried \
+                else int(rng.integers(k))
         else:
             plan = policy.plan_units(unit, goal_unit, rng)
             plans += 1

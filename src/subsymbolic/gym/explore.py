@@ -138,7 +138,6 @@ def explore_env(
             if progress is not None:
                 progress(1)
         names, step_limit = genv.action_names, genv.step_limit
-        env_actions = genv.env_actions
     finally:
         genv.close()
     if not (np.all(np.isfinite(before)) and np.all(np.isfinite(after))):
@@ -160,7 +159,6 @@ def explore_env(
     metadata = {
         "source": "simulation",
         **spec.to_metadata(),
-        "env_actions": list(env_actions),
         "n_actions": n_actions,
         "action_names": list(names),
         "reading_unit": "" if scale else ("m" if spec.env_id == SONAR_ENV_ID else ""),

@@ -13,9 +13,11 @@ The planners plan between map units, so a goal is a perception. Three ways to gi
     tolerances.
 ``minigrid``
     From each episode's layout, after its seeded reset: the observation the agent would have one
-    step before the goal tile, facing it -- the agent is put on the first free cell beside the goal
-    (looking east, south, west, then north into the goal), observes through the wrappers, and is
-    put back. Its last action, ``forward``, enters the goal (:attr:`GoalSpec.goal_action`).
+    step before the goal tile, facing it, on a shortest path from the episode's start (the
+    oracle's last state before the goal; where there is no path, the first free cell beside the
+    goal, looking east, south, west, then north into it). The agent is put there, observes
+    through the wrappers, and is put back. Its last action, ``forward``, enters the goal
+    (:attr:`GoalSpec.goal_action`).
 
 Examples
 --------
@@ -35,7 +37,12 @@ import numpy as np
 from numpy.typing import NDArray
 
 from subsymbolic.errors import InputError
-from subsymbolic.gym.oracle import HEADINGS, cell_kind, minigrid_goal_cell
+from subsymbolic.gym.oracle import (
+    HEADINGS,
+    cell_kind,
+    minigrid_goal_cell,
+    minigrid_shortest_path,
+)
 from subsymbolic.gym.spec import GymEnv
 
 __all__ = ["GOAL_KINDS", "GoalSpec"]
@@ -128,14 +135,23 @@ class GoalSpec:
         if cell is None:
             raise InputError(f"{genv.spec.env_id}'s layout has no goal tile", "--goal")
         gx, gy = cell
-        for d, (dx, dy) in enumerate(HEADINGS):
-            x, y = gx - dx, gy - dy
-            if cell_kind(base.grid, x, y) == "free":
-                saved = (base.agent_pos, base.agent_dir)
-                base.agent_pos, base.agent_dir = (x, y), d
-                try:
-                    raw = base.gen_obs()
-                finally:
-                    base.agent_pos, base.agent_dir = saved
-                return genv.wrapped_observation(raw)
-        raise InputError(f"{genv.spec.env_id}'s goal tile has no free cell beside it", "--goal")
+        before = [d for d, (dx, dy) in enumerate(HEADINGS)
+                  if cell_kind(base.grid, gx - dx, gy - dy) == "free"]
+        path = minigrid_shortest_path(genv)
+        if path:  # the heading of the final forward step: the turns before it
+            d = int(base.agent_dir)
+            for a in path[:-1]:
+                name = genv.action_names[a]
+                d = (d - 1) % 4 if name == "left" else (d + 1) % 4 if name == "right" else d
+            before = [d]
+        if not before:
+            raise InputError(f"{genv.spec.env_id}'s goal tile has no free cell beside it",
+                             "--goal")
+        d = before[0]
+        saved = (base.agent_pos, base.agent_dir)
+        base.agent_pos, base.agent_dir = (gx - HEADINGS[d][0], gy - HEADINGS[d][1]), d
+        try:
+            raw = base.gen_obs()
+        finally:
+            base.agent_pos, base.agent_dir = saved
+        return genv.wrapped_observation(raw)

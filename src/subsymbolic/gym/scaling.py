@@ -1,4 +1,6 @@
-"""Observations scaled per dimension to ``[0, 1]`` over the exploration (:class:`ObservationScaling`).
+"""Observations scaled per dimension to ``[0, 1]`` over the exploration.
+
+:class:`ObservationScaling` holds the offsets and scales.
 
 The map compares perceptions by Euclidean distance, so a dimension measured in large numbers
 would outweigh the others; scaling each to the range the exploration saw puts them on one footing.

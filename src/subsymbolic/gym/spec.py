@@ -82,7 +82,8 @@ def parse_action_subset(text: str) -> tuple[int, ...]:
     try:
         ids = tuple(int(v) for v in text.split(","))
     except ValueError:
-        raise InputError(f"expected comma-separated action ids, got {text!r}", "--actions") from None
+        raise InputError(f"expected comma-separated action ids, got {text!r}",
+                         "--actions") from None
     if not ids or min(ids) < 0 or len(set(ids)) != len(ids):
         raise InputError(f"expected distinct action ids >= 0, got {text!r}", "--actions")
     return ids

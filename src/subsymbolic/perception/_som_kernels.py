@@ -185,13 +185,56 @@ def _bubble_update(
 
 
 @numba.njit(cache=True, nogil=True)
+def axis_distance(
+    a: int | np.int64, b: int | np.int64, size: int, toroidal: bool
+) -> int | np.int64:
+    """Distance between cells ``a`` and ``b`` of an axis of ``size`` cells, the short way round
+    when the axis wraps (``toroidal``): the one owner of the map's toroidal wrap.
+
+    Examples
+    --------
+    >>> axis_distance(0, 29, 30, True), axis_distance(0, 29, 30, False)
+    (1, 29)
+    """
+    d = a - b if a >= b else b - a
+    if toroidal and size - d < d:
+        d = size - d
+    return d
+
+
+@numba.njit(cache=True, nogil=True)
+def grid_distances(
+    a: IntArray, b: IntArray, rows: int, cols: int, toroidal: bool, out: IntArray
+) -> None:
+    """``out[i]``: the Chebyshev grid distance between units ``a[i]`` and ``b[i]``.
+
+    Unit ``u >= 0`` sits at row ``u // cols``, column ``u % cols`` (computed unsigned: one
+    division per unit, without the sign fix-up of a signed floor division); on a toroidal map
+    both axes wrap (:func:`axis_distance`).
+
+    Examples
+    --------
+    >>> out = np.empty(3, dtype=np.int64)
+    >>> grid_distances(np.array([0, 0, 0]), np.array([29, 31, 465]), 30, 30, True, out)
+    >>> out.tolist()
+    [1, 1, 15]
+    """
+    c = np.uint64(cols)
+    for i in range(a.shape[0]):
+        ua = np.uint64(a[i])
+        ub = np.uint64(b[i])
+        ra = ua // c
+        rb = ub // c
+        dr = axis_distance(np.int64(ra), np.int64(rb), rows, toroidal)
+        dc = axis_distance(np.int64(ua - ra * c), np.int64(ub - rb * c), cols, toroidal)
+        out[i] = max(dr, dc)
+
+
+@numba.njit(cache=True, nogil=True)
 def _axis_gains(centre: int, size: int, toroidal: bool, table: FloatArray, out: FloatArray) -> None:
     """``out[i] = table[d(i, centre)]`` with ``d`` the (toroidal) distance along one axis."""
     for i in range(size):
-        d = abs(i - centre)
-        if toroidal and size - d < d:
-            d = size - d
-        out[i] = table[d]
+        out[i] = table[axis_distance(i, centre, size, toroidal)]
 
 
 @numba.njit(cache=True, nogil=True)

@@ -521,15 +521,12 @@ class SelfOrganisingMap(Estimator):
         >>> som.grid_distance(0, [1, 2, 899]).tolist()
         [1, 2, 1]
         """
-        ua = self._units(a, "a")
-        ub = self._units(b, "b")
-        cols, rows = int(self.cols), int(self.rows)
-        dr = np.abs(ua // cols - ub // cols)
-        dc = np.abs(ua % cols - ub % cols)
-        if self.toroidal:
-            dr = np.minimum(dr, rows - dr)
-            dc = np.minimum(dc, cols - dc)
-        d = np.maximum(dr, dc)
+        ua, ub = np.broadcast_arrays(self._units(a, "a"), self._units(b, "b"))
+        d = np.empty(ua.shape, dtype=np.int64)
+        kernels.grid_distances(
+            np.ravel(ua), np.ravel(ub), int(self.rows), int(self.cols), bool(self.toroidal),
+            d.reshape(-1),
+        )
         if d.ndim == 0:
             return int(d)
         return d

@@ -394,7 +394,9 @@ class Searcher:
         """
         stops = np.unique(_index_array(stop_units, "stop_units", np.int32, self.n_units))
         out = np.empty(stops.size, dtype=np.int32)
-        n = kernels.best_starts(self.steps, self.out_indptr, self.out_target, stops, int(length), out)
+        n = kernels.best_starts(
+            self.steps, self.out_indptr, self.out_target, stops, int(length), out
+        )
         return out[:n]
 
     def climb(

@@ -1,13 +1,22 @@
 """The report layer: figures and the experiment report of a run directory.
 
-* :mod:`~subsymbolic.report.arena_plot` -- drawing arenas; ``save_figure`` (PNG + PDF, atomic),
-  rendered in forked processes inside ``background_rendering``, never drawn twice.
+* :mod:`~subsymbolic.report.saver` -- ``save_figure`` (PNG + PDF, atomic), never drawn twice.
+* :mod:`~subsymbolic.report.render_pool` -- the figures rendered in forked processes inside
+  ``background_rendering`` (the processes are :mod:`subsymbolic.processes`').
 * :mod:`~subsymbolic.report.png` -- the fast PNG encoder of rendered figures.
+* :mod:`~subsymbolic.report.figures` -- what the figures share: colours, their files, their CSV.
+* :mod:`~subsymbolic.report.map_figure` -- the map with its action-links.
+* :mod:`~subsymbolic.report.arena_figures` -- single runs (``plot_run``, several at once
+  ``plot_runs``) and the tasks, in the arena.
+* :mod:`~subsymbolic.report.bar_figures` -- the paper's Figures 8 and 9.
 * :mod:`~subsymbolic.report.rbf_figures` -- the paper's Figures 6 and 7 (RBF networks).
-* :mod:`~subsymbolic.report.figures` -- the map, single runs (``plot_run``, several at once
-  ``plot_runs``), the tasks, Figures 8 and 9.
-* :mod:`~subsymbolic.report.report` -- :func:`write_report`: ``report.md`` and a
-  self-contained ``report.html`` from a run directory's files.
+* :mod:`~subsymbolic.report.diagnostics` -- the "Why runs fail" figure.
+* :mod:`~subsymbolic.report.tables`, :mod:`~subsymbolic.report.blocks`,
+  :mod:`~subsymbolic.report.render` -- a report's content and its Markdown and HTML.
+* :mod:`~subsymbolic.report.sections` -- the experiment report's sections;
+  :mod:`~subsymbolic.report.report` -- :func:`build_report` (the content, pure) and
+  :func:`write_report`: ``report.md`` and a self-contained ``report.html`` from a run
+  directory's files.
 
 The names below are imported lazily, so ``import subsymbolic.report`` does not load matplotlib.
 
@@ -24,14 +33,13 @@ from typing import Any
 
 _LAZY = {
     "write_report": "subsymbolic.report.report",
-    "plot_map": "subsymbolic.report.figures",
-    "plot_run": "subsymbolic.report.figures",
-    "plot_runs": "subsymbolic.report.figures",
-    "plot_tasks": "subsymbolic.report.figures",
-    "plot_failure_rates": "subsymbolic.report.figures",
-    "plot_mean_actions": "subsymbolic.report.figures",
-    "plot_arena": "subsymbolic.report.arena_plot",
-    "save_figure": "subsymbolic.report.arena_plot",
+    "plot_map": "subsymbolic.report.map_figure",
+    "plot_run": "subsymbolic.report.arena_figures",
+    "plot_runs": "subsymbolic.report.arena_figures",
+    "plot_tasks": "subsymbolic.report.arena_figures",
+    "plot_failure_rates": "subsymbolic.report.bar_figures",
+    "plot_mean_actions": "subsymbolic.report.bar_figures",
+    "save_figure": "subsymbolic.report.saver",
     "plot_sweep": "subsymbolic.report.rbf_figures",
     "plot_curves": "subsymbolic.report.rbf_figures",
 }

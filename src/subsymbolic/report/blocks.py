@@ -7,12 +7,13 @@ same list into Markdown and into HTML, so the two always say the same.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
-from pathlib import Path
 
 from subsymbolic.report.tables import Table
 
-__all__ = ["Block", "Bullets", "Gallery", "Heading", "Image", "Paragraph", "Report", "Table"]
+__all__ = ["Block", "Bullets", "FigureJob", "Gallery", "Heading", "Image", "Paragraph", "Report",
+           "Table"]
 
 
 @dataclass(frozen=True)
@@ -55,14 +56,34 @@ class Gallery:
 Block = Heading | Paragraph | Bullets | Table | Image | Gallery
 
 
+@dataclass(frozen=True)
+class FigureJob:
+    """Figures a report shows, still to be drawn: ``draw()`` draws them and writes their files.
+
+    ``step`` names the job (in progress messages, and for the order figures are drawn in).
+    """
+
+    step: str
+    draw: Callable[[], object]
+
+
 @dataclass
 class Report:
-    """The report's content, in order, plus the facts the CLI may print."""
+    """The report's content, in order, and the figures to draw for its images.
+
+    Building a report writes nothing: its :class:`Image` blocks name the PNG files that its
+    ``figures`` jobs write when they are run.
+    """
 
     title: str
     blocks: list[Block] = field(default_factory=list)
-    figures: list[Path] = field(default_factory=list)
+    figures: list[FigureJob] = field(default_factory=list)
 
     def add(self, *blocks: Block) -> None:
         """Append blocks."""
         self.blocks.extend(blocks)
+
+    def extend(self, other: Report) -> None:
+        """Append the blocks and the figure jobs of ``other``."""
+        self.blocks.extend(other.blocks)
+        self.figures.extend(other.figures)

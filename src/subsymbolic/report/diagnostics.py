@@ -1,10 +1,10 @@
 """The "Why runs fail" figure: the measured mechanisms per planner, over all tasks.
 
 :func:`plot_diagnostics` draws, for every planner, the shares of :func:`subsymbolic.experiment.
-stats.diagnostics_table` (perceptions in unmapped units, links that held, guessed links that
+diagnostics.diagnostics_table` (perceptions in unmapped units, links that held, guessed links that
 held, immediate reversals, aliased complete runs) as grouped bars, with the share of a random
 walk's reversals (a quarter) as a reference line, and writes the numbers as a CSV beside the
-PNG and PDF (as every figure of :mod:`subsymbolic.report.figures`).
+PNG and PDF (as every figure of the report, :func:`subsymbolic.report.figures.save_with_numbers`).
 """
 
 from __future__ import annotations
@@ -15,8 +15,8 @@ import os
 import numpy as np
 from matplotlib.figure import Figure
 
-from subsymbolic.experiment.stats import DiagnosticsTable
-from subsymbolic.report.figures import FigureFiles, _save, planner_colour
+from subsymbolic.experiment.diagnostics import DiagnosticsTable
+from subsymbolic.report.figures import FigureFiles, planner_colour, save_with_numbers
 
 __all__ = ["DIAGNOSTIC_SHARES", "plot_diagnostics"]
 
@@ -36,7 +36,7 @@ def plot_diagnostics(table: DiagnosticsTable, out: str | os.PathLike[str]) -> Fi
     Parameters
     ----------
     table
-        From :func:`subsymbolic.experiment.stats.diagnostics_table`.
+        From :func:`subsymbolic.experiment.diagnostics.diagnostics_table`.
     out
         The PNG path (a PDF and a CSV with the drawn numbers are written beside it).
 
@@ -69,4 +69,4 @@ def plot_diagnostics(table: DiagnosticsTable, out: str | os.PathLike[str]) -> Fi
     ax.set_ylim(0, 100)
     ax.legend(fontsize=8, frameon=False, ncols=max(len(planners), 1), loc="upper right")
     ax.set_title("Why runs fail: measured mechanisms, all tasks", fontsize=10, y=1.0)
-    return _save(fig, out, ["planner", "share", "percent"], rows)
+    return save_with_numbers(fig, out, ["planner", "share", "percent"], rows)

@@ -26,10 +26,10 @@ from subsymbolic.experiment.hypothesis_stats import (
 from subsymbolic.experiment.stats import Z_95, wilson_interval
 from subsymbolic.experiment.study_files import StudyFiles
 from subsymbolic.io import atomic_write_text
-from subsymbolic.report.arena_plot import save_figure
 from subsymbolic.report.blocks import Bullets, Heading, Image, Paragraph, Report
 from subsymbolic.report.figures import planner_colour
 from subsymbolic.report.render import render_html, render_markdown
+from subsymbolic.report.saver import save_figure
 from subsymbolic.report.study_report import write_study_csv
 from subsymbolic.report.tables import Table, actions_block, failure_block
 

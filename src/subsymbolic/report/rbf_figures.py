@@ -8,9 +8,6 @@ global state and no display), rendered into memory and written with
 
 from __future__ import annotations
 
-import csv
-import io
-import math
 import os
 from collections.abc import Mapping, Sequence
 from pathlib import Path
@@ -21,8 +18,8 @@ from matplotlib.figure import Figure
 
 from subsymbolic.actions import ACTION_NAMES, N_ACTIONS
 from subsymbolic.errors import InputError
-from subsymbolic.io import atomic_write_csv, atomic_write_text
-from subsymbolic.report.arena_plot import save_figure as arena_plot_save
+from subsymbolic.io import atomic_write_csv, atomic_write_text, csv_text
+from subsymbolic.report.saver import save_figure as save_png_and_pdf
 
 _SUFFIXES = (".png", ".pdf", ".csv")
 
@@ -53,20 +50,12 @@ def save_figure(fig: Figure, out_path: str | os.PathLike[str]) -> list[Path]:
     ['.png', '.pdf']
     """
     # the one figure saver, on the stem this module's names keep (``fig6.v2`` -> ``fig6.v2.png``)
-    png, pdf = arena_plot_save(fig, _with(_stem(out_path), ".png"))
+    png, pdf = save_png_and_pdf(fig, _with(_stem(out_path), ".png"))
     return [png, pdf]
 
 
 def _write_csv(path: Path, header: Sequence[str], rows: Sequence[Sequence[Any]]) -> Path:
     return atomic_write_csv(path, header, rows)
-
-
-def _csv_value(value: Any) -> Any:
-    if isinstance(value, np.generic):
-        value = value.item()
-    if isinstance(value, float):
-        return "" if math.isnan(value) else repr(value)
-    return value
 
 
 def _grid(n_panels: int) -> tuple[int, int]:
@@ -182,12 +171,15 @@ def sweep_csv_text(table: Mapping[str, Any]) -> str:
     n = len(_column(table, "action", None))
     header = [k for k in table if np.asarray(table[k]).ndim == 1 and len(table[k]) == n]
     columns = [np.asarray(table[k]) for k in header]
-    buf = io.StringIO()
-    writer = csv.writer(buf, lineterminator="\n")
-    writer.writerow(header)
-    for i in range(n):
-        writer.writerow(_csv_value(c[i]) for c in columns)
-    return buf.getvalue()
+    return csv_text(header, ([_sweep_cell(c[i]) for c in columns] for i in range(n)))
+
+
+def _sweep_cell(value: Any) -> Any:
+    """A sweep cell for :func:`~subsymbolic.io.csv_text`; its booleans (``skipped``) keep the
+    spelling the sweep's files have always had, ``True`` / ``False``."""
+    if isinstance(value, bool | np.bool_):
+        return str(bool(value))
+    return value
 
 
 # --------------------------------------------------------------------------------------------

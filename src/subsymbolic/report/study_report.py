@@ -40,9 +40,9 @@ from subsymbolic.io import (
     csv_text,
     load_json,
 )
-from subsymbolic.report.arena_plot import save_figure
 from subsymbolic.report.blocks import Block, Bullets, Heading, Image, Paragraph, Report
 from subsymbolic.report.render import render_html, render_markdown
+from subsymbolic.report.saver import save_figure
 from subsymbolic.report.tables import Table
 
 __all__ = [

@@ -24,6 +24,8 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 from subsymbolic.experiment import stats
+from subsymbolic.experiment.claims import ClaimTable
+from subsymbolic.experiment.diagnostics import DiagnosticsTable
 from subsymbolic.fmt import num, p_value
 
 __all__ = [
@@ -153,7 +155,7 @@ def aliasing_block(table: stats.AliasingTable, caption: str = "") -> Table:
     return Table(header, rows, caption)
 
 
-def claims_block(table: stats.ClaimTable, caption: str = "") -> Table:
+def claims_block(table: ClaimTable, caption: str = "") -> Table:
     """The paper's claims, ours beside the paper's numbers, and the verdict."""
     rows = tuple((f"{r.claim} ({r.source})", r.ours, r.paper or "–", r.statistic, r.verdict)
                  for r in table)  # fmt: skip
@@ -161,7 +163,7 @@ def claims_block(table: stats.ClaimTable, caption: str = "") -> Table:
     return Table(header, rows, caption)
 
 
-def diagnostics_block(table: stats.DiagnosticsTable, caption: str = "") -> Table:
+def diagnostics_block(table: DiagnosticsTable, caption: str = "") -> Table:
     """The measured failure mechanisms per planner and task (task ``0`` is "all")."""
     rows = tuple(
         ("all" if r.task == 0 else str(r.task), r.planner, str(r.runs), str(r.goal),

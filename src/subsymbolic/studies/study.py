@@ -56,6 +56,7 @@ import numpy as np
 from subsymbolic.config import Config, config_from_dict, load_config
 from subsymbolic.errors import InputError
 from subsymbolic.experiment.executors import EXECUTORS, ExecutorName, run_all
+from subsymbolic.experiment.extend import extendable
 from subsymbolic.experiment.lock import acquire_lock
 from subsymbolic.experiment.rundir import RunDirFiles
 from subsymbolic.experiment.specs import RunSpec
@@ -159,8 +160,11 @@ class Study:
         base_config: Config,
         conditions: Sequence[Condition],
         seeds: Sequence[int],
+        *,
+        extend: bool = False,
     ) -> None:
         self.path = Path(path)
+        self.extend = extend
         kind = file_kind(self.path)
         if kind not in ("missing", "directory"):
             raise InputError("study directory is a file, not a directory", self.path)
@@ -255,9 +259,10 @@ class Study:
         ]
         base = stored.get("base")
         # compared as validated configurations, as run directories compare theirs
-        if not isinstance(base, dict) or (
-            config_from_dict(base, self.index_path).fingerprint()
-            != self.base_config.fingerprint()
+        saved = config_from_dict(base, self.index_path) if isinstance(base, dict) else None
+        if saved is None or (
+            saved.fingerprint() != self.base_config.fingerprint()
+            and not (self.extend and extendable(saved, self.base_config))
         ):
             differs.insert(0, "base configuration")
         if differs:
@@ -392,14 +397,18 @@ class Study:
             self._check_index()
             data = self._read_index()
             status: dict[str, Any] = dict(data["cells"]) if data is not None else {}
+            if data is not None and _canonical(data["design"]["base"]) != _canonical(
+                self.base_config.model_dump(mode="json")
+            ):
+                status = {}  # extended: every cell has runs to add (each keeps what it made)
             self._write_index(status)
             # Refuse a cell directory of another configuration before anything else is written.
             for cell in self.cells:
                 if cell.files.config_path.exists():
-                    RunDirectory(cell.path, cell.config)
+                    RunDirectory(cell.path, cell.config, extend=self.extend)
             for cell in self.cells:
                 if not cell.files.config_path.exists():
-                    RunDirectory(cell.path, cell.config)
+                    RunDirectory(cell.path, cell.config, extend=self.extend)
             self._write_index(status)  # now with the arenas' hashes
             finished = self.done()
             todo = [c for c in self.cells if c.key not in finished]

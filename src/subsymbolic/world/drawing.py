@@ -3,7 +3,7 @@
 The world's own picture (:meth:`subsymbolic.world.env.SonarRobotEnv.render` draws with it), built
 on :class:`matplotlib.figure.Figure` directly (no pyplot, no global backend state). Saving a
 figure (PNG and PDF, atomically, rendered in the background) is the report's job:
-:mod:`subsymbolic.report.arena_plot`.
+:mod:`subsymbolic.report.saver`.
 """
 
 from __future__ import annotations

@@ -2,7 +2,7 @@
 
 The motion, reflex and time models are described in ``docs/robot-model.md``; the numbers come from
 :class:`subsymbolic.config.RobotConfig`. The geometry runs in the Numba kernels of
-:mod:`subsymbolic.world.geometry`.
+:mod:`subsymbolic.world._kernels`.
 """
 
 from __future__ import annotations
@@ -16,10 +16,11 @@ import numpy as np
 
 from subsymbolic.actions import N_ACTIONS
 from subsymbolic.angles import wrap_angle
-from subsymbolic.config import RobotConfig
+from subsymbolic.config import Config, RobotConfig
 from subsymbolic.errors import InputError
-from subsymbolic.world import geometry as g
+from subsymbolic.world import _kernels as kernels
 from subsymbolic.world.arena import Arena, load_arena
+from subsymbolic.world.geometry import ArenaGeometry, compile_geometry
 from subsymbolic.world.sensors import SensorSuite
 from subsymbolic.world.sonar import SonarRing
 
@@ -48,29 +49,29 @@ class StepOutcome(NamedTuple):
 
 
 def motion_parameters(robot: RobotConfig) -> np.ndarray:
-    """The motion parameter vector of :func:`subsymbolic.world.geometry.step_kernel`.
+    """The motion parameter vector of :func:`subsymbolic.world._kernels.step_kernel`.
 
     Examples
     --------
     >>> mp = motion_parameters(RobotConfig())
-    >>> float(mp[g.MP_FORWARD_M]), round(math.degrees(mp[g.MP_TURN_RAD]), 6)
+    >>> float(mp[kernels.MP_FORWARD_M]), round(math.degrees(mp[kernels.MP_TURN_RAD]), 6)
     (0.5, 40.0)
     """
     m = robot.motion
-    mp = np.zeros(g.MP_SIZE, dtype=np.float64)
-    mp[g.MP_FORWARD_M] = m.forward_m
-    mp[g.MP_BACKWARD_M] = m.backward_m
-    mp[g.MP_TURN_RAD] = math.radians(m.turn_deg)
-    mp[g.MP_TRANS_FRAC] = m.translation_noise_fraction
-    mp[g.MP_HEADING_SD_RAD] = math.radians(m.translation_heading_noise_deg)
-    mp[g.MP_ROT_FRAC] = m.rotation_noise_fraction
-    mp[g.MP_REFLEX_M] = m.reflex_distance_m
-    mp[g.MP_BACK_M] = m.reflex_back_m
-    mp[g.MP_BACK_RAD] = math.radians(m.reflex_back_deg)
-    mp[g.MP_LIN_SPEED] = m.linear_speed_m_s
-    mp[g.MP_ANG_SPEED_RAD] = math.radians(m.angular_speed_deg_s)
-    mp[g.MP_OVERHEAD_S] = m.step_overhead_s
-    mp[g.MP_RADIUS_M] = robot.radius_m
+    mp = np.zeros(kernels.MP_SIZE, dtype=np.float64)
+    mp[kernels.MP_FORWARD_M] = m.forward_m
+    mp[kernels.MP_BACKWARD_M] = m.backward_m
+    mp[kernels.MP_TURN_RAD] = math.radians(m.turn_deg)
+    mp[kernels.MP_TRANS_FRAC] = m.translation_noise_fraction
+    mp[kernels.MP_HEADING_SD_RAD] = math.radians(m.translation_heading_noise_deg)
+    mp[kernels.MP_ROT_FRAC] = m.rotation_noise_fraction
+    mp[kernels.MP_REFLEX_M] = m.reflex_distance_m
+    mp[kernels.MP_BACK_M] = m.reflex_back_m
+    mp[kernels.MP_BACK_RAD] = math.radians(m.reflex_back_deg)
+    mp[kernels.MP_LIN_SPEED] = m.linear_speed_m_s
+    mp[kernels.MP_ANG_SPEED_RAD] = math.radians(m.angular_speed_deg_s)
+    mp[kernels.MP_OVERHEAD_S] = m.step_overhead_s
+    mp[kernels.MP_RADIUS_M] = robot.radius_m
     return mp
 
 
@@ -113,12 +114,24 @@ class World:
     (False, (16,))
     """
 
+    @classmethod
+    def from_config(cls, config: Config) -> World:
+        """The world of a configuration: its ``arena`` and its ``robot``.
+
+        Examples
+        --------
+        >>> from subsymbolic.config import Config
+        >>> World.from_config(Config()).arena.name
+        'lab'
+        """
+        return cls(config.arena, config.robot)
+
     def __init__(
         self, arena: Arena | str | os.PathLike[str], robot: RobotConfig | None = None
     ) -> None:
         self.arena: Arena = arena if isinstance(arena, Arena) else load_arena(arena)
         self.robot: RobotConfig = RobotConfig() if robot is None else robot
-        self.geometry: g.ArenaGeometry = g.compile_geometry(self.arena)
+        self.geometry: ArenaGeometry = compile_geometry(self.arena)
         self.sensors: SensorSuite = SensorSuite(self.robot)
         self.sonars: SonarRing = self.sensors.sonar
         self.n_sonars: int = self.sonars.count
@@ -252,7 +265,7 @@ class World:
         z = rng.standard_normal(3)
         geo = self.geometry
         pose = np.empty(3, dtype=np.float64)
-        duration, reflex = g.step_pose(
+        duration, reflex = kernels.step_pose(
             self._pose, a, z, self._mp, geo.segments, geo.circles, geo.poly_xy, geo.poly_start,
             pose,
         )
@@ -279,8 +292,8 @@ class World:
         y = float(y)
         if not (math.isfinite(x) and math.isfinite(y)):
             return False
-        c = g.clearance(x, y, geo.segments, geo.circles)
-        return bool(c >= self._radius) and not g.inside_solid(
+        c = kernels.clearance(x, y, geo.segments, geo.circles)
+        return bool(c >= self._radius) and not kernels.inside_solid(
             x, y, geo.poly_xy, geo.poly_start, geo.circles
         )
 
@@ -296,7 +309,7 @@ class World:
         """
         geo = self.geometry
         return float(
-            g.signed_clearance(float(x), float(y), geo.segments, geo.circles, geo.poly_xy,
+            kernels.signed_clearance(float(x), float(y), geo.segments, geo.circles, geo.poly_xy,
                                geo.poly_start)
         )
 
@@ -308,7 +321,7 @@ class World:
         >>> World("lab").in_exploration_region(2.0, 2.0)
         True
         """
-        return bool(g.point_in_polygon(float(x), float(y), self.geometry.exploration_region))
+        return bool(kernels.point_in_polygon(float(x), float(y), self.geometry.exploration_region))
 
     def in_task_area(self, x: float, y: float) -> bool:
         """Whether ``(x, y)`` lies inside the arena's task area (the disc need not fit there).
@@ -319,7 +332,7 @@ class World:
         >>> world.in_task_area(3.0, 1.0), world.in_task_area(1.0, 1.0)
         (True, False)
         """
-        return bool(g.point_in_polygon(float(x), float(y), self.geometry.task_area))
+        return bool(kernels.point_in_polygon(float(x), float(y), self.geometry.task_area))
 
     def inside_arena(self, x: float, y: float, directions: int = 16) -> bool:
         """Whether ``(x, y)`` is enclosed by the arena: a ray in each of ``directions`` evenly
@@ -339,7 +352,7 @@ class World:
         for k in range(directions):
             angle = 2.0 * math.pi * k / directions
             dx, dy = math.cos(angle), math.sin(angle)
-            t, _ = g.ray_first_hit(x, y, dx, dy, geo.segments, geo.circles)
+            t, _ = kernels.ray_first_hit(x, y, dx, dy, geo.segments, geo.circles)
             if not math.isfinite(t):
                 return False
         return True
@@ -365,7 +378,7 @@ class World:
     ) -> np.ndarray:
         geo = self.geometry
         out = np.zeros(xs.shape[0], dtype=np.bool_)
-        g.candidate_mask(
+        kernels.candidate_mask(
             xs, ys, self._radius, lo, hi, region, geo.segments, geo.circles, geo.poly_xy,
             geo.poly_start, out,
         )

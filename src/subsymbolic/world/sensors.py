@@ -24,7 +24,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from subsymbolic.config import RobotConfig
-from subsymbolic.world import geometry as g
+from subsymbolic.world import _kernels as kernels
+from subsymbolic.world.geometry import ArenaGeometry
 from subsymbolic.world.sonar import SonarRing
 
 __all__ = ["Camera", "InfraredRing", "Modality", "SensorSuite"]
@@ -94,7 +95,7 @@ class Modality:
 
 @dataclass(frozen=True)
 class InfraredRing:
-    """Precomputed geometry and parameters of the infrared ring for :func:`geometry.ir_readings`.
+    """Precomputed geometry and parameters of the infrared ring for :func:`_kernels.ir_readings`.
 
     Sensor ``i`` sits on the body surface at bearing ``heading + i * 2*pi / count`` (0 straight
     ahead, counter-clockwise), its beam of ``beam_width_deg`` sampled by ``rays_per_beam`` rays.
@@ -119,13 +120,13 @@ class InfraredRing:
         offsets = (
             np.zeros(1) if c.rays_per_beam == 1 else np.linspace(-half, half, c.rays_per_beam)
         )
-        params = np.zeros(g.IP_SIZE, dtype=np.float64)
-        params[g.IP_RADIUS_M] = robot.radius_m
-        params[g.IP_MIN_M] = c.min_range_m
-        params[g.IP_MAX_M] = c.max_range_m
-        params[g.IP_NOISE_SD_M] = c.range_noise_sd_m
-        params[g.IP_NOISE_FRAC] = c.range_noise_fraction
-        params[g.IP_SCALE] = c.scale
+        params = np.zeros(kernels.IP_SIZE, dtype=np.float64)
+        params[kernels.IP_RADIUS_M] = robot.radius_m
+        params[kernels.IP_MIN_M] = c.min_range_m
+        params[kernels.IP_MAX_M] = c.max_range_m
+        params[kernels.IP_NOISE_SD_M] = c.range_noise_sd_m
+        params[kernels.IP_NOISE_FRAC] = c.range_noise_fraction
+        params[kernels.IP_SCALE] = c.scale
         return cls(_unit_vectors(mount), _unit_vectors(offsets), params)
 
     @property
@@ -134,10 +135,10 @@ class InfraredRing:
         return int(self.mount_dir.shape[0])
 
     def read_into(
-        self, geometry: g.ArenaGeometry, pose: np.ndarray, z: np.ndarray, out: np.ndarray
+        self, geometry: ArenaGeometry, pose: np.ndarray, z: np.ndarray, out: np.ndarray
     ) -> None:
         """Write the (scaled) readings into ``out``; ``z`` empty for noise-free readings."""
-        g.ir_readings(
+        kernels.ir_readings(
             float(pose[0]), float(pose[1]), float(pose[2]), self.mount_dir, self.ray_dir,
             geometry.look_segments, geometry.circles, geometry.segment_look,
             geometry.circle_look,
@@ -147,7 +148,7 @@ class InfraredRing:
 
 @dataclass(frozen=True)
 class Camera:
-    """Precomputed column directions and parameters for :func:`geometry.camera_readings`.
+    """Precomputed column directions and parameters for :func:`_kernels.camera_readings`.
 
     Column ``k`` (0 = leftmost) looks along ``heading + fov/2 - (k + 1/2) * fov / columns``.
 
@@ -167,12 +168,12 @@ class Camera:
         c = robot.sensors.camera
         fov = math.radians(c.fov_deg)
         angles = fov / 2.0 - (np.arange(c.columns, dtype=np.float64) + 0.5) * fov / c.columns
-        params = np.zeros(g.CP_SIZE, dtype=np.float64)
-        params[g.CP_RADIUS_M] = robot.radius_m
-        params[g.CP_MAX_M] = c.max_range_m
-        params[g.CP_SHADING_M] = c.shading_m
-        params[g.CP_NOISE_SD] = c.noise_sd
-        params[g.CP_SCALE] = c.scale
+        params = np.zeros(kernels.CP_SIZE, dtype=np.float64)
+        params[kernels.CP_RADIUS_M] = robot.radius_m
+        params[kernels.CP_MAX_M] = c.max_range_m
+        params[kernels.CP_SHADING_M] = c.shading_m
+        params[kernels.CP_NOISE_SD] = c.noise_sd
+        params[kernels.CP_SCALE] = c.scale
         return cls(_unit_vectors(angles), params)
 
     @property
@@ -181,10 +182,10 @@ class Camera:
         return int(self.column_dir.shape[0])
 
     def read_into(
-        self, geometry: g.ArenaGeometry, pose: np.ndarray, z: np.ndarray, out: np.ndarray
+        self, geometry: ArenaGeometry, pose: np.ndarray, z: np.ndarray, out: np.ndarray
     ) -> None:
         """Write the (scaled) ``r, g, b`` of every column into ``out``."""
-        g.camera_readings(
+        kernels.camera_readings(
             float(pose[0]), float(pose[1]), float(pose[2]), self.column_dir,
             geometry.look_segments, geometry.circles, geometry.segment_look,
             geometry.circle_look,
@@ -250,7 +251,7 @@ class SensorSuite:
         self.modalities: tuple[Modality, ...] = tuple(mods)
         self.size: int = at
         self._sonar_only = cfg.modalities == ("sonar",)
-        # the arguments of geometry.suite_readings (zero rows for a modality that is off)
+        # the arguments of _kernels.suite_readings (zero rows for a modality that is off)
         none2 = np.zeros((0, 2), dtype=np.float64)
         on = cfg.modalities
         self._args = (
@@ -259,9 +260,9 @@ class SensorSuite:
             self.sonar.params,
             self.ir.mount_dir if self.ir is not None else none2,
             self.ir.ray_dir if self.ir is not None else none2,
-            self.ir.params if self.ir is not None else np.zeros(g.IP_SIZE),
+            self.ir.params if self.ir is not None else np.zeros(kernels.IP_SIZE),
             self.camera.column_dir if self.camera is not None else none2,
-            self.camera.params if self.camera is not None else np.zeros(g.CP_SIZE),
+            self.camera.params if self.camera is not None else np.zeros(kernels.CP_SIZE),
         )
         self.low: np.ndarray = np.concatenate([np.full(m.size, m.low) for m in mods])
         self.high: np.ndarray = np.concatenate([np.full(m.size, m.high) for m in mods])
@@ -281,7 +282,7 @@ class SensorSuite:
 
     def read(
         self,
-        geometry: g.ArenaGeometry,
+        geometry: ArenaGeometry,
         pose: np.ndarray,
         rng: np.random.Generator | None = None,
     ) -> np.ndarray:
@@ -293,8 +294,9 @@ class SensorSuite:
         Examples
         --------
         >>> from subsymbolic.world import load_arena
+        >>> from subsymbolic.world.geometry import compile_geometry
         >>> suite = SensorSuite(RobotConfig())
-        >>> geo = g.compile_geometry(load_arena("lab"))
+        >>> geo = compile_geometry(load_arena("lab"))
         >>> suite.read(geo, np.array([3.0, 1.0, 0.0])).shape
         (16,)
         """
@@ -302,7 +304,7 @@ class SensorSuite:
             return self.sonar.read(geometry, pose, rng)
         out = np.empty(self.size, dtype=np.float64)
         z = _EMPTY if rng is None else rng.standard_normal(self.size)
-        g.suite_readings(
+        kernels.suite_readings(
             float(pose[0]), float(pose[1]), float(pose[2]), *self._args, geometry.segments,
             geometry.look_segments, geometry.circles, geometry.segment_look, geometry.circle_look,
             z, out,

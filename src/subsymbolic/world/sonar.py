@@ -18,7 +18,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from subsymbolic.config import RobotConfig
-from subsymbolic.world import geometry as g
+from subsymbolic.world import _kernels as kernels
+from subsymbolic.world.geometry import ArenaGeometry
 
 
 @dataclass(frozen=True)
@@ -65,13 +66,13 @@ class SonarRing:
             offsets = np.zeros(1, dtype=np.float64)
         else:
             offsets = np.linspace(-half, half, s.rays_per_cone, dtype=np.float64)
-        params = np.zeros(g.SP_SIZE, dtype=np.float64)
-        params[g.SP_RADIUS_M] = robot.radius_m
-        params[g.SP_MIN_M] = s.min_range_m
-        params[g.SP_MAX_M] = s.max_range_m
-        params[g.SP_COS_MAX_INCIDENCE] = math.cos(math.radians(s.max_incidence_deg))
-        params[g.SP_NOISE_SD_M] = s.range_noise_sd_m
-        params[g.SP_NOISE_FRAC] = s.range_noise_fraction
+        params = np.zeros(kernels.SP_SIZE, dtype=np.float64)
+        params[kernels.SP_RADIUS_M] = robot.radius_m
+        params[kernels.SP_MIN_M] = s.min_range_m
+        params[kernels.SP_MAX_M] = s.max_range_m
+        params[kernels.SP_COS_MAX_INCIDENCE] = math.cos(math.radians(s.max_incidence_deg))
+        params[kernels.SP_NOISE_SD_M] = s.range_noise_sd_m
+        params[kernels.SP_NOISE_FRAC] = s.range_noise_fraction
         return cls(
             np.ascontiguousarray(mount),
             np.ascontiguousarray(offsets),
@@ -87,7 +88,7 @@ class SonarRing:
 
     def read(
         self,
-        geometry: g.ArenaGeometry,
+        geometry: ArenaGeometry,
         pose: np.ndarray,
         rng: np.random.Generator | None = None,
     ) -> np.ndarray:
@@ -96,15 +97,16 @@ class SonarRing:
         Examples
         --------
         >>> from subsymbolic.world import load_arena
+        >>> from subsymbolic.world.geometry import compile_geometry
         >>> ring = SonarRing.from_config(RobotConfig())
-        >>> geo = g.compile_geometry(load_arena("lab"))
+        >>> geo = compile_geometry(load_arena("lab"))
         >>> r = ring.read(geo, np.array([3.0, 1.0, 0.0]))
         >>> round(float(r[0]), 3)  # facing the right-hand wall at x = 4.5 from x = 3.0
         1.3
         """
         out = np.empty(self.count, dtype=np.float64)
         z = _EMPTY if rng is None else rng.standard_normal(self.count)
-        g.sonar_readings(
+        kernels.sonar_readings(
             float(pose[0]),
             float(pose[1]),
             float(pose[2]),

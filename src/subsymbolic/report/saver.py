@@ -1,19 +1,10 @@
-"""Saving figures: PNG and PDF, atomically, rendered in the background, never drawn twice.
+"""Saving figures: PNG and PDF, atomically, never drawn twice.
 
-The arena drawing (walls, objects, task area, exploration region, trajectories, tasks) is the
-world's own, :mod:`subsymbolic.world.drawing`; :func:`plot_arena`, :func:`arena_figure` and
-:func:`label_offsets` are importable from here too. Figures are built on
-:class:`matplotlib.figure.Figure` directly (no pyplot, no global backend state) and written with
-:func:`save_figure`, which renders PNG and PDF to memory and writes both atomically.
-
-Inside :func:`background_rendering` the rendering (most of a figure's cost) happens in forked
-child processes, at most one per usable core, while the caller builds the next figures: a child
-inherits the finished figures in memory (nothing is pickled or sent), renders them, writes the
-files atomically and exits; leaving the block waits for every child and raises if one failed.
-The files are byte-for-byte those of rendering in the caller. A caller may start drawing before
-it has read all its input (``hold``: the files wait for :func:`release_writes`), and run whole
-drawing jobs in a renderer (:func:`run_in_background`, used by
-:func:`subsymbolic.report.figures.plot_runs` with :class:`LayeredPNG`).
+Figures are built on :class:`matplotlib.figure.Figure` directly (no pyplot, no global backend
+state) and written with :func:`save_figure`, which renders PNG and PDF to memory and writes both
+atomically; inside :func:`subsymbolic.report.render_pool.background_rendering` the rendering
+happens in a forked renderer while the caller builds the next figure (the files are byte for
+byte the same). The arena drawing itself is the world's, :mod:`subsymbolic.world.drawing`.
 
 Where the time goes, and what is not spent: a figure is laid out once for both formats and
 then drawn once per format (savefig would lay it out and draw it twice per format); its PNG
@@ -21,276 +12,34 @@ is encoded by :mod:`subsymbolic.report.png` (the same pixels, several times fast
 Pillow); a figure already drawn the same way is not drawn again (:func:`figure_fingerprint`),
 and the fingerprint leaves the axes' ticks to the renderer. Figures drawn on one reused
 figure (:class:`LayeredPNG`) hash the unchanging artists once and measure only what changes
-for their layout; small figures waiting for a renderer go to one child together (a fork
-costs about as much as drawing a small figure).
+for their layout.
 """
 
 from __future__ import annotations
 
 import contextlib
 import functools
-import gc
+import hashlib
 import io
 import os
 import re
-import select
-import sys
-from collections.abc import Callable, Iterator, Sequence
+from collections.abc import Iterator, Sequence
 from pathlib import Path
 from typing import Any
 
+import matplotlib
 import numpy as np
 from matplotlib.axis import Axis
+from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
-from subsymbolic.cores import usable_cores
-from subsymbolic.errors import InputError, SubsymbolicError
+from subsymbolic.errors import InputError
 from subsymbolic.io import atomic_write_bytes
+from subsymbolic.report.png import encode_png
+from subsymbolic.report.render_pool import active
 from subsymbolic.world import drawing as _drawing
 
-# The drawing itself is the world's (world/drawing.py); these names stay importable from here.
-from subsymbolic.world.drawing import arena_figure as arena_figure
-from subsymbolic.world.drawing import label_offsets as label_offsets
-from subsymbolic.world.drawing import plot_arena as plot_arena
-
-#: The least work (in :func:`_weight` units) a renderer is forked for, if that much waits.
-_MIN_SHARE = 3
-
-
-class _Background:
-    """The forked renderers of one :func:`background_rendering` block.
-
-    At most ``workers`` children run at once. A figure submitted while one is free is forked at
-    once; figures submitted while all are busy wait, and the next child to start takes a share
-    of the waiting ones (an equal share per worker, by weight: the axes to draw, and at least
-    :data:`_MIN_SHARE`) and renders them one after another: fewer forks when the caller builds
-    faster than the children draw (each fork costs the caller the copy of its page tables, and
-    the child the pages it touches, about as much as drawing a small figure).
-    """
-
-    def __init__(self, workers: int, held: bool = False) -> None:
-        self.workers = max(1, workers)
-        self.held = held
-        self.pending: list[tuple[Callable[[], None], str, int]] = []  # job, what, weight
-        self.running: dict[int, tuple[int, list[str]]] = {}  # read end of its pipe: pid, whats
-        self.controls: dict[int, int] = {}  # a held child's pipe: the end that lets it write
-        self.failures: list[str] = []
-
-    def submit(self, job: Callable[[], None], what: str, weight: int = 1) -> None:
-        self.pending.append((job, what, max(1, weight)))
-        self._reap(block=False)
-        self._launch()
-
-    def submit_nothing(self) -> None:
-        """What :meth:`submit` does besides queueing: collect, then start what waits."""
-        self._reap(block=False)
-        self._launch()
-
-    def _launch(self) -> None:
-        while self.pending and len(self.running) < self.workers:
-            # an equal share of the waiting work per worker (weights: axes drawn), and never
-            # less than a few small figures' worth: a fork costs about as much as drawing a
-            # small figure (the child copies the pages it touches), so several go together
-            share = max(-(-sum(w for _, _, w in self.pending) // self.workers), _MIN_SHARE)
-            n = taken = 0
-            while n < len(self.pending) and (n == 0 or taken + self.pending[n][2] <= share):
-                taken += self.pending[n][2]
-                n += 1
-            batch, self.pending = self.pending[:n], self.pending[n:]
-            self._fork(batch)
-
-    def _fork(self, batch: list[tuple[Callable[[], None], str, int]]) -> None:
-        read_fd, write_fd = os.pipe()
-        control = os.pipe() if self.held else None
-        pid = os.fork()
-        if pid == 0:  # the child: render, write, leave without running the parent's cleanup
-            global _background
-            _background = None  # what the child saves, it renders itself
-            # no garbage collection in the short-lived child: a full collection walks every
-            # object inherited from the parent, copying each page it touches (~0.1-0.3 s)
-            gc.disable()
-            code = 0
-            try:
-                # the other children's pipes are theirs (a held one sees its end only when
-                # every copy of its control pipe is closed)
-                for fd in [read_fd, *self.running, *self.controls.values()]:
-                    os.close(fd)
-                if control is not None:
-                    os.close(control[1])
-                code = _run_batch(batch, write_fd, None if control is None else control[0])
-            finally:
-                os._exit(code)
-        os.close(write_fd)
-        self.running[read_fd] = (pid, [what for _, what, _ in batch])
-        if control is not None:
-            os.close(control[0])
-            self.controls[read_fd] = control[1]
-
-    def release(self, write: bool = True) -> None:
-        """Let the held children write their files (``write``) or leave without writing."""
-        for fd in self.controls.values():
-            with contextlib.suppress(OSError):
-                if write:
-                    os.write(fd, b"1")
-                os.close(fd)
-        self.controls.clear()
-        self.held = False
-
-    def _reap(self, block: bool) -> None:
-        """Collect the children that have finished (with ``block``, wait for one at least).
-
-        A child's pipe reaches its end when the child exits; waiting on the pipes (not on
-        ``waitpid(-1)``) never reaps a child process someone else started.
-        """
-        if not self.running:
-            return
-        ready, _, _ = select.select(list(self.running), [], [], None if block else 0)
-        for fd in ready:
-            with os.fdopen(fd, "rb") as pipe:
-                message = pipe.read().decode("utf-8", "replace").strip()
-            pid, whats = self.running.pop(fd)
-            if fd in self.controls:
-                os.close(self.controls.pop(fd))
-            _, status = os.waitpid(pid, 0)
-            if not (os.WIFEXITED(status) and os.WEXITSTATUS(status) == 0):
-                self.failures.extend(message.splitlines() if message else
-                                     [f"{', '.join(whats)}: renderer ended with status {status}"])
-
-    def drain(self, render_pending: bool = True) -> None:
-        """Wait for every child; with ``render_pending``, render the waiting figures first and
-        let held children write, else drop the waiting figures and held children's files."""
-        if not render_pending:
-            self.pending.clear()
-        self.release(write=render_pending)
-        while self.running or self.pending:
-            self._launch()
-            self._reap(block=True)
-
-
-class _Abort(Exception):
-    """The caller failed: a held renderer leaves without writing."""
-
-
-def _run_batch(batch: Sequence[tuple[Callable[[], None], str, int]], report_fd: int,
-               control_fd: int | None) -> int:
-    """Run a child's jobs; a held child writes its files only when the caller says so.
-
-    Returns the exit status: 1 if a job failed (named on ``report_fd``), else 0.
-    """
-    from subsymbolic.io import write_group
-
-    code = 0
-
-    def run() -> None:
-        nonlocal code
-        for job, what, _ in batch:
-            try:
-                job()
-            except BaseException as e:
-                code = 1
-                with contextlib.suppress(BaseException):
-                    os.write(report_fd, f"{what}: {type(e).__name__}: {e}\n".encode())
-
-    if control_fd is None:
-        run()
-        return code
-    # held: every file waits, written but not renamed, for the caller's word (write_group)
-    with contextlib.suppress(_Abort), write_group():
-        run()
-        if os.read(control_fd, 1) != b"1":  # the caller's end closed without it: an error
-            raise _Abort
-    return code
-
-
-_background: _Background | None = None
-
-
-@contextlib.contextmanager
-def background_rendering(workers: int | None = None, *, hold: bool = False) -> Iterator[None]:
-    """Render the figures saved inside the block in forked processes, several at once.
-
-    Where ``os.fork`` is missing (Windows) or ``workers`` is 1, figures are rendered in the
-    caller as usual. Blocks do not nest (an inner block is a no-op). On leaving, every child has
-    finished; a child that failed raises :class:`~subsymbolic.errors.SubsymbolicError` naming the
-    figure (its files are then missing or left as they were: writes are atomic).
-
-    With ``hold``, figures saved before :func:`release_writes` are drawn at once but their files
-    are written only then (or when the block ends without an error); if the block ends with an
-    error first, none of them is written. A caller can so start drawing before it has checked
-    all its input (:func:`writes_held` says whether it may).
-
-    Examples
-    --------
-    >>> import tempfile
-    >>> from subsymbolic.world import load_arena
-    >>> out = Path(tempfile.mkdtemp()) / "lab.png"
-    >>> with background_rendering(2):
-    ...     png, pdf = save_figure(arena_figure(load_arena("lab")), out)
-    >>> png.stat().st_size > 0 and pdf.stat().st_size > 0
-    True
-    """
-    global _background
-    n = usable_cores() if workers is None else int(workers)
-    if _background is not None or n <= 1 or not hasattr(os, "fork"):
-        yield
-        return
-    # the renderers import nothing: load the backends before the first fork
-    import matplotlib.backends.backend_agg
-    import matplotlib.backends.backend_pdf  # noqa: F401
-
-    sys.stdout.flush()
-    sys.stderr.flush()
-    pool = _Background(n, held=hold)
-    _background = pool
-    done = False
-    try:
-        yield
-        done = True
-    finally:
-        _background = None
-        pool.drain(render_pending=done)  # after an error: no more figures, wait for the rest
-    if pool.failures:
-        raise SubsymbolicError("could not render " + "; ".join(pool.failures))
-
-
-def writes_held() -> bool:
-    """Whether figures saved now are drawn at once but written only after
-    :func:`release_writes` (inside ``background_rendering(hold=True)``, before the release)."""
-    return _background is not None and _background.held
-
-
-def release_writes() -> None:
-    """Let the renderers write the files of the figures saved so far, and of every later one
-    at once (see :func:`background_rendering`'s ``hold``); nothing outside such a block."""
-    if _background is not None:
-        _background.release()
-
-
-def keep_rendering() -> None:
-    """Collect the renderers that have finished and start the figures waiting for one (a
-    caller busy with other work between figures calls it now and then); nothing outside
-    :func:`background_rendering`."""
-    if _background is not None:
-        _background.submit_nothing()
-
-
-def background_workers() -> int:
-    """How many renderers draw at once: the workers of :func:`background_rendering` (1 outside
-    it, where figures are drawn by the caller)."""
-    return 1 if _background is None else _background.workers
-
-
-def run_in_background(job: Callable[[], None], what: str, figures: int = 1) -> None:
-    """Run ``job`` (drawing and writing ``figures`` figures) in a renderer: inside
-    :func:`background_rendering` in a forked child, as figures are, else here and now.
-
-    ``what`` names it in the error if it fails. Figures the job saves are rendered by the job's
-    process itself.
-    """
-    if _background is None:
-        job()
-    else:
-        _background.submit(job, what, figures)
+__all__ = ["LayeredPNG", "figure_fingerprint", "figure_weight", "render_figure", "save_figure"]
 
 
 def _layout(fig: Figure) -> None:
@@ -330,8 +79,6 @@ def _png_bytes(fig: Figure, dpi: int, metadata: dict[str, Any] | None) -> bytes:
     encode, the file about as large. The text chunks are Matplotlib's (``Software``) and
     ``metadata``'s; the resolution is recorded as savefig records it.
     """
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-
     canvas = FigureCanvasAgg(fig)
     raw = io.BytesIO()
     fig.savefig(raw, format="raw", dpi=dpi)  # the pixels of savefig's PNG (same settings)
@@ -345,10 +92,6 @@ def _png_bytes(fig: Figure, dpi: int, metadata: dict[str, Any] | None) -> bytes:
 
 
 def _encode(rgba: np.ndarray, dpi: int, metadata: dict[str, Any] | None) -> bytes:
-    import matplotlib
-
-    from subsymbolic.report.png import encode_png
-
     image = rgba[:, :, :3] if int(rgba[:, :, 3].min()) == 255 else rgba
     texts = {"Software": f"Matplotlib version{matplotlib.__version__}, https://matplotlib.org/",
              **(metadata or {})}
@@ -366,7 +109,7 @@ class LayeredPNG:
     others (a higher z-order) or apart from them (a title above the axes); the caller
     guarantees it, and that the rest stays the same while ``layer_key`` does. The constrained
     layout is computed again only when what it measures changes. Used by
-    :func:`subsymbolic.report.figures.plot_runs`.
+    :func:`subsymbolic.report.run_figures.plot_runs`.
 
     Parameters
     ----------
@@ -377,8 +120,6 @@ class LayeredPNG:
     """
 
     def __init__(self, fig: Figure, dpi: int = 150) -> None:
-        from matplotlib.backends.backend_agg import FigureCanvasAgg
-
         self.fig = fig
         self.dpi = dpi
         self.canvas = FigureCanvasAgg(fig)
@@ -556,10 +297,6 @@ def _value_bytes(value: Any) -> bytes:
 def _code_key() -> bytes:
     """The drawing code's identity: matplotlib's version, this package's figure modules and the
     world's drawing (:mod:`subsymbolic.world.drawing`); read once per process."""
-    import hashlib
-
-    import matplotlib
-
     h = hashlib.sha256(matplotlib.__version__.encode())
     here = Path(__file__).parent
     for name in sorted(p.name for p in here.glob("*.py")):
@@ -621,8 +358,6 @@ def figure_fingerprint(fig: Figure, targets: Sequence[tuple[Path, str, dict[str,
 def _fingerprint_head(fig: Figure, targets: Sequence[tuple[Path, str, dict[str, Any] | None]],
                       dpi: int) -> Any:
     """The digest of :func:`figure_fingerprint` before the artists: code, size, formats."""
-    import hashlib
-
     h = hashlib.sha256(_code_key())
     size = tuple(float(v) for v in fig.get_size_inches())
     h.update(repr((size, dpi, [(t.name, f, sorted((m or {}).items(), key=str))
@@ -660,14 +395,10 @@ def _artist_bytes(artist: Any) -> bytes:
     return b"".join(parts)
 
 
-_GETTERS: dict[type, tuple[str, ...]] = {}
-
-
+@functools.cache
 def _getters(kind: type) -> tuple[str, ...]:
     """The names in :data:`_FINGERPRINT_GETTERS` that artists of type ``kind`` have."""
-    if kind not in _GETTERS:
-        _GETTERS[kind] = tuple(n for n in _FINGERPRINT_GETTERS if callable(getattr(kind, n, None)))
-    return _GETTERS[kind]
+    return tuple(n for n in _FINGERPRINT_GETTERS if callable(getattr(kind, n, None)))
 
 
 #: The PNG text chunk that records the fingerprint a PNG was drawn from.
@@ -697,8 +428,8 @@ def render_figure(fig: Figure, targets: Sequence[tuple[Path, str, dict[str, Any]
     A figure already drawn the same way is not drawn again: the PNG records (in a text chunk) the
     :func:`figure_fingerprint` it was drawn from, and when that matches and every file is
     there, nothing is rendered (a report written again after a resume redraws only what
-    changed). Inside :func:`background_rendering` the rendering happens in a forked child and
-    this returns at once.
+    changed). Inside :func:`~subsymbolic.report.render_pool.background_rendering` the rendering
+    happens in a forked child and this returns at once.
     """
     pngs = [t for t, f, _ in targets if f == "png"]
     if pngs:
@@ -706,14 +437,14 @@ def render_figure(fig: Figure, targets: Sequence[tuple[Path, str, dict[str, Any]
         if _drawn_key(pngs[0]) == key and all(t.is_file() for t, _, _ in targets):
             return
         targets = _with_key(targets, key)
-    if _background is None:
+    pool = active()
+    if not pool.forking:
         _render(fig, targets, dpi)
     else:
-        _background.submit(lambda: _render(fig, targets, dpi), str(targets[0][0]),
-                           _weight(fig))
+        pool.submit(lambda: _render(fig, targets, dpi), str(targets[0][0]), figure_weight(fig))
 
 
-def _weight(fig: Figure) -> int:
+def figure_weight(fig: Figure) -> int:
     """A figure's rendering cost, roughly, in run figures: its axes, and its collections'
     shapes by the five hundred (only the renderers' schedule depends on it).
 
@@ -739,6 +470,7 @@ def save_figure(fig: Figure, path: str | os.PathLike[str], dpi: int = 150) -> tu
     --------
     >>> import tempfile
     >>> from subsymbolic.world import load_arena
+    >>> from subsymbolic.world.drawing import arena_figure
     >>> out = Path(tempfile.mkdtemp()) / "lab.png"
     >>> png, pdf = save_figure(arena_figure(load_arena("lab")), out)
     >>> png.name, pdf.name, png.stat().st_size > 0

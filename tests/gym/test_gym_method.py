@@ -13,13 +13,13 @@ from cli_helpers import invoke_bad, invoke_ok
 from subsymbolic.config import load_config
 from subsymbolic.errors import InputError
 from subsymbolic.exploration import Experience
-from subsymbolic.gym_method import (
+from subsymbolic.gym import (
     SONAR_ENV_ID,
+    EnvSpec,
     ObservationScaling,
     compare_with_random,
-    env_metadata,
+    dataset_env,
     explore_env,
-    make_env,
     train_env_model,
 )
 
@@ -50,6 +50,8 @@ def test_exploration_records_episodes_scaled_and_reproducibly() -> None:
     assert not np.array_equal(a.before, c.before)
     meta = a.metadata
     assert meta["env_id"] == "MountainCar-v0" and meta["n_actions"] == 3
+    assert meta["action_names"] == ["push left", "no push", "push right"]
+    assert meta["reading_unit"] == "" and meta["env_step_limit"] == 200
     assert set(np.unique(a.action).tolist()) == {0, 1, 2}
     # MountainCar truncates at 200 steps: resets before steps 200 and 400
     assert np.flatnonzero(a.reset).tolist() == [200, 400] and meta["episodes"] == 3
@@ -59,8 +61,8 @@ def test_exploration_records_episodes_scaled_and_reproducibly() -> None:
     both = np.concatenate([a.before, a.after])
     assert both.min(axis=0) == pytest.approx([0, 0]) and both.max(axis=0) == pytest.approx([1, 1])
     assert not meta["poses_known"] and np.all(a.pose_before == 0)
-    env_id, kwargs, scaling = env_metadata(a)
-    assert (env_id, kwargs) == ("MountainCar-v0", {})
+    spec, scaling = dataset_env(a)
+    assert spec == EnvSpec("MountainCar-v0")
     raw = scaling.apply([-0.5, 0.0])
     assert np.all(np.isfinite(raw)) and raw.shape == (2,)
 
@@ -68,8 +70,8 @@ def test_exploration_records_episodes_scaled_and_reproducibly() -> None:
 def test_dataset_round_trip_keeps_the_environment(tmp_path: Path) -> None:
     exp = explore_env("CartPole-v1", 60, seed=1)
     loaded = Experience.load(exp.save(tmp_path / "cart.npz"))
-    assert env_metadata(loaded)[0] == "CartPole-v1"
-    assert ObservationScaling.from_metadata(loaded.metadata["scaling"]) == env_metadata(exp)[2]
+    assert dataset_env(loaded)[0].env_id == "CartPole-v1"
+    assert ObservationScaling.from_metadata(loaded.metadata["scaling"]) == dataset_env(exp)[1]
 
 
 @pytest.mark.parametrize(
@@ -77,12 +79,12 @@ def test_dataset_round_trip_keeps_the_environment(tmp_path: Path) -> None:
     [
         ("NoSuchEnv-v0", "cannot make Gymnasium environment"),
         ("Pendulum-v1", "needs Discrete(n)"),
-        ("FrozenLake-v1", "needs a 1-D Box"),
+        ("Blackjack-v1", "needs a Box (any shape) or Discrete(n)"),
     ],
 )
 def test_unusable_environments_are_refused(env_id: str, problem: str) -> None:
     with pytest.raises(InputError, match=problem.replace("(", r"\(").replace(")", r"\)")):
-        make_env(env_id)
+        EnvSpec(env_id).make()
 
 
 def test_a_planner_against_random_actions_on_the_same_episodes(car_model) -> None:  # type: ignore[no-untyped-def]
@@ -95,11 +97,12 @@ def test_a_planner_against_random_actions_on_the_same_episodes(car_model) -> Non
         assert mine.goal_unit == rand.goal_unit
         assert mine.policy == "counted" and rand.policy == "random"
         assert mine.actions == len(mine.actions_taken) <= 200
-        assert mine.success == (mine.reason == "goal")
+        assert mine.goal_unit_reached == (mine.reason == "goal-unit")
+        assert not mine.success  # the flag (0.5) is not reached on the way to -0.25
     again = compare_with_random(car_model, "counted", DEMO_GOAL, episodes=6, seed=2)
     assert again.to_dict() == result.to_dict()
     # MountainCar needs a swing to get there: planning over the counted links beats random actions
-    assert s["planner_success_pct"] > s["random_success_pct"]
+    assert s["planner_goal_unit_pct"] > s["random_goal_unit_pct"]
     with pytest.raises(InputError, match="needs a perception predictor"):
         compare_with_random(car_model, "rbf", DEMO_GOAL, episodes=1)
     with pytest.raises(InputError, match="2 finite numbers"):
@@ -109,7 +112,8 @@ def test_a_planner_against_random_actions_on_the_same_episodes(car_model) -> Non
 def test_sonar_robot_through_gymnasium_with_goal_poses(tiny_config) -> None:  # type: ignore[no-untyped-def]
     exp = explore_env(SONAR_ENV_ID, 400, seed=2, env_kwargs={"time_limit_s": 40.0})
     assert exp.metadata["poses_known"] and np.any(exp.pose_before != 0)
-    assert exp.n_sensors == 16 and env_metadata(exp)[2] == ObservationScaling.identity(16)
+    assert exp.n_sensors == 16 and dataset_env(exp)[1] == ObservationScaling.identity(16)
+    assert exp.metadata["reading_unit"] == "m"
     assert float(exp.before.max()) > 1.0  # ranges in metres, as the paper's map takes them
     model = train_env_model(exp, tiny_config)
     assert model.predictor is not None  # four actions: the RBF networks are trained
@@ -118,7 +122,7 @@ def test_sonar_robot_through_gymnasium_with_goal_poses(tiny_config) -> None:  # 
         start_pose=(3.0, 1.0, 0.0), episodes=2, seed=0,
     )
     for ep in (*result.episodes, *result.random):
-        assert ep.reason in ("goal", "no-plan", "env-truncated", "timeout")
+        assert ep.reason in ("goal-unit", "env-success", "no-plan", "env-truncated", "step-limit")
         assert ep.start_unit == result.episodes[0].start_unit
 
 
@@ -129,9 +133,11 @@ def test_command_line_explore_train_plan(tmp_path: Path) -> None:
     sets = [a for o in SMALL_MAP for a in ("--set", o)]
     text = invoke_ok(["train", str(data), "--env", "MountainCar-v0", "-o", str(model), *sets])
     assert "without the RBF predictors" in text
+    assert "(scaled readings)" in text and "error 0." in text  # no metres for unitless readings
     text = invoke_ok(["plan", str(model), "--env", "MountainCar-v0", "--goal=-0.3,0",
                       "--planner", "counted", "--episodes", "3", "--json", str(out)])
-    assert "counted reached the goal unit in" in text and "random actions in" in text
+    assert "counted: reached the goal unit in" in text and "random actions: reached" in text
+    assert "reached the environment's own goal in" in text and "0 and 0" not in text
     saved = json.loads(out.read_text())
     assert saved["episodes"] == 3 and len(saved["random_episodes"]) == 3
     invoke_bad(["plan", str(model), "--env", "CartPole-v1", "--goal", "0,0,0,0"],
