@@ -34,6 +34,7 @@ from subsymbolic.io import (
 from subsymbolic.model_files import ModelFiles
 from subsymbolic.perception.som import SelfOrganisingMap
 from subsymbolic.planning import ActionLinks, Planner, make_planner
+from subsymbolic.planning.registry import planner_entry
 from subsymbolic.prediction.predictor import PerceptionPredictor
 from subsymbolic.seeding import phase_rng
 from subsymbolic.world.robot import World
@@ -66,9 +67,17 @@ class Model:
     def planner(self, name: str, config: PlannerConfig | None = None) -> Planner:
         """Build the planner ``name`` over this model: the paper's "original", "neighbourhood" or
         "rbf", or any name of :func:`subsymbolic.planning.registry.planner_names` (the planners
-        beyond the paper such as "counted", and plug-ins)."""
+        beyond the paper such as "counted", and plug-ins). A planner that needs the simulated
+        world (``rbf_oracle``) gets a new :meth:`world` of the model's configuration."""
+        world = self.world() if planner_entry(name).needs_world else None
         return make_planner(
-            name, self.som, self.links, self.predictor, config=config or self.config.planner
+            name,
+            self.som,
+            self.links,
+            self.predictor,
+            config=config or self.config.planner,
+            experience=self.experience,
+            world=world,
         )
 
     def world(self, arena: str | os.PathLike[str] | None = None) -> World:

@@ -35,9 +35,10 @@ __all__ = [
 #: The entry-point group plug-in planners are published under.
 ENTRY_POINT_GROUP: Final = "subsymbolic.planners"
 
-#: The built-in planners' names in order: the paper's three, then those beyond it. A built-in name
-#: always wins over a plug-in of the same name (:mod:`subsymbolic.planning.registry` gives each
-#: its factory; a test checks that the two agree).
+#: The built-in planners' names in order: the paper's three, those beyond it, then the RBF
+#: planner's controls. A built-in name always wins over a plug-in of the same name
+#: (:mod:`subsymbolic.planning.registry` gives each its factory; a test checks that the two
+#: agree).
 BUILTIN_PLANNER_NAMES: Final = (
     "original",
     "neighbourhood",
@@ -45,6 +46,8 @@ BUILTIN_PLANNER_NAMES: Final = (
     "counted",
     "counted_known",
     "uncounted",
+    "rbf_random",
+    "rbf_oracle",
 )
 
 _NAME_RE: Final = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")

@@ -352,3 +352,27 @@ def test_a_pickled_or_copied_searcher_plans_as_the_original() -> None:
             assert (got is None) == (want is None), (a, b)
             if got is not None and want is not None:
                 np.testing.assert_array_equal(got, want)
+
+
+@settings(max_examples=60, deadline=None)
+@given(graphs(), st.data())
+def test_the_counted_lower_bound_is_the_scent_of_the_shared_bfs(
+    links: ActionLinks, data: st.DataObject
+) -> None:
+    """The counted planners' lower bound runs on the same BFS levels as the scent: the same
+    distances (networkx), and the reached units in order of distance."""
+    from subsymbolic.planning._bfs_kernels import lower_bound
+
+    goal = data.draw(st.integers(0, links.n_units - 1))
+    n = links.n_units
+    order = np.empty(n, dtype=np.int64)
+    dist = np.empty(n, dtype=np.int64)
+    reached = lower_bound(
+        goal, np.asarray(links.in_indptr, np.int64), np.asarray(links.in_source, np.int32),
+        order, dist,
+    )
+    expected = distances_to(digraph(links), [goal])
+    assert {u: int(dist[u]) for u in range(n) if dist[u] >= 0} == expected
+    assert sorted(order[:reached].tolist()) == sorted(expected)
+    assert np.all(np.diff(dist[order[:reached]]) >= 0)
+    np.testing.assert_array_equal(dist, scent(links.in_indptr, links.in_source, n, goal))

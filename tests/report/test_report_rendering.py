@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 import gc
 import io
 import math
@@ -180,7 +181,7 @@ def test_small_waiting_figures_go_to_one_renderer(tmp_path: Path, gate: _Gate) -
     pool.submit(lambda: write("busy", wait=True), "busy")
     pool.submit(lambda: write("busy too", wait=True), "busy too")
     for name in ("a", "b", "c", "d"):  # both renderers are busy (at the gate): these wait
-        pool.submit(lambda name=name: write(name), name)
+        pool.submit(functools.partial(write, name), name)
     pool.submit(lambda: write("big"), "big", weight=render_pool._MIN_SHARE + 1)
     assert forks == [["busy"], ["busy too"]] and len(pool.pending) == 5
     gate.open(2)

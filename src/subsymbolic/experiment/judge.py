@@ -157,10 +157,17 @@ def _sign(x: float) -> int:
 
 
 def p_text(p: float, name: str = "p") -> str:
-    """``p = 0.012``, ``p < 0.001`` or ``p n/a``."""
+    """``p = 0.0120``, ``p < 0.001`` or ``p n/a`` (three significant digits, so that 0.0500 is
+    not read as 0.05).
+
+    Examples
+    --------
+    >>> p_text(0.05004), p_text(0.0004), p_text(float("nan"), "CMH p")
+    ('p = 0.0500', 'p < 0.001', 'CMH p n/a')
+    """
     if not math.isfinite(p):
         return f"{name} n/a"
-    return f"{name} < 0.001" if p < 0.001 else f"{name} = {p:.3g}"
+    return f"{name} < 0.001" if p < 0.001 else f"{name} = {p:#.3g}"
 
 
 def rate_ordering(

@@ -31,6 +31,7 @@ from subsymbolic.config import NeighbourhoodPlannerConfig, RbfPlannerConfig
 from subsymbolic.errors import InputError
 from subsymbolic.estimator import Estimator
 from subsymbolic.planning.diffusion import Searcher, StagedSearcher
+from subsymbolic.planning.guesses import GuessSource, PredictedGuesses
 from subsymbolic.planning.links import ActionLinks
 from subsymbolic.protocols import PerceptionMap, PerceptionPredictorLike
 
@@ -398,7 +399,11 @@ class RbfPlanner(Planner):
 
     A unit's guesses depend only on its weight vector, so they are made once, at construction
     (one batched prediction per action and one batched best-matching-unit call); a replan never
-    calls the networks.
+    calls the networks. The guesses come from a
+    :class:`~subsymbolic.planning.guesses.GuessSource` (here
+    :class:`~subsymbolic.planning.guesses.PredictedGuesses`); the controls of
+    :mod:`subsymbolic.planning.controls` run the same search with random guesses (drawn once
+    per run, at its first replan, from the run's Generator) or with the simulator's truth.
 
     Parameters
     ----------
@@ -422,7 +427,8 @@ class RbfPlanner(Planner):
     links_ : ActionLinks
         The observed links plus every guessed one (``links_.guessed``).
     guess_sources_ : ndarray of int64, shape (n_units, n_actions)
-        The guessed source of the link labelled ``a`` into unit ``w`` (-1: none).
+        The guessed source of the link labelled ``a`` into unit ``w`` (-1: none). For guesses
+        drawn per run, those of the last run (all -1 before the first).
 
     Examples
     --------
@@ -455,46 +461,57 @@ class RbfPlanner(Planner):
         guess_units: str = _RBF.guess_units,
     ) -> None:
         super().__init__(som, links)
+        self.predictor = predictor
+        self._init_guesses(PredictedGuesses(som, predictor), only_without_known_path, guess_units)
+
+    def _init_guesses(
+        self, source: GuessSource, only_without_known_path: bool, guess_units: str
+    ) -> None:
+        """Take the planner's options and its guess source; make fixed guesses now."""
         if guess_units not in self.GUESS_UNITS:
             raise InputError(
                 f"guess_units must be one of {', '.join(self.GUESS_UNITS)}, got {guess_units!r}"
             )
-        self.predictor = predictor
         self.only_without_known_path = bool(only_without_known_path)
         self.guess_units = guess_units
-        units = (
+        self._source = source
+        self._units = (
             np.arange(self.n_units, dtype=np.int64)
             if guess_units == "scented"
-            else links.units_without_incoming()
+            else self.links.units_without_incoming()
         )
-        self.guess_sources_ = self._guess_sources(units)
-        w, a = np.nonzero(self.guess_sources_ >= 0)
-        rows = np.column_stack([self.guess_sources_[w, a], a, w])
-        self.links_ = links.with_extra(rows)
+        self._known_searcher = Searcher.from_links(self.links)
+        self._known_steps = _Steps(self.links)
+        self._run_rng: np.random.Generator | None = None
+        fixed = None if source.per_run else source.guesses(self._units, self.links.n_actions, None)
+        self._use_guesses(fixed)
+
+    def _use_guesses(self, sources: NDArray[np.int64] | None) -> None:
+        """Build the guessed links from the sources of :attr:`_units` (``None``: no guesses)."""
+        units = self._units
+        table = np.full((self.n_units, self.links.n_actions), -1, dtype=np.int64)
+        if sources is not None and units.size:
+            sources = np.asarray(sources, dtype=np.int64)
+            if sources.shape != (units.size, self.links.n_actions):
+                raise InputError(
+                    f"the guess source returned shape {sources.shape} for {units.size} units "
+                    f"and {self.links.n_actions} actions"
+                )
+            if sources.min() < -1 or sources.max() >= self.n_units:
+                raise InputError(f"the guess source gave a unit outside -1..{self.n_units - 1}")
+            table[units] = np.where(sources != units[:, None], sources, -1)
+        self.guess_sources_ = table
+        w, a = np.nonzero(table >= 0)
+        rows = np.column_stack([table[w, a], a, w])
+        self.links_ = self.links.with_extra(rows)
         self._searcher = Searcher.from_links(self.links_)
         self._steps = _Steps(self.links_)
-        self._known_searcher = Searcher.from_links(links)
-        self._known_steps = _Steps(links)
-        self._staged = StagedSearcher(self.links_, self.guess_sources_)
-
-    def _guess_sources(self, units: NDArray[np.int64]) -> NDArray[np.int64]:
-        """The ``(n_units, n_actions)`` table of guessed sources, for ``units`` only."""
-        table = np.full((self.n_units, self.links.n_actions), -1, dtype=np.int64)
-        if units.size == 0:
-            return table
-        weights = np.asarray(self.som.weights_, dtype=np.float64)[units]
-        for action in range(self.links.n_actions):
-            before = np.asarray(self.predictor.predict(action, weights), dtype=np.float64)
-            if before.shape != weights.shape:
-                raise InputError(
-                    f"the predictor returned shape {before.shape} for {weights.shape} perceptions "
-                    f"(action {action})"
-                )
-            sources = np.asarray(self.som.bmu(before), dtype=np.int64).reshape(-1)
-            table[units, action] = np.where(sources != units, sources, -1)
-        return table
+        self._staged = StagedSearcher(self.links_, table)
 
     def _plan_units(self, start: int, goal: int, rng: np.random.Generator) -> Plan | None:
+        if self._source.per_run and rng is not self._run_rng:  # a new run: its own guesses
+            self._run_rng = rng
+            self._use_guesses(self._source.guesses(self._units, self.links.n_actions, rng))
         if self.only_without_known_path:
             known = self._known_searcher.path(start, goal, rng)
             if known is not None:

@@ -9,7 +9,8 @@ A plug-in is a *factory* published under the entry-point group ``subsymbolic.pla
 The entry point's name (letters, digits and ``_``) is the planner's name in
 ``experiment.planners`` and ``subsymbolic plan --planner``. The factory is called with one
 :class:`PlannerInputs` (the map, the action-links with their counts, the perception predictor or
-``None``, the :class:`~subsymbolic.config.PlannerConfig`) and returns a
+``None``, the :class:`~subsymbolic.config.PlannerConfig`, and where the caller has them the
+exploration and its simulated world) and returns a
 :class:`~subsymbolic.planning.planners.Planner`, whose ``plan_units(start, goal, rng)`` gets the
 run's :class:`numpy.random.Generator` at every replan and returns a
 :class:`~subsymbolic.planning.planners.Plan` or ``None``. A built-in name always wins over a
@@ -21,9 +22,11 @@ from __future__ import annotations
 import importlib.metadata
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 from subsymbolic.config import PlannerConfig
 from subsymbolic.errors import InputError
+from subsymbolic.planning.controls import OracleGuessPlanner, RandomGuessPlanner
 from subsymbolic.planning.counted import CountedKnownPlanner, CountedPlanner, UncountedPlanner
 from subsymbolic.planning.links import ActionLinks
 from subsymbolic.planning.planners import (
@@ -41,6 +44,10 @@ from subsymbolic.plugins import (
     planner_names,
 )
 from subsymbolic.protocols import PerceptionMap, PerceptionPredictorLike
+
+if TYPE_CHECKING:
+    from subsymbolic.experience import Experience
+    from subsymbolic.world.robot import World
 
 __all__ = [
     "BUILTIN_PLANNERS",
@@ -74,12 +81,20 @@ class PlannerInputs:
         trained without it.
     config
         The planner section of the configuration.
+    experience
+        The exploration the map and links were made from (with its true poses), or ``None``
+        (:meth:`subsymbolic.model.Model.planner` gives it).
+    world
+        The simulated world the exploration was made in, or ``None``
+        (:meth:`subsymbolic.model.Model.planner` gives it to the planners that need it).
     """
 
     som: PerceptionMap
     links: ActionLinks
     predictor: PerceptionPredictorLike | None
     config: PlannerConfig
+    experience: Experience | None = None
+    world: World | None = None
 
 
 #: A planner factory: :class:`PlannerInputs` in, a :class:`Planner` out.
@@ -100,6 +115,9 @@ class PlannerEntry:
         First line of the factory's docstring.
     needs_predictor
         Built-ins only: the planner cannot work without the perception predictor.
+    needs_world
+        Built-ins only: the planner needs the exploration and its simulated world
+        (:attr:`PlannerInputs.experience`, :attr:`PlannerInputs.world`).
     error
         Why a plug-in cannot be used (import failure, name clash), else ``None``.
     """
@@ -108,6 +126,7 @@ class PlannerEntry:
     origin: str
     description: str
     needs_predictor: bool = False
+    needs_world: bool = False
     error: str | None = None
     _factory: PlannerFactory | None = None
     _entry_point: importlib.metadata.EntryPoint | None = None
@@ -149,6 +168,25 @@ def _rbf(inputs: PlannerInputs) -> Planner:
     return RbfPlanner(inputs.som, inputs.links, inputs.predictor, **options)
 
 
+def _rbf_random(inputs: PlannerInputs) -> Planner:
+    """Control: the rbf planner's search with uniformly random guesses (per run)."""
+    options = inputs.config.rbf.model_dump()
+    return RandomGuessPlanner(inputs.som, inputs.links, **options)
+
+
+def _rbf_oracle(inputs: PlannerInputs) -> Planner:
+    """Ceiling: the rbf planner's search with the simulator's true outcomes as guesses."""
+    if inputs.world is None or inputs.experience is None:
+        raise InputError(
+            "the rbf_oracle planner needs the exploration and its simulated world "
+            "(build it with Model.planner, or give make_planner world= and experience=)"
+        )
+    options = inputs.config.rbf.model_dump()
+    return OracleGuessPlanner(
+        inputs.som, inputs.links, inputs.world, inputs.experience, **options
+    )
+
+
 def _counted(inputs: PlannerInputs) -> Planner:
     """Beyond the paper: minimise expected actions over the links' counts (+ RBF fill)."""
     options = inputs.config.counted.model_dump()
@@ -167,16 +205,19 @@ def _uncounted(inputs: PlannerInputs) -> Planner:
     return UncountedPlanner(inputs.som, inputs.links, inputs.predictor, **options)
 
 
-#: The built-in planners in order: the paper's three, then those beyond it.
+#: The built-in planners in order: the paper's three, those beyond it, then the RBF planner's
+#: controls (random guesses; the simulator's true outcomes).
 BUILTIN_PLANNERS: tuple[PlannerEntry, ...] = tuple(
-    PlannerEntry(name, "built-in", first_line(f), needs, _factory=f)
-    for name, f, needs in (
-        ("original", _original, False),
-        ("neighbourhood", _neighbourhood, False),
-        ("rbf", _rbf, True),
-        ("counted", _counted, False),
-        ("counted_known", _counted_known, False),
-        ("uncounted", _uncounted, False),
+    PlannerEntry(name, "built-in", first_line(f), needs, world, _factory=f)
+    for name, f, needs, world in (
+        ("original", _original, False, False),
+        ("neighbourhood", _neighbourhood, False, False),
+        ("rbf", _rbf, True, False),
+        ("counted", _counted, False, False),
+        ("counted_known", _counted_known, False, False),
+        ("uncounted", _uncounted, False, False),
+        ("rbf_random", _rbf_random, False, False),
+        ("rbf_oracle", _rbf_oracle, False, True),
     )
 )
 
@@ -230,6 +271,9 @@ def make_planner(
     links: ActionLinks,
     predictor: PerceptionPredictorLike | None = None,
     config: PlannerConfig | None = None,
+    *,
+    experience: Experience | None = None,
+    world: World | None = None,
 ) -> Planner:
     """Build a planner by name.
 
@@ -248,6 +292,9 @@ def make_planner(
     config
         The ``[planner]`` section (``config.neighbourhood.max_radius``, ...); defaults if
         ``None``.
+    experience, world
+        The exploration and the simulated world it was made in (required for
+        ``"rbf_oracle"``).
 
     Returns
     -------
@@ -256,7 +303,8 @@ def make_planner(
     Raises
     ------
     InputError
-        Unknown or broken name, ``"rbf"`` without a predictor, a factory that fails on bad input
+        Unknown or broken name, ``"rbf"`` without a predictor, ``"rbf_oracle"`` without the
+        world, a factory that fails on bad input
         or one that returns something other than a :class:`Planner`.
 
     Examples
@@ -269,7 +317,14 @@ def make_planner(
     """
     # every name, the paper's three included, goes through the registry's factories
     entry = planner_entry(name)
-    inputs = PlannerInputs(som, links, predictor, config if config is not None else PlannerConfig())
+    inputs = PlannerInputs(
+        som,
+        links,
+        predictor,
+        config if config is not None else PlannerConfig(),
+        experience=experience,
+        world=world,
+    )
     planner = entry.factory()(inputs)
     if not isinstance(planner, Planner):
         raise InputError(

@@ -46,7 +46,7 @@ def plot_diagnostics(table: DiagnosticsTable, out: str | os.PathLike[str]) -> Fi
 
     Examples
     --------
-    >>> # files = plot_diagnostics(stats.diagnostics_table(...), "figures/diagnostics.png")
+    >>> # files = plot_diagnostics(diagnostics_table(...), "figures/diagnostics.png")
     """
     planners = table.planners
     fig = Figure(figsize=(8.0, 3.6), layout="constrained")

@@ -40,7 +40,7 @@ __all__ = ["RenderPool", "active", "background_rendering", "background_workers",
 #: renderer is forked for, if that much waits.
 _MIN_SHARE = 3
 
-Job = tuple[Callable[[], None], str, int]  # the job, what it draws (for errors), its weight
+Job = tuple[Callable[[], object], str, int]  # the job, what it draws (for errors), its weight
 
 
 @dataclass(frozen=True)
@@ -81,7 +81,7 @@ class RenderPool:
         self._children: ForkedChildren[_Batch] = ForkedChildren()
         self._controls: set[int] = set()  # held children's pipes: the end that lets them write
 
-    def submit(self, job: Callable[[], None], what: str, weight: int = 1) -> None:
+    def submit(self, job: Callable[[], object], what: str, weight: int = 1) -> None:
         """Run ``job`` (named ``what`` in its error) in a renderer, or here in an inline pool."""
         if not self.forking:
             job()
@@ -259,7 +259,7 @@ def background_workers() -> int:
     return pool.workers if pool.forking else 1
 
 
-def run_in_background(job: Callable[[], None], what: str, figures: int = 1) -> None:
+def run_in_background(job: Callable[[], object], what: str, figures: int = 1) -> None:
     """Run ``job`` (drawing and writing ``figures`` figures) in a renderer: inside
     :func:`background_rendering` in a forked child, as figures are, else here and now.
 

@@ -367,7 +367,7 @@ def _fingerprint_head(fig: Figure, targets: Sequence[tuple[Path, str, dict[str, 
 
 def _artist_bytes(artist: Any) -> bytes:
     """What :func:`figure_fingerprint` hashes of one artist (its children apart)."""
-    kind = type(artist)
+    kind: type = type(artist)
     parts = [kind.__name__.encode()]
     if isinstance(artist, Axis):
         parts.append(_axis_bytes(artist))

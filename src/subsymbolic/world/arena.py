@@ -57,6 +57,15 @@ from pydantic_core import PydanticCustomError
 from subsymbolic.config import data_path
 from subsymbolic.errors import InputError, format_validation_error
 from subsymbolic.io import file_kind
+from subsymbolic.world.polygons import (
+    first_crossing,
+    open_ring,
+    point_segments_distance,
+    points_in_ring,
+    polygon_area,
+    ray_meets_anything,
+    ring_edges,
+)
 
 #: Largest absolute coordinate accepted (metres).
 MAX_COORDINATE_M = 1.0e4
@@ -70,8 +79,6 @@ MAX_POLYGON_VERTICES = 1_000
 MAX_TOTAL_VERTICES = 10_000
 #: Largest arena file read (bytes): 10,000 points take a few hundred kB of TOML.
 MAX_ARENA_BYTES = 4 << 20
-#: Segment pairs tested at once during validation (bounds its memory to a few MB).
-_PAIR_BLOCK = 1 << 16
 #: Directions tried when checking that the task area is enclosed by walls.
 _ENCLOSURE_RAYS = 32
 
@@ -124,126 +131,18 @@ def _error(kind: str, message: str) -> PydanticCustomError:
     return PydanticCustomError(kind, message)
 
 
-def _open_ring(points: tuple[Point, ...]) -> np.ndarray:
-    """Vertices as ``(n, 2)`` with a repeated closing vertex removed."""
-    arr = np.asarray(points, dtype=np.float64).reshape(-1, 2)
-    if len(arr) > 1 and np.array_equal(arr[0], arr[-1]):
-        arr = arr[:-1]
-    return arr
-
-
-def _polygon_area(ring: np.ndarray) -> float:
-    x, y = ring[:, 0], ring[:, 1]
-    return 0.5 * float(np.dot(x, np.roll(y, -1)) - np.dot(y, np.roll(x, -1)))
-
-
-def _ring_edges(ring: np.ndarray) -> np.ndarray:
-    return np.hstack([ring, np.roll(ring, -1, axis=0)])
-
-
-def _orient(ax: np.ndarray, ay: np.ndarray, bx: np.ndarray, by: np.ndarray,
-            cx: np.ndarray, cy: np.ndarray) -> np.ndarray:
-    return (bx - ax) * (cy - ay) - (by - ay) * (cx - ax)
-
-
-def _segments_intersect(p: np.ndarray, q: np.ndarray, eps: float = 1e-12) -> np.ndarray:
-    """``(len(p), len(q))`` matrix: do segments ``p[i]`` and ``q[j]`` (rows ``ax, ay, bx, by``)
-    intersect or touch?"""
-    a = p[:, None, :]
-    b = q[None, :, :]
-    o1 = _orient(a[..., 0], a[..., 1], a[..., 2], a[..., 3], b[..., 0], b[..., 1])
-    o2 = _orient(a[..., 0], a[..., 1], a[..., 2], a[..., 3], b[..., 2], b[..., 3])
-    o3 = _orient(b[..., 0], b[..., 1], b[..., 2], b[..., 3], a[..., 0], a[..., 1])
-    o4 = _orient(b[..., 0], b[..., 1], b[..., 2], b[..., 3], a[..., 2], a[..., 3])
-    proper = (o1 * o2 < 0) & (o3 * o4 < 0)
-
-    def on_seg(s: np.ndarray, px: np.ndarray, py: np.ndarray, o: np.ndarray) -> np.ndarray:
-        return (
-            (np.abs(o) <= eps)
-            & (np.minimum(s[..., 0], s[..., 2]) - eps <= px)
-            & (px <= np.maximum(s[..., 0], s[..., 2]) + eps)
-            & (np.minimum(s[..., 1], s[..., 3]) - eps <= py)
-            & (py <= np.maximum(s[..., 1], s[..., 3]) + eps)
-        )
-
-    touch = (
-        on_seg(a, b[..., 0], b[..., 1], o1)
-        | on_seg(a, b[..., 2], b[..., 3], o2)
-        | on_seg(b, a[..., 0], a[..., 1], o3)
-        | on_seg(b, a[..., 2], a[..., 3], o4)
-    )
-    result: np.ndarray = proper | touch
-    return result
-
-
-def _first_crossing(
-    p: np.ndarray, q: np.ndarray, ring_edges: bool = False
-) -> tuple[int, int] | None:
-    """The first ``(i, j)`` for which segments ``p[i]`` and ``q[j]`` intersect or touch, or None.
-
-    Tested block by block, so memory stays bounded. With ``ring_edges`` (``p`` and ``q`` both the
-    edges of one closed ring) an edge meeting itself or a neighbour does not count.
-    """
-    n = len(q)
-    if len(p) == 0 or n == 0:
-        return None
-    step = max(1, _PAIR_BLOCK // n)
-    j = np.arange(n)[None, :]
-    for start in range(0, len(p), step):
-        hits = _segments_intersect(p[start : start + step], q)
-        if ring_edges:
-            i = np.arange(start, start + len(hits))[:, None]
-            hits &= ~((i == j) | ((i + 1) % n == j) | ((j + 1) % n == i))
-        bad = np.argwhere(hits)
-        if len(bad):
-            return start + int(bad[0, 0]), int(bad[0, 1])
-    return None
-
-
-def _points_in_ring(xy: np.ndarray, ring: np.ndarray) -> np.ndarray:
-    """Even-odd point-in-polygon for many points (plain NumPy, block by block; validation)."""
-    step = max(1, _PAIR_BLOCK // max(1, len(ring)))
-    if len(xy) > step:
-        return np.concatenate(
-            [_points_in_ring(xy[k : k + step], ring) for k in range(0, len(xy), step)]
-        )
-    x = xy[:, 0][:, None]
-    y = xy[:, 1][:, None]
-    xi, yi = ring[:, 0][None, :], ring[:, 1][None, :]
-    xj, yj = np.roll(ring[:, 0], 1)[None, :], np.roll(ring[:, 1], 1)[None, :]
-    straddle = (yi > y) != (yj > y)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        xc = xi + (y - yi) * (xj - xi) / (yj - yi)
-    crossings = straddle & (x < xc)
-    result: np.ndarray = (np.count_nonzero(crossings, axis=1) % 2) == 1
-    return result
-
-
-def _point_segments_distance(xy: np.ndarray, segs: np.ndarray) -> np.ndarray:
-    """``(len(xy), len(segs))`` distances from points to segments (plain NumPy)."""
-    ax, ay, bx, by = (segs[:, k][None, :] for k in range(4))
-    px, py = xy[:, 0][:, None], xy[:, 1][:, None]
-    ex, ey = bx - ax, by - ay
-    ll = ex * ex + ey * ey
-    with np.errstate(divide="ignore", invalid="ignore"):
-        s = np.where(ll > 0, ((px - ax) * ex + (py - ay) * ey) / ll, 0.0)
-    s = np.clip(s, 0.0, 1.0)
-    result: np.ndarray = np.hypot(px - ax - s * ex, py - ay - s * ey)
-    return result
-
-
 def _check_simple_polygon(points: tuple[Point, ...]) -> tuple[Point, ...]:
-    ring = _open_ring(points)
+    ring = open_ring(points)
     if len(ring) < 3:
         raise _error("polygon", "a polygon needs at least 3 distinct points")
     if len(ring) > MAX_POLYGON_VERTICES:
         raise _error("polygon", f"a polygon may have at most {MAX_POLYGON_VERTICES} points")
     if np.any(np.all(ring == np.roll(ring, -1, axis=0), axis=1)):
         raise _error("polygon", "a polygon has two consecutive identical points")
-    edges = _ring_edges(ring)
+    edges = ring_edges(ring)
     n = len(edges)
     if n > 3:
-        bad = _first_crossing(edges, edges, ring_edges=True)
+        bad = first_crossing(edges, edges, ring_edges=True)
         if bad is not None:
             i, j = bad
             raise _error(
@@ -251,7 +150,7 @@ def _check_simple_polygon(points: tuple[Point, ...]) -> tuple[Point, ...]:
                 f"the polygon crosses itself (edge {i} meets edge {j}); give its points in order "
                 "around the boundary",
             )
-    if abs(_polygon_area(ring)) < 1e-9:
+    if abs(polygon_area(ring)) < 1e-9:
         raise _error("polygon", "the polygon has zero area (its points are collinear)")
     return points
 
@@ -353,7 +252,7 @@ class _Outline(_Model):
 
     def ring(self) -> np.ndarray:
         """The outline as an open ``(n, 2)`` vertex array."""
-        return _open_ring(self.points)
+        return open_ring(self.points)
 
 
 class PolygonObject(_Solid, _Outline):
@@ -456,10 +355,10 @@ class Arena(_Model):
         if walls is None or objects is None:
             return area  # the walls or objects are invalid; reported on their own
         ring = area.ring()
-        edges = _ring_edges(ring)
+        edges = ring_edges(ring)
         for wi, wall in enumerate(walls):
             segs = wall.segment_array()
-            if _first_crossing(edges, segs) is not None or _points_in_ring(segs[:, :2], ring).any():
+            if first_crossing(edges, segs) is not None or points_in_ring(segs[:, :2], ring).any():
                 label = f"wall {wi}" + (f" ({wall.name!r})" if wall.name else "")
                 raise _error("task_area", f"the task area must lie in free space but {label} "
                              "crosses or lies inside it")
@@ -468,15 +367,15 @@ class Arena(_Model):
             if isinstance(obj, PolygonObject):
                 oring = obj.ring()
                 overlap = bool(
-                    _first_crossing(edges, _ring_edges(oring)) is not None
-                    or _points_in_ring(oring[:1], ring).any()
-                    or _points_in_ring(ring[:1], oring).any()
+                    first_crossing(edges, ring_edges(oring)) is not None
+                    or points_in_ring(oring[:1], ring).any()
+                    or points_in_ring(ring[:1], oring).any()
                 )
             else:
                 centre = np.asarray([obj.centre], dtype=np.float64)
                 overlap = bool(
-                    _points_in_ring(centre, ring)[0]
-                    or _point_segments_distance(centre, edges).min() < obj.radius_m
+                    points_in_ring(centre, ring)[0]
+                    or point_segments_distance(centre, edges).min() < obj.radius_m
                 )
             if overlap:
                 raise _error("task_area", f"the task area must lie in free space but {label} "
@@ -486,7 +385,7 @@ class Arena(_Model):
         angles = np.linspace(0.0, 2 * math.pi, _ENCLOSURE_RAYS, endpoint=False)
         for vx, vy in ring:
             for a in angles:
-                if not _ray_meets_anything(vx, vy, math.cos(a), math.sin(a), segs, circles):
+                if not ray_meets_anything(vx, vy, math.cos(a), math.sin(a), segs, circles):
                     raise _error(
                         "task_area",
                         "the task area must lie inside the walls, but a ray from its corner "
@@ -503,8 +402,8 @@ class Arena(_Model):
         ring = region.ring()
         task = area.ring()
         if (
-            not _points_in_ring(task, ring).all()
-            or _first_crossing(_ring_edges(task), _ring_edges(ring)) is not None
+            not points_in_ring(task, ring).all()
+            or first_crossing(ring_edges(task), ring_edges(ring)) is not None
         ):
             raise _error("exploration_region", "the exploration region must contain the task area")
         return region
@@ -570,38 +469,13 @@ class Arena(_Model):
 
 def _arena_segments(walls: tuple[Wall, ...], objects: tuple[Any, ...]) -> np.ndarray:
     parts = [w.segment_array() for w in walls]
-    parts += [_ring_edges(o.ring()) for o in objects if isinstance(o, PolygonObject)]
+    parts += [ring_edges(o.ring()) for o in objects if isinstance(o, PolygonObject)]
     return np.ascontiguousarray(np.vstack(parts), dtype=np.float64)
 
 
 def _arena_circles(objects: tuple[Any, ...]) -> np.ndarray:
     rows = [(o.centre[0], o.centre[1], o.radius_m) for o in objects if isinstance(o, CircleObject)]
     return np.asarray(rows, dtype=np.float64).reshape(-1, 3)
-
-
-def _ray_meets_anything(
-    ox: float, oy: float, dx: float, dy: float, segs: np.ndarray, circles: np.ndarray
-) -> bool:
-    """Plain NumPy ray test used at validation time."""
-    ex = segs[:, 2] - segs[:, 0]
-    ey = segs[:, 3] - segs[:, 1]
-    wx = segs[:, 0] - ox
-    wy = segs[:, 1] - oy
-    denom = dx * ey - dy * ex
-    ok = denom != 0
-    with np.errstate(divide="ignore", invalid="ignore"):
-        t = (wx * ey - wy * ex) / denom
-        u = (wx * dy - wy * dx) / denom
-    if np.any(ok & (t > 0) & (u >= 0) & (u <= 1)):
-        return True
-    if len(circles):
-        px = ox - circles[:, 0]
-        py = oy - circles[:, 1]
-        b = px * dx + py * dy
-        c = px * px + py * py - circles[:, 2] ** 2
-        if np.any((b * b - c >= 0) & ((b < 0) | (c < 0))):
-            return True
-    return False
 
 
 # -------------------------------------------------------------------------------------------
