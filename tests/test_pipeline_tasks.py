@@ -3,10 +3,12 @@
 from __future__ import annotations
 
 import json
-import math
 from pathlib import Path
 
+import pytest
+
 from subsymbolic.config import load_config
+from subsymbolic.errors import InputError
 from subsymbolic.experiment.tasks import Task
 from subsymbolic.pipeline import RunDirectory
 from tiny_setup import TINY_OVERRIDES
@@ -22,12 +24,12 @@ def test_tasks_read_back_are_the_drawn_ones(tmp_path: Path) -> None:
     assert RunDirectory(tmp_path / "run", CONFIG).tasks() == drawn
 
 
-def test_edited_tasks_are_used_as_the_file_has_them(tmp_path: Path) -> None:
+def test_edited_tasks_are_refused_naming_the_file(tmp_path: Path) -> None:
     rd = RunDirectory(tmp_path / "run", CONFIG)
-    drawn = rd.tasks()
+    rd.tasks()
     entries = json.loads(rd.tasks_path.read_text())
     entries[1]["goal"][2] = 45.0
     rd.tasks_path.write_text(json.dumps(entries))
-    tasks = RunDirectory(rd.path, CONFIG).tasks()
-    assert tasks[0] == drawn[0]
-    assert tasks[1].goal[2] == math.radians(45.0)
+    with pytest.raises(InputError, match=r"tasks\.json changed after") as e:
+        RunDirectory(rd.path, CONFIG).tasks()
+    assert e.value.path == str(rd.tasks_path)

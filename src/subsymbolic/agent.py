@@ -20,6 +20,7 @@ import numpy as np
 from subsymbolic.angles import heading_difference_deg
 from subsymbolic.model import Model
 from subsymbolic.planning.planners import Planner
+from subsymbolic.plugins import foreign_origin, plugin_guard
 from subsymbolic.protocols import PerceptionMap, RobotWorld
 
 
@@ -270,10 +271,17 @@ def run_episode(
         if sim_time_s >= time_limit_s:
             reason = "timeout"
             break
-        if by_unit and np.shape(perception) == goal_shape and len(goal_shape) == 1:
-            plan = planner.plan_units(unit, goal_unit, rng)
-        else:
-            plan = planner.plan(perception, goal_perception, rng)
+        try:
+            if by_unit and np.shape(perception) == goal_shape and len(goal_shape) == 1:
+                plan = planner.plan_units(unit, goal_unit, rng)
+            else:
+                plan = planner.plan(perception, goal_perception, rng)
+        except (Exception, SystemExit) as e:
+            origin = foreign_origin(planner)
+            if origin is None:
+                raise
+            with plugin_guard(str(getattr(planner, "name", "?")), origin, "planning"):
+                raise e from None
         plans += 1
         if plan is None or not plan.known_path:
             missing_paths += 1

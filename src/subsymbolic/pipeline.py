@@ -44,10 +44,20 @@ import numpy as np
 from subsymbolic.config import Config, config_from_dict, config_to_toml
 from subsymbolic.errors import InputError
 from subsymbolic.experiment.extend import Extension, extend_run_directory, extendable
+from subsymbolic.experiment.layout import (
+    ARENA_FILE,
+    CONFIG_FILE,
+    DATASET_FILE,
+    MODEL_DIR,
+    SWEEP_FILE,
+    TASKS_FILE,
+    TIMINGS_FILE,
+)
 from subsymbolic.experiment.lock import RunDirLock, acquire_lock
-from subsymbolic.experiment.rundir import RunDirFiles, model_content_hash
+from subsymbolic.experiment.manifest import model_content_hash
+from subsymbolic.experiment.rundir import RunDirFiles
 from subsymbolic.experiment.store import ResultsStore
-from subsymbolic.experiment.tasks import Task, check_pose, draw_tasks
+from subsymbolic.experiment.tasks import Task, draw_tasks
 from subsymbolic.exploration import Experience, explore_arena
 from subsymbolic.io import (
     atomic_write_bytes,
@@ -209,11 +219,18 @@ class RunDirectory(RunDirFiles):
         self._precompiler: Any = None  # kernels compiled beside exploration (cold cache only)
         arena = load_arena(config.arena) if not self.arena_path.exists() else None
         self.path.mkdir(parents=True, exist_ok=True)
+        if saved is not None:
+            self.manifest.adopt()  # a directory made before manifests: its files as they are
+        written = []
         if arena is not None and arena.source is not None:
             atomic_write_bytes(self.arena_path, Path(arena.source).read_bytes())
+            written.append(ARENA_FILE)
         if saved is None:
             atomic_write_text(self.config_path, config_to_toml(config))
-        elif saved.fingerprint() != config.fingerprint():  # extend: checked above
+            written.append(CONFIG_FILE)
+        if written:
+            self.manifest.record(*written)
+        if saved is not None and saved.fingerprint() != config.fingerprint():  # extend: checked
             with self.locked():  # config.toml is read again, and rewritten, under the lock
                 self.extension = extend_run_directory(self, config)
 
@@ -221,6 +238,7 @@ class RunDirectory(RunDirFiles):
     def _saved_config(self) -> Config | None:
         if not self.config_path.exists():
             return None
+        self.manifest.verify(CONFIG_FILE)
         return config_from_dict(read_toml(self.config_path), self.config_path)
 
     # -- the lock and the model's identity -------------------------------------------------------
@@ -260,15 +278,18 @@ class RunDirectory(RunDirFiles):
         data = self.read_timings()
         return {} if data is None else data
 
-    def _record(self, **values: Any) -> None:
+    def _record(self, *written: str, **values: Any) -> None:
+        """Add ``values`` to ``timings.json``; record it and the files ``written`` in the
+        manifest (one write of it per phase)."""
         data = self.timings()
         data.update(values)
         atomic_write_json(self.timings_path, data)
+        self.manifest.record(*written, TIMINGS_FILE)
 
     # -- phases ----------------------------------------------------------------------------------
     def arena(self) -> Arena:
         """The arena, read from the run directory's own copy."""
-        return load_arena(self.arena_path if self.arena_path.exists() else self.config.arena)
+        return self.read_arena(self.config)
 
     def world(self) -> World:
         """The configured arena and robot."""
@@ -277,7 +298,7 @@ class RunDirectory(RunDirFiles):
     def explore(self, progress: Progress | None = None) -> Experience:
         """Explore (or load the dataset already explored)."""
         if self.dataset_path.exists():
-            kept = Experience.load(self.dataset_path)
+            kept = self.read_dataset()
             if progress:  # a kept phase shows as done, not as a bar frozen at 0
                 progress(kept.n_samples, kept.n_samples)
             return kept
@@ -303,7 +324,7 @@ class RunDirectory(RunDirFiles):
             progress=advance,
         )
         experience.save(self.dataset_path)
-        self._record(explore_s=time.perf_counter() - t0)
+        self._record(DATASET_FILE, explore_s=time.perf_counter() - t0)
         return experience
 
     def _kernels_ready(self, stage: str | None = None) -> None:
@@ -318,7 +339,7 @@ class RunDirectory(RunDirFiles):
     def train(self, progress: Callable[[str], None] | None = None) -> Model:
         """Train the map, links and RBF networks (or load the model already trained)."""
         if (self.model_dir / "model.json").exists():
-            return Model.load(self.model_dir)
+            return self.read_model()
         experience = self.explore()
         t0 = time.perf_counter()
         from subsymbolic._precompile import MAP_STAGE, RBF_STAGE
@@ -331,7 +352,7 @@ class RunDirectory(RunDirFiles):
 
         model = train_model(experience, self.config, progress=stage)
         model.save(self.model_dir)
-        self._record(train_s=time.perf_counter() - t0)
+        self._record(MODEL_DIR, train_s=time.perf_counter() - t0)
         return model
 
     def sweep(self, sizes: tuple[int, ...] = SWEEP_SIZES, progress: Progress | None = None) -> Path:
@@ -346,7 +367,7 @@ class RunDirectory(RunDirFiles):
         t0 = time.perf_counter()
         # the model's own networks are the sweep's cells of the configured sizes: reuse them
         model_file = self.model_dir / "model.json"
-        fitted = Model.load(self.model_dir).predictor if model_file.exists() else None
+        fitted = self.read_model().predictor if model_file.exists() else None
         # every finished network is recorded at once: a killed sweep resumes with the rest
         identity = self.sweep_identity(self.config, tuple(sizes))
         kept = self.read_sweep_partial(identity)
@@ -363,7 +384,7 @@ class RunDirectory(RunDirFiles):
         # the table only: the report draws Fig. 6 from it (drawing it here too was work twice)
         atomic_write_text(self.sweep_path, sweep_csv_text(table))
         self.sweep_partial_path.unlink(missing_ok=True)
-        self._record(sweep_s=time.perf_counter() - t0)
+        self._record(SWEEP_FILE, sweep_s=time.perf_counter() - t0)
         return self.sweep_path
 
     def tasks(self) -> list[Task]:
@@ -375,8 +396,7 @@ class RunDirectory(RunDirFiles):
         """
         self._kernels_ready()  # the task checks and the planners load the helper's kernels
         if self.tasks_path.exists():
-            tasks = self.read_tasks()
-            self._check_task_poses(tasks)
+            tasks = self.read_tasks(self.config)
             with contextlib.suppress(InputError):  # no draw (bad task_poses): the file's tasks
                 drawn = self._draw_tasks()
                 if [Task.from_dict(t.to_dict()) for t in drawn] == tasks:
@@ -384,19 +404,13 @@ class RunDirectory(RunDirFiles):
             return tasks
         tasks = self._draw_tasks()
         atomic_write_json(self.tasks_path, [t.to_dict() for t in tasks])
+        self.manifest.record(TASKS_FILE)
         return tasks
 
     def _draw_tasks(self) -> list[Task]:
         return draw_tasks(
             self.world(), self.config.experiment, phase_rng(self.config.seed, "tasks")
         )
-
-    def _check_task_poses(self, tasks: list[Task]) -> None:
-        """Refuse a task whose start or goal the robot cannot stand on (as for the config's)."""
-        world = self.world()
-        for t in tasks:
-            for what, pose in (("start", t.start), ("goal", t.goal)):
-                check_pose(world, pose, f"task {t.number}: {what}", self.tasks_path)
 
     def experiment(
         self,

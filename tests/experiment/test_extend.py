@@ -14,7 +14,7 @@ from subsymbolic.errors import InputError
 from subsymbolic.experiment import extend as extend_module
 from subsymbolic.experiment.extend import examine, extend_run_directory, extendable, mismatch_text
 from subsymbolic.experiment.lock import acquire_lock
-from subsymbolic.experiment.rundir import model_content_hash
+from subsymbolic.experiment.manifest import model_content_hash
 from subsymbolic.experiment.store import ResultsStore
 from subsymbolic.pipeline import RunDirectory
 from tiny_setup import TINY_OVERRIDES
@@ -269,7 +269,7 @@ def test_edited_tasks_refuse_an_extension_of_the_tasks(small: Path, tmp_path: Pa
     tasks[0]["goal"][2] += 1.0  # by hand: no longer the configuration's draw
     (run / "tasks.json").write_text(json.dumps(tasks))
     before = _snapshot(run)
-    with pytest.raises(InputError, match="not the first tasks"):
+    with pytest.raises(InputError, match=r"tasks\.json changed after"):
         RunDirectory(run, _cfg(*BASE, "experiment.tasks=4", "experiment.runs=2"), extend=True)
     assert _snapshot(run) == before
 

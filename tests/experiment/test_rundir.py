@@ -12,7 +12,8 @@ import pytest
 from subsymbolic.config import Config, load_config
 from subsymbolic.errors import InputError
 from subsymbolic.experiment import layout
-from subsymbolic.experiment.rundir import RunDirFiles, model_content_hash
+from subsymbolic.experiment.manifest import model_content_hash
+from subsymbolic.experiment.rundir import RunDirFiles
 from subsymbolic.experiment.store import ResultsStore
 from subsymbolic.experiment.tasks import Task
 
@@ -61,7 +62,7 @@ def test_missing_directory_and_required_files(tmp_path: Path) -> None:
 def test_tasks_round_trip_and_sorted(tmp_path: Path) -> None:
     files = RunDirFiles(tmp_path)
     _write(files.tasks_path, [t.to_dict() for t in reversed(TASKS)])
-    got = files.read_tasks()
+    got = files.read_tasks(Config())  # the poses are checked against the lab arena
     assert [t.number for t in got] == [1, 2]
     for a, b in zip(got, TASKS, strict=True):
         assert a.start == pytest.approx(b.start) and a.goal == pytest.approx(b.goal)
@@ -73,8 +74,8 @@ def test_tasks_round_trip_and_sorted(tmp_path: Path) -> None:
         ({"task": 1}, "non-empty JSON list"),
         ([], "non-empty JSON list"),
         ([1], "task entry 0 is not a JSON object"),
-        ([{"task": 1, "start": [0, 0]}], "malformed task entry 0"),
-        ([{"task": 1, "start": [0, 0, 0], "goal": [1, "x", 0]}], "malformed task entry 0"),
+        ([{"task": 1, "start": [0, 0]}], "task entry 0: 'start' must be three finite numbers"),
+        ([{"task": 1, "start": [0, 0, 0], "goal": [1, "x", 0]}], "entry 0: 'goal' must be three"),
         ([{"task": 2, "start": [0, 0, 0], "goal": [1, 1, 0]}], r"numbered 1\.\.1, got \[2\]"),
         ('[{"task": 1, "start": [0, 0, 0], "goal": [1e999, 1, 0]}]', "task entry 0"),
         ("{not json", "invalid JSON"),

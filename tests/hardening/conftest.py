@@ -1,7 +1,8 @@
 """Fixtures of the hardening tests: valid base files of every type a user can give, built once.
 
 With ``-v`` (or more), also prints at the end of the session how many corrupted and hostile cases
-were tried per file type (``pytest_terminal_summary``); a default or ``-q`` run stays quiet.
+were tried per file type, and per class of fault of issue 24 (:mod:`tally`)
+(``pytest_terminal_summary``); a default or ``-q`` run stays quiet.
 """
 
 from __future__ import annotations
@@ -11,6 +12,7 @@ from pathlib import Path
 
 import pytest
 from fuzz_helpers import CASES, Target, copy_tree, totals
+from tally import CAUSES
 
 from subsymbolic.config import Config, config_to_toml, data_path, load_config
 from subsymbolic.experiment.store import ResultsStore
@@ -137,7 +139,16 @@ def targets(
 
 def pytest_terminal_summary(terminalreporter: pytest.TerminalReporter) -> None:
     """Print the number of cases tried per file type, only when the run is verbose (``-v``)."""
-    if not CASES or terminalreporter.config.get_verbosity() < 1:
+    if terminalreporter.config.get_verbosity() < 1:
+        return
+    if CAUSES:
+        terminalreporter.section("hardening: cases per class of fault (issue 24)")
+        for cause, n in sorted(CAUSES.items(), key=lambda kv: int(kv[0].split()[0])):
+            terminalreporter.write_line(f"{cause:<44} {n:>5} cases")
+        terminalreporter.write_line(
+            f"{'all':<44} {sum(CAUSES.values()):>5} cases in {len(CAUSES)} classes"
+        )
+    if not CASES:
         return
     terminalreporter.section("hardening: corrupted and hostile cases tried")
     grand = 0

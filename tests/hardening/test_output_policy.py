@@ -314,7 +314,7 @@ def _count(run: Path) -> int:
 def test_11_a_replaced_model_is_refused_on_resume(
     run: Path, tiny_toml: Path, tiny_config: Config
 ) -> None:
-    from subsymbolic.experiment.rundir import model_content_hash
+    from subsymbolic.experiment.manifest import model_content_hash
 
     first = _experiment(run, tiny_toml)
     assert first.returncode == 0, first.stderr

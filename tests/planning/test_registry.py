@@ -200,6 +200,7 @@ def test_planners_command_lists_the_built_ins() -> None:
     from cli_helpers import invoke_ok
 
     out = invoke_ok(["planners"])
-    for name in ("original", "neighbourhood", "rbf", "counted", "counted_known", "uncounted"):
+    for name in BUILTIN_PLANNER_NAMES:
         assert name in out
-    assert "6 built-in" in out and "subsymbolic.planners" in out
+    assert "rbf_random" in out and "rbf_oracle" in out
+    assert "8 built-in" in out and "subsymbolic.planners" in out

@@ -383,3 +383,46 @@ def test_held_figures_are_written_on_release(tmp_path: Path, lab: Arena) -> None
         later, _ = save_figure(arena_figure(lab), tmp_path / "b.png")
     assert png.is_file() and later.is_file()
     assert not render_pool.active().held
+
+
+def test_a_renderer_loads_no_module(tmp_path: Path) -> None:
+    """The fork rule (subsymbolic.processes): a forked renderer runs only code loaded before
+    the fork. Checked in a fresh interpreter, where nothing has been drawn before."""
+    import subprocess
+    import sys
+
+    script = f'''
+import sys
+from pathlib import Path
+from subsymbolic.report import arena_figures
+from subsymbolic.report.render_pool import background_rendering, run_in_background
+from subsymbolic.report.saver import save_figure
+from subsymbolic.world import load_arena
+from subsymbolic.world.drawing import arena_figure
+
+lab = load_arena("lab")
+out = Path({str(tmp_path)!r})
+run = arena_figures.RunPlot({{"planner": "rbf", "complete": True, "reason": "goal",
+                              "actions": 1, "trajectory": [[3.0, 1.0, 0.0], [3.4, 1.1, 0.3]]}},
+                             (3.0, 1.0, 0.0), (3.8, 1.5, 1.0), out / "run.png")
+
+
+def checked(job):
+    def run_it():
+        before = set(sys.modules)
+        job()
+        new = sorted(set(sys.modules) - before)
+        if new:
+            raise RuntimeError(f"loaded {{new}}")
+    return run_it
+
+
+with background_rendering(2):
+    fig = arena_figure(lab)  # built here, rendered in a renderer
+    run_in_background(checked(lambda: save_figure(fig, out / "a.png")), "a.png")
+    run_in_background(checked(lambda: arena_figures.plot_runs(lab, [run])), "run.png")
+'''
+    done = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True,
+                          timeout=120)
+    assert done.returncode == 0, done.stderr
+    assert (tmp_path / "a.png").is_file() and (tmp_path / "run.png").is_file()

@@ -59,9 +59,10 @@ def benchmark(
         bool, typer.Option("--force", help="Start again, replacing the episodes in --out.")
     ] = False,
 ) -> None:
-    """Explore, train, then run every planner, random actions and (where the environment
-    exposes its true state) a shortest-path oracle on the same episodes; write report.md,
-    report.html and benchmark.png into --out.
+    """Explore, train, then run the planners, random actions and an oracle on the same episodes.
+
+    The oracle takes a shortest path where the environment exposes its true state. Writes
+    report.md, report.html and benchmark.png into --out.
 
     Resumes: the episodes are stored after every batch, and a rerun with the same settings
     carries on. Success is the environment's own; SPL where the oracle knows the optimal length.

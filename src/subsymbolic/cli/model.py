@@ -50,6 +50,8 @@ def _print_summary(summary: dict[str, object], unit: str = "m") -> None:
             f"train RMS{per}",
             f"val RMS{per}",
             f"mean RMS{per}",
+            f"no-change RMS{per}",
+            f"kNN RMS{per} (k)",
         ):
             table.add_column(col, justify="right")
         for row in rbf:
@@ -60,6 +62,8 @@ def _print_summary(summary: dict[str, object], unit: str = "m") -> None:
                 f"{row['train_rms']:.4f}",
                 f"{row['val_rms']:.4f}",
                 f"{row['mean_val_rms']:.4f}",
+                f"{row['no_change_val_rms']:.4f}",
+                f"{row['knn_val_rms']:.4f} ({row['knn_k']})",
             )
         console.print(table)
 

@@ -6,7 +6,7 @@ import typer
 from rich.markup import escape
 from rich.table import Table
 
-from subsymbolic.cli._common import command, console
+from subsymbolic.cli._common import command, console, printable
 
 
 def planners() -> None:
@@ -22,10 +22,9 @@ def planners() -> None:
     for col in ("name", "origin", "description"):
         table.add_column(col)
     for e in entries:
-        what = e.description if e.error is None else f"[red]unusable:[/] {escape(e.error)}"
-        if e.error is None:
-            what = escape(what)
-        table.add_row(escape(e.name), escape(e.origin), what)
+        error = None if e.error is None else escape(printable(e.error))
+        what = escape(printable(e.description)) if error is None else f"[red]unusable:[/] {error}"
+        table.add_row(escape(printable(e.name)), escape(printable(e.origin)), what)
     console.print(table)
     n_plugins = sum(not e.builtin for e in entries)
     console.print(

@@ -57,8 +57,9 @@ from typing import Any, Final
 
 from subsymbolic.config import Config, config_differences, config_to_toml
 from subsymbolic.errors import InputError
-from subsymbolic.experiment.layout import MODEL_DIR
-from subsymbolic.experiment.rundir import RunDirFiles, model_content_hash
+from subsymbolic.experiment.layout import CONFIG_FILE, MODEL_DIR, TASKS_FILE
+from subsymbolic.experiment.manifest import model_content_hash
+from subsymbolic.experiment.rundir import RunDirFiles
 from subsymbolic.experiment.tasks import Task, draw_tasks
 from subsymbolic.io import atomic_write_json, atomic_write_text, file_kind, load_json
 
@@ -372,11 +373,16 @@ def extend_run_directory(
         with ResultsStore(files.store_path, stored_fp) as store:
             store.rebind(new_fp, config_json, new_hash)
             kept = store.count()
+    # each file is recorded in the manifest as soon as it is written (a stopped extension
+    # is finished by running it again)
     if model_text is not None and new_hash != current_hash:
         atomic_write_text(model_dir / "model.json", model_text)
+        files.manifest.record(MODEL_DIR)
     if tasks is not None:
         entries = [t.to_dict() for t in tasks]
         if load_json(files.tasks_path) != entries:
             atomic_write_json(files.tasks_path, entries)
+            files.manifest.record(TASKS_FILE)
     atomic_write_text(files.config_path, config_to_toml(wanted))
+    files.manifest.record(CONFIG_FILE)
     return Extension(tuple(diffs), kept)

@@ -16,6 +16,7 @@ __all__ = [
     "FIGURES_DIR",
     "GUARD_FILE",
     "LOCK_FILE",
+    "MANIFEST_FILE",
     "MODEL_DIR",
     "REPORT_HTML_FILE",
     "REPORT_MD_FILE",
@@ -41,6 +42,8 @@ TIMINGS_FILE: Final = "timings.json"
 LOCK_FILE: Final = "experiment.lock"
 #: The guard file that makes taking the lock atomic (``subsymbolic.experiment.lock``).
 GUARD_FILE: Final = f".{LOCK_FILE}.guard"
+#: Every file the phases wrote, with its content hash (``subsymbolic.experiment.manifest``).
+MANIFEST_FILE: Final = "manifest.json"
 FIGURES_DIR: Final = "figures"
 #: The other explorations of ``reproduce`` (a study directory: seeds derived from the root seed).
 EXPLORATIONS_DIR: Final = "explorations"

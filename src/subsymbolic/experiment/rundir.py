@@ -37,6 +37,7 @@ tasks.json - tasks file not found (run `subsymbolic experiment` on this director
 from __future__ import annotations
 
 import csv
+import functools
 import hashlib
 import math
 import os
@@ -66,76 +67,66 @@ from subsymbolic.experiment.layout import (
     TASKS_FILE,
     TIMINGS_FILE,
 )
+from subsymbolic.experiment.manifest import RunManifest, model_content_hash
 from subsymbolic.experiment.store import ResultsStore
 from subsymbolic.experiment.study_files import StudyFiles, read_index
 from subsymbolic.experiment.tasks import Task
 from subsymbolic.io import file_kind, load_json
-from subsymbolic.model_files import ModelFiles
 
 if TYPE_CHECKING:
+    from subsymbolic.experience import Experience
     from subsymbolic.model import Model
     from subsymbolic.world import Arena
 
 __all__ = [
     "SWEEP_COLUMNS",
     "RunDirFiles",
-    "model_content_hash",
 ]
 
 #: Columns of ``rbf_sweep.csv`` a reader needs (written by ``subsymbolic rbf sweep``).
 SWEEP_COLUMNS: tuple[str, ...] = ("action", "n_hidden", "val_rms")
-_SWEEP_INT = ("action", "n_hidden", "n_train", "n_val", "iterations", "best_iteration")
-_SWEEP_FLOAT = ("val_rms", "train_rms", "mean_val_rms")
+_SWEEP_INT = ("action", "n_hidden", "n_train", "n_val", "iterations", "best_iteration", "knn_k")
+_SWEEP_FLOAT = ("val_rms", "train_rms", "mean_val_rms", "no_change_val_rms", "knn_val_rms")
+_SWEEP_BOOL = ("skipped", "configured")
 _TRUE = ("true", "1", "yes")
 _FALSE = ("false", "0", "no", "")
 
 _HINT_EXPERIMENT = "run `subsymbolic experiment` on this directory first"
 
 
-def model_content_hash(
-    model_dir: str | os.PathLike[str], replaced: Mapping[str, bytes] | None = None
-) -> str:
-    """SHA-256 over the names and bytes of a model directory's files, in name order.
+def _is_number(value: object) -> bool:
+    return isinstance(value, int | float) and not isinstance(value, bool)
 
-    Two model directories have the same hash exactly when their files are byte-identical
-    (saving is deterministic, so the same training gives the same hash). ``replaced`` gives
-    the bytes some files would have (the hash the directory will have once they are written;
-    a name not in the directory counts as present).
 
-    Examples
-    --------
-    >>> import tempfile
-    >>> d = tempfile.mkdtemp()
-    >>> len(model_content_hash(d))
-    64
-    >>> model_content_hash(d, {"model.json": b"{}"}) == model_content_hash(d)
-    False
+def _check_task_entry(i: int, item: Mapping[str, Any], path: Path) -> None:
+    """Refuse a task entry whose number or poses are not what :meth:`Task.to_dict` writes.
+
+    The number is a JSON integer, each pose three finite JSON numbers (no strings, no
+    booleans); where the poses may be is :meth:`RunDirFiles._check_poses`'s.
     """
-    root = Path(model_dir)
-    swap = dict(replaced or {})
-    h = hashlib.sha256()
-    for name in ModelFiles.NAMES:
-        path = root / name
-        if name in swap:
-            h.update(name.encode() + b"\0" + swap[name] + b"\0")
-            continue
-        if file_kind(path) != "file":
-            continue
-        h.update(name.encode() + b"\0")
-        try:
-            with open(path, "rb") as fh:
-                while chunk := fh.read(1 << 20):
-                    h.update(chunk)
-        except OSError as e:
-            raise InputError(f"cannot read the model file ({e.strerror or e})", path) from None
-        h.update(b"\0")
-    return h.hexdigest()
+    number = item.get("task")
+    if not isinstance(number, int) or isinstance(number, bool) or not 0 < number < 10**9:
+        raise InputError(f"task entry {i}: 'task' must be a whole number 1..n", path)
+    for what in ("start", "goal"):
+        pose = item.get(what)
+        if (
+            not isinstance(pose, list)
+            or len(pose) != 3
+            or not all(_is_number(v) and math.isfinite(v) for v in pose)
+        ):
+            raise InputError(
+                f"task entry {i}: {what!r} must be three finite numbers x_m, y_m, heading_deg",
+                path,
+            )
 
 
 class RunDirFiles:
     """The paths of one run directory and the readers of its files.
 
     Reading never writes, converts or locks anything (the results store is opened read-only).
+    Every reader checks its file against the directory's manifest first
+    (:class:`~subsymbolic.experiment.manifest.RunManifest`): a file changed since the phase that
+    wrote it, or one no phase wrote, is refused naming it.
 
     Parameters
     ----------
@@ -153,6 +144,15 @@ class RunDirFiles:
 
     def __repr__(self) -> str:
         return f"{type(self).__name__}({str(self.path)!r})"
+
+    @functools.cached_property
+    def manifest(self) -> RunManifest:
+        """The directory's :class:`~subsymbolic.experiment.manifest.RunManifest`."""
+        return RunManifest(self.path)
+
+    def verify(self) -> None:
+        """Check every file the manifest records (``export`` reads the directory this way)."""
+        self.manifest.verify_all()
 
     # -- the layout --------------------------------------------------------------------------------
     @property
@@ -242,19 +242,29 @@ class RunDirFiles:
     def read_config(self) -> Config:
         """The configuration, from ``config.toml``."""
         hint = "not a run directory? make one with `subsymbolic reproduce`"
-        return load_config(self._require(self.config_path, "configuration", hint))
+        path = self._require(self.config_path, "configuration", hint)
+        self.manifest.verify(CONFIG_FILE)
+        return load_config(path)
 
-    def read_tasks(self) -> list[Task]:
-        """The tasks, numbered ``1..n``, in order.
+    def read_tasks(self, config: Config | None = None) -> list[Task]:
+        """The tasks, numbered ``1..n``, in order, each pose checked against the arena.
+
+        Parameters
+        ----------
+        config
+            The directory's configuration (default: read from ``config.toml``): its arena and
+            robot decide where a pose may be.
 
         Raises
         ------
         InputError
-            Naming ``tasks.json``: missing, not a non-empty JSON list, an entry that is not a
-            task (the entry's index in the message), a pose that is not finite, or numbers that
-            are not ``1..n``.
+            Naming ``tasks.json``: missing, changed since written, not a non-empty JSON list,
+            an entry that is not a task (the entry's index in the message), a pose that is not
+            three finite numbers, one outside the arena or where the robot does not fit, or
+            numbers that are not ``1..n``.
         """
         path = self._require(self.tasks_path, "tasks file", _HINT_EXPERIMENT)
+        self.manifest.verify(TASKS_FILE)
         data = load_json(path)
         if not isinstance(data, list) or not data:
             raise InputError("tasks file must be a non-empty JSON list of tasks", path)
@@ -262,6 +272,7 @@ class RunDirFiles:
         for i, item in enumerate(data):
             if not isinstance(item, Mapping):
                 raise InputError(f"task entry {i} is not a JSON object", path)
+            _check_task_entry(i, item, path)
             try:
                 task = Task.from_dict(dict(item))
             except (TypeError, KeyError, ValueError, IndexError) as e:
@@ -273,8 +284,20 @@ class RunDirFiles:
             tasks.append(task)
         numbers = sorted(t.number for t in tasks)
         if numbers != list(range(1, len(tasks) + 1)):
-            raise InputError(f"tasks must be numbered 1..{len(tasks)}, got {numbers}", path)
+            shown = numbers if len(numbers) <= 20 else [*numbers[:20], "..."]
+            raise InputError(f"tasks must be numbered 1..{len(tasks)}, got {shown}", path)
+        self._check_poses(tasks, config if config is not None else self.read_config())
         return sorted(tasks, key=lambda t: t.number)
+
+    def _check_poses(self, tasks: Sequence[Task], config: Config) -> None:
+        """Refuse a task whose start or goal the robot cannot stand on (as for the config's)."""
+        from subsymbolic.experiment.tasks import check_pose
+        from subsymbolic.world import World
+
+        world = World(self.read_arena(config), config.robot)
+        for t in tasks:
+            for what, pose in (("start", t.start), ("goal", t.goal)):
+                check_pose(world, pose, f"task {t.number}: {what}", self.tasks_path)
 
     def read_results(self, config: Config) -> list[dict[str, Any]]:
         """Every finished run, from ``results.sqlite`` opened read-only.
@@ -338,6 +361,7 @@ class RunDirFiles:
         path = self.timings_path
         if not path.exists():
             return None
+        self.manifest.verify(TIMINGS_FILE)
         data = load_json(path)
         if not isinstance(data, dict):
             raise InputError("timings must be a JSON object", path)
@@ -349,13 +373,28 @@ class RunDirFiles:
                 )
         return data
 
+    def read_dataset(self) -> Experience:
+        """The exploration, from ``dataset.npz``.
+
+        Raises
+        ------
+        InputError
+            Naming the file: missing, changed since the explore phase wrote it, or not a
+            dataset.
+        """
+        from subsymbolic.experience import Experience
+
+        path = self._require(self.dataset_path, "dataset", "run `subsymbolic reproduce` first")
+        self.manifest.verify(DATASET_FILE)
+        return Experience.load(path)
+
     def read_sweep(self) -> dict[str, np.ndarray] | None:
         """``rbf_sweep.csv`` as columns; ``None`` without the file.
 
         The columns are the table :func:`subsymbolic.report.rbf_figures.plot_sweep` takes.
 
         Integer columns (``action``, ``n_hidden``, ...) as int64, RMS columns as float (empty:
-        NaN), ``skipped`` as bool, any other column as strings.
+        NaN), ``skipped`` and ``configured`` as bool, any other column as strings.
 
         Raises
         ------
@@ -368,6 +407,7 @@ class RunDirFiles:
             return None
         if not path.is_file():
             raise InputError("not a regular file", path)
+        self.manifest.verify(SWEEP_FILE)
         try:
             with open(path, newline="", encoding="utf-8") as fh:
                 rows = list(csv.DictReader(fh))
@@ -386,9 +426,9 @@ class RunDirFiles:
                     table[name] = np.array([int(float(c)) for c in cells], dtype=np.int64)
                 elif name in _SWEEP_FLOAT:
                     table[name] = np.array([float(c) if c else math.nan for c in cells])
-                elif name == "skipped":
+                elif name in _SWEEP_BOOL:
                     if any(c.lower() not in _TRUE + _FALSE for c in cells):
-                        raise ValueError("'skipped' must be true or false")
+                        raise ValueError(f"{name!r} must be true or false")
                     table[name] = np.array([c.lower() in _TRUE for c in cells], dtype=bool)
                 else:
                     table[name] = np.array(cells)
@@ -404,6 +444,7 @@ class RunDirFiles:
         """What a Fig. 6 sweep of this directory depends on: the dataset's bytes, the RBF
         settings, the root seed and the sizes (an interrupted sweep's networks are kept only for
         a sweep of the same identity)."""
+        self.manifest.verify(DATASET_FILE)
         digest = hashlib.sha256(self.dataset_path.read_bytes()).hexdigest()
         return {
             "dataset_sha256": digest,
@@ -459,6 +500,7 @@ class RunDirFiles:
         """
         from subsymbolic.model import Model
 
+        self.manifest.verify(MODEL_DIR)
         path = self._require(self.model_dir, "model directory", _HINT_EXPERIMENT, directory=True)
         try:
             return Model.load(path)
@@ -471,10 +513,14 @@ class RunDirFiles:
         """The arena: the directory's own copy, else the one ``config`` names."""
         from subsymbolic.world import load_arena
 
-        return load_arena(self.arena_path if self.arena_path.exists() else config.arena)
+        if not self.arena_path.exists():
+            return load_arena(config.arena)
+        self.manifest.verify(ARENA_FILE)
+        return load_arena(self.arena_path)
 
     def model_hash(self) -> str | None:
         """:func:`model_content_hash` of ``model/``; ``None`` if there is no model directory."""
         if not self.model_dir.is_dir():
             return None
+        self.manifest.verify(MODEL_DIR)
         return model_content_hash(self.model_dir)

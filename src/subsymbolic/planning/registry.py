@@ -42,6 +42,7 @@ from subsymbolic.plugins import (
     first_line,
     load_entry_point,
     planner_names,
+    plugin_guard,
 )
 from subsymbolic.protocols import PerceptionMap, PerceptionPredictorLike
 
@@ -325,7 +326,12 @@ def make_planner(
         experience=experience,
         world=world,
     )
-    planner = entry.factory()(inputs)
+    factory = entry.factory()
+    if entry.builtin:
+        planner = factory(inputs)
+    else:
+        with plugin_guard(name, entry.origin, "its factory"):
+            planner = factory(inputs)
     if not isinstance(planner, Planner):
         raise InputError(
             f"planner {name!r} ({entry.origin}) returned {type(planner).__name__}, "

@@ -23,6 +23,7 @@ from subsymbolic.cores import usable_cores
 from subsymbolic.errors import InputError, format_validation_error
 from subsymbolic.estimator import Estimator, check_is_fitted
 from subsymbolic.io import atomic_save_npz, load_npz, parse_json
+from subsymbolic.prediction.baselines import BaselineRms, baseline_rms
 from subsymbolic.prediction.network import (
     RandomState,
     RBFNetwork,
@@ -99,6 +100,14 @@ class _Subset:
         self.mean_val_rms = _rms(
             np.broadcast_to(self.Y_train.mean(axis=0), self.Y_val.shape), self.Y_val
         )
+        self._baselines: BaselineRms | None = None
+
+    @property
+    def baselines(self) -> BaselineRms:
+        """The mean, no-change and kNN predictors' validation RMS (computed on first use)."""
+        if self._baselines is None:
+            self._baselines = baseline_rms(self.X_train, self.Y_train, self.X_val, self.Y_val)
+        return self._baselines
 
     def require_hidden(self, n_hidden: int) -> None:
         if n_hidden > self.n_train:
@@ -174,6 +183,33 @@ def _fit_all(
     yield from results
 
 
+def _recorded_baselines(
+    arrays: Mapping[str, np.ndarray], path: str | os.PathLike[str] | None
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The no-change and kNN RMS and kNN ``k`` of a predictor file (NaN / -1: not recorded).
+
+    Files written before the baselines were recorded lack all three arrays; a file with some of
+    them, or malformed ones, is refused.
+    """
+    names = ("no_change_val_rms", "knn_val_rms", "knn_k")
+    present = [n for n in names if n in arrays]
+    if not present:
+        return np.full(N_ACTIONS, np.nan), np.full(N_ACTIONS, np.nan), np.full(N_ACTIONS, -1)
+    if len(present) != len(names):
+        missing = ", ".join(repr(n) for n in names if n not in arrays)
+        raise InputError(f"missing array(s) {missing} beside the other baselines", path)
+    out = []
+    for name in names[:2]:
+        v = np.asarray(arrays[name])
+        if v.shape != (N_ACTIONS,) or v.dtype.kind != "f" or not np.all(np.isfinite(v)):
+            raise InputError(f"array {name!r} must be {N_ACTIONS} finite numbers", path)
+        out.append(v.astype(np.float64))
+    k = np.asarray(arrays["knn_k"])
+    if k.shape != (N_ACTIONS,) or k.dtype.kind not in "iu" or np.any(k < 1):
+        raise InputError(f"array 'knn_k' must be {N_ACTIONS} positive integers", path)
+    return out[0], out[1], k.astype(np.int64)
+
+
 class PerceptionPredictor(Estimator):
     """Four RBF networks, one per motor action, predicting perceptions (paper, Fig. 3).
 
@@ -203,6 +239,12 @@ class PerceptionPredictor(Estimator):
         Training and validation triples per action.
     mean_val_rms_ : ndarray of shape (4,)
         Validation RMS of the mean predictor (the training targets' mean), for comparison.
+    no_change_val_rms_, knn_val_rms_ : ndarray of shape (4,)
+        Validation RMS of the "no change" predictor (the target is the input) and of the
+        k-nearest-neighbour regressor (:mod:`subsymbolic.prediction.baselines`); NaN for a
+        predictor read from a file written before they were recorded.
+    knn_k_ : ndarray of int64, shape (4,)
+        The ``k`` the kNN regressor chose on each training split (-1 where not recorded).
 
     Examples
     --------
@@ -266,6 +308,9 @@ class PerceptionPredictor(Estimator):
         self.n_features_in_ = n_features
         self.split_sizes_ = np.array([[s.n_train, s.n_val] for s in subsets], dtype=np.int64)
         self.mean_val_rms_ = np.array([s.mean_val_rms for s in subsets])
+        self.no_change_val_rms_ = np.array([s.baselines.no_change for s in subsets])
+        self.knn_val_rms_ = np.array([s.baselines.knn for s in subsets])
+        self.knn_k_ = np.array([s.baselines.knn_k for s in subsets], dtype=np.int64)
         return self
 
     def _check_fitted(self) -> None:
@@ -289,9 +334,11 @@ class PerceptionPredictor(Estimator):
         return np.stack([net.predict(p) for net in self.networks_])
 
     def report(self) -> list[dict[str, Any]]:
-        """One row per action: sizes, stopping, kept training / validation RMS, mean-predictor RMS.
+        """One row per action: sizes, stopping, kept training / validation RMS, and the
+        validation RMS of the baselines (mean, no change, kNN with its ``k``).
 
         RMS values are the root mean squared error over samples and sensors, in metres.
+        ``beats_mean`` says whether the network's validation RMS is below the mean predictor's.
         """
         self._check_fitted()
         rows = []
@@ -310,6 +357,12 @@ class PerceptionPredictor(Estimator):
                     "train_rms": float(net.history_["train_rms"][best]),
                     "val_rms": float(net.history_["val_rms"][best]),
                     "mean_val_rms": float(self.mean_val_rms_[a]),
+                    "no_change_val_rms": float(self.no_change_val_rms_[a]),
+                    "knn_val_rms": float(self.knn_val_rms_[a]),
+                    "knn_k": int(self.knn_k_[a]),
+                    "beats_mean": bool(
+                        net.history_["val_rms"][best] < self.mean_val_rms_[a]
+                    ),
                 }
             )
         return rows
@@ -323,6 +376,7 @@ class PerceptionPredictor(Estimator):
                 "train_rms": net.history_["train_rms"],
                 "val_rms": net.history_["val_rms"],
                 "best_iteration": net.best_iteration_,
+                "mean_val_rms": float(self.mean_val_rms_[a]),
             }
             for a, net in enumerate(self.networks_)
         ]
@@ -339,6 +393,9 @@ class PerceptionPredictor(Estimator):
             "n_features": np.array(self.n_features_in_, dtype=np.int64),
             "split_sizes": self.split_sizes_.copy(),
             "mean_val_rms": self.mean_val_rms_.copy(),
+            "no_change_val_rms": self.no_change_val_rms_.copy(),
+            "knn_val_rms": self.knn_val_rms_.copy(),
+            "knn_k": self.knn_k_.copy(),
         }
         for a, net in enumerate(self.networks_):
             for key, value in net.to_arrays().items():
@@ -408,6 +465,7 @@ class PerceptionPredictor(Estimator):
             or not np.all(np.isfinite(mean_rms))
         ):
             raise InputError(f"array 'mean_val_rms' must be {N_ACTIONS} finite numbers", path)
+        baselines = _recorded_baselines(arrays, path)
         networks = []
         for a in range(N_ACTIONS):
             net = RBFNetwork.from_arrays(arrays, path, prefix=f"net{a}_", config=config)
@@ -430,6 +488,7 @@ class PerceptionPredictor(Estimator):
         pp.n_features_in_ = d
         pp.split_sizes_ = split.astype(np.int64)
         pp.mean_val_rms_ = mean_rms.astype(np.float64)
+        pp.no_change_val_rms_, pp.knn_val_rms_, pp.knn_k_ = baselines
         return pp
 
     def save(self, path: str | os.PathLike[str]) -> None:

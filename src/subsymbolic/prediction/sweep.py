@@ -92,7 +92,10 @@ def sweep_hidden_units(
         Columns of equal length, one row per (action, size): ``action`` (id), ``action_name``,
         ``n_hidden``, ``n_train``, ``n_val``, ``skipped``, ``val_rms`` and ``train_rms`` (of the
         kept weights), ``iterations`` (epochs until the stopping rule), ``best_iteration``,
-        ``mean_val_rms`` (the mean predictor's validation RMS).
+        ``mean_val_rms`` (the mean predictor's validation RMS), then the other baselines'
+        validation RMS on the action's split, ``no_change_val_rms`` and ``knn_val_rms`` with the
+        ``knn_k`` it chose (:mod:`subsymbolic.prediction.baselines`), and ``configured`` (the
+        size is the one ``config`` gives the action: the network the planners use).
 
     Examples
     --------
@@ -130,11 +133,12 @@ def sweep_hidden_units(
 
     def record(sub: _Subset, size: int, net: RBFNetwork | None, label: str) -> None:
         """The cell's row (``net`` None: skipped), told to ``progress`` and ``on_row``."""
+        configured = size == hidden[sub.action]
         if (sub.action, size) in kept_rows:
-            row = _cell_row(sub, size, None)
+            row = _cell_row(sub, size, None, configured)
             row.update(kept_rows[(sub.action, size)], skipped=False)
         else:
-            row = _cell_row(sub, size, net)
+            row = _cell_row(sub, size, net, configured)
             if net is not None and not from_model(sub, size) and on_row is not None:
                 on_row(dict(row))
         table_rows[(sub.action, size)] = row
@@ -177,6 +181,10 @@ _COLUMNS: dict[str, Any] = {
     "iterations": np.int64,
     "best_iteration": np.int64,
     "mean_val_rms": np.float64,
+    "no_change_val_rms": np.float64,
+    "knn_val_rms": np.float64,
+    "knn_k": np.int64,
+    "configured": bool,
 }
 #: The columns a trained network decides (the rest follow from the split): what
 #: :func:`sweep_hidden_units` hands ``on_row`` and takes back as ``kept``.
@@ -208,8 +216,11 @@ def _check_kept(
     return out
 
 
-def _cell_row(sub: _Subset, size: int, net: RBFNetwork | None) -> dict[str, Any]:
+def _cell_row(
+    sub: _Subset, size: int, net: RBFNetwork | None, configured: bool
+) -> dict[str, Any]:
     """One row of the table; ``net`` None gives a skipped row (NaN errors, -1 epochs)."""
+    baselines = sub.baselines
     row: dict[str, Any] = {
         "action": sub.action,
         "action_name": ACTION_NAMES[sub.action],
@@ -222,6 +233,10 @@ def _cell_row(sub: _Subset, size: int, net: RBFNetwork | None) -> dict[str, Any]
         "iterations": -1,
         "best_iteration": -1,
         "mean_val_rms": sub.mean_val_rms,
+        "no_change_val_rms": baselines.no_change,
+        "knn_val_rms": baselines.knn,
+        "knn_k": baselines.knn_k,
+        "configured": configured,
     }
     if net is not None:
         best = net.best_iteration_

@@ -83,8 +83,10 @@ def plot_sweep(table: Mapping[str, Any], out_path: str | os.PathLike[str]) -> li
     ----------
     table
         Columns as returned by :func:`subsymbolic.prediction.sweep_hidden_units`; needed are
-        ``action``, ``n_hidden`` and ``val_rms``; ``train_rms``, ``mean_val_rms`` (drawn as a
-        reference line) and ``skipped`` (rows left out) are used when present.
+        ``action``, ``n_hidden`` and ``val_rms``; ``train_rms``, the baselines ``mean_val_rms``,
+        ``no_change_val_rms`` and ``knn_val_rms`` (each drawn as a horizontal line per action),
+        ``configured`` (the sizes the planners use, marked) and ``skipped`` (rows left out) are
+        used when present.
     out_path
         Stem of the output files; ``.png``, ``.pdf`` and ``.csv`` are written.
 
@@ -108,6 +110,15 @@ def plot_sweep(table: Mapping[str, Any], out_path: str | os.PathLike[str]) -> li
     val = _column(table, "val_rms", n).astype(np.float64)
     train = _column(table, "train_rms", n).astype(np.float64) if "train_rms" in table else None
     mean = _column(table, "mean_val_rms", n).astype(np.float64) if "mean_val_rms" in table else None
+    baselines = [
+        (_column(table, key, n).astype(np.float64), label, style)
+        for key, label, style in (
+            ("no_change_val_rms", "no change: after = before (validation)", "-."),
+            ("knn_val_rms", "k-nearest neighbours (validation)", "--"),
+        )
+        if key in table
+    ]
+    chosen = _column(table, "configured", n).astype(bool) if "configured" in table else None
     skipped = _column(table, "skipped", n).astype(bool) if "skipped" in table else np.isnan(val)
     if np.any((action < 0) | (action >= N_ACTIONS)):
         raise InputError(f"sweep table column 'action' must hold ids 0..{N_ACTIONS - 1}")
@@ -131,6 +142,13 @@ def plot_sweep(table: Mapping[str, Any], out_path: str | os.PathLike[str]) -> li
                     ls=":",
                     label="mean predictor (validation)",
                 ))
+            for column, label, style in baselines:
+                drawn.append(ax.axhline(float(np.nanmean(column[rows])), color="0.55", ls=style,
+                                        lw=1, label=label))
+            if chosen is not None and chosen[rows].any():
+                mark = rows[chosen[rows]]
+                drawn += ax.plot(n_hidden[mark], val[mark], "*", color="C3", ms=13, zorder=5,
+                                 label="size used (configuration)")
             for line in drawn:  # one legend for the four panels, below them, off the curves
                 legend_handles.setdefault(str(line.get_label()), line)
         else:
@@ -152,7 +170,7 @@ def plot_sweep(table: Mapping[str, Any], out_path: str | os.PathLike[str]) -> li
     fig.suptitle("Validation RMS error against the number of hidden units (cf. paper Fig. 6)")
     if legend_handles:
         fig.legend(handles=list(legend_handles.values()), loc="outside lower center",
-                   ncol=len(legend_handles), fontsize="small", frameon=False)
+                   ncol=min(3, len(legend_handles)), fontsize="small", frameon=False)
     written = save_figure(fig, out_path)
     written.append(atomic_write_text(_with(_stem(out_path), ".csv"), sweep_csv_text(table)))
     return written
@@ -211,7 +229,9 @@ def _histories(histories: Any) -> list[dict[str, Any]]:
         if not 0 <= int(best) < len(val):
             raise InputError(f"history {a}: best_iteration {best} outside 0..{len(val) - 1}")
         name = str(h.get("action", ACTION_NAMES[a] if len(histories) == N_ACTIONS else a))
-        out.append({"action": name, "train_rms": train, "val_rms": val, "best": int(best)})
+        mean = h.get("mean_val_rms")
+        out.append({"action": name, "train_rms": train, "val_rms": val, "best": int(best),
+                    "mean": None if mean is None else float(mean)})
     return out
 
 
@@ -224,7 +244,8 @@ def plot_curves(histories: Any, out_path: str | os.PathLike[str]) -> list[Path]:
         A fitted :class:`~subsymbolic.prediction.PerceptionPredictor`, or a sequence (one per
         action, in action-id order) of mappings with ``train_rms`` and ``val_rms`` arrays (entry
         ``e`` = error after epoch ``e``, entry 0 before training) and optionally
-        ``best_iteration`` (the kept epoch; default: the lowest validation error) and ``action``.
+        ``best_iteration`` (the kept epoch; default: the lowest validation error), ``action`` and
+        ``mean_val_rms`` (the mean predictor's validation RMS, drawn as a line).
     out_path
         Stem of the output files; ``.png``, ``.pdf`` and ``.csv`` are written.
 
@@ -258,6 +279,8 @@ def plot_curves(histories: Any, out_path: str | os.PathLike[str]) -> list[Path]:
             color="C3",
             label=f"kept: iteration {best}, {c['val_rms'][best]:.3f} m",
         )
+        if c["mean"] is not None:
+            ax.axhline(c["mean"], color="0.4", ls=":", label=f"mean predictor: {c['mean']:.3f} m")
         ax.set_title(c["action"], y=1.0)  # placed, not searched for at every draw
         ax.set_xlabel("training iteration (delta-rule epoch)")
         ax.set_ylabel("RMS error (m)")

@@ -21,6 +21,7 @@ every job at once in the caller.
 
 from __future__ import annotations
 
+import codecs
 import contextlib
 import contextvars
 import os
@@ -87,11 +88,6 @@ class RenderPool:
             job()
             return
         self.pending.append((job, what, max(1, weight)))
-        self.keep_rendering()
-
-    def keep_rendering(self) -> None:
-        """Collect the renderers that have finished and start what waits for one (a caller busy
-        with other work between figures may call it now and then)."""
         self._reap(block=False)
         self._launch()
 
@@ -234,10 +230,15 @@ def background_rendering(workers: int | None = None, *,
     n = usable_cores() if workers is None else int(workers)
     pool = RenderPool(n, held=hold, fork=n > 1)
     if pool.forking:
-        # the renderers load no module (the fork rule): the backends before the first fork
+        # the renderers load no module (the fork rule): the backends before the first fork,
+        # the codec the PDF backend writes its texts with and the Pillow plugins it embeds
+        # images with (loaded on first use)
         import matplotlib.backends.backend_agg
         import matplotlib.backends.backend_pdf  # noqa: F401
+        from PIL import Image
 
+        codecs.lookup("utf-16-be")
+        Image.preinit()
         sys.stdout.flush()
         sys.stderr.flush()
     token = _ACTIVE.set(pool)
