@@ -13,12 +13,14 @@ from typing import TYPE_CHECKING, Any
 from subsymbolic import world as world  # registers the Gymnasium environment (cheap import)
 from subsymbolic._version import __version__ as __version__
 from subsymbolic.actions import ACTION_NAMES, Action
-from subsymbolic.config import Config, load_config
 from subsymbolic.errors import InputError
 
 #: The names a script or notebook needs, loaded on first use so that ``import subsymbolic`` stays
-#: cheap (no Numba, SciPy or Matplotlib until they are needed).
+#: cheap (no NumPy, Numba, SciPy, Matplotlib or pydantic until they are needed: the command
+#: line's ``--help`` runs on this import alone).
 _LAZY: dict[str, str] = {
+    "Config": "subsymbolic.config",
+    "load_config": "subsymbolic.config",
     "Arena": "subsymbolic.world.arena",
     "load_arena": "subsymbolic.world.arena",
     "list_arenas": "subsymbolic.world.arena",
@@ -42,6 +44,7 @@ _LAZY: dict[str, str] = {
 
 if TYPE_CHECKING:
     from subsymbolic.agent import RunRecord, run_task
+    from subsymbolic.config import Config, load_config
     from subsymbolic.experiment.store import ResultsStore
     from subsymbolic.exploration import Experience, explore, explore_arena
     from subsymbolic.model import Model, train_model

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass, field, fields
 from enum import StrEnum
 from typing import Any
@@ -19,7 +19,7 @@ import numpy as np
 
 from subsymbolic.angles import heading_difference_deg
 from subsymbolic.model import Model
-from subsymbolic.planning.planners import Planner
+from subsymbolic.planning.planners import Plan, Planner
 from subsymbolic.plugins import foreign_origin, plugin_guard
 from subsymbolic.protocols import PerceptionMap, RobotWorld
 
@@ -203,6 +203,7 @@ def run_episode(
     rng: np.random.Generator,
     *,
     time_limit_s: float,
+    on_step: Callable[[int, Plan | None], None] | None = None,
 ) -> RunRecord:
     """Run one task: record the goal perception, then perceive, plan and act until done.
 
@@ -224,6 +225,11 @@ def run_episode(
         The run's Generator: sensor and motion noise and the planner's tie-breaking.
     time_limit_s
         Simulated seconds after which the run is incomplete (paper: 5 minutes).
+    on_step
+        Called with ``(unit, plan)`` after every plan, before its first action is executed:
+        the perception's unit and the plan made from it (``None`` where the planner found
+        none). It draws nothing from ``rng``, so a run with it is the run without it (a
+        step-through replays a stored run this way: :mod:`subsymbolic.report.animation`).
 
     Returns
     -------
@@ -283,6 +289,8 @@ def run_episode(
             with plugin_guard(str(getattr(planner, "name", "?")), origin, "planning"):
                 raise e from None
         plans += 1
+        if on_step is not None:
+            on_step(unit, plan)
         if plan is None or not plan.known_path:
             missing_paths += 1
         if plan is None or plan.first_action is None:

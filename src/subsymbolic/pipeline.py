@@ -338,7 +338,9 @@ class RunDirectory(RunDirFiles):
 
     def train(self, progress: Callable[[str], None] | None = None) -> Model:
         """Train the map, links and RBF networks (or load the model already trained)."""
-        if (self.model_dir / "model.json").exists():
+        if file_kind(self.model_dir) not in ("missing", "directory") or (
+            self.model_dir / "model.json"
+        ).exists():
             return self.read_model()
         experience = self.explore()
         t0 = time.perf_counter()

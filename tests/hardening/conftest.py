@@ -15,6 +15,7 @@ from fuzz_helpers import CASES, Target, copy_tree, totals
 from tally import CAUSES
 
 from subsymbolic.config import Config, config_to_toml, data_path, load_config
+from subsymbolic.experiment.layout import MODEL_DIR, TIMINGS_FILE
 from subsymbolic.experiment.store import ResultsStore
 from subsymbolic.exploration import Experience, explore_arena
 from subsymbolic.io import atomic_write_json
@@ -94,6 +95,7 @@ def targets(
         run / "timings.json",
         {"explore_s": 1.5, "train_s": 2.0, "runs": 6, "sim_time_s": 75.0, "executor": "serial"},
     )
+    rd.manifest.record(MODEL_DIR, TIMINGS_FILE)  # assembled here: the directory's own files
     store_dir = work / "store"
     store_dir.mkdir()
     shutil.copyfile(run / "results.sqlite", store_dir / "results.sqlite")

@@ -8,11 +8,9 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
-from typing import Annotated, Any
+from typing import TYPE_CHECKING, Annotated, Any
 
-import numpy as np
 import typer
-from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
 
 from subsymbolic.cli._common import (
     ForceOpt,
@@ -25,14 +23,17 @@ from subsymbolic.cli._common import (
 )
 from subsymbolic.cli.env import ActionsOpt, EnvArgOpt, EnvOpt, ObsKeyOpt, WrapperOpt, env_spec
 from subsymbolic.errors import InputError
-from subsymbolic.exploration import Experience, explore_arena
-from subsymbolic.outputs import check_output
+
+if TYPE_CHECKING:
+    from subsymbolic.exploration import Experience
 
 #: Largest ``--steps`` (the configuration's limit of ``exploration.steps``).
 MAX_STEPS = 10_000_000
 
 
 def _check_out(out: Path, force: bool) -> None:
+    from subsymbolic.outputs import check_output
+
     check_output(out, "dataset", force=force)
 
 
@@ -104,7 +105,16 @@ def explore(
     """Explore an arena (or, with --env, a Gymnasium environment) at random; save the triples.
 
     The dataset holds every (perception before, action, perception after) triple."""
+    from rich.progress import (
+        BarColumn,
+        MofNCompleteColumn,
+        Progress,
+        TextColumn,
+        TimeRemainingColumn,
+    )
+
     from subsymbolic.config import load_config
+    from subsymbolic.exploration import explore_arena
 
     if env is not None and arena is not None:
         raise InputError("give --arena or --env, not both", "--arena")
@@ -159,6 +169,10 @@ def import_log(
     force: ForceOpt = False,
 ) -> None:
     """Convert a real robot's CSV log into a dataset."""
+    import numpy as np
+
+    from subsymbolic.exploration import Experience
+
     if max_range_m is not None and not (np.isfinite(max_range_m) and max_range_m > 0):
         raise InputError(f"must be a positive number (got {max_range_m})", "--max-range-m")
     _check_out(out, force)
@@ -178,6 +192,10 @@ def dataset_info(
     path: Annotated[Path, typer.Argument(help="Dataset file (.npz).")],
 ) -> None:
     """Print a summary of a dataset: size, actions, resets, ranges and metadata."""
+    import numpy as np
+
+    from subsymbolic.exploration import Experience
+
     exp = Experience.load(path)
     say(str(path))
     for line in _summary_lines(exp):

@@ -242,9 +242,9 @@ class RunDirFiles:
     def read_config(self) -> Config:
         """The configuration, from ``config.toml``."""
         hint = "not a run directory? make one with `subsymbolic reproduce`"
-        path = self._require(self.config_path, "configuration", hint)
-        self.manifest.verify(CONFIG_FILE)
-        return load_config(path)
+        config = load_config(self._require(self.config_path, "configuration", hint))
+        self.manifest.verify(CONFIG_FILE)  # after the content's own checks, as every reader
+        return config
 
     def read_tasks(self, config: Config | None = None) -> list[Task]:
         """The tasks, numbered ``1..n``, in order, each pose checked against the arena.
@@ -264,7 +264,6 @@ class RunDirFiles:
             numbers that are not ``1..n``.
         """
         path = self._require(self.tasks_path, "tasks file", _HINT_EXPERIMENT)
-        self.manifest.verify(TASKS_FILE)
         data = load_json(path)
         if not isinstance(data, list) or not data:
             raise InputError("tasks file must be a non-empty JSON list of tasks", path)
@@ -286,6 +285,7 @@ class RunDirFiles:
         if numbers != list(range(1, len(tasks) + 1)):
             shown = numbers if len(numbers) <= 20 else [*numbers[:20], "..."]
             raise InputError(f"tasks must be numbered 1..{len(tasks)}, got {shown}", path)
+        self.manifest.verify(TASKS_FILE)
         self._check_poses(tasks, config if config is not None else self.read_config())
         return sorted(tasks, key=lambda t: t.number)
 
@@ -361,7 +361,6 @@ class RunDirFiles:
         path = self.timings_path
         if not path.exists():
             return None
-        self.manifest.verify(TIMINGS_FILE)
         data = load_json(path)
         if not isinstance(data, dict):
             raise InputError("timings must be a JSON object", path)
@@ -371,6 +370,7 @@ class RunDirFiles:
                 raise InputError(
                     f"timing {key!r} must be a non-negative number of seconds, got {value!r}", path
                 )
+        self.manifest.verify(TIMINGS_FILE)
         return data
 
     def read_dataset(self) -> Experience:
@@ -385,8 +385,9 @@ class RunDirFiles:
         from subsymbolic.experience import Experience
 
         path = self._require(self.dataset_path, "dataset", "run `subsymbolic reproduce` first")
+        experience = Experience.load(path)
         self.manifest.verify(DATASET_FILE)
-        return Experience.load(path)
+        return experience
 
     def read_sweep(self) -> dict[str, np.ndarray] | None:
         """``rbf_sweep.csv`` as columns; ``None`` without the file.
@@ -407,7 +408,6 @@ class RunDirFiles:
             return None
         if not path.is_file():
             raise InputError("not a regular file", path)
-        self.manifest.verify(SWEEP_FILE)
         try:
             with open(path, newline="", encoding="utf-8") as fh:
                 rows = list(csv.DictReader(fh))
@@ -438,6 +438,7 @@ class RunDirFiles:
                 ) from None
         if np.any((table["action"] < 0) | (table["action"] >= len(ACTION_NAMES))):
             raise InputError(f"column 'action' must hold ids 0..{len(ACTION_NAMES) - 1}", path)
+        self.manifest.verify(SWEEP_FILE)
         return table
 
     def sweep_identity(self, config: Config, sizes: tuple[int, ...]) -> dict[str, Any]:
@@ -496,18 +497,24 @@ class RunDirFiles:
         Raises
         ------
         InputError
-            Naming the directory: missing, or a file of it that cannot be loaded.
+            Naming the directory: missing, not a directory, a file of it that cannot be
+            loaded, or files other than those the train phase wrote.
         """
         from subsymbolic.model import Model
 
-        self.manifest.verify(MODEL_DIR)
+        if file_kind(self.model_dir) not in ("missing", "directory"):
+            self.manifest.verify(MODEL_DIR)  # recorded as a directory: says what happened
+            raise InputError("the model must be a directory (`subsymbolic train` writes one)",
+                             self.model_dir)
         path = self._require(self.model_dir, "model directory", _HINT_EXPERIMENT, directory=True)
         try:
-            return Model.load(path)
+            model = Model.load(path)
         except InputError:
             raise
         except (ValueError, KeyError, TypeError, OSError) as e:
             raise InputError(f"cannot load the model ({type(e).__name__}: {e})", path) from None
+        self.manifest.verify(MODEL_DIR)
+        return model
 
     def read_arena(self, config: Config) -> Arena:
         """The arena: the directory's own copy, else the one ``config`` names."""
@@ -515,8 +522,9 @@ class RunDirFiles:
 
         if not self.arena_path.exists():
             return load_arena(config.arena)
+        arena = load_arena(self.arena_path)
         self.manifest.verify(ARENA_FILE)
-        return load_arena(self.arena_path)
+        return arena
 
     def model_hash(self) -> str | None:
         """:func:`model_content_hash` of ``model/``; ``None`` if there is no model directory."""

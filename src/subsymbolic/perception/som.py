@@ -46,6 +46,8 @@ from subsymbolic.config import SomConfig
 from subsymbolic.errors import InputError
 from subsymbolic.estimator import Estimator, NotFittedError, check_is_fitted
 from subsymbolic.perception import _som_kernels as kernels
+from subsymbolic.perception.som_arrays import read_som_arrays
+from subsymbolic.perception.u_matrix import u_matrix
 
 __all__ = ["NotFittedError", "SelfOrganisingMap"]
 
@@ -557,20 +559,9 @@ class SelfOrganisingMap(Estimator):
         d = self.grid_distance(u, np.arange(self.n_units))
         return np.flatnonzero(np.asarray(d) <= r).astype(np.int64)
 
-    def _neighbour_shifts(self, size: int) -> list[int]:
-        """Distinct non-trivial moves along one axis (-1, 0, 1 taken modulo a toroidal axis)."""
-        if not self.toroidal:
-            return [-1, 0, 1]
-        seen: dict[int, int] = {}
-        for s in (-1, 0, 1):
-            seen.setdefault(s % size, s)
-        return sorted(seen.values())
-
     def u_matrix(self) -> FloatArray:
-        """Mean Euclidean weight distance of every unit to its distinct 8-neighbours.
-
-        On a toroidal map the neighbours wrap around; on a flat one, border units have fewer.
-        A unit without any neighbour (a 1 x 1 map) gets 0.
+        """Mean Euclidean weight distance of every unit to its distinct 8-neighbours
+        (:func:`subsymbolic.perception.u_matrix.u_matrix`).
 
         Returns
         -------
@@ -584,31 +575,7 @@ class SelfOrganisingMap(Estimator):
         >>> som.u_matrix().shape
         (3, 3)
         """
-        wt = self._fitted_weights_t()
-        rows, cols = int(self.rows), int(self.cols)
-        grid = wt.T.reshape(rows, cols, -1)
-        total = np.zeros((rows, cols))
-        count = np.zeros((rows, cols))
-        r_idx = np.arange(rows)[:, None]
-        c_idx = np.arange(cols)[None, :]
-        for dr in self._neighbour_shifts(rows):
-            for dc in self._neighbour_shifts(cols):
-                if dr == 0 and dc == 0:
-                    continue
-                nr = r_idx + dr
-                nc = c_idx + dc
-                if self.toroidal:
-                    nr = nr % rows
-                    nc = nc % cols
-                    valid = np.ones((rows, cols), dtype=bool)
-                else:
-                    valid = (nr >= 0) & (nr < rows) & (nc >= 0) & (nc < cols)
-                    nr = np.clip(nr, 0, rows - 1)
-                    nc = np.clip(nc, 0, cols - 1)
-                dist = np.linalg.norm(grid - grid[nr, nc], axis=-1)
-                total += np.where(valid, dist, 0.0)
-                count += valid
-        return np.divide(total, count, out=np.zeros_like(total), where=count > 0)
+        return u_matrix(self._fitted_weights_t(), int(self.rows), int(self.cols), self.toroidal)
 
     # ------------------------------------------------------------------ persistence
 
@@ -665,95 +632,19 @@ class SelfOrganisingMap(Estimator):
         >>> som.rows, som.cols, som.n_features_in_
         (2, 3, 2)
         """
-        if not isinstance(d, Mapping):
-            raise InputError("a SOM must be given as a mapping of arrays", path)
-
-        def get(name: str) -> np.ndarray:
-            if name not in d:
-                raise InputError(f"SOM array {name!r} is missing", path)
-            try:
-                return np.asarray(d[name])
-            except (TypeError, ValueError) as e:
-                raise InputError(f"SOM array {name!r} is not an array ({e})", path) from None
-
-        def number(name: str, default: float, integer: bool = False) -> Any:
-            if name not in d:
-                return default
-            arr = get(name)
-            kinds = "iu" if integer else "iuf"
-            if arr.shape != () or arr.dtype.kind not in kinds:
-                kind = "integer" if integer else "number"
-                raise InputError(f"SOM array {name!r} must be a single {kind}", path)
-            value = arr.item()
-            if not math.isfinite(float(value)):
-                raise InputError(f"SOM array {name!r} is not finite", path)
-            return value
-
-        def word(name: str, default: str) -> str:
-            if name not in d:
-                return default
-            arr = get(name)
-            if arr.shape != () or arr.dtype.kind != "U":
-                raise InputError(f"SOM array {name!r} must be a single string", path)
-            return str(arr.item())
-
-        weights = get("weights")
-        if weights.ndim != 2 or weights.shape[0] < 1 or weights.shape[1] < 1:
-            raise InputError(
-                f"SOM array 'weights' must be 2-D (n_units, n_features), got shape {weights.shape}",
-                path,
-            )
-        if weights.dtype.kind not in "iuf":
-            raise InputError(f"SOM array 'weights' must be numeric, got {weights.dtype}", path)
-        weights = np.ascontiguousarray(weights, dtype=np.float64)
-        if not np.all(np.isfinite(weights)):
-            raise InputError("SOM array 'weights' contains NaN or infinite values", path)
-        shape = get("grid_shape")
-        if shape.shape != (2,) or shape.dtype.kind not in "iu":
-            raise InputError(
-                f"SOM array 'grid_shape' must be two integers [rows, cols], got {shape!r}", path
-            )
-        rows, cols = (int(v) for v in shape)
-        if rows < 1 or cols < 1:
-            raise InputError(f"SOM grid_shape must be positive, got [{rows}, {cols}]", path)
-        if rows * cols != weights.shape[0]:
-            raise InputError(
-                f"SOM grid_shape {rows}x{cols} = {rows * cols} units, but 'weights' has "
-                f"{weights.shape[0]} rows",
-                path,
-            )
-        toroidal = _DEFAULTS.toroidal
-        if "toroidal" in d:
-            t = get("toroidal")
-            if t.shape != () or t.dtype.kind not in "bi" or t.item() not in (0, 1):
-                raise InputError("SOM array 'toroidal' must be a single boolean", path)
-            toroidal = bool(t.item())
+        arrays = read_som_arrays(d, path)
         som = cls(
-            rows=rows,
-            cols=cols,
-            epochs=int(number("epochs", _DEFAULTS.epochs, integer=True)),
-            learning_rate_start=float(number("learning_rate_start", _DEFAULTS.learning_rate_start)),
-            learning_rate_step=float(number("learning_rate_step", _DEFAULTS.learning_rate_step)),
-            radius_start=float(number("radius_start", _DEFAULTS.radius_start)),
-            radius_end=float(number("radius_end", _DEFAULTS.radius_end)),
-            neighbourhood=word("neighbourhood", _DEFAULTS.neighbourhood),  # type: ignore[arg-type]
-            init=word("init", _DEFAULTS.init),  # type: ignore[arg-type]
-            toroidal=toroidal,
+            rows=arrays.rows,
+            cols=arrays.cols,
+            toroidal=arrays.toroidal,
+            **arrays.params,  # type: ignore[arg-type]
         )
         try:
             som._check_params()
         except InputError as e:
             raise InputError(f"invalid SOM parameters: {e.message}", path) from None
-        qe = float("nan")
-        if "quantisation_error" in d:
-            q = get("quantisation_error")
-            if q.shape != () or q.dtype.kind != "f":
-                raise InputError("SOM array 'quantisation_error' must be a single number", path)
-            qe = float(q.item())
-            if not (math.isnan(qe) or qe >= 0.0) or math.isinf(qe):
-                raise InputError("SOM quantisation_error must be >= 0 (or nan)", path)
-        som._set_weights(np.array(weights.T, order="C", copy=True))
-        som.quantisation_error_ = qe
+        som._set_weights(np.array(arrays.weights.T, order="C", copy=True))
+        som.quantisation_error_ = arrays.quantisation_error
         return som
 
     def __repr__(self) -> str:
