@@ -40,7 +40,7 @@ from subsymbolic.experience import Experience
 from subsymbolic.prediction.baselines import baseline_rms
 from subsymbolic.prediction.network import RBFNetwork, gaussian_activations
 from subsymbolic.prediction.predictor import _subsets
-from subsymbolic.prediction.sweep import SWEEP_SIZES
+from subsymbolic.presets import SWEEP_SIZES
 from subsymbolic.seeding import phase_rng
 
 

@@ -1,8 +1,9 @@
-"""The README's demo completes for every planner, from the CLI and from Python, as shown.
+"""The README's demo prints what the README shows, from Python and from the CLI alike.
 
 The start and goal of the README's ``plan`` line and of its Python snippet are read from
-README.md itself, so a change of the demo (or of a planner) that stops it completing fails here;
-the output the README shows under the snippet must be what the snippet prints.
+README.md itself. The demo is the first task the paper's experiment draws; it is not chosen for
+its outcome, and these tests do not ask for one: they ask that the README shows the truth (what
+the snippet prints) and that the CLI tells the same runs.
 """
 
 from __future__ import annotations
@@ -42,9 +43,10 @@ def _cli_poses() -> tuple[str, str, str]:
 
 def _python_poses(code: str) -> tuple[str, str]:
     inner = r"\(((?:[^()]|\([^()]*\))*)\)"  # a tuple, np.radians(...) inside allowed
-    match = re.search(rf"start, goal = {inner}, {inner}", code)
-    assert match, "README: the start, goal line of the Python demo"
-    return match.group(1), match.group(2)
+    start = re.search(rf"^start = {inner}", code, re.M)
+    goal = re.search(rf"^goal = {inner}", code, re.M)
+    assert start and goal, "README: the start and goal lines of the Python demo"
+    return start.group(1), goal.group(1)
 
 
 def test_cli_and_python_demos_use_the_same_task() -> None:
@@ -61,25 +63,32 @@ def test_cli_and_python_demos_use_the_same_task() -> None:
 
 
 @pytest.mark.slow
-def test_python_demo_completes_for_every_planner_and_prints_what_readme_shows() -> None:
+def test_python_demo_prints_what_readme_shows() -> None:
     code, shown = _python_snippet()
     out = io.StringIO()
     with contextlib.redirect_stdout(out):
         exec(compile(code, str(README), "exec"), {"__name__": "readme_demo"})
     lines = out.getvalue().splitlines()
-    assert [line.split()[0] for line in lines] == list(PLANNERS)
-    for line in lines:
-        assert line.split()[1] == "True", f"README demo incomplete: {line}"
+    assert [line.split(":")[0] for line in lines] == list(PLANNERS)
     assert lines == shown.strip().splitlines(), "README shows other output than the demo prints"
 
 
+def _outcome(line: str) -> tuple[str, str, str]:
+    """(planner, end reason, actions) of a line of the Python demo's output."""
+    m = re.match(r"(\w+): (\S+) after (\d+) actions", line)
+    assert m, line
+    return m.group(1), m.group(2), m.group(3)
+
+
 @pytest.mark.slow
-def test_cli_demo_completes_for_every_planner(tmp_path: Path) -> None:
+def test_cli_demo_tells_the_same_runs(tmp_path: Path) -> None:
     start, goal, _ = _cli_poses()
     data, model = tmp_path / "data.npz", tmp_path / "model"
-    invoke_ok(["explore", "--arena", "lab", "--steps", "2823", "--seed", "1", "--out", str(data)])
+    invoke_ok(["explore", "--arena", "lab", "--out", str(data)])
     invoke_ok(["train", str(data), "--out", str(model)])
-    for planner in PLANNERS:
+    shown = [_outcome(line) for line in _python_snippet()[1].strip().splitlines()]
+    for planner, reason, actions in shown:
         out = invoke_ok(["plan", str(model), "--start", start, "--goal", goal,
                          "--planner", planner])
-        assert f"{planner}: complete" in out, out
+        assert f"({reason}) after {actions} actions" in out, out
+        assert "arrived" in out and "goal unit" in out, out

@@ -40,20 +40,31 @@ _LAZY: dict[str, str] = {
     "run_task": "subsymbolic.agent",
     "RunDirectory": "subsymbolic.pipeline",
     "ResultsStore": "subsymbolic.experiment.store",
+    "arrived": "subsymbolic.experiment.success",
+    "Reproduction": "subsymbolic.studies.reproduction",
+    "Study": "subsymbolic.studies.study",
+    "quick_config": "subsymbolic.presets",
+    "Planner": "subsymbolic.planning.planners",
+    "PlanStep": "subsymbolic.planning.planners",
+    "PlannerInputs": "subsymbolic.planning.registry",
 }
 
 if TYPE_CHECKING:
     from subsymbolic.agent import RunRecord, run_task
     from subsymbolic.config import Config, load_config
     from subsymbolic.experiment.store import ResultsStore
+    from subsymbolic.experiment.success import arrived
     from subsymbolic.exploration import Experience, explore, explore_arena
     from subsymbolic.model import Model, train_model
     from subsymbolic.perception.som import SelfOrganisingMap
     from subsymbolic.pipeline import RunDirectory
     from subsymbolic.planning import ActionLinks
-    from subsymbolic.planning.planners import Plan
-    from subsymbolic.planning.registry import make_planner
+    from subsymbolic.planning.planners import Plan, Planner, PlanStep
+    from subsymbolic.planning.registry import PlannerInputs, make_planner
     from subsymbolic.prediction import PerceptionPredictor
+    from subsymbolic.presets import quick_config
+    from subsymbolic.studies.reproduction import Reproduction
+    from subsymbolic.studies.study import Study
     from subsymbolic.world.arena import Arena, list_arenas, load_arena
     from subsymbolic.world.env import SonarRobotEnv
     from subsymbolic.world.robot import World
@@ -85,19 +96,26 @@ __all__ = [
     "Model",
     "PerceptionPredictor",
     "Plan",
+    "PlanStep",
+    "Planner",
+    "PlannerInputs",
+    "Reproduction",
     "ResultsStore",
     "RunDirectory",
     "RunRecord",
     "SelfOrganisingMap",
     "SonarRobotEnv",
+    "Study",
     "World",
     "__version__",
+    "arrived",
     "explore",
     "explore_arena",
     "list_arenas",
     "load_arena",
     "load_config",
     "make_planner",
+    "quick_config",
     "run_task",
     "train_model",
 ]

@@ -68,10 +68,8 @@ from subsymbolic.io import (
 )
 from subsymbolic.model import Model, train_model
 from subsymbolic.prediction.predictor import PerceptionPredictor
-from subsymbolic.prediction.sweep import (
-    SWEEP_SIZES,  # Fig. 6: the one list of sizes
-    TRAINED_COLUMNS,
-)
+from subsymbolic.prediction.sweep import TRAINED_COLUMNS
+from subsymbolic.presets import SWEEP_SIZES  # Fig. 6: the one list of sizes
 from subsymbolic.seeding import phase_rng
 from subsymbolic.world import Arena, World, load_arena
 

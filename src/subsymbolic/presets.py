@@ -2,7 +2,9 @@
 
 A preset is a list of ``--set`` overrides of :class:`subsymbolic.config.Config`; this module is the
 one owner of them (the CLI's ``--quick``, the study and hypothesis engines and the report's smoke
-banner all ask here).
+banner all ask here), and of the plain numbers beside them (Fig. 6's sweep sizes, the explorations
+of ``reproduce``, the seeds of ``study``). It imports :mod:`subsymbolic.config` (pydantic) only
+inside its functions, so the command line's options take their defaults from here without it.
 
 Examples
 --------
@@ -13,9 +15,10 @@ Examples
 
 from __future__ import annotations
 
-from typing import Final, Literal
+from typing import TYPE_CHECKING, Final, Literal
 
-from subsymbolic.config import Config, load_config
+if TYPE_CHECKING:
+    from subsymbolic.config import Config
 
 #: Overrides of ``reproduce --quick``: a small smoke version of the whole experiment.
 QUICK_OVERRIDES: Final[tuple[str, ...]] = (
@@ -35,6 +38,13 @@ QUICK_OVERRIDES: Final[tuple[str, ...]] = (
     "experiment.time_limit_s=120",
 )
 
+#: Hidden-unit sizes of Fig. 6 (the paper report's; 250 and 200 are the sizes it chose): the one
+#: list that ``subsymbolic reproduce`` (the run directory's ``rbf_sweep.csv``) and
+#: ``subsymbolic rbf sweep`` both draw.
+SWEEP_SIZES: Final[tuple[int, ...]] = (10, 25, 50, 100, 150, 200, 250, 300)
+#: The sizes of a ``--quick`` run (a small smoke version).
+QUICK_SWEEP_SIZES: Final[tuple[int, ...]] = (5, 10, 20, 40)
+
 #: Explorations of ``reproduce`` by default: the root seed's and four more derived from it (one
 #: exploration never decides a claim).
 EXPLORATIONS: Final = 5
@@ -52,12 +62,16 @@ SmokeKind = Literal["quick", "reduced"]
 
 def quick_config() -> Config:
     """The configuration of ``--quick`` (the paper's defaults with :data:`QUICK_OVERRIDES`)."""
+    from subsymbolic.config import load_config
+
     return load_config(overrides=list(QUICK_OVERRIDES))
 
 
 def smoke_run_kind(config: Config) -> SmokeKind | None:
     """``"quick"`` for ``reproduce --quick``'s configuration, ``"reduced"`` for another run
     smaller than the paper's (fewer tasks, runs, exploration steps or map units), else None."""
+    from subsymbolic.config import Config
+
     if config.fingerprint() == quick_config().fingerprint():
         return "quick"
     paper = Config()

@@ -7,7 +7,8 @@ import numpy as np
 from subsymbolic import pipeline
 from subsymbolic.cli import rbf as rbf_cli
 from subsymbolic.config import RbfConfig
-from subsymbolic.prediction.sweep import SWEEP_SIZES, sweep_hidden_units
+from subsymbolic.prediction.sweep import sweep_hidden_units
+from subsymbolic.presets import SWEEP_SIZES
 
 
 def test_one_list_of_sweep_sizes() -> None:

@@ -5,11 +5,10 @@ from __future__ import annotations
 import time
 from collections.abc import Callable
 from pathlib import Path
-from typing import Annotated
+from typing import TYPE_CHECKING, Annotated
 
 import typer
 from rich.markup import escape
-from rich.progress import Progress
 
 from subsymbolic.cli._common import (
     ConfigOpt,
@@ -24,9 +23,13 @@ from subsymbolic.cli._common import (
     console,
     progress_bars,
 )
-from subsymbolic.config import Config
 from subsymbolic.errors import InputError
 from subsymbolic.presets import EXPLORATIONS, QUICK_EXPLORATIONS
+
+if TYPE_CHECKING:
+    from rich.progress import Progress
+
+    from subsymbolic.config import Config
 
 config_app = typer.Typer(help="Show the resolved configuration.", no_args_is_help=True)
 
@@ -142,7 +145,7 @@ def _run_phases(
 ) -> None:
     from subsymbolic.outputs import check_run_directory
     from subsymbolic.pipeline import PhaseProgress
-    from subsymbolic.prediction.sweep import QUICK_SWEEP_SIZES, SWEEP_SIZES
+    from subsymbolic.presets import QUICK_SWEEP_SIZES, SWEEP_SIZES
     from subsymbolic.studies.reproduction import Reproduction
 
     check_count(workers, "--workers")

@@ -21,8 +21,6 @@ from subsymbolic.cli._common import (
 )
 from subsymbolic.cli.env import EnvArgOpt, EnvOpt, check_dataset_env, plan_env
 from subsymbolic.errors import InputError
-from subsymbolic.io import write_group
-from subsymbolic.outputs import check_output
 
 map_app = typer.Typer(help="Inspect a trained map.", no_args_is_help=True)
 
@@ -90,6 +88,7 @@ def train(
     from subsymbolic.exploration import Experience
     from subsymbolic.gym import reading_unit
     from subsymbolic.model import train_model
+    from subsymbolic.outputs import check_output
 
     check_seed(seed)
     check_output(out, "model", force=force)
@@ -164,8 +163,9 @@ def plan(
 
     from subsymbolic.agent import run_task
     from subsymbolic.experiment.tasks import check_pose
-    from subsymbolic.io import atomic_write_json
+    from subsymbolic.io import atomic_write_json, write_group
     from subsymbolic.model import Model
+    from subsymbolic.outputs import check_output
     from subsymbolic.seeding import plan_rng
 
     check_seed(seed)
@@ -230,7 +230,9 @@ def map_show(
 ) -> None:
     """Draw the map's U-matrix with one unit's action-links and per-unit link counts; every
     link at once goes to a second figure beside it (``<stem>_links.png`` and ``.pdf``)."""
+    from subsymbolic.io import write_group
     from subsymbolic.model import Model
+    from subsymbolic.outputs import check_output
     from subsymbolic.report.map_figure import full_links_path, plot_map
 
     check_output(out, "figure", force=force, beside=(".png", ".pdf", ".csv"))

@@ -10,9 +10,7 @@ from rich.markup import escape
 
 from subsymbolic.cli._common import ForceOpt, ModelDirArg, check_seed, command, console
 from subsymbolic.errors import InputError
-from subsymbolic.io import write_group
-from subsymbolic.outputs import check_output
-from subsymbolic.prediction.sweep import SWEEP_SIZES
+from subsymbolic.presets import SWEEP_SIZES
 
 #: Largest hidden-unit count ``--sizes`` accepts.
 MAX_HIDDEN = 100_000
@@ -45,7 +43,9 @@ def sweep(
     """Fig. 6: validation RMS against the number of hidden units, one panel per action."""
     from rich.progress import Progress
 
+    from subsymbolic.io import write_group
     from subsymbolic.model import Model
+    from subsymbolic.outputs import check_output
     from subsymbolic.pipeline import sweep_table
     from subsymbolic.report.rbf_figures import plot_sweep
 
@@ -73,7 +73,9 @@ def curves(
     force: ForceOpt = False,
 ) -> None:
     """Fig. 7: training and validation RMS against iteration, one panel per action."""
+    from subsymbolic.io import write_group
     from subsymbolic.model import Model
+    from subsymbolic.outputs import check_output
     from subsymbolic.report.rbf_figures import plot_curves
 
     check_output(out, "figure", force=force, beside=(".png", ".pdf", ".csv"))

@@ -72,7 +72,7 @@ def study(
 
     Without --vary: the base configuration alone, at every seed.
     """
-    from subsymbolic.prediction.sweep import QUICK_SWEEP_SIZES, SWEEP_SIZES
+    from subsymbolic.presets import QUICK_SWEEP_SIZES, SWEEP_SIZES
     from subsymbolic.studies.study import Study, check_executor
 
     t0 = time.perf_counter()

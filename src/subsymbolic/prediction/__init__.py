@@ -4,17 +4,15 @@
   delta rule with early stopping);
 * :mod:`~subsymbolic.prediction.predictor` -- :class:`PerceptionPredictor`, the four networks
   with their 90/10 splits, trained in threads;
-* :mod:`~subsymbolic.prediction.sweep` -- :func:`sweep_hidden_units` and :data:`SWEEP_SIZES`,
-  the paper's Fig. 6.
+* :mod:`~subsymbolic.prediction.sweep` -- :func:`sweep_hidden_units`, the paper's Fig. 6 (its
+  sizes: :data:`subsymbolic.presets.SWEEP_SIZES`).
 """
 
 from subsymbolic.prediction.network import RBFNetwork, gaussian_activations, rbf_widths
 from subsymbolic.prediction.predictor import PerceptionPredictor
-from subsymbolic.prediction.sweep import QUICK_SWEEP_SIZES, SWEEP_SIZES, sweep_hidden_units
+from subsymbolic.prediction.sweep import sweep_hidden_units
 
 __all__ = [
-    "QUICK_SWEEP_SIZES",
-    "SWEEP_SIZES",
     "PerceptionPredictor",
     "RBFNetwork",
     "gaussian_activations",

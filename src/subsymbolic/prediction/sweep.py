@@ -1,7 +1,7 @@
 """The paper's Fig. 6: validation error against the number of hidden units, per action.
 
-:data:`SWEEP_SIZES` is the one list of sizes: ``subsymbolic reproduce`` (the run directory's
-``rbf_sweep.csv``) and ``subsymbolic rbf sweep`` both draw it.
+The sizes are :data:`subsymbolic.presets.SWEEP_SIZES`, the one list that ``subsymbolic
+reproduce`` (the run directory's ``rbf_sweep.csv``) and ``subsymbolic rbf sweep`` both draw.
 """
 
 from __future__ import annotations
@@ -17,18 +17,12 @@ from subsymbolic.config import RbfConfig
 from subsymbolic.errors import InputError
 from subsymbolic.prediction.network import RandomState, RBFNetwork
 from subsymbolic.prediction.predictor import PerceptionPredictor, _fit_all, _Subset, _subsets
+from subsymbolic.presets import SWEEP_SIZES
 
 __all__ = [
-    "QUICK_SWEEP_SIZES",
-    "SWEEP_SIZES",
     "TRAINED_COLUMNS",
     "sweep_hidden_units",
 ]
-
-#: Hidden-unit sizes of Fig. 6 (the paper's report; 250 and 200 are the sizes it chose).
-SWEEP_SIZES: tuple[int, ...] = (10, 25, 50, 100, 150, 200, 250, 300)
-#: The sizes of a ``--quick`` run (a small smoke version).
-QUICK_SWEEP_SIZES: tuple[int, ...] = (5, 10, 20, 40)
 
 
 def sweep_hidden_units(

@@ -18,6 +18,7 @@ from matplotlib.figure import Figure
 from matplotlib.patches import Patch
 
 from subsymbolic.experiment.stats import actions_table, failure_table
+from subsymbolic.experiment.success import GOAL_UNIT, Reading
 from subsymbolic.report.figures import FigureFiles, planner_colour, save_with_numbers
 
 __all__ = ["plot_failure_rates", "plot_mean_actions"]
@@ -110,11 +111,17 @@ def _grouped_bars(
               frameon=False)
 
 
+def _tag(reading: Reading) -> str:
+    """Nothing for the paper's reading; `` (arrived)`` for the experimenter's."""
+    return "" if reading.config is None else " (arrived)"
+
+
 def plot_failure_rates(
     results: Iterable[Mapping[str, Any]],
     planners: Sequence[str],
     n_tasks: int,
     out: str | os.PathLike[str],
+    reading: Reading = GOAL_UNIT,
 ) -> FigureFiles:
     """Fig. 8: failure rate (%) per task and planner, ours beside the paper's Table 1.
 
@@ -149,7 +156,7 @@ def plot_failure_rates(
     >>> read_csv(files.csv)[0]["rate_pct"]
     '25.0'
     """
-    table = failure_table(results, planners, n_tasks)
+    table = failure_table(results, planners, n_tasks, reading)
     ours = {}
     paper = {}
     for r in table:
@@ -161,11 +168,12 @@ def plot_failure_rates(
     ax = fig.add_subplot()
     _grouped_bars(ax, table.planners, n_tasks, ours, paper)
     ax.set_ylim(0.0, 105.0)
-    ax.set_ylabel("failure rate (% of runs incomplete)")
+    ax.set_ylabel("failure rate (% of runs incomplete)" if reading.config is None
+                  else "failure rate (% of runs that did not arrive)")
     runs = sorted({r.n for r in table})
     runs_text = ", ".join(str(n) for n in runs) if len(runs) <= 3 else f"{runs[0]}-{runs[-1]}"
     ax.set_title(
-        f"Figure 8: failure rate per task (ours: {runs_text} runs per bar, 95 % Wilson "
+        f"Figure 8{_tag(reading)}: failure rate per task (ours: {runs_text} runs per bar, 95 % Wilson "
         "interval; paper: Table 1, 22 runs)",
         fontsize=10, y=1.0,  # placed (the ticks are below), not searched for at every draw
     )
@@ -184,6 +192,7 @@ def plot_mean_actions(
     planners: Sequence[str],
     n_tasks: int,
     out: str | os.PathLike[str],
+    reading: Reading = GOAL_UNIT,
 ) -> FigureFiles:
     """Fig. 9: mean number of actions of the complete runs per task and planner, with SD.
 
@@ -218,7 +227,7 @@ def plot_mean_actions(
     >>> read_csv(files.csv)[0]["mean"]
     '6.0'
     """
-    table = actions_table(results, planners, n_tasks)
+    table = actions_table(results, planners, n_tasks, reading)
     ours = {}
     paper = {}
     for r in table:
@@ -235,8 +244,9 @@ def plot_mean_actions(
             if math.isfinite(h)]
     tops = [v for v in tops if math.isfinite(v)] or [1.0]
     ax.set_ylim(0.0, 1.12 * max(tops))
-    ax.set_ylabel("actions per complete run (mean ± SD)")
-    ax.set_title("Figure 9: mean number of motor actions of complete runs per task "
+    ax.set_ylabel("actions per complete run (mean ± SD)" if reading.config is None
+                  else "actions per run that arrived (mean ± SD)")
+    ax.set_title(f"Figure 9{_tag(reading)}: mean number of motor actions of complete runs per task "
                  "(error bars: SD; n = complete runs; paper: Table 2)", fontsize=10, y=1.0)
     rows = [
         (r.task, r.planner, r.n_complete, r.mean, r.sd, r.paper_mean, r.paper_sd)

@@ -44,7 +44,7 @@ from subsymbolic.report.sections import (
 )
 from subsymbolic.report.tables import Table
 
-__all__ = ["build_report", "write_report"]
+__all__ = ["build_report", "headline", "write_report"]
 
 #: The sections in document order.
 SECTIONS: tuple[Callable[[ReportInputs], Report], ...] = (
@@ -64,7 +64,6 @@ SECTIONS: tuple[Callable[[ReportInputs], Report], ...] = (
     studies.studies,
     runs.trajectories,
     timings.timings,
-    front.how_to_read,
 )
 
 #: The order the figure jobs are drawn in: the example runs first (the costliest to render;
@@ -158,7 +157,8 @@ def write_report(
         inputs = ReportInputs(root=root, figures_dir=files.figures_dir, config=config,
                               tasks=tasks, results=results, arena=arena,
                               timings=files.read_timings(), sweep=files.read_sweep(),
-                              model=files.read_model())
+                              model=files.read_model(),
+                              explorations=files.read_explorations(config))
         pool.release()
         gc.freeze()  # the run's data lives as long as the report: no collection walks it again
         step("tables")
@@ -176,7 +176,39 @@ def write_report(
     step("writing the report")
     md = atomic_write_text(files.report_md_path, render_markdown(report))
     page = atomic_write_text(files.report_html_path, render_html(report, files.path))
+    _HEADLINES[files.path.resolve()] = claims.first_screen(
+        inputs.claims, inputs.pooled, inputs.planners, inputs.n_tasks, inputs.readings[1])
     return md, page
+
+
+#: The first-screen line of each report written by this process, by run directory.
+_HEADLINES: dict[Path, str] = {}
+
+
+def headline(run_dir: str | os.PathLike[str] | RunDirFiles) -> str:
+    """The report's first-screen line (:func:`subsymbolic.report.sections.claims.first_screen`)
+    for the terminal, in plain text.
+
+    The line of a report this process wrote is given as written (``subsymbolic reproduce``
+    prints it after its report, without judging the claims again); otherwise it is made from
+    the run directory's files.
+
+    Examples
+    --------
+    >>> # print(headline("runs/paper"))
+    """
+    files = RunDirFiles.of(run_dir)
+    known = _HEADLINES.get(files.path.resolve())
+    if known is not None:
+        return known
+    config = files.read_config()
+    tasks = files.read_tasks(config)
+    inputs = ReportInputs(root=files.path, figures_dir=files.figures_dir, config=config,
+                          tasks=tasks, results=files.read_results(config), arena=None,
+                          model=None, timings=None, sweep=files.read_sweep(),
+                          explorations=files.read_explorations(config))
+    return claims.first_screen(inputs.claims, inputs.pooled, inputs.planners, inputs.n_tasks,
+                               inputs.readings[1])
 
 
 @contextlib.contextmanager

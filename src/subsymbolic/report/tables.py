@@ -156,11 +156,17 @@ def aliasing_block(table: stats.AliasingTable, caption: str = "") -> Table:
 
 
 def claims_block(table: ClaimTable, caption: str = "") -> Table:
-    """The paper's claims, ours beside the paper's numbers, and the verdict."""
-    rows = tuple((f"{r.claim} ({r.source})", r.ours, r.paper or "–", r.statistic, r.verdict)
+    """The paper's claims under one reading: ours beside the paper's numbers, the test, the
+    verdict pooled over the explorations with its reason, and in how many explorations it holds
+    alone. The caption is the engine's rule (:data:`~subsymbolic.experiment.judge.CLAIM_RULE`),
+    after ``caption`` if one is given."""
+    rows = tuple((f"{r.claim} ({r.source})", r.ours or "–", r.paper or "–", r.statistic,
+                  r.verdict, r.why, f"{r.explorations_holding} of {r.explorations}"
+                  if r.explorations else "–")
                  for r in table)  # fmt: skip
-    header = ("claim (where the paper makes it)", "ours", "paper", "statistic", "verdict")
-    return Table(header, rows, caption)
+    header = ("claim (where the paper makes it)", "ours", "paper", "statistic", "verdict",
+              "why (n)", "holds in (explorations)")
+    return Table(header, rows, f"{caption} {table.rule}" if caption else table.rule)
 
 
 def diagnostics_block(table: DiagnosticsTable, caption: str = "") -> Table:

@@ -29,8 +29,7 @@ from subsymbolic.config import Config
 from subsymbolic.errors import InputError
 from subsymbolic.experiment.executors import ExecutorName
 from subsymbolic.pipeline import PhaseProgress, RunDirectory
-from subsymbolic.prediction.sweep import SWEEP_SIZES
-from subsymbolic.presets import EXPLORATIONS
+from subsymbolic.presets import EXPLORATIONS, SWEEP_SIZES
 from subsymbolic.studies.design import grid, study_seeds
 from subsymbolic.studies.study import Study
 

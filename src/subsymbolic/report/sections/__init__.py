@@ -19,9 +19,14 @@ and writes nothing (:func:`subsymbolic.report.report.build_report` puts them tog
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from functools import cached_property
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
+
+from subsymbolic.experiment.claims import ClaimTable, claim_table
+from subsymbolic.experiment.success import Reading, readings
 
 if TYPE_CHECKING:
     from subsymbolic.config import Config
@@ -44,6 +49,13 @@ class ReportInputs:
         The configuration, the tasks, the stored runs, the arena and the trained model.
     timings, sweep
         ``timings.json`` and ``rbf_sweep.csv``, None where missing.
+    explorations
+        The finished runs of the other explorations, by seed
+        (:meth:`~subsymbolic.experiment.rundir.RunDirFiles.read_explorations`); empty for a
+        single exploration.
+
+    The claim tables (:attr:`claims`, one per reading of success) are computed once, when a
+    section first asks for them.
     """
 
     root: Path
@@ -55,6 +67,7 @@ class ReportInputs:
     model: Any
     timings: dict[str, Any] | None
     sweep: dict[str, Any] | None
+    explorations: Mapping[int, list[dict[str, Any]]] = field(default_factory=dict)
 
     @property
     def planners(self) -> tuple[str, ...]:
@@ -70,6 +83,33 @@ class ReportInputs:
     def far_m(self) -> float:
         """The aliasing threshold: how far from the goal a complete run may end (m)."""
         return self.config.experiment.far_from_goal_m
+
+    @property
+    def seeds(self) -> tuple[int, ...]:
+        """The explorations the verdicts pool: the root seed first, then the others'."""
+        return (self.config.seed, *(s for s in self.explorations if s != self.config.seed))
+
+    @property
+    def readings(self) -> tuple[Reading, Reading]:
+        """Both readings of success: the goal unit reached (the paper's), then arrived."""
+        return readings(self.config.experiment)
+
+    @cached_property
+    def pooled(self) -> list[dict[str, Any]]:
+        """Every run of every exploration, each tagged with its exploration's ``seed`` (the
+        claim engine's strata are (seed, task))."""
+        out = [{**r, "seed": self.config.seed} for r in self.results]
+        for seed, runs in self.explorations.items():
+            if seed != self.config.seed:
+                out += [{**r, "seed": seed} for r in runs]
+        return out
+
+    @cached_property
+    def claims(self) -> tuple[ClaimTable, ...]:
+        """The paper's claims judged over :attr:`pooled`, one table per reading (in the order
+        of :attr:`readings`); computed once."""
+        return tuple(claim_table(self.pooled, self.planners, self.n_tasks, reading,
+                                 sweep=self.sweep) for reading in self.readings)
 
 
 def rel(path: Path) -> str:

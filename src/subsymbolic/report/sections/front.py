@@ -105,7 +105,9 @@ def what_was_run(inputs: ReportInputs) -> Report:
             "time limit",
             f"{exp.time_limit_s:g} s simulated per run",
         ),
-        ("aliasing threshold", f"{exp.far_from_goal_m:g} m from the goal position"),
+        ("arrival", f"within {exp.far_from_goal_m:g} m and {exp.arrival_heading_deg:g} deg of "
+                    "the goal pose (a complete run farther away: aliased)"),
+        ("explorations", _explorations_text(inputs)),
         ("RBF planner", _rbf_reading(config)),
     ]
     part = Report(TITLE)
@@ -116,6 +118,16 @@ def what_was_run(inputs: ReportInputs) -> Report:
             "the results store yet; the tables below cover the stored runs only."
         ))
     return part
+
+
+def _explorations_text(inputs: ReportInputs) -> str:
+    seeds = inputs.seeds
+    if len(seeds) == 1:
+        return f"1 (seed {seeds[0]}): the verdicts rest on this exploration alone"
+    runs = sum(len(v) for s, v in inputs.explorations.items() if s != inputs.config.seed)
+    return (f"{len(seeds)}: the root seed {seeds[0]} (this directory: every table, figure and the "
+            f"sweep) and {', '.join(map(str, seeds[1:]))} (explorations/, {runs} runs), pooled "
+            "in the verdicts and in Tables 1 and 2")
 
 
 def _rbf_reading(config: Config) -> str:
@@ -180,8 +192,9 @@ def _pattern_sentence(inputs: ReportInputs) -> str:
 
 
 def how_to_read(inputs: ReportInputs) -> Report:
-    """What the method does and how to read the tables, with this run's pattern."""
-    far_m = inputs.far_m
+    """What the method does, the two readings of success and how to read the tables, with
+    this run's pattern (placed beside the first screen's verdict)."""
+    exp = inputs.config.experiment
     pattern = _pattern_sentence(inputs)
     part = Report(TITLE)
     part.add(
@@ -194,25 +207,31 @@ def how_to_read(inputs: ReportInputs) -> Report:
             "takes the first action of the best path, then plans again. The original planner "
             "stops when no path exists; the neighbourhood planner widens the start and goal to "
             "grid neighbourhoods; the RBF planner guesses missing links with networks that "
-            "predict the previous perception. A run is complete when the robot's perception "
-            "falls in the goal's unit, incomplete when it cannot plan or runs out of time."
+            "predict the previous perception. A run fails when it cannot plan or runs out of "
+            "time."
+        ),
+        Paragraph(
+            "Every table and claim is read twice. **Goal unit reached** (the robot's own "
+            "criterion, the paper's tables): the run stopped because its perception fell in "
+            "the goal's map unit. **Arrived** (what the paper's experimenter saw): it did so "
+            f"within {exp.far_from_goal_m:g} m and {exp.arrival_heading_deg:g} deg of the goal "
+            "pose; a run that reached the goal unit elsewhere was fooled by perceptual "
+            "aliasing. The claims are judged by one rule, printed under each claim table: a "
+            "claim holds only when its direction is seen and a test of it is significant, "
+            "does not hold when the opposite is significant (or a claim of every task fails "
+            "one), and is otherwise not shown."
         ),
         Paragraph(
             "Table 1 / Figure 8 show how often each planner failed (lower is better); the Wilson "
             "intervals show how far our rates could move by chance with this many runs, so a "
             "paper value inside our interval is consistent with ours. Table 2 / Figure 9 show "
-            "how many actions the complete runs took (lower is more direct). Our simulated arena, "
-            "sonar model and random exploration differ from the paper's Magellan Pro lab, so "
-            "compare the pattern rather than the numbers: 'Did it reproduce?' at the top tests "
-            "each of the paper's claims on this run and says which hold. "
+            "how many actions the successful runs took (lower is more direct). Our simulated "
+            "arena, sonar model and random exploration differ from the paper's Magellan Pro "
+            "lab, so compare the pattern rather than the numbers. "
             + (pattern + " " if pattern else "")
             + "'Why runs fail' shows the measured mechanisms behind the failure level; how the "
             "failure rates depend on the map's size and the exploration's length is measured in "
-            "the package's docs/paper-reading.md ('What moves the results'). 'Complete' means "
-            "the goal's map "
-            f"unit was reached; the aliasing section counts complete runs that ended more than "
-            f"{far_m:g} m from the goal, where 'complete' was a perceptual, not a physical, "
-            "success."
+            "the package's docs/paper-reading.md ('What moves the results')."
         ),
     )
     return part

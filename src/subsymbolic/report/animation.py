@@ -1,0 +1,521 @@
+"""Step-throughs of stored runs: every step of one run, as GIF, MP4 or a self-contained HTML page.
+
+A stored run has its trajectory, the map unit of every perception and the actions taken, but not
+the plans. :func:`replay_run` makes the run again -- its Generator comes from the experiment's
+root seed and the run's identity only (:meth:`~subsymbolic.experiment.specs.RunSpec.rng`, as
+:func:`~subsymbolic.experiment.runner.run_one` makes it) -- with a hook on
+:func:`~subsymbolic.agent.run_episode` that records each plan, and refuses to go on unless the
+replay gives the stored record exactly.
+
+:class:`StepThrough` draws the frames: the robot in the arena with its sonar cones (the
+noise-free ranges at the pose), the trail so far, the action taken and its number; beside it the
+map (its U-matrix) with the perceived unit, the goal unit and the plan's path over the links
+(guessed links dashed); the last frame tells why the run ended and whether it arrived
+(:func:`subsymbolic.experiment.success.arrived`). The arena and the map are drawn once; each
+frame restores their pixels and draws only what changes (blitting), so a 100-step run's frames
+take a second or two. :func:`write_animation` writes them by the file's suffix.
+
+Examples
+--------
+>>> # replay = replay_run("runs/paper", task=1, planner="rbf", run=1)
+>>> # write_animation(StepThrough(replay), "t1-rbf-r01.html")
+"""
+
+from __future__ import annotations
+
+import base64
+import html
+import json
+import math
+import os
+from collections.abc import Iterator, Mapping, Sequence
+from dataclasses import dataclass, fields
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.collections import LineCollection, PolyCollection
+from matplotlib.figure import Figure
+from matplotlib.lines import Line2D
+from matplotlib.patches import Circle
+
+from subsymbolic.actions import ACTION_NAMES
+from subsymbolic.agent import RunRecord, run_episode
+from subsymbolic.config import Config
+from subsymbolic.errors import InputError
+from subsymbolic.experiment.rundir import RunDirFiles
+from subsymbolic.experiment.runner import RunContext
+from subsymbolic.experiment.specs import RunSpec
+from subsymbolic.experiment.success import arrived
+from subsymbolic.experiment.tasks import Task
+from subsymbolic.planning.planners import Plan
+from subsymbolic.report.map_figure import link_segments
+from subsymbolic.report.png import encode_png
+from subsymbolic.world import World
+from subsymbolic.world.drawing import TRAJECTORY_COLOUR, plot_arena, pose_glyph
+
+__all__ = [
+    "ANIMATION_SUFFIXES",
+    "RunReplay",
+    "StepThrough",
+    "html_page",
+    "replay_run",
+    "write_animation",
+]
+
+#: The files :func:`write_animation` writes, by suffix.
+ANIMATION_SUFFIXES: tuple[str, ...] = (".gif", ".mp4", ".html")
+
+#: Fields of a stored run that a replay need not repeat: the wall-clock time it took.
+_UNREPEATABLE = frozenset({"wall_s"})
+
+_KNOWN_COLOUR = "#e07b00"
+_GUESS_COLOUR = "#c2185b"
+_UNIT_COLOUR = "#1565c0"
+_GOAL_COLOUR = "#d62728"
+_CONE_COLOUR = "#4a90d9"
+
+
+@dataclass(frozen=True)
+class RunReplay:
+    """A stored run made again, with the plan of every step.
+
+    Attributes
+    ----------
+    spec
+        The run's identity.
+    record
+        The stored run (the results store's row).
+    plans
+        The plan made at each step (``None`` where the planner found none): one per executed
+        action, and one more for a run that ended for want of a plan.
+    task
+        The task (start and goal poses).
+    config
+        The run directory's configuration.
+    world
+        A world of the run's arena and robot (for the sonar cones; not the replay's own).
+    som, links
+        The trained map and its action-links.
+    """
+
+    spec: RunSpec
+    record: dict[str, Any]
+    plans: tuple[Plan | None, ...]
+    task: Task
+    config: Config
+    world: World
+    som: Any
+    links: Any
+
+    @property
+    def trajectory(self) -> np.ndarray:
+        """``(steps + 1, 3)`` poses, the start first."""
+        return np.asarray(self.record["trajectory"], dtype=np.float64).reshape(-1, 3)
+
+    @property
+    def arrived(self) -> bool:
+        """Whether the run arrived (:func:`subsymbolic.experiment.success.arrived`)."""
+        return arrived(self.record, self.config.experiment)
+
+
+def _stored_run(results: Sequence[Mapping[str, Any]], spec: RunSpec) -> dict[str, Any]:
+    for row in results:
+        if (int(row["task"]), str(row["planner"]), int(row["run"])) == (
+                spec.task, spec.planner, spec.run):
+            return dict(row)
+    raise InputError(f"run {spec.key} is not in the results store (is the experiment done?)")
+
+
+def _differences(replayed: RunRecord, stored: Mapping[str, Any]) -> list[str]:
+    """The fields in which a replay differs from the stored run (optional ones missing there
+    are not compared)."""
+    made = replayed.to_dict()
+    out = []
+    for f in fields(RunRecord):
+        if f.name in _UNREPEATABLE or (f.metadata["optional"] and stored.get(f.name) is None):
+            continue
+        if made[f.name] != stored.get(f.name):
+            out.append(f.name)
+    return out
+
+
+def replay_run(run_dir: str | os.PathLike[str] | RunDirFiles, task: int, planner: str,
+               run: int) -> RunReplay:
+    """Make a stored run again, recording each plan; refuse unless it repeats the stored run.
+
+    Parameters
+    ----------
+    run_dir
+        The run directory (configuration, tasks, model and results store).
+    task, planner, run
+        The run's identity (tasks and runs numbered from 1).
+
+    Returns
+    -------
+    RunReplay
+
+    Raises
+    ------
+    InputError
+        When the run is not stored, or the replay differs from it (naming the fields).
+
+    Examples
+    --------
+    >>> # replay = replay_run("runs/paper", 1, "rbf", 1); len(replay.plans)
+    """
+    files = RunDirFiles.of(run_dir)
+    config = files.read_config()
+    tasks = files.read_tasks(config)
+    planners = tuple(config.experiment.planners)
+    spec = RunSpec(task, planner, run)
+    if planner not in planners:
+        raise InputError(f"planner {planner!r} is not one of this experiment's {planners}",
+                         files.config_path)
+    if not 1 <= task <= len(tasks):
+        raise InputError(f"task {task} is not one of this experiment's 1..{len(tasks)}",
+                         files.tasks_path)
+    stored = _stored_run(files.read_results(config), spec)
+    model = files.read_model()
+    arena = files.read_arena(config)
+    context = RunContext(config, model, tuple(tasks), arena=arena)
+    plans: list[Plan | None] = []
+    the_task = context.tasks[task - 1]
+    replayed = run_episode(
+        context.world(), model.som, context.planner(planner), the_task.start, the_task.goal,
+        spec.rng(config.seed, planners), time_limit_s=config.experiment.time_limit_s,
+        on_step=lambda _unit, plan: plans.append(plan),
+    )
+    differ = _differences(replayed, stored)
+    if differ:
+        raise InputError(
+            f"replaying run {spec.key} did not give the stored run (it differs in "
+            f"{', '.join(differ)}): the run directory's code or files changed since it was made",
+            files.store_path)
+    return RunReplay(spec, stored, tuple(plans), the_task, config, World(arena, config.robot),
+                     model.som, model.links)
+
+
+def _action_name(action: int) -> str:
+    return ACTION_NAMES[action] if 0 <= action < len(ACTION_NAMES) else str(action)
+
+
+_REASONS = {"goal": "the perception reached the goal unit", "no-plan": "no plan was found",
+            "timeout": "the time limit passed"}
+
+
+class StepThrough:
+    """The frames of a run's step-through, drawn on one figure reused for every frame.
+
+    Frame ``i`` shows pose ``i`` of the trajectory (0: the start), the unit perceived there and
+    the plan made from it, and the action then taken; there is one frame per pose.
+
+    Parameters
+    ----------
+    replay
+        From :func:`replay_run`.
+    dpi
+        Pixels per inch of the 12 x 6 inch frames (80: 960 x 480 pixels).
+
+    Examples
+    --------
+    >>> # frames = list(StepThrough(replay_run("runs/paper", 1, "rbf", 1)).frames())
+    """
+
+    def __init__(self, replay: RunReplay, *, dpi: int = 80) -> None:
+        self.replay = replay
+        self.dpi = dpi
+        self._traj = replay.trajectory
+        rec = replay.record
+        self._units = [int(u) for u in rec.get("units") or []]
+        self._actions = [int(a) for a in rec.get("actions_taken") or []]
+        self._goal_unit = int(rec["goal_unit"])
+        self._rows, self._cols = int(replay.som.rows), int(replay.som.cols)
+        self._toroidal = bool(getattr(replay.som, "toroidal", True))
+        sonar = replay.config.robot.sonar
+        self._radius = float(replay.config.robot.radius_m)
+        self._mounts = np.arange(sonar.count) * (2.0 * math.pi / sonar.count)
+        self._half_cone = math.radians(sonar.cone_width_deg) / 2.0
+        self._build()
+
+    @property
+    def n_frames(self) -> int:
+        """One frame per pose of the trajectory."""
+        return int(self._traj.shape[0])
+
+    def _build(self) -> None:
+        replay = self.replay
+        fig = Figure(figsize=(12.0, 6.0), dpi=self.dpi)
+        self.figure = fig
+        self._canvas = FigureCanvasAgg(fig)
+        ax_a = fig.add_axes((0.05, 0.1, 0.5, 0.74))
+        ax_m = fig.add_axes((0.6, 0.1, 0.36, 0.74))
+        plot_arena(ax_a, replay.world.arena, legend=False)
+        x0, x1 = ax_a.get_xlim()
+        y0, y1 = ax_a.get_ylim()
+        arrow = 0.06 * max(x1 - x0, y1 - y0)
+        pose_glyph(ax_a, replay.task.start, "S", "tab:green", arrow, None, (-0.7071, 0.7071))
+        pose_glyph(ax_a, replay.task.goal, "G", "tab:red", arrow, None, (0.7071, 0.7071))
+        ax_a.set_title("")
+        # the map: its U-matrix, the goal unit, and the things that change
+        umat = np.asarray(replay.som.u_matrix(), dtype=np.float64).reshape(self._rows, self._cols)
+        ax_m.imshow(umat, cmap="Greys", extent=(-0.5, self._cols - 0.5, self._rows - 0.5, -0.5),
+                    interpolation="none", interpolation_stage="rgba", alpha=0.6)
+        gr, gc = divmod(self._goal_unit, self._cols)
+        ax_m.plot([gc], [gr], "*", color=_GOAL_COLOUR, ms=14, zorder=5)
+        ax_m.set_xlim(-0.5, self._cols - 0.5)
+        ax_m.set_ylim(self._rows - 0.5, -0.5)
+        ax_m.set_xlabel("map column")
+        ax_m.set_ylabel("map row")
+        ax_m.set_title(f"map {self._rows}x{self._cols}: perceived unit and plan", fontsize=10)
+        ax_m.legend(
+            handles=[
+                Line2D([], [], marker="o", ls="", mfc="none", mec=_UNIT_COLOUR, mew=2, ms=9,
+                       label="perceived unit"),
+                Line2D([], [], marker="*", ls="", color=_GOAL_COLOUR, ms=12, label="goal unit"),
+                Line2D([], [], color=_KNOWN_COLOUR, lw=2, label="plan: observed link"),
+                Line2D([], [], color=_GUESS_COLOUR, lw=2, ls="--", label="plan: guessed link"),
+            ],
+            loc="upper left", bbox_to_anchor=(0.0, -0.09), ncols=2, fontsize=8, frameon=False)
+        ax_a.legend(
+            handles=[
+                Line2D([], [], color=TRAJECTORY_COLOUR, lw=1.6, marker=".", label="trail"),
+                Line2D([], [], color=_CONE_COLOUR, lw=4, alpha=0.4, label="sonar cones"),
+            ],
+            loc="upper left", bbox_to_anchor=(0.0, -0.09), ncols=2, fontsize=8, frameon=False)
+        # what changes from frame to frame (animated: left out of the background)
+        self._cones = PolyCollection([], facecolors=_CONE_COLOUR, edgecolors="none", alpha=0.22,
+                                     zorder=4.5, animated=True)
+        ax_a.add_collection(self._cones)
+        (self._trail,) = ax_a.plot([], [], "-", color=TRAJECTORY_COLOUR, lw=1.6, marker=".",
+                                   ms=3, zorder=6, animated=True)
+        self._body = Circle((0.0, 0.0), self._radius, fill=False, edgecolor="black", lw=1.4,
+                            zorder=8, animated=True)
+        ax_a.add_patch(self._body)
+        (self._heading,) = ax_a.plot([], [], "-", color="black", lw=1.6, zorder=8,
+                                     animated=True)
+        self._known = LineCollection([], colors=_KNOWN_COLOUR, linewidths=2.2, zorder=6,
+                                     animated=True)
+        self._guess = LineCollection([], colors=_GUESS_COLOUR, linewidths=2.2,
+                                     linestyles="--", zorder=6, animated=True)
+        ax_m.add_collection(self._known)
+        ax_m.add_collection(self._guess)
+        (self._path_units,) = ax_m.plot([], [], ".", color=_KNOWN_COLOUR, ms=5, zorder=6,
+                                        animated=True)
+        (self._unit,) = ax_m.plot([], [], "o", mfc="none", mec=_UNIT_COLOUR, mew=2.2, ms=11,
+                                  zorder=7, animated=True)
+        self._head = fig.text(0.05, 0.95, "", fontsize=13, fontweight="bold", va="center",
+                              animated=True)
+        self._sub = fig.text(0.05, 0.895, "", fontsize=10, va="center", animated=True)
+        self._canvas.draw()
+        self._background = self._canvas.copy_from_bbox(fig.bbox)
+
+    def _cone_polygons(self, i: int) -> list[np.ndarray]:
+        world = self.replay.world
+        world.set_pose(self._traj[i])
+        ranges = np.asarray(world.true_ranges(), dtype=np.float64)
+        x, y, h = self._traj[i]
+        polys = []
+        fan = np.linspace(-self._half_cone, self._half_cone, 7)
+        for mount, r in zip(self._mounts, ranges, strict=False):
+            angles = h + mount + fan
+            reach = self._radius + float(r)
+            edge = np.column_stack((x + reach * np.cos(angles), y + reach * np.sin(angles)))
+            base = np.array([[x + self._radius * math.cos(h + mount),
+                              y + self._radius * math.sin(h + mount)]])
+            polys.append(np.vstack((base, edge)))
+        return polys
+
+    def _plan_segments(self, plan: Plan | None) -> tuple[list[np.ndarray], list[np.ndarray],
+                                                         np.ndarray]:
+        if plan is None or not plan.steps:
+            return [], [], np.empty((0, 2))
+        src = np.array([s.source for s in plan.steps])
+        tgt = np.array([s.target for s in plan.steps])
+        x, y, dx, dy, _ = link_segments(self._rows, self._cols, src, tgt, self._toroidal)
+        known, guessed = [], []
+        for k, step in enumerate(plan.steps):
+            seg = np.array([[x[k], y[k]], [x[k] + dx[k], y[k] + dy[k]]], dtype=np.float64)
+            (guessed if step.guessed else known).append(seg)
+        r, c = np.divmod(tgt, self._cols)
+        return known, guessed, np.column_stack((c, r)).astype(np.float64)
+
+    def _texts(self, i: int) -> tuple[str, str]:
+        rec = self.replay.record
+        n = self.n_frames - 1
+        plan = self.replay.plans[i] if i < len(self.replay.plans) else None
+        unit = self._units[i] if i < len(self._units) else -1
+        if i < len(self._actions):
+            a = self._actions[i]
+            head = f"step {i + 1} of {n}: action {a} ({_action_name(a)})"
+            guess = plan is not None and plan.first_is_guess
+            sub = (f"perceived unit {unit}; plan of {plan.length if plan else 0} links to goal "
+                   f"unit {self._goal_unit}" + (", its first link a guess" if guess else ""))
+            return head, sub
+        reason = str(rec.get("reason", "?"))
+        state = "complete" if rec.get("complete") else "incomplete"
+        where = "arrived" if self.replay.arrived else "did not arrive"
+        head = f"end after {n} actions: {state}, {_REASONS.get(reason, reason)}"
+        sub = (f"perceived unit {unit} (goal unit {self._goal_unit}); {where}: ends "
+               f"{float(rec['final_distance_m']):.2f} m and "
+               f"{abs(float(rec['final_heading_error_deg'])):.0f} deg from the goal pose")
+        return head, sub
+
+    def frame(self, i: int) -> np.ndarray:
+        """Frame ``i`` as ``(height, width, 3)`` RGB bytes."""
+        if not 0 <= i < self.n_frames:
+            raise IndexError(f"frame {i} of a step-through of {self.n_frames} frames")
+        x, y, h = (float(v) for v in self._traj[i])
+        self._cones.set_verts(self._cone_polygons(i))
+        self._trail.set_data(self._traj[: i + 1, 0], self._traj[: i + 1, 1])
+        self._body.set_center((x, y))
+        reach = 1.6 * self._radius
+        self._heading.set_data([x, x + reach * math.cos(h)], [y, y + reach * math.sin(h)])
+        plan = self.replay.plans[i] if i < len(self.replay.plans) else None
+        known, guessed, ends = self._plan_segments(plan)
+        self._known.set_segments(known)
+        self._guess.set_segments(guessed)
+        self._path_units.set_data(ends[:, 0], ends[:, 1])
+        if i < len(self._units):
+            r, c = divmod(self._units[i], self._cols)
+            self._unit.set_data([c], [r])
+        else:
+            self._unit.set_data([], [])
+        head, sub = self._texts(i)
+        self._head.set_text(head)
+        self._sub.set_text(sub)
+        canvas = self._canvas
+        canvas.restore_region(self._background)
+        for artist in (self._cones, self._trail, self._body, self._heading, self._known,
+                       self._guess, self._path_units, self._unit, self._head, self._sub):
+            self.figure.draw_artist(artist)
+        return np.asarray(canvas.buffer_rgba())[:, :, :3].copy()
+
+    def frames(self) -> Iterator[np.ndarray]:
+        """Every frame, in order."""
+        for i in range(self.n_frames):
+            yield self.frame(i)
+
+    def captions(self) -> list[str]:
+        """One line per frame: what its header says."""
+        return [" -- ".join(self._texts(i)) for i in range(self.n_frames)]
+
+    @property
+    def title(self) -> str:
+        """The run's name: task, planner and run."""
+        s = self.replay.spec
+        return f"Task {s.task}, {s.planner} planner, run {s.run}"
+
+
+def html_page(frames_png: Sequence[bytes], captions: Sequence[str], title: str, *,
+              fps: float = 4.0) -> str:
+    """One self-contained page: the frames as PNG data URIs, a slider and play/pause.
+
+    No external script or style. The page honours ``?frame=N``: it moves the slider to frame
+    ``N`` (as a reader would: the slider's ``input`` event shows the frame), and the shown frame's
+    number is the image's ``data-frame`` attribute.
+
+    Examples
+    --------
+    >>> page = html_page([b"\\x89PNG"], ["start"], "demo")
+    >>> page.startswith("<!DOCTYPE html>"), 'type="range"' in page, "<script src" in page
+    (True, True, False)
+    """
+    if len(frames_png) != len(captions) or not frames_png:
+        raise ValueError("one caption per frame, at least one frame")
+    uris = ["data:image/png;base64," + base64.b64encode(f).decode("ascii") for f in frames_png]
+    data = json.dumps({"frames": uris, "captions": list(captions)}).replace("</", "<\\/")
+    last = len(frames_png) - 1
+    delay = max(1, round(1000.0 / fps))
+    t = html.escape(title)
+    return f"""<!DOCTYPE html>
+<html lang="en"><head><meta charset="utf-8"><title>{t}: step-through</title>
+<style>
+body {{ font-family: sans-serif; margin: 1em; }}
+#frame {{ max-width: 100%; border: 1px solid #ccc; }}
+.controls {{ display: flex; gap: 1em; align-items: center; margin: 0.5em 0; }}
+#slider {{ flex: 1; }}
+#caption {{ font-size: 0.95em; min-height: 2.4em; }}
+</style></head>
+<body>
+<h1>{t}: step-through</h1>
+<div class="controls"><button id="play" type="button">play</button>
+<input id="slider" type="range" min="0" max="{last}" value="0" step="1" aria-label="step">
+<span id="counter">0 / {last}</span></div>
+<p id="caption"></p>
+<img id="frame" alt="the run at the chosen step" data-frame="0" src="{uris[0]}">
+<script id="data" type="application/json">{data}</script>
+<script>
+(function () {{
+  var data = JSON.parse(document.getElementById("data").textContent);
+  var slider = document.getElementById("slider"), img = document.getElementById("frame");
+  var caption = document.getElementById("caption"), counter = document.getElementById("counter");
+  var button = document.getElementById("play"), timer = null;
+  function show(i) {{
+    img.src = data.frames[i]; img.setAttribute("data-frame", String(i));
+    caption.textContent = data.captions[i]; counter.textContent = i + " / {last}";
+  }}
+  slider.addEventListener("input", function () {{ show(Number(slider.value)); }});
+  function stop() {{ clearInterval(timer); timer = null; button.textContent = "play"; }}
+  button.addEventListener("click", function () {{
+    if (timer !== null) {{ stop(); return; }}
+    if (Number(slider.value) >= {last}) {{ slider.value = 0; show(0); }}
+    button.textContent = "pause";
+    timer = setInterval(function () {{
+      var i = Number(slider.value) + 1;
+      if (i > {last}) {{ stop(); return; }}
+      slider.value = i; show(i);
+    }}, {delay});
+  }});
+  var asked = new URLSearchParams(window.location.search).get("frame");
+  if (asked !== null && /^[0-9]+$/.test(asked)) {{
+    slider.value = Math.min(Number(asked), {last});
+    slider.dispatchEvent(new Event("input"));
+  }} else {{ show(0); }}
+}})();
+</script>
+</body></html>
+"""
+
+
+def write_animation(steps: StepThrough, out: str | os.PathLike[str], *,
+                    fps: float = 4.0) -> Path:
+    """Write a step-through as ``.gif``, ``.mp4`` (needs ``imageio-ffmpeg``, the ``video``
+    extra) or ``.html`` (:func:`html_page`), by the suffix of ``out``; returns ``out``.
+
+    Raises
+    ------
+    InputError
+        For another suffix, or an MP4 without ``imageio-ffmpeg``.
+
+    Examples
+    --------
+    >>> # write_animation(StepThrough(replay), "run.gif", fps=4)
+    """
+    path = Path(out)
+    suffix = path.suffix.lower()
+    if suffix not in ANIMATION_SUFFIXES:
+        raise InputError(f"an animation is one of {', '.join(ANIMATION_SUFFIXES)}, "
+                         f"not {path.suffix or 'a file without a suffix'}", path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    if suffix == ".html":
+        from subsymbolic.io import atomic_write_text
+
+        pngs = [encode_png(f, None, steps.dpi) for f in steps.frames()]
+        atomic_write_text(path, html_page(pngs, steps.captions(), steps.title, fps=fps))
+        return path
+    import imageio.v3 as iio
+
+    frames = np.stack(list(steps.frames()))
+    if suffix == ".gif":
+        iio.imwrite(path, frames, extension=".gif", duration=round(1000.0 / fps), loop=0)
+        return path
+    try:
+        import imageio_ffmpeg  # noqa: F401  (the writer's own import fails less clearly)
+    except ImportError:
+        raise InputError("an MP4 needs imageio-ffmpeg: pip install 'subsymbolic[video]'",
+                         path) from None
+    iio.imwrite(path, frames, plugin="FFMPEG", extension=".mp4", fps=fps, codec="libx264",
+                macro_block_size=16)
+    return path
