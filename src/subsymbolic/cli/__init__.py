@@ -1,8 +1,14 @@
-"""The ``subsymbolic`` command line: a thin layer over the package's public API."""
+"""The ``subsymbolic`` command line: a thin layer over the package's public API.
+
+Importing it is cheap: the command modules import NumPy, Numba, SciPy, Matplotlib and the
+configuration's pydantic models inside their commands, so ``--help`` and ``--version`` load none of
+them (``benchmarks/bench_help.py`` times them).
+"""
 
 from __future__ import annotations
 
 import sys
+from typing import Any
 
 import typer
 
@@ -21,6 +27,11 @@ from subsymbolic.cli import (
 from subsymbolic.cli._common import print_error
 from subsymbolic.errors import InputError
 
+#: The root's and every group's ``--help`` is False unless given. Without a default Typer checks
+#: the missing flag with a pydantic adapter -- importing pydantic, 0.1-0.2 s -- before it prints
+#: a sub-command's help. (The groups' entries are added once they are registered.)
+_HELP_DEFAULTS: dict[str, Any] = {"help": False}
+
 app = typer.Typer(
     name="subsymbolic",
     help="Subsymbolic action planning for mobile robots (Pisokas & Nehmzow).",
@@ -28,6 +39,7 @@ app = typer.Typer(
     pretty_exceptions_enable=False,
     add_completion=False,
     rich_markup_mode="markdown",  # docstrings reflow to the terminal; ``x`` shows as code
+    context_settings={"default_map": _HELP_DEFAULTS},
 )
 
 
@@ -48,6 +60,7 @@ def _root(
 
 for _module in (arena, data, model, rbf, experiment, study, planners, benchmark, rosbag):
     _module.register(app)
+_HELP_DEFAULTS.update({g.name: {"help": False} for g in app.registered_groups if g.name})
 
 
 def main() -> None:

@@ -60,6 +60,7 @@ __all__ = [
     "RunReplay",
     "StepThrough",
     "html_page",
+    "replay",
     "replay_run",
     "write_animation",
 ]
@@ -143,7 +144,7 @@ def _differences(replayed: RunRecord, stored: Mapping[str, Any]) -> list[str]:
 
 def replay_run(run_dir: str | os.PathLike[str] | RunDirFiles, task: int, planner: str,
                run: int) -> RunReplay:
-    """Make a stored run again, recording each plan; refuse unless it repeats the stored run.
+    """Make a stored run of a run directory again, recording each plan (:func:`replay`).
 
     Parameters
     ----------
@@ -169,32 +170,52 @@ def replay_run(run_dir: str | os.PathLike[str] | RunDirFiles, task: int, planner
     config = files.read_config()
     tasks = files.read_tasks(config)
     planners = tuple(config.experiment.planners)
-    spec = RunSpec(task, planner, run)
     if planner not in planners:
         raise InputError(f"planner {planner!r} is not one of this experiment's {planners}",
                          files.config_path)
     if not 1 <= task <= len(tasks):
         raise InputError(f"task {task} is not one of this experiment's 1..{len(tasks)}",
                          files.tasks_path)
+    spec = RunSpec(task, planner, run)
     stored = _stored_run(files.read_results(config), spec)
-    model = files.read_model()
-    arena = files.read_arena(config)
+    try:
+        return replay(config, tasks, files.read_model(), files.read_arena(config), stored)
+    except InputError as e:
+        raise InputError(e.message, files.store_path) from None
+
+
+def replay(config: Config, tasks: Sequence[Task], model: Any, arena: Any,
+           stored: Mapping[str, Any]) -> RunReplay:
+    """Make the stored run ``stored`` (a results-store row) again, recording each plan.
+
+    The run's Generator is :meth:`~subsymbolic.experiment.specs.RunSpec.rng` of the root seed
+    and the run's identity, its world and planner those of a
+    :class:`~subsymbolic.experiment.runner.RunContext`, as
+    :func:`~subsymbolic.experiment.runner.run_one` makes them.
+
+    Raises
+    ------
+    InputError
+        When the replay differs from the stored run in any field but ``wall_s`` (naming them):
+        a step-through of another run than the one stored would mislead.
+    """
+    spec = RunSpec(int(stored["task"]), str(stored["planner"]), int(stored["run"]))
     context = RunContext(config, model, tuple(tasks), arena=arena)
     plans: list[Plan | None] = []
-    the_task = context.tasks[task - 1]
+    the_task = context.tasks[spec.task - 1]
     replayed = run_episode(
-        context.world(), model.som, context.planner(planner), the_task.start, the_task.goal,
-        spec.rng(config.seed, planners), time_limit_s=config.experiment.time_limit_s,
+        context.world(), model.som, context.planner(spec.planner), the_task.start,
+        the_task.goal, spec.rng(config.seed, config.experiment.planners),
+        time_limit_s=config.experiment.time_limit_s,
         on_step=lambda _unit, plan: plans.append(plan),
     )
     differ = _differences(replayed, stored)
     if differ:
         raise InputError(
             f"replaying run {spec.key} did not give the stored run (it differs in "
-            f"{', '.join(differ)}): the run directory's code or files changed since it was made",
-            files.store_path)
-    return RunReplay(spec, stored, tuple(plans), the_task, config, World(arena, config.robot),
-                     model.som, model.links)
+            f"{', '.join(differ)}): the code or the files changed since it was made")
+    return RunReplay(spec, dict(stored), tuple(plans), the_task, config,
+                     World(arena, config.robot), model.som, model.links)
 
 
 def _action_name(action: int) -> str:
@@ -217,15 +238,20 @@ class StepThrough:
         From :func:`replay_run`.
     dpi
         Pixels per inch of the 12 x 6 inch frames (80: 960 x 480 pixels).
+    header
+        Whether each frame carries its step's header (the step, the action, the plan); the
+        HTML page shows it as text above the frame instead (:meth:`captions`), so its frames
+        leave it out (drawing text is most of a frame's time).
 
     Examples
     --------
     >>> # frames = list(StepThrough(replay_run("runs/paper", 1, "rbf", 1)).frames())
     """
 
-    def __init__(self, replay: RunReplay, *, dpi: int = 80) -> None:
+    def __init__(self, replay: RunReplay, *, dpi: int = 80, header: bool = True) -> None:
         self.replay = replay
         self.dpi = dpi
+        self.header = header
         self._traj = replay.trajectory
         rec = replay.record
         self._units = [int(u) for u in rec.get("units") or []]
@@ -249,15 +275,16 @@ class StepThrough:
         fig = Figure(figsize=(12.0, 6.0), dpi=self.dpi)
         self.figure = fig
         self._canvas = FigureCanvasAgg(fig)
-        ax_a = fig.add_axes((0.05, 0.1, 0.5, 0.74))
-        ax_m = fig.add_axes((0.6, 0.1, 0.36, 0.74))
+        bottom, height = (0.15, 0.69) if self.header else (0.15, 0.77)
+        ax_a = fig.add_axes((0.05, bottom, 0.5, height))
+        ax_m = fig.add_axes((0.6, bottom, 0.36, height))
         plot_arena(ax_a, replay.world.arena, legend=False)
         x0, x1 = ax_a.get_xlim()
         y0, y1 = ax_a.get_ylim()
         arrow = 0.06 * max(x1 - x0, y1 - y0)
         pose_glyph(ax_a, replay.task.start, "S", "tab:green", arrow, None, (-0.7071, 0.7071))
         pose_glyph(ax_a, replay.task.goal, "G", "tab:red", arrow, None, (0.7071, 0.7071))
-        ax_a.set_title("")
+        ax_a.set_title(f"{self.title}: arena", fontsize=10, parse_math=False)
         # the map: its U-matrix, the goal unit, and the things that change
         umat = np.asarray(replay.som.u_matrix(), dtype=np.float64).reshape(self._rows, self._cols)
         ax_m.imshow(umat, cmap="Greys", extent=(-0.5, self._cols - 0.5, self._rows - 0.5, -0.5),
@@ -277,13 +304,13 @@ class StepThrough:
                 Line2D([], [], color=_KNOWN_COLOUR, lw=2, label="plan: observed link"),
                 Line2D([], [], color=_GUESS_COLOUR, lw=2, ls="--", label="plan: guessed link"),
             ],
-            loc="upper left", bbox_to_anchor=(0.0, -0.09), ncols=2, fontsize=8, frameon=False)
+            loc="upper left", bbox_to_anchor=(-0.1, -0.08), ncols=2, fontsize=8, frameon=False)
         ax_a.legend(
             handles=[
                 Line2D([], [], color=TRAJECTORY_COLOUR, lw=1.6, marker=".", label="trail"),
                 Line2D([], [], color=_CONE_COLOUR, lw=4, alpha=0.4, label="sonar cones"),
             ],
-            loc="upper left", bbox_to_anchor=(0.0, -0.09), ncols=2, fontsize=8, frameon=False)
+            loc="upper left", bbox_to_anchor=(0.0, -0.08), ncols=2, fontsize=8, frameon=False)
         # what changes from frame to frame (animated: left out of the background)
         self._cones = PolyCollection([], facecolors=_CONE_COLOUR, edgecolors="none", alpha=0.22,
                                      zorder=4.5, animated=True)
@@ -387,8 +414,9 @@ class StepThrough:
         self._sub.set_text(sub)
         canvas = self._canvas
         canvas.restore_region(self._background)
-        for artist in (self._cones, self._trail, self._body, self._heading, self._known,
-                       self._guess, self._path_units, self._unit, self._head, self._sub):
+        changing = [self._cones, self._trail, self._body, self._heading, self._known,
+                    self._guess, self._path_units, self._unit]
+        for artist in changing + ([self._head, self._sub] if self.header else []):
             self.figure.draw_artist(artist)
         return np.asarray(canvas.buffer_rgba())[:, :, :3].copy()
 
@@ -502,6 +530,8 @@ def write_animation(steps: StepThrough, out: str | os.PathLike[str], *,
     if suffix == ".html":
         from subsymbolic.io import atomic_write_text
 
+        if steps.header:  # the page shows the header as text: frames without it
+            steps = StepThrough(steps.replay, dpi=steps.dpi, header=False)
         pngs = [encode_png(f, None, steps.dpi) for f in steps.frames()]
         atomic_write_text(path, html_page(pngs, steps.captions(), steps.title, fps=fps))
         return path

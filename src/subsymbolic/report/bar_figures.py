@@ -141,6 +141,9 @@ def plot_failure_rates(
         Tasks ``1..n_tasks`` are drawn.
     out
         Figure path (``.png``; PDF and CSV beside it).
+    reading
+        What counts as success (:mod:`subsymbolic.experiment.success`): the goal unit reached
+        (the paper's, the default) or arrived (the title says "(arrived)").
 
     Returns
     -------
@@ -173,8 +176,8 @@ def plot_failure_rates(
     runs = sorted({r.n for r in table})
     runs_text = ", ".join(str(n) for n in runs) if len(runs) <= 3 else f"{runs[0]}-{runs[-1]}"
     ax.set_title(
-        f"Figure 8{_tag(reading)}: failure rate per task (ours: {runs_text} runs per bar, 95 % Wilson "
-        "interval; paper: Table 1, 22 runs)",
+        f"Figure 8{_tag(reading)}: failure rate per task (ours: {runs_text} runs per bar, "
+        "95 % Wilson interval; paper: Table 1, 22 runs)",
         fontsize=10, y=1.0,  # placed (the ticks are below), not searched for at every draw
     )
     rows = [
@@ -212,6 +215,9 @@ def plot_mean_actions(
         Tasks ``1..n_tasks`` are drawn.
     out
         Figure path (``.png``; PDF and CSV beside it).
+    reading
+        What counts as success (:mod:`subsymbolic.experiment.success`): the goal unit reached
+        (the paper's, the default) or arrived (the title says "(arrived)").
 
     Returns
     -------
@@ -246,8 +252,8 @@ def plot_mean_actions(
     ax.set_ylim(0.0, 1.12 * max(tops))
     ax.set_ylabel("actions per complete run (mean ± SD)" if reading.config is None
                   else "actions per run that arrived (mean ± SD)")
-    ax.set_title(f"Figure 9{_tag(reading)}: mean number of motor actions of complete runs per task "
-                 "(error bars: SD; n = complete runs; paper: Table 2)", fontsize=10, y=1.0)
+    ax.set_title(f"Figure 9{_tag(reading)}: mean number of motor actions of complete runs per "
+                 "task (error bars: SD; n = complete runs; paper: Table 2)", fontsize=10, y=1.0)
     rows = [
         (r.task, r.planner, r.n_complete, r.mean, r.sd, r.paper_mean, r.paper_sd)
         for r in table
