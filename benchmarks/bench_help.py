@@ -136,9 +136,9 @@ def main(argv: list[str] | None = None) -> int:
     for r in rows:
         line = f"{r['command']:<{width}}{r['ours_s']:>8.2f}"
         if base_src is not None:
-            base = "n/a" if r["base_s"] is None else f"{r['base_s']:.2f}"
+            earlier = "n/a" if r["base_s"] is None else f"{r['base_s']:.2f}"
             ratio = "n/a" if r["speedup"] is None else f"{r['speedup']:.1f}x"
-            line += f"{base:>8}{ratio:>10}"
+            line += f"{earlier:>8}{ratio:>10}"
         print(line + f"{'<= ' + format(TARGET_S, 'g'):>8}{'pass' if r['pass'] else 'FAIL':>8}")
     slowest = max(rows, key=lambda r: r["ours_s"])
     print(f"\nslowest: {slowest['command']} {slowest['ours_s']:.2f} s; load average at the end "

@@ -11,7 +11,6 @@ from __future__ import annotations
 from typing import TYPE_CHECKING, Any
 
 from subsymbolic import world as world  # registers the Gymnasium environment (cheap import)
-from subsymbolic._version import __version__ as __version__
 from subsymbolic.actions import ACTION_NAMES, Action
 from subsymbolic.errors import InputError
 
@@ -19,6 +18,7 @@ from subsymbolic.errors import InputError
 #: cheap (no NumPy, Numba, SciPy, Matplotlib or pydantic until they are needed: the command
 #: line's ``--help`` runs on this import alone).
 _LAZY: dict[str, str] = {
+    "__version__": "subsymbolic._version",  # read from the installed metadata (email parsing)
     "Config": "subsymbolic.config",
     "load_config": "subsymbolic.config",
     "Arena": "subsymbolic.world.arena",
@@ -50,6 +50,7 @@ _LAZY: dict[str, str] = {
 }
 
 if TYPE_CHECKING:
+    from subsymbolic._version import __version__
     from subsymbolic.agent import RunRecord, run_task
     from subsymbolic.config import Config, load_config
     from subsymbolic.experiment.store import ResultsStore

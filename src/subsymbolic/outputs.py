@@ -44,13 +44,14 @@ from subsymbolic.experiment.layout import CONFIG_FILE, GUARD_FILE, LOCK_FILE
 from subsymbolic.model_files import ModelFiles
 
 #: The kinds of output the package writes.
-OutputKind = Literal["model", "dataset", "figure", "json", "csv", "parquet", "text"]
+OutputKind = Literal["model", "dataset", "figure", "animation", "json", "csv", "parquet", "text"]
 
 
 _KIND_WORDS: Final = {
     "model": "a model directory (with model.json)",
     "dataset": "a dataset (.npz with metadata)",
     "figure": "a figure",
+    "animation": "an animation (.gif, .mp4 or .html)",
     "json": "a JSON file",
     "csv": "a CSV file",
     "parquet": "a Parquet file",
@@ -139,6 +140,10 @@ def _is_kind(path: Path, kind: str, size: int) -> bool:
         if suffix == ".csv":
             return _is_text(path, with_comma=True)
         return head == b"\x89PNG\r\n\x1a\n"
+    if kind == "animation":
+        head = _head(path, 16)
+        return (head[:6] in (b"GIF87a", b"GIF89a") or head[4:8] == b"ftyp"
+                or head.lower().startswith(b"<!doctype html>"))
     if kind == "json":
         return _is_json(path, size)
     if kind == "csv":

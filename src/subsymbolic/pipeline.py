@@ -236,8 +236,9 @@ class RunDirectory(RunDirFiles):
     def _saved_config(self) -> Config | None:
         if not self.config_path.exists():
             return None
-        self.manifest.verify(CONFIG_FILE)
-        return config_from_dict(read_toml(self.config_path), self.config_path)
+        saved = config_from_dict(read_toml(self.config_path), self.config_path)
+        self.manifest.verify(CONFIG_FILE)  # after the content's own checks, as every reader
+        return saved
 
     # -- the lock and the model's identity -------------------------------------------------------
     @contextlib.contextmanager
@@ -268,7 +269,10 @@ class RunDirectory(RunDirFiles):
         Two model directories have the same hash exactly when their files are byte-identical
         (saving is deterministic, so the same training gives the same hash).
         """
-        return model_content_hash(self.model_dir)  # (subsymbolic.experiment.rundir's)
+        digest = self.manifest.hash_of(MODEL_DIR)  # hashed once per phase (the manifest's cache)
+        if digest.startswith("dir:"):
+            return digest.removeprefix("dir:")
+        return model_content_hash(self.model_dir)
 
     # -- timings ---------------------------------------------------------------------------------
     def timings(self) -> dict[str, Any]:
@@ -277,12 +281,15 @@ class RunDirectory(RunDirFiles):
         return {} if data is None else data
 
     def _record(self, *written: str, **values: Any) -> None:
-        """Add ``values`` to ``timings.json``; record it and the files ``written`` in the
-        manifest (one write of it per phase)."""
+        """Record the files a phase ``written`` in the manifest, then add ``values`` to
+        ``timings.json`` (recorded too): the phase's work is kept even if the timings are not
+        the directory's own."""
+        if written:
+            self.manifest.record(*written)
         data = self.timings()
         data.update(values)
         atomic_write_json(self.timings_path, data)
-        self.manifest.record(*written, TIMINGS_FILE)
+        self.manifest.record(TIMINGS_FILE)
 
     # -- phases ----------------------------------------------------------------------------------
     def arena(self) -> Arena:
@@ -424,6 +431,7 @@ class RunDirectory(RunDirFiles):
         from subsymbolic.experiment.runner import RunContext, run_experiment
 
         with self.locked():
+            self.verify()  # every file the phases wrote is still theirs (hashed once here)
             model = self.train()
             model_hash = self.model_hash()
             tasks = self.tasks()
@@ -475,6 +483,7 @@ class RunDirectory(RunDirFiles):
         """
         from subsymbolic.report.report import write_report
 
+        self.verify()  # the report shows what the phases made, not files put there since
         t0 = time.perf_counter()
         with _tidy_on_failure(self.figures_dir):
             paths = write_report(self.path, progress=progress)

@@ -57,6 +57,11 @@ QUICK_STUDY_VARY: Final[tuple[str, ...]] = ("som.rows,som.cols=8;12",)
 STUDY_SEEDS: Final = 3
 QUICK_STUDY_SEEDS: Final = 2
 
+#: Seeds per condition of ``hypothesis`` without ``--seeds`` (one seed never decides a claim);
+#: ``--quick``, a smoke run, makes one.
+HYPOTHESIS_SEEDS: Final = 3
+QUICK_HYPOTHESIS_SEEDS: Final = 1
+
 SmokeKind = Literal["quick", "reduced"]
 
 

@@ -15,7 +15,7 @@ from fuzz_helpers import CASES, Target, copy_tree, totals
 from tally import CAUSES
 
 from subsymbolic.config import Config, config_to_toml, data_path, load_config
-from subsymbolic.experiment.layout import MODEL_DIR, TIMINGS_FILE
+from subsymbolic.experiment.layout import CONFIG_FILE, MODEL_DIR, TASKS_FILE, TIMINGS_FILE
 from subsymbolic.experiment.store import ResultsStore
 from subsymbolic.exploration import Experience, explore_arena
 from subsymbolic.io import atomic_write_json
@@ -122,11 +122,14 @@ def targets(
             Target(f"model/{name}", model / name, lambda: Model.load(model), map_cli)
             for name in ("model.json", "dataset.npz", "som.npz", "links.npz", "rbf.npz")
         ),
-        Target("run/config.toml", run / "config.toml", lambda: RunDirectory(run), ["report", run]),
+        Target("run/config.toml", run / "config.toml", lambda: RunDirectory(run), ["report", run],
+               bind=lambda: rd.manifest.record(CONFIG_FILE)),
         Target(
-            "run/tasks.json", run / "tasks.json", lambda: RunDirectory(run).tasks(), ["report", run]
+            "run/tasks.json", run / "tasks.json", lambda: RunDirectory(run).tasks(),
+            ["report", run], bind=lambda: rd.manifest.record(TASKS_FILE),
         ),
-        Target("run/timings.json", run / "timings.json", lambda: RunDirectory(run).timings()),
+        Target("run/timings.json", run / "timings.json", lambda: RunDirectory(run).timings(),
+               bind=lambda: rd.manifest.record(TIMINGS_FILE)),
         Target(
             "run/results.sqlite",
             store_dir / "results.sqlite",

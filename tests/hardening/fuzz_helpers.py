@@ -69,6 +69,11 @@ class Target:
         The public API call that reads the file (and everything it depends on).
     cli
         ``argv`` of a CLI command that reads it (exit code 2 expected on bad input), or None.
+    bind
+        Called after each installed content and after the restore: a run directory's file
+        is recorded in the directory's manifest as if its phase had written it, so that the
+        readers' own checks of the content are what the case tries (the manifest's refusal of
+        a changed file is ``test_issue24_rundir.py``'s).
 
     Attributes
     ----------
@@ -82,8 +87,10 @@ class Target:
         path: Path,
         load: Callable[[], object],
         cli: list[Any] | None = None,
+        bind: Callable[[], None] | None = None,
     ) -> None:
         self.kind = kind
+        self.bind = bind
         self.path = path
         self.load = load
         self.cli = None if cli is None else [str(a) for a in cli]
@@ -119,11 +126,15 @@ class Target:
         """Put ``data`` in place of the file for the duration of the block, then restore it."""
         self._clean_sidecars()
         self.path.write_bytes(data)
+        if self.bind is not None:
+            self.bind()
         try:
             yield self.path
         finally:
             self._clean_sidecars()
             self.path.write_bytes(self.original)
+            if self.bind is not None:
+                self.bind()
 
 
 def expect_refused(target: Target, data: bytes) -> InputError:

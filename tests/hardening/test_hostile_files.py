@@ -721,8 +721,8 @@ def test_run_directory_writes_only_inside_itself(tmp_path: Path) -> None:
 
 def test_links_planted_in_a_run_directory_do_not_redirect_writes(tmp_path: Path) -> None:
     """Outputs that are symbolic links pointing outside the run directory (planted there, or
-    left dangling) are replaced by regular files, or refused (the results store); what they
-    point to is never written."""
+    left dangling) are replaced by regular files, or refused (the results store, and a
+    ``timings.json`` no phase wrote); what they point to is never written."""
     parent = tmp_path / "parent"
     run = parent / "run"
     run.mkdir(parents=True)
@@ -736,7 +736,10 @@ def test_links_planted_in_a_run_directory_do_not_redirect_writes(tmp_path: Path)
     ):
         (run / name).symlink_to(Path("..") / target)
     rd = RunDirectory(run, load_config(overrides=MICRO))
-    rd.explore()
+    # a timings.json no phase wrote is not the directory's (issue 24): refused, naming it
+    refused("planted link", rd.explore, "timings.json is not in this run directory's manifest")
+    (run / "timings.json").unlink()
+    rd.explore()  # the exploration was kept: it is not made again
     rd.tasks()
     # SQLite would follow a dangling link and create the store outside: refused instead
     (run / "results.sqlite").symlink_to(Path("..") / "escaped.sqlite")
@@ -745,4 +748,4 @@ def test_links_planted_in_a_run_directory_do_not_redirect_writes(tmp_path: Path)
     assert outside.read_text(encoding="utf-8") == '{"sweep_s": 1.0}'
     for name in ("config.toml", "arena.toml", "tasks.json", "timings.json"):
         assert (run / name).is_file() and not (run / name).is_symlink(), name
-    assert json.loads((run / "timings.json").read_text(encoding="utf-8"))["sweep_s"] == 1.0
+    assert "sweep_s" not in json.loads((run / "timings.json").read_text(encoding="utf-8"))

@@ -299,6 +299,8 @@ def test_10_tasks_file_with_a_pose_outside_the_world(run: Path, tiny_toml: Path)
     tasks[0]["start"] = [1e308, 1e308, 1e308]
     (run / "tasks.json").write_text(json.dumps(tasks), encoding="utf-8")
     count = _count(run)
+    _one_line(_experiment(run, tiny_toml), "tasks.json", "changed after")  # not the run's file
+    (run / "manifest.json").unlink()  # as made before manifests: the poses are still checked
     _one_line(_experiment(run, tiny_toml), "tasks.json", "task 1", "outside the arena")
     assert _count(run) == count
 
@@ -329,6 +331,8 @@ def test_11_a_replaced_model_is_refused_on_resume(
     other = train_model(Experience.load(run / "model" / "dataset.npz"), tiny_config, seed=77,
                         with_rbf=False)
     other.save(run / "model")
+    _one_line(_experiment(run, tiny_toml), "model", "changed after")  # the manifest sees it
+    (run / "manifest.json").unlink()  # made before manifests: the store's model hash sees it
     _one_line(_experiment(run, tiny_toml), "results.sqlite", "another model")
     assert _count(run) == left
 

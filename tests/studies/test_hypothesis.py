@@ -45,7 +45,8 @@ def _runs(study: Study) -> dict[str, list[dict[str, Any]]]:
 @pytest.fixture(scope="module")
 def tiny_study(tmp_path_factory: pytest.TempPathFactory) -> Study:
     path = tmp_path_factory.mktemp("hypothesis") / "serial"
-    args = ["hypothesis", "--out", str(path), "--executor", "serial"]
+    # --quick: one seed and the quick sweep sizes for the per-condition size selection
+    args = ["hypothesis", "--out", str(path), "--executor", "serial", "--quick"]
     for item in OVERRIDES:
         args += ["--set", item]
     out = invoke_ok(args)
@@ -63,15 +64,37 @@ def test_the_design_is_arena_by_perception() -> None:
     assert [dict(c.levels)["perception"] for c in conds] == ["sonar", "sonar+ir+camera"] * 2
 
 
-def test_the_plain_cell_is_the_base_configuration(tmp_path: Path) -> None:
+def test_the_plain_cell_is_the_base_configuration_with_the_control(tmp_path: Path) -> None:
     base = Config()
     study = hypothesis_study(tmp_path / "h", base, study_seeds(base.seed, 1))
-    assert study.cells[0].config == base  # lab, sonar, the root seed: `reproduce`'s run
+    plain = study.cells[0].config  # lab, sonar, the root seed: `reproduce`'s run ...
+    assert plain.experiment.planners == (*base.experiment.planners, "rbf_random")
+    assert plain.model_dump(exclude={"experiment"}) == base.model_dump(exclude={"experiment"})
+    assert plain.experiment.model_dump(exclude={"planners"}) == base.experiment.model_dump(
+        exclude={"planners"}
+    )  # ... with the random-guess control beside the paper's planners
     wide = study.cells[3].config
     assert (wide.arena, wide.robot.sensors.modalities) == ("rich", ("sonar", "ir", "camera"))
-    assert wide.model_dump(exclude={"arena", "robot"}) == base.model_dump(
-        exclude={"arena", "robot"}
+    assert wide.model_dump(exclude={"arena", "robot", "experiment"}) == base.model_dump(
+        exclude={"arena", "robot", "experiment"}
     )
+
+
+def test_each_condition_gets_the_sizes_its_own_sweep_selects(tiny_study: Study) -> None:
+    from subsymbolic.actions import ACTION_NAMES
+    from subsymbolic.experiment.rundir import RunDirFiles
+    from subsymbolic.experiment.study_files import StudyFiles
+    from subsymbolic.prediction.size_selection import select_hidden_units
+    from subsymbolic.studies.design import slug
+
+    for cond, cell in zip(tiny_study.conditions, tiny_study.cells, strict=True):
+        table = RunDirFiles(StudyFiles(tiny_study.path).selection / slug(cond.name)).read_sweep()
+        assert table is not None
+        chosen = select_hidden_units(table)
+        got = cell.config.rbf
+        assert [getattr(got, f"hidden_{ACTION_NAMES[a]}") for a in range(4)] == [
+            chosen[a] for a in range(4)
+        ]
 
 
 def test_every_cell_ran_and_the_comparisons_count_them(tiny_study: Study) -> None:
@@ -100,6 +123,7 @@ def test_every_cell_ran_and_the_comparisons_count_them(tiny_study: Study) -> Non
 def test_second_start_makes_nothing(tiny_study: Study) -> None:
     before = _runs(tiny_study)
     out = invoke_ok(["hypothesis", "--out", str(tiny_study.path), "--executor", "serial"])
+    assert "choosing each condition's network sizes" not in out  # resumed: no new selection
     assert "0 made now, 4 of 4 finished" in " ".join(out.split())
     assert _runs(tiny_study) == before
 
@@ -120,7 +144,8 @@ def test_report_has_every_condition_tables_figure_and_verdict(tiny_study: Study)
 
 @pytest.mark.slow
 def test_processes_give_the_same_results(tiny_study: Study, tmp_path: Path) -> None:
-    other = hypothesis_study(tmp_path / "procs", _tiny(), list(tiny_study.seeds))
+    other = Study(tmp_path / "procs", tiny_study.base_config, tiny_study.conditions,
+                  tiny_study.seeds)
     assert other.run(executor="processes", workers=2) == 4
     mine, theirs = _runs(tiny_study), _runs(other)
     assert list(mine.values()) == list(theirs.values())

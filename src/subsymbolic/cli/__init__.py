@@ -12,8 +12,8 @@ from typing import Any
 
 import typer
 
-from subsymbolic._version import __version__
 from subsymbolic.cli import (
+    animate,
     arena,
     benchmark,
     data,
@@ -45,6 +45,8 @@ app = typer.Typer(
 
 def _version(value: bool) -> None:
     if value:
+        from subsymbolic._version import __version__  # installed metadata: read when asked
+
         typer.echo(__version__)
         raise typer.Exit()
 
@@ -58,7 +60,8 @@ def _root(
     """Subsymbolic action planning for mobile robots (Pisokas & Nehmzow)."""
 
 
-for _module in (arena, data, model, rbf, experiment, study, planners, benchmark, rosbag):
+for _module in (arena, data, model, rbf, experiment, study, animate, planners, benchmark,
+                rosbag):
     _module.register(app)
 _HELP_DEFAULTS.update({g.name: {"help": False} for g in app.registered_groups if g.name})
 

@@ -316,6 +316,9 @@ def export(
     if format_ not in ("csv", "parquet"):
         raise InputError(f"unknown format {format_!r}; choose csv or parquet", "--format")
     files = RunDirFiles(run_dir)
+    files.verify()  # every file a phase wrote is still the one it wrote
+    if files.tasks_path.exists():
+        files.read_tasks()  # the tasks the rows refer to: poses checked as everywhere
     store_path = files.store_path
     if file_kind(store_path) != "file":
         raise InputError(f"no {RESULTS_FILE} here; run `subsymbolic experiment` first", run_dir)

@@ -162,6 +162,7 @@ def plan(
     import math
 
     from subsymbolic.agent import run_task
+    from subsymbolic.experiment.manifest import verify_run_model
     from subsymbolic.experiment.tasks import check_pose
     from subsymbolic.io import atomic_write_json, write_group
     from subsymbolic.model import Model
@@ -169,6 +170,7 @@ def plan(
     from subsymbolic.seeding import plan_rng
 
     check_seed(seed)
+    verify_run_model(model_dir)  # a run directory's model/: the one its train phase wrote
     if time_limit_s is not None and not (math.isfinite(time_limit_s) and time_limit_s > 0):
         raise InputError(
             f"must be a positive number of seconds (got {time_limit_s})", "--time-limit-s"

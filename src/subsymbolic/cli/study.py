@@ -23,7 +23,13 @@ from subsymbolic.cli._common import (
     progress_bar,
     progress_bars,
 )
-from subsymbolic.presets import QUICK_STUDY_SEEDS, QUICK_STUDY_VARY, STUDY_SEEDS
+from subsymbolic.presets import (
+    HYPOTHESIS_SEEDS,
+    QUICK_HYPOTHESIS_SEEDS,
+    QUICK_STUDY_SEEDS,
+    QUICK_STUDY_VARY,
+    STUDY_SEEDS,
+)
 
 _VARY_HELP = (
     "A varied setting: KEY=V1,V2,... (e.g. som.rows=10,15,20,30), or several keys varied "
@@ -125,8 +131,6 @@ def study(
     console.print(f"done in {time.perf_counter() - t0:.1f} s")
 
 
-#: Seeds per condition without ``--seeds``: the configuration's seed alone (the paper ran one).
-HYPOTHESIS_SEEDS = 1
 
 
 def hypothesis(
@@ -135,8 +139,9 @@ def hypothesis(
     ] = Path("runs/hypothesis"),
     seeds: Annotated[
         int | None,
-        typer.Option(help=f"Seeds per condition (default {HYPOTHESIS_SEEDS}), derived from the "
-                     "root seed; the first is the root seed, so lab/sonar is `reproduce`'s run."),
+        typer.Option(help=f"Seeds per condition (default {HYPOTHESIS_SEEDS}; "
+                     f"{QUICK_HYPOTHESIS_SEEDS} with --quick), derived from the root seed; the "
+                     "first is the root seed."),
     ] = None,
     seed: Annotated[
         int | None, typer.Option(help="The root seed (default: the configuration's).")
@@ -152,6 +157,12 @@ def hypothesis(
     reports: Annotated[
         bool, typer.Option("--reports", help="Also write each cell's full report.")
     ] = False,
+    paper_sizes: Annotated[
+        bool,
+        typer.Option("--paper-sizes", help="Keep the configuration's network sizes (250/200) "
+                     "in every condition instead of selecting them per condition by the Fig. 6 "
+                     "procedure."),
+    ] = False,
 ) -> None:
     """Test the paper's hypothesis: arena (lab / rich) x perception (sonar / sonar+ir+camera).
 
@@ -159,23 +170,30 @@ def hypothesis(
     per condition and seed under OUT/cells/); writes OUT/hypothesis.md, .html and .csv. Started
     again on the same directory (with the same options, or none) it resumes.
     """
-    from subsymbolic.studies.hypothesis import hypothesis_conditions, write_hypothesis_report
-    from subsymbolic.studies.study import Study
+    from subsymbolic.experiment.study_files import StudyFiles
+    from subsymbolic.studies.hypothesis import open_or_prepare, write_hypothesis_report
 
     t0 = time.perf_counter()
     check_count(seeds, "--seeds")
     check_seed(seed)
     check_count(workers, "--workers")
-    design_given = any(v not in (None, False, []) for v in (seeds, seed, config, set_, quick))
-    study = Study.open_or_create(
+    design_given = any(
+        v not in (None, False, []) for v in (seeds, seed, config, set_, quick, paper_sizes)
+    )
+    if not paper_sizes and (design_given or not StudyFiles(out).index.is_file()):
+        console.print("choosing each condition's network sizes by the paper's Fig. 6 procedure "
+                      "(an exploration and a sweep per condition) ...")
+    study = open_or_prepare(
         out,
         design_given,
         config=config,
         overrides=list(set_ or []),
-        seeds=seeds if seeds is not None else HYPOTHESIS_SEEDS,
+        seeds=seeds if seeds is not None else (
+            QUICK_HYPOTHESIS_SEEDS if quick else HYPOTHESIS_SEEDS
+        ),
         seed=seed,
         quick=quick,
-        conditions=hypothesis_conditions(),
+        paper_sizes=paper_sizes,
     )
     exp = study.base_config.experiment
     console.print(

@@ -56,7 +56,13 @@ from subsymbolic.experiment.layout import (
 from subsymbolic.io import atomic_write_json, file_kind, load_json
 from subsymbolic.model_files import ModelFiles
 
-__all__ = ["MANIFEST_FORMAT", "RECORDED", "RunManifest", "model_content_hash"]
+__all__ = [
+    "MANIFEST_FORMAT",
+    "RECORDED",
+    "RunManifest",
+    "model_content_hash",
+    "verify_run_model",
+]
 
 #: The ``format`` of ``manifest.json``.
 MANIFEST_FORMAT: Final = "subsymbolic-manifest-1"
@@ -258,3 +264,20 @@ class RunManifest:
         """:meth:`verify` every name the manifest records and every present file it could."""
         for name in RECORDED:
             self.verify(name)
+
+
+def verify_run_model(model_dir: str | os.PathLike[str]) -> None:
+    """Refuse a run directory's ``model/`` that is not the one its train phase wrote.
+
+    For commands given a model directory (``plan``): a ``model`` folder beside a run
+    directory's ``manifest.json`` is checked against it; any other model directory is the
+    user's own and is not checked.
+
+    Raises
+    ------
+    InputError
+        Naming the model directory and how to proceed.
+    """
+    path = Path(model_dir).absolute()
+    if path.name == MODEL_DIR and file_kind(path.parent / MANIFEST_FILE) != "missing":
+        RunManifest(path.parent).verify(MODEL_DIR)

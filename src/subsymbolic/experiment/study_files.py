@@ -4,6 +4,7 @@ A study directory (written by :mod:`subsymbolic.studies.study`)::
 
     study.json                 the index: design (base, conditions, seeds) and finished cells
     cells/c01-.../seed-S/      one run directory per condition and seed
+    selection/<condition>/     (hypothesis) the run directory whose sweep chose its sizes
     study.csv, study.md, study.html, study_summary.json, figures/study.png
     hypothesis.csv, hypothesis.md, hypothesis.html, figures/hypothesis.png  (hypothesis only)
 
@@ -44,6 +45,8 @@ class StudyFiles:
     VERSION: ClassVar[int] = 1
     INDEX: ClassVar[str] = "study.json"
     CELLS_DIR: ClassVar[str] = "cells"
+    #: The hypothesis study's per-condition network-size selections (made before its index).
+    SELECTION_DIR: ClassVar[str] = "selection"
 
     def __init__(self, root: str | os.PathLike[str]) -> None:
         object.__setattr__(self, "root", Path(root))
@@ -57,6 +60,11 @@ class StudyFiles:
     def cells(self) -> Path:
         """``cells/``: one run directory per condition and seed below it."""
         return self.root / self.CELLS_DIR
+
+    @property
+    def selection(self) -> Path:
+        """``selection/``: one run directory per condition whose sweep chose its sizes."""
+        return self.root / self.SELECTION_DIR
 
     @property
     def csv(self) -> Path:
@@ -98,7 +106,7 @@ class StudyFiles:
     def is_ours(self, name: str) -> bool:
         """A file a study directory may hold before its ``study.json`` exists (lock, guard,
         the index's temporary file)."""
-        return name in (LOCK_FILE, GUARD_FILE) or (
+        return name in (LOCK_FILE, GUARD_FILE, self.SELECTION_DIR) or (
             name.startswith(f".{self.INDEX}.") and name.endswith(".tmp")
         )
 

@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import base64
 import html
+import io
 import json
 import math
 import os
@@ -44,6 +45,7 @@ from subsymbolic.actions import ACTION_NAMES
 from subsymbolic.agent import RunRecord, run_episode
 from subsymbolic.config import Config
 from subsymbolic.errors import InputError
+from subsymbolic.io import atomic_write_bytes, atomic_write_text
 from subsymbolic.experiment.rundir import RunDirFiles
 from subsymbolic.experiment.runner import RunContext
 from subsymbolic.experiment.specs import RunSpec
@@ -59,6 +61,7 @@ __all__ = [
     "ANIMATION_SUFFIXES",
     "RunReplay",
     "StepThrough",
+    "gif_bytes",
     "html_page",
     "replay",
     "replay_run",
@@ -76,6 +79,8 @@ _GUESS_COLOUR = "#c2185b"
 _UNIT_COLOUR = "#1565c0"
 _GOAL_COLOUR = "#d62728"
 _CONE_COLOUR = "#4a90d9"
+_OWN_COLOURS = (_KNOWN_COLOUR, _GUESS_COLOUR, _UNIT_COLOUR, _GOAL_COLOUR, _CONE_COLOUR,
+                TRAJECTORY_COLOUR, "#000000", "#ffffff")
 
 
 @dataclass(frozen=True)
@@ -121,12 +126,14 @@ class RunReplay:
         return arrived(self.record, self.config.experiment)
 
 
-def _stored_run(results: Sequence[Mapping[str, Any]], spec: RunSpec) -> dict[str, Any]:
+def _stored_run(results: Sequence[Mapping[str, Any]], spec: RunSpec,
+                store: Path) -> dict[str, Any]:
     for row in results:
         if (int(row["task"]), str(row["planner"]), int(row["run"])) == (
                 spec.task, spec.planner, spec.run):
             return dict(row)
-    raise InputError(f"run {spec.key} is not in the results store (is the experiment done?)")
+    raise InputError(f"run {spec.key} is not in the results store (is the experiment done?)",
+                     store)
 
 
 def _differences(replayed: RunRecord, stored: Mapping[str, Any]) -> list[str]:
@@ -177,7 +184,7 @@ def replay_run(run_dir: str | os.PathLike[str] | RunDirFiles, task: int, planner
         raise InputError(f"task {task} is not one of this experiment's 1..{len(tasks)}",
                          files.tasks_path)
     spec = RunSpec(task, planner, run)
-    stored = _stored_run(files.read_results(config), spec)
+    stored = _stored_run(files.read_results(config), spec, files.store_path)
     try:
         return replay(config, tasks, files.read_model(), files.read_arena(config), stored)
     except InputError as e:
@@ -275,7 +282,7 @@ class StepThrough:
         fig = Figure(figsize=(12.0, 6.0), dpi=self.dpi)
         self.figure = fig
         self._canvas = FigureCanvasAgg(fig)
-        bottom, height = (0.15, 0.69) if self.header else (0.15, 0.77)
+        bottom, height = (0.14, 0.67) if self.header else (0.15, 0.77)
         ax_a = fig.add_axes((0.05, bottom, 0.5, height))
         ax_m = fig.add_axes((0.6, bottom, 0.36, height))
         plot_arena(ax_a, replay.world.arena, legend=False)
@@ -304,7 +311,7 @@ class StepThrough:
                 Line2D([], [], color=_KNOWN_COLOUR, lw=2, label="plan: observed link"),
                 Line2D([], [], color=_GUESS_COLOUR, lw=2, ls="--", label="plan: guessed link"),
             ],
-            loc="upper left", bbox_to_anchor=(-0.1, -0.08), ncols=2, fontsize=8, frameon=False)
+            loc="upper left", bbox_to_anchor=(-0.1, -0.1), ncols=2, fontsize=8, frameon=False)
         ax_a.legend(
             handles=[
                 Line2D([], [], color=TRAJECTORY_COLOUR, lw=1.6, marker=".", label="trail"),
@@ -528,24 +535,57 @@ def write_animation(steps: StepThrough, out: str | os.PathLike[str], *,
                          f"not {path.suffix or 'a file without a suffix'}", path)
     path.parent.mkdir(parents=True, exist_ok=True)
     if suffix == ".html":
-        from subsymbolic.io import atomic_write_text
-
         if steps.header:  # the page shows the header as text: frames without it
             steps = StepThrough(steps.replay, dpi=steps.dpi, header=False)
         pngs = [encode_png(f, None, steps.dpi) for f in steps.frames()]
         atomic_write_text(path, html_page(pngs, steps.captions(), steps.title, fps=fps))
         return path
-    import imageio.v3 as iio
-
     frames = np.stack(list(steps.frames()))
     if suffix == ".gif":
-        iio.imwrite(path, frames, extension=".gif", duration=round(1000.0 / fps), loop=0)
+        atomic_write_bytes(path, gif_bytes(frames, fps))
         return path
     try:
+        import imageio.v3 as iio
         import imageio_ffmpeg  # noqa: F401  (the writer's own import fails less clearly)
     except ImportError:
         raise InputError("an MP4 needs imageio-ffmpeg: pip install 'subsymbolic[video]'",
                          path) from None
-    iio.imwrite(path, frames, plugin="FFMPEG", extension=".mp4", fps=fps, codec="libx264",
-                macro_block_size=16)
+    partial = path.with_name(f".{path.name}.partial.mp4")
+    try:  # written beside it, then renamed: a failed write leaves no half file
+        iio.imwrite(partial, frames, plugin="FFMPEG", extension=".mp4", fps=fps,
+                    codec="libx264", macro_block_size=16)
+        os.replace(partial, path)
+    finally:
+        partial.unlink(missing_ok=True)
     return path
+
+
+def gif_bytes(frames: np.ndarray, fps: float) -> bytes:
+    """``(n, height, width, 3)`` frames as a looping GIF, ``fps`` frames a second.
+
+    One palette for every frame, made once from a sample of them and the step-through's own
+    colours (quantising each frame on its own is most of a GIF's time, and flickers).
+
+    Examples
+    --------
+    >>> data = gif_bytes(np.zeros((3, 4, 5, 3), dtype=np.uint8), 4.0)
+    >>> data[:6]
+    b'GIF89a'
+    """
+    from PIL import Image
+
+    n = int(frames.shape[0])
+    sample = frames[:: max(1, n // 8)]
+    own = np.array([[int(c[k:k + 2], 16) for k in (1, 3, 5)] for c in _OWN_COLOURS]
+                   + [[g, g, g] for g in range(0, 256, 8)], dtype=np.uint8)  # and greys
+    strip = np.broadcast_to(np.repeat(own, 4, axis=0)[None], (4, 4 * len(own), 3))
+    pad = np.full((4, frames.shape[2], 3), 255, dtype=np.uint8)
+    pad[:, : strip.shape[1]] = strip[:, : frames.shape[2]]
+    palette = Image.fromarray(np.concatenate([*sample, pad], axis=0)).quantize(
+        colors=255, method=Image.Quantize.MEDIANCUT, dither=Image.Dither.NONE)
+    images = [Image.fromarray(f).quantize(palette=palette, dither=Image.Dither.NONE)
+              for f in frames]
+    buf = io.BytesIO()
+    images[0].save(buf, format="GIF", save_all=True, append_images=images[1:],
+                   duration=max(20, round(1000.0 / fps)), loop=0)
+    return buf.getvalue()

@@ -73,6 +73,11 @@ class RunPlot(NamedTuple):
     goal_pose: Sequence[float]
     out: Path
     title: str | None = None
+    #: Replaces the outcome in the title ("complete" / "incomplete (reason)"), e.g. "arrived".
+    outcome: str | None = None
+    #: The run reached the goal's map unit away from the goal pose: the end is joined to the
+    #: goal by a dashed line, in the legend as an aliased arrival.
+    aliased: bool = False
 
 
 #: The size of a run figure (inches).
@@ -108,8 +113,10 @@ def _run_trajectory(rec: Mapping[str, Any], start_pose: Sequence[float]) -> np.n
 
 def _draw_run(ax: Axes, length: float, rec: Mapping[str, Any], traj: np.ndarray,
               start_pose: Sequence[float], goal_pose: Sequence[float],
-              robot_radius_m: float | None, title: str | None) -> list[Any]:
-    """Draw one run on :func:`_run_axes`'s axes: its path, poses, legend and title.
+              robot_radius_m: float | None, title: str | None, outcome: str | None = None,
+              aliased: bool = False) -> list[Any]:
+    """Draw one run on :func:`_run_axes`'s axes: its path, poses, legend and title
+    (``outcome`` and ``aliased``: see :class:`RunPlot`).
 
     Returns what was added (the legend last), so that it can be removed again.
     """
@@ -131,9 +138,14 @@ def _draw_run(ax: Axes, length: float, rec: Mapping[str, Any], traj: np.ndarray,
             added += ax.plot([traj[-1, 0]], [traj[-1, 1]], "o", color="black", ms=5, zorder=9)
             handles.append(Line2D([], [], color="black", marker="o", ls="", ms=5, label="end"))
     handles.append(Line2D([], [], color="#d2691e", lw=1.6, marker=".", label="trajectory"))
+    if aliased:
+        added += ax.plot([traj[-1, 0], float(goal_pose[0])], [traj[-1, 1], float(goal_pose[1])],
+                         "--", color=_ALIASED_COLOUR, lw=1.4, zorder=7)
+        handles.append(Line2D([], [], color=_ALIASED_COLOUR, ls="--", lw=1.4,
+                              label="aliased: goal unit\nreached here"))
     planner = str(rec.get("planner", "?"))
     complete = bool(rec.get("complete", False))
-    state = "complete" if complete else f"incomplete ({rec.get('reason', '?')})"
+    state = outcome or ("complete" if complete else f"incomplete ({rec.get('reason', '?')})")
     where = ""
     if "task" in rec and "run" in rec:
         where = f"task {rec['task']}, run {rec['run']}: "
@@ -152,6 +164,9 @@ def _draw_run(ax: Axes, length: float, rec: Mapping[str, Any], traj: np.ndarray,
                            handler_map={_PoseHandle: _PoseHandler()}))
     return added
 
+
+#: The dashed line from an aliased arrival's end to the goal.
+_ALIASED_COLOUR = "#c2185b"
 
 _RUN_CSV_HEADER = ("step", "x_m", "y_m", "heading_deg", "action")
 
@@ -272,7 +287,7 @@ def _draw_runs(arena: Any, items: Sequence[tuple[dict[str, Any], np.ndarray, Run
 
     def draw(rec: dict[str, Any], traj: np.ndarray, run: RunPlot) -> list[Any]:
         return _draw_run(ax, length, rec, traj, run.start_pose, run.goal_pose, robot_radius_m,
-                         run.title)
+                         run.title, run.outcome, run.aliased)
 
     for rec, traj, run in items:
         atomic_write_csv(Path(run.out).with_suffix(".csv"), _RUN_CSV_HEADER,

@@ -26,6 +26,7 @@ from collections.abc import Callable, Iterator
 from pathlib import Path
 
 from subsymbolic.experiment.rundir import RunDirFiles
+from subsymbolic.experiment.success import arrival_reading
 from subsymbolic.io import atomic_write_text
 from subsymbolic.report.blocks import Report
 from subsymbolic.report.render import render_html, render_markdown
@@ -150,7 +151,8 @@ def write_report(
         if pool.held:  # drawn while the rest is read; written only once all of it is read
             step(runs.STEP)
             early = runs.example_runs(results, tasks, tuple(config.experiment.planners), arena,
-                                      files.figures_dir, config.robot.radius_m)
+                                      files.figures_dir, config.robot.radius_m,
+                                      arrival_reading(config.experiment))
             for job in early.figures:
                 job.draw()
             drawn.add(runs.STEP)

@@ -20,7 +20,8 @@ Examples
 from __future__ import annotations
 
 import html
-from collections.abc import Callable, Sequence
+import math
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 
 from subsymbolic.experiment import stats
@@ -78,12 +79,32 @@ def run_list(keys: Sequence[str], limit: int = 6) -> str:
 # -- the statistics as tables ---------------------------------------------------------------------
 
 
-def failure_block(table: stats.FailureTable, caption: str = "") -> Table:
-    """Table 1: per task, per planner our failure rate (failures/runs), its 95 % CI, the paper's."""
+def _interval(bounds: tuple[float, float] | None, digits: int = 1) -> str:
+    if bounds is None or not all(map(math.isfinite, bounds)):
+        return "n/a"
+    return f"{num(bounds[0], digits)}–{num(bounds[1], digits)}"
+
+
+def failure_block(
+    table: stats.FailureTable,
+    caption: str = "",
+    pooled: stats.FailureTable | None = None,
+    across: Mapping[tuple[int, str], tuple[float, float]] | None = None,
+) -> Table:
+    """Table 1: per task, per planner our failure rate (failures/runs), its 95 % CI, the paper's.
+
+    With ``pooled`` (the same table over every exploration) and ``across`` (per cell, the 95 %
+    interval of the mean of the explorations' rates, in %), two columns per planner more: the
+    pooled rate and that interval (clipped to 0–100 %).
+    """
     by_cell = {(r.task, r.planner): r for r in table}
+    pooled_cell = {(r.task, r.planner): r for r in pooled} if pooled is not None else {}
     header = ["task"]
     for p in table.planners:
-        header += [f"{p} (%)", "95 % CI (%)", "paper (%)"]
+        header += [f"{p} (%)", "95 % CI (%)"]
+        if pooled is not None:
+            header += ["pooled (%)", "across explorations (95 %)"]
+        header.append("paper (%)")
     rows = []
     for t in range(1, table.n_tasks + 1):
         line = [str(t)]
@@ -92,28 +113,56 @@ def failure_block(table: stats.FailureTable, caption: str = "") -> Table:
             line += [
                 f"{num(r.rate_pct)} ({r.failures}/{r.n})",
                 f"{num(r.ci_low_pct)}–{num(r.ci_high_pct)}" if r.n else "n/a",
-                num(r.paper_pct, 0),
             ]
+            if pooled is not None:
+                q = pooled_cell[(t, p)]
+                lo, hi = (across or {}).get((t, p), (math.nan, math.nan))
+                line += [f"{num(q.rate_pct)} ({q.failures}/{q.n})",
+                         _interval((max(0.0, lo), min(100.0, hi)))]
+            line.append(num(r.paper_pct, 0))
         rows.append(tuple(line))
     return Table(tuple(header), tuple(rows), caption)
 
 
-def actions_block(table: stats.ActionsTable, caption: str = "") -> Table:
-    """Table 2: per task three lines (mean, SD, complete runs), ours beside the paper's."""
+def actions_block(
+    table: stats.ActionsTable,
+    caption: str = "",
+    pooled: stats.ActionsTable | None = None,
+    across: Mapping[tuple[int, str], tuple[float, float]] | None = None,
+) -> Table:
+    """Table 2: per task three lines (mean, SD, successful runs), ours beside the paper's.
+
+    With ``pooled`` (the same table over every exploration) and ``across`` (per cell, the 95 %
+    interval of the mean of the explorations' means), two columns per planner more: the pooled
+    value and, on the mean's line, that interval.
+    """
     by_cell = {(r.task, r.planner): r for r in table}
+    pooled_cell = {(r.task, r.planner): r for r in pooled} if pooled is not None else {}
     header = ["task", "statistic"]
     for p in table.planners:
-        header += [p, "paper"]
+        header.append(p)
+        if pooled is not None:
+            header += ["pooled", "across explorations (95 %)"]
+        header.append("paper")
     rows = []
     for t in range(1, table.n_tasks + 1):
-        cells = [by_cell[(t, p)] for p in table.planners]
         mean = [str(t), "mean"]
         sd = ["", "SD"]
-        n = ["", "complete runs"]
-        for r in cells:
-            mean += [num(r.mean), num(r.paper_mean)]
-            sd += [num(r.sd), num(r.paper_sd)]
-            n += [str(r.n_complete), ""]
+        n = ["", "complete runs" if table.reading.config is None else "runs that arrived"]
+        for p in table.planners:
+            r = by_cell[(t, p)]
+            mean.append(num(r.mean))
+            sd.append(num(r.sd))
+            n.append(str(r.n_complete))
+            if pooled is not None:
+                q = pooled_cell[(t, p)]
+                lo, hi = (across or {}).get((t, p), (math.nan, math.nan))
+                mean += [num(q.mean), _interval((max(0.0, lo), hi))]
+                sd += [num(q.sd), ""]
+                n += [str(q.n_complete), ""]
+            mean.append(num(r.paper_mean))
+            sd.append(num(r.paper_sd))
+            n.append("")
         rows += [tuple(mean), tuple(sd), tuple(n)]
     return Table(tuple(header), tuple(rows), caption)
 

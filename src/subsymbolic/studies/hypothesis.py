@@ -29,23 +29,28 @@ proposed setup (``rich``, ``sonar+ir+camera``) by a rule stated in the report.
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from subsymbolic.config import Config
+from subsymbolic.actions import ACTION_NAMES
+from subsymbolic.config import Config, config_from_dict
+from subsymbolic.errors import InputError
 from subsymbolic.experiment.hypothesis_stats import Comparison, compare, verdicts
 from subsymbolic.experiment.store import ResultsStore
-from subsymbolic.exploration import Experience
+from subsymbolic.experiment.study_files import StudyFiles
+from subsymbolic.pipeline import RunDirectory
+from subsymbolic.prediction.size_selection import SIZE_TOLERANCE, select_hidden_units
+from subsymbolic.presets import HYPOTHESIS_SEEDS, QUICK_SWEEP_SIZES, SWEEP_SIZES
 from subsymbolic.report.hypothesis_report import (
     CellRuns,
     HypothesisFiles,
     HypothesisPage,
     write_hypothesis_page,
 )
-from subsymbolic.studies.design import Condition
+from subsymbolic.studies.design import Condition, apply_condition, slug, study_seeds
 from subsymbolic.studies.study import Cell, Study
 from subsymbolic.world.sensors import SensorSuite
 
@@ -56,9 +61,13 @@ __all__ = [
     "hypothesis_conditions",
     "hypothesis_page",
     "hypothesis_study",
+    "open_or_prepare",
+    "select_sizes",
     "write_hypothesis_report",
 ]
 
+#: The control planner every cell runs beside the paper's three.
+CONTROL = "rbf_random"
 #: The arena factor's levels: the paper's plain lab and the perceptually rich arena.
 ARENAS: tuple[str, ...] = ("lab", "rich")
 #: The perception factor's levels: name -> ``robot.sensors.modalities``.
@@ -68,8 +77,13 @@ PERCEPTIONS: dict[str, tuple[str, ...]] = {
 }
 
 
-def hypothesis_conditions() -> list[Condition]:
+def hypothesis_conditions(
+    sizes: Mapping[tuple[str, str], Mapping[int, int]] | None = None,
+) -> list[Condition]:
     """The four conditions, arena-major: lab/sonar, lab/wide, rich/sonar, rich/wide.
+
+    ``sizes`` gives each condition's hidden units per action (``{(arena, perception): {action:
+    units}}``, see :func:`select_sizes`); without it the configuration's sizes stay.
 
     Examples
     --------
@@ -79,18 +93,73 @@ def hypothesis_conditions() -> list[Condition]:
     out = []
     for arena in ARENAS:
         for name, modalities in PERCEPTIONS.items():
+            overrides: list[tuple[str, Any]] = [
+                ("arena", arena),
+                ("robot.sensors.modalities", list(modalities)),
+            ]
+            chosen = (sizes or {}).get((arena, name))
+            if chosen:
+                overrides += [
+                    (f"rbf.hidden_{ACTION_NAMES[a]}", int(n)) for a, n in sorted(chosen.items())
+                ]
             out.append(
                 Condition(
                     f"{arena}, {name}",
-                    (("arena", arena), ("robot.sensors.modalities", list(modalities))),
+                    tuple(overrides),
                     (("arena", arena), ("perception", name)),
                 )
             )
     return out
 
 
-def hypothesis_study(path: str | Path, base: Config, seeds: Sequence[int]) -> Study:
-    """The 2 x 2 study in ``path`` on top of ``base`` (its arena and sensors are overridden).
+def hypothesis_base(base: Config) -> Config:
+    """``base`` with the random-guess control among its planners (every cell then says whether
+    the RBF planner's guesses do better than random ones)."""
+    planners = tuple(base.experiment.planners)
+    if CONTROL in planners:
+        return base
+    data = base.model_dump(mode="json")
+    data["experiment"]["planners"] = [*planners, CONTROL]
+    return config_from_dict(data, "hypothesis")
+
+
+def select_sizes(
+    path: str | Path,
+    base: Config,
+    sweep_sizes: Sequence[int] = SWEEP_SIZES,
+    tolerance: float = SIZE_TOLERANCE,
+) -> dict[tuple[str, str], dict[int, int]]:
+    """Each condition's network sizes by the paper's Fig. 6 procedure, at the root seed.
+
+    For every condition, a run directory under ``path/selection/`` explores at ``base.seed`` and
+    makes the Fig. 6 sweep over ``sweep_sizes``;
+    :func:`~subsymbolic.prediction.size_selection.select_hidden_units` then picks, per action,
+    the smallest size within ``tolerance`` of the best validation RMS. Resumable (each selection
+    directory keeps its exploration and sweep).
+    """
+    chosen: dict[tuple[str, str], dict[int, int]] = {}
+    tree = base.model_dump(mode="json")
+    for cond in hypothesis_conditions():
+        levels = dict(cond.levels)
+        key = (str(levels["arena"]), str(levels["perception"]))
+        config = config_from_dict(apply_condition(tree, cond), f"condition {cond.name!r}")
+        rd = RunDirectory(StudyFiles(path).selection / slug(cond.name), config)
+        rd.sweep(tuple(sweep_sizes))
+        table = rd.read_sweep()
+        if table is None:  # pragma: no cover - sweep() always writes it
+            raise InputError("the selection sweep wrote no table", rd.sweep_path)
+        chosen[key] = select_hidden_units(table, tolerance)
+    return chosen
+
+
+def hypothesis_study(
+    path: str | Path,
+    base: Config,
+    seeds: Sequence[int],
+    sizes: Mapping[tuple[str, str], Mapping[int, int]] | None = None,
+) -> Study:
+    """The 2 x 2 study in ``path`` on top of ``base`` (its arena, sensors and, with ``sizes``,
+    network sizes are overridden; the random-guess control joins the planners).
 
     Examples
     --------
@@ -98,8 +167,36 @@ def hypothesis_study(path: str | Path, base: Config, seeds: Sequence[int]) -> St
     >>> s = hypothesis_study(tempfile.mkdtemp(), Config(), [20031])
     >>> len(s.cells), s.cells[3].config.arena, s.cells[3].config.robot.sensors.modalities
     (4, 'rich', ('sonar', 'ir', 'camera'))
+    >>> s.cells[0].config.experiment.planners
+    ('original', 'neighbourhood', 'rbf', 'rbf_random')
     """
-    return Study(path, base, hypothesis_conditions(), list(seeds))
+    return Study(path, hypothesis_base(base), hypothesis_conditions(sizes), list(seeds))
+
+
+def open_or_prepare(
+    path: str | Path,
+    design_given: bool,
+    *,
+    config: str | Path | None = None,
+    overrides: Sequence[str] = (),
+    seeds: int = HYPOTHESIS_SEEDS,
+    seed: int | None = None,
+    quick: bool = False,
+    paper_sizes: bool = False,
+) -> Study:
+    """The hypothesis study in ``path``: as its ``study.json`` has it when no design option was
+    given and it exists; else a new one, its network sizes selected per condition
+    (:func:`select_sizes`; the configuration's with ``paper_sizes``)."""
+    if not design_given and StudyFiles(path).index.is_file():
+        return Study.open(path)
+    base = Study.from_options(
+        path, config=config, overrides=overrides, seeds=seeds, seed=seed, quick=quick,
+        conditions=hypothesis_conditions(),
+    ).base_config
+    sizes = None
+    if not paper_sizes:
+        sizes = select_sizes(path, base, QUICK_SWEEP_SIZES if quick else SWEEP_SIZES)
+    return hypothesis_study(path, base, study_seeds(base.seed, seeds), sizes)
 
 
 # -- analysis -------------------------------------------------------------------------------------
@@ -122,10 +219,9 @@ def cell_results(cell: Cell) -> list[dict[str, Any]]:
 def perception_change(cell: Cell) -> float:
     """Mean over the exploration's triples of the RMS change of one reading per action, in map
     units (NaN without a dataset): how much one action changes what the robot perceives."""
-    path = cell.files.dataset_path
-    if not path.exists():
+    if not cell.files.dataset_path.exists():
         return math.nan
-    exp = Experience.load(path)
+    exp = cell.files.read_dataset()  # checked against the cell's manifest
     diff = exp.after - exp.before
     return float(np.sqrt((diff**2).mean(axis=1)).mean())
 

@@ -471,6 +471,7 @@ class Study:
             store = cell.files.store_path
             runs: list[dict[str, Any]] = []
             if store.exists():
+                cell.files.verify()  # the cell's files are those its phases wrote
                 with ResultsStore.open_readonly(store) as s:
                     runs = s.results()
             exp = cell.config.experiment

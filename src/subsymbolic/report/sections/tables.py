@@ -1,5 +1,5 @@
-"""The results as tables: the summary, Tables 1 and 2 (with Figures 8 and 9), the statistical
-tests, perceptual aliasing and why runs ended."""
+"""The results as tables: the summary, Tables 1 and 2 (with Figures 8 and 9) under both readings
+of success, the statistical tests, perceptual aliasing and why runs ended."""
 
 from __future__ import annotations
 
@@ -8,8 +8,12 @@ import math
 from collections.abc import Mapping, Sequence
 from typing import Any
 
+import numpy as np
+from scipy import stats as sps
+
 from subsymbolic.agent import EndReason
 from subsymbolic.experiment import stats
+from subsymbolic.experiment.success import Reading
 from subsymbolic.fmt import num
 from subsymbolic.report.bar_figures import plot_failure_rates, plot_mean_actions
 from subsymbolic.report.blocks import FigureJob, Heading, Image, Paragraph, Report
@@ -27,81 +31,168 @@ from subsymbolic.report.tables import (
 __all__ = ["actions", "aliasing", "failure", "reasons", "summary", "tests"]
 
 
+def _across(values: Sequence[float]) -> tuple[float, float]:
+    """The 95 % Student t interval of the mean of per-exploration values (NaNs left out; NaN
+    with fewer than two)."""
+    x = np.array([v for v in values if math.isfinite(v)], dtype=float)
+    if x.size < 2:
+        return math.nan, math.nan
+    half = float(sps.t.ppf(0.975, x.size - 1)) * float(x.std(ddof=1)) / math.sqrt(x.size)
+    return float(x.mean()) - half, float(x.mean()) + half
+
+
+def _by_seed(inputs: ReportInputs) -> list[list[dict[str, Any]]]:
+    """The runs of each exploration, the root seed's first."""
+    others = [runs for seed, runs in inputs.explorations.items() if seed != inputs.config.seed]
+    return [inputs.results, *others]
+
+
+def _reading_heading(reading: Reading) -> str:
+    return reading.label[:1].upper() + reading.label[1:]
+
+
 def summary(inputs: ReportInputs) -> Report:
-    """Headline numbers: failure rate and actions per planner over all tasks, beside the paper's.
+    """Headline numbers per planner over all tasks under both readings, beside the paper's: the
+    root exploration's failure rate, the one pooled over every exploration, the share of complete
+    runs that arrived, and the actions.
 
     The paper's overall figures are the means of its per-task values over the tasks this run
     has (its cells all had 22 runs, so the mean of its rates is its overall rate).
     """
     results, planners, n_tasks = inputs.results, inputs.planners, inputs.n_tasks
+    goal, arrival = inputs.readings
+    several = len(inputs.seeds) > 1
     fail = stats.failure_table(results, planners, n_tasks)
     acts = stats.actions_table(results, planners, n_tasks)
+    cells = stats.group_cells(results, planners, n_tasks)
+    pooled_cells = stats.group_cells(inputs.pooled, planners, n_tasks) if several else cells
+
+    def rate(cell_map: Mapping[tuple[int, str], list[Any]], p: str, reading: Reading) -> str:
+        runs = [r for t in range(1, n_tasks + 1) for r in cell_map[(t, p)]]
+        k = sum(1 for r in runs if not reading.success(r))
+        return f"{num(100.0 * k / len(runs) if runs else math.nan)} ({k}/{len(runs)})"
+
     rows = []
     for p in planners:
         f_cells = [r for r in fail if r.planner == p]
-        n = sum(r.n for r in f_cells)
-        k = sum(r.failures for r in f_cells)
         paper_rates = [float(r.paper_pct) for r in f_cells if r.paper_pct is not None]
         a_cells = [r for r in acts if r.planner == p]
         means = [r.mean for r in a_cells if math.isfinite(r.mean)]
         paper_means = [float(r.paper_mean) for r in a_cells
                        if r.paper_mean is not None and math.isfinite(r.mean)]
-        rows.append((
-            p,
-            f"{num(100.0 * k / n if n else math.nan)} ({k}/{n})",
+        complete = [r for t in range(1, n_tasks + 1) for r in pooled_cells[(t, p)]
+                    if goal.success(r)]
+        came = sum(1 for r in complete if arrival.success(r))
+        row = [p, rate(cells, p, goal), rate(cells, p, arrival)]
+        if several:
+            row += [rate(pooled_cells, p, goal), rate(pooled_cells, p, arrival)]
+        row += [
             num(sum(paper_rates) / len(paper_rates) if paper_rates else math.nan),
+            f"{num(100.0 * came / len(complete) if complete else math.nan)} "
+            f"({came}/{len(complete)})",
             num(sum(means) / len(means) if means else math.nan),
             num(sum(paper_means) / len(paper_means) if paper_means else math.nan),
-        ))
+        ]
+        rows.append(tuple(row))
+    where = "this exploration" if not several else "the root exploration"
+    header = ["planner", f"failure %, goal unit ({where})", f"failure %, arrived ({where})"]
+    if several:
+        header += [f"failure %, goal unit (pooled, {len(inputs.seeds)} explorations)",
+                   "failure %, arrived (pooled)"]
+    header += ["paper (%)", "complete runs that arrived (%)" + (" (pooled)" if several else ""),
+               "actions: mean of task means", "paper"]
     part = Report(TITLE)
     part.add(
         Heading("Summary"),
-        Table(("planner", "failure rate, all tasks (%)", "paper (%)",
-               "actions: mean of task means", "paper"), tuple(rows),
-              "Failure rate over all runs of this run directory; actions: the mean of the "
-              "per-task means of complete runs (tasks without a complete run left out). The "
-              "paper's columns average its Table 1 and Table 2 over the same tasks."),
+        Table(tuple(header), tuple(rows),
+              "Failure rate over all runs, under both readings (goal unit reached: the robot's "
+              "own criterion, the paper's; arrived: it ended at the goal pose); pooled: all runs "
+              "of every exploration. Complete runs that arrived: of the runs that reached the "
+              "goal unit, those that ended within the arrival tolerance of the goal pose. "
+              "Actions: the mean of the per-task means of complete runs of the root exploration "
+              "(tasks without a complete run left out). The paper's columns average its Table 1 "
+              "and Table 2 over the same tasks."),
     )
     return part
 
 
 def failure(inputs: ReportInputs) -> Report:
-    """Table 1 and Figure 8: the failure rate per task and planner, with Wilson intervals."""
+    """Table 1 and Figure 8 under each reading: the failure rate per task and planner, with
+    Wilson intervals; with several explorations the pooled rate beside the root seed's, with
+    its 95 % interval across explorations."""
     results, planners, n_tasks = inputs.results, inputs.planners, inputs.n_tasks
-    table = stats.failure_table(results, planners, n_tasks)
-    out = inputs.figures_dir / "fig8_failure.png"
+    several = len(inputs.seeds) > 1
     part = Report(TITLE)
-    part.figures.append(FigureJob("failure rate", functools.partial(
-        plot_failure_rates, results, planners, n_tasks, out)))
-    part.add(
-        Heading("Table 1 and Figure 8: failure rate"),
-        failure_block(table,
-              "Failure rate = incomplete runs / runs (failures/runs in brackets), with the 95 % "
-              "Wilson score interval; paper: Table 1 (22 runs per cell)."),
-        Image(rel(out),
-              "Figure 8: failure rate per task and planner; ours solid with 95 % Wilson "
-              "intervals, the paper's hatched beside."),
-    )
+    part.add(Heading("Table 1 and Figure 8: failure rate"))
+    for reading in inputs.readings:
+        table = stats.failure_table(results, planners, n_tasks, reading)
+        pooled = across = None
+        if several:
+            pooled = stats.failure_table(inputs.pooled, planners, n_tasks, reading)
+            per_seed = [stats.failure_table(runs, planners, n_tasks, reading)
+                        for runs in _by_seed(inputs)]
+            across = {(r.task, r.planner): _across([t[i].rate_pct for t in per_seed])
+                      for i, r in enumerate(table)}
+        tag = "" if reading.config is None else "_arrived"
+        out = inputs.figures_dir / f"fig8_failure{tag}.png"
+        part.figures.append(FigureJob("failure rate", functools.partial(
+            plot_failure_rates, results, planners, n_tasks, out, reading)))
+        what = ("incomplete runs" if reading.config is None
+                else "runs that did not arrive (incomplete, or complete away from the goal pose)")
+        pooled_text = (f" Pooled: all runs of the {len(inputs.seeds)} explorations, with the 95 % "
+                       "Student t interval of the mean of the explorations' rates."
+                       if several else "")
+        part.add(
+            Heading(_reading_heading(reading), 3),
+            failure_block(table,
+                  f"Failure rate = {what} / runs (failures/runs in brackets) of the root "
+                  "exploration, with the 95 % Wilson score interval." + pooled_text
+                  + " Paper: Table 1 (22 runs per cell; the goal unit reached).",
+                  pooled, across),
+            Image(rel(out),
+                  f"Figure 8{'' if reading.config is None else ' (arrived)'}: failure rate per "
+                  "task and planner of the root exploration; ours solid with 95 % Wilson "
+                  "intervals, the paper's hatched beside."),
+        )
     return part
 
 
 def actions(inputs: ReportInputs) -> Report:
-    """Table 2 and Figure 9: the number of actions of the complete runs."""
+    """Table 2 and Figure 9 under each reading: the number of actions of the successful runs;
+    with several explorations the pooled values beside the root seed's, with the 95 % interval
+    of the mean across explorations."""
     results, planners, n_tasks = inputs.results, inputs.planners, inputs.n_tasks
-    table = stats.actions_table(results, planners, n_tasks)
-    out = inputs.figures_dir / "fig9_actions.png"
+    several = len(inputs.seeds) > 1
     part = Report(TITLE)
-    part.figures.append(FigureJob("actions", functools.partial(
-        plot_mean_actions, results, planners, n_tasks, out)))
-    part.add(
-        Heading("Table 2 and Figure 9: number of actions"),
-        actions_block(table,
-              "Mean and sample SD (ddof = 1) of the number of motor actions over the complete "
-              "runs only, as in the paper's Table 2."),
-        Image(rel(out),
-              "Figure 9: mean number of actions of the complete runs (error bars: SD); the "
-              "paper's Table 2 hatched beside."),
-    )
+    part.add(Heading("Table 2 and Figure 9: number of actions"))
+    for reading in inputs.readings:
+        table = stats.actions_table(results, planners, n_tasks, reading)
+        pooled = across = None
+        if several:
+            pooled = stats.actions_table(inputs.pooled, planners, n_tasks, reading)
+            per_seed = [stats.actions_table(runs, planners, n_tasks, reading)
+                        for runs in _by_seed(inputs)]
+            across = {(r.task, r.planner): _across([t[i].mean for t in per_seed])
+                      for i, r in enumerate(table)}
+        tag = "" if reading.config is None else "_arrived"
+        out = inputs.figures_dir / f"fig9_actions{tag}.png"
+        part.figures.append(FigureJob("actions", functools.partial(
+            plot_mean_actions, results, planners, n_tasks, out, reading)))
+        runs = "complete runs" if reading.config is None else "runs that arrived"
+        pooled_text = (f" Pooled: all such runs of the {len(inputs.seeds)} explorations, with "
+                       "the 95 % Student t interval of the mean of the explorations' means."
+                       if several else "")
+        part.add(
+            Heading(_reading_heading(reading), 3),
+            actions_block(table,
+                  f"Mean and sample SD (ddof = 1) of the number of motor actions over the {runs} "
+                  "only (the paper's Table 2: complete runs), of the root exploration."
+                  + pooled_text, pooled, across),
+            Image(rel(out),
+                  f"Figure 9{'' if reading.config is None else ' (arrived)'}: mean number of "
+                  f"actions of the {runs} of the root exploration (error bars: SD); the paper's "
+                  "Table 2 hatched beside."),
+        )
     return part
 
 
