@@ -15,7 +15,6 @@ from fuzz_helpers import CASES, Target, copy_tree, totals
 from tally import CAUSES
 
 from subsymbolic.config import Config, config_to_toml, data_path, load_config
-from subsymbolic.experiment.layout import CONFIG_FILE, MODEL_DIR, TASKS_FILE, TIMINGS_FILE
 from subsymbolic.experiment.store import ResultsStore
 from subsymbolic.exploration import Experience, explore_arena
 from subsymbolic.io import atomic_write_json
@@ -54,6 +53,17 @@ def synthetic_results(config: Config) -> list[dict[str, object]]:
                 }
             )
     return results
+
+
+def _bind(rd: RunDirectory, *names: str) -> None:
+    """Record ``names`` in the run directory's manifest, as if its phases had written them.
+
+    (Through ``getattr``: these tests also run against the original tree, which has no manifest,
+    to show that the issue-24 tests fail there.)
+    """
+    manifest = getattr(rd, "manifest", None)
+    if manifest is not None:
+        manifest.record(*names)
 
 
 def _read_store(path: Path, fingerprint: str) -> object:
@@ -95,7 +105,7 @@ def targets(
         run / "timings.json",
         {"explore_s": 1.5, "train_s": 2.0, "runs": 6, "sim_time_s": 75.0, "executor": "serial"},
     )
-    rd.manifest.record(MODEL_DIR, TIMINGS_FILE)  # assembled here: the directory's own files
+    _bind(rd, "model", "timings.json")  # assembled here: the directory's own files
     store_dir = work / "store"
     store_dir.mkdir()
     shutil.copyfile(run / "results.sqlite", store_dir / "results.sqlite")
@@ -123,13 +133,13 @@ def targets(
             for name in ("model.json", "dataset.npz", "som.npz", "links.npz", "rbf.npz")
         ),
         Target("run/config.toml", run / "config.toml", lambda: RunDirectory(run), ["report", run],
-               bind=lambda: rd.manifest.record(CONFIG_FILE)),
+               bind=lambda: _bind(rd, "config.toml")),
         Target(
             "run/tasks.json", run / "tasks.json", lambda: RunDirectory(run).tasks(),
-            ["report", run], bind=lambda: rd.manifest.record(TASKS_FILE),
+            ["report", run], bind=lambda: _bind(rd, "tasks.json"),
         ),
         Target("run/timings.json", run / "timings.json", lambda: RunDirectory(run).timings(),
-               bind=lambda: rd.manifest.record(TIMINGS_FILE)),
+               bind=lambda: _bind(rd, "timings.json")),
         Target(
             "run/results.sqlite",
             store_dir / "results.sqlite",

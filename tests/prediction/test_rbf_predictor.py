@@ -375,7 +375,6 @@ def test_without_training_curve_the_weights_and_stopping_are_the_same(triples: T
 
 def test_a_failed_fit_cancels_the_networks_not_started() -> None:
     import threading
-    import time
 
     import pytest
 
@@ -383,6 +382,7 @@ def test_a_failed_fit_cancels_the_networks_not_started() -> None:
 
     started: list[int] = []
     lock = threading.Lock()
+    release = threading.Event()  # the fits in flight wait for it: no timing involved
 
     class Net:
         def __init__(self, i: int) -> None:
@@ -394,7 +394,7 @@ def test_a_failed_fit_cancels_the_networks_not_started() -> None:
                 started.append(self.i)
             if self.i == 0:
                 raise KeyboardInterrupt
-            time.sleep(0.05)  # 39 of these would take 1 s on the other thread
+            release.wait(30)
 
     class Sub:
         X_train = Y_train = X_val = Y_val = None
@@ -402,4 +402,7 @@ def test_a_failed_fit_cancels_the_networks_not_started() -> None:
     jobs = [(Net(i), Sub()) for i in range(40)]
     with pytest.raises(KeyboardInterrupt):
         list(_fit_all(jobs, 2, done=lambda i: None))  # type: ignore[arg-type]
-    assert len(started) < 10  # the queued networks were cancelled, not trained
+    # Two threads: job 0 failed, so at most one job was in flight beside it and the freed thread
+    # took at most one more before the queue was cancelled; both wait on ``release``.
+    release.set()
+    assert set(started) <= {0, 1, 2} and 0 in started  # the queued networks were cancelled

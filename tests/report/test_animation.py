@@ -13,6 +13,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from cli_helpers import invoke_bad, invoke_ok
 from subsymbolic.config import Config
 from subsymbolic.errors import InputError
 from subsymbolic.experiment.rundir import RunDirFiles
@@ -25,7 +26,6 @@ from subsymbolic.report.animation import (
     replay_run,
     write_animation,
 )
-from cli_helpers import invoke_bad, invoke_ok
 
 
 @pytest.fixture(scope="module")
@@ -118,14 +118,24 @@ def test_gif_bytes_keeps_the_frames_colours() -> None:
 
 def test_html_page_is_self_contained() -> None:
     page = html_page([b"\x89PNG-a", b"\x89PNG-b"], ["one", "two </script> <b>"], "T <x>")
-    assert "<script src" not in page and "http" not in page.replace("https://", "")
+    assert "<script src" not in page and "http://" not in page and "https://" not in page
     assert "T &lt;x&gt;" in page
-    data = json.loads(re.search(r'<script id="data" type="application/json">(.*?)</script>',
-                                page, re.S).group(1).replace("<\\/", "</"))
+    data = _page_data(page)
     assert data["captions"][1] == "two </script> <b>"
     assert base64.b64decode(data["frames"][1].split(",", 1)[1]) == b"\x89PNG-b"
     with pytest.raises(ValueError, match="one caption per frame"):
         html_page([b"x"], [], "T")
+
+
+def _find(pattern: str, text: str) -> str:
+    """The first group of ``pattern`` in ``text`` (failing the test where it is absent)."""
+    match = re.search(pattern, text, re.S)
+    assert match is not None, f"{pattern!r} not found"
+    return match.group(1)
+
+
+def _page_data(text: str) -> dict:
+    return json.loads(_find(r'<script id="data" type="application/json">(.*?)</script>', text))
 
 
 def _chromium() -> str | None:
@@ -155,19 +165,18 @@ def test_html_slider_changes_the_frame_in_chromium(run_dir: Path, tmp_path: Path
     steps = StepThrough(replay_run(run_dir, row["task"], row["planner"], row["run"]), dpi=40)
     page = write_animation(steps, tmp_path / "run.html")
     text = page.read_text(encoding="utf-8")
-    data = json.loads(re.search(r'<script id="data" type="application/json">(.*?)</script>',
-                                text, re.S).group(1).replace("<\\/", "</"))
+    data = _page_data(text)
     assert len(data["frames"]) == steps.n_frames
     last = steps.n_frames - 1
     seen = {}
     for frame in (0, 2, last, last + 50):  # past the end: the slider's last position
         dom = _dom_after(browser, page, frame)
-        img = re.search(r'<img id="frame"[^>]*>', dom).group(0)
-        shown = int(re.search(r'data-frame="(\d+)"', img).group(1))
-        src = re.search(r'src="([^"]+)"', img).group(1)
+        img = _find(r'(<img id="frame"[^>]*>)', dom)
+        shown = int(_find(r'data-frame="(\d+)"', img))
+        src = _find(r'src="([^"]+)"', img)
         assert shown == min(frame, last)
         assert src == data["frames"][shown]  # the frame the slider points at is the one shown
-        caption = re.search(r'<p id="caption">(.*?)</p>', dom, re.S).group(1)
+        caption = _find(r'<p id="caption">(.*?)</p>', dom)
         assert caption.replace("&lt;", "<").replace("&gt;", ">").replace("&amp;", "&") \
             == data["captions"][shown]
         seen[shown] = src

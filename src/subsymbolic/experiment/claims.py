@@ -357,12 +357,16 @@ def claim_table(
     ('holds', 'not run: rbf')
     """
     names = check_grid(planners, n_tasks)
+    judged_as = reading
+    if reading.config is not None:  # each run read once: the claims then read ``complete``
+        results = [{**r, "complete": reading.success(r)} for r in results]
+        judged_as = GOAL_UNIT
     strata = stratify(results, names, n_tasks)
     seeds = seeds_of(strata)
     several = len(seeds) > 1
 
     def ctx_of(part: Strata, many: bool) -> ClaimContext:
-        return ClaimContext(part, names, n_tasks, reading, alpha, many, sweep)
+        return ClaimContext(part, names, n_tasks, judged_as, alpha, many, sweep)
 
     whole = ctx_of(strata, several)
     per_seed = [ctx_of(only_seed(strata, s), False) for s in seeds] if several else []

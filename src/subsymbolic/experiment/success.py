@@ -34,7 +34,9 @@ __all__ = ["GOAL_UNIT", "Reading", "arrival_reading", "arrived", "readings"]
 
 
 def _field(row: Any, name: str) -> Any:
-    return row[name] if isinstance(row, Mapping) else getattr(row, name)
+    if type(row) is dict or isinstance(row, Mapping):  # a dict first: the claims ask often
+        return row[name]
+    return getattr(row, name)
 
 
 def arrived(row: Any, config: ExperimentConfig) -> bool:

@@ -45,12 +45,12 @@ from subsymbolic.actions import ACTION_NAMES
 from subsymbolic.agent import RunRecord, run_episode
 from subsymbolic.config import Config
 from subsymbolic.errors import InputError
-from subsymbolic.io import atomic_write_bytes, atomic_write_text
 from subsymbolic.experiment.rundir import RunDirFiles
 from subsymbolic.experiment.runner import RunContext
 from subsymbolic.experiment.specs import RunSpec
 from subsymbolic.experiment.success import arrived
 from subsymbolic.experiment.tasks import Task
+from subsymbolic.io import atomic_write_bytes, atomic_write_text
 from subsymbolic.planning.planners import Plan
 from subsymbolic.report.map_figure import link_segments
 from subsymbolic.report.png import encode_png
@@ -368,7 +368,8 @@ class StepThrough:
         src = np.array([s.source for s in plan.steps])
         tgt = np.array([s.target for s in plan.steps])
         x, y, dx, dy, _ = link_segments(self._rows, self._cols, src, tgt, self._toroidal)
-        known, guessed = [], []
+        known: list[np.ndarray] = []
+        guessed: list[np.ndarray] = []
         for k, step in enumerate(plan.steps):
             seg = np.array([[x[k], y[k]], [x[k] + dx[k], y[k] + dy[k]]], dtype=np.float64)
             (guessed if step.guessed else known).append(seg)
