@@ -34,10 +34,16 @@ shows both side by side per phase with the load average at the start of each job
 both trees is written first (``compileall``, next to the sources, as ``pip install`` does), and
 the jobs run without ``PYTHONDONTWRITEBYTECODE``, so no job compiles the package from source.
 
+With ``--load N``, N busy processes (each a CPU-bound Python loop: another user's job) run for
+the benchmark's whole duration, so every job is timed on a busy machine; they are stopped on
+every way out (an error, Ctrl-C, and -- each watches its parent -- a killed benchmark).
+``--seeds N`` passes ``--seeds N`` to our tree's ``reproduce`` (explorations; it defaults to
+5): ``--seeds 1`` runs the single exploration that earlier trees without the option run.
+
 Usage::
 
     python benchmarks/bench_reproduce.py [--quick] [--no-sweep] [--repeats 3] [--json out.json]
-    python benchmarks/bench_reproduce.py --base /tmp/base --no-scaling
+    python benchmarks/bench_reproduce.py --base /tmp/base --no-scaling --seeds 1 [--load 1]
 
 ``--quick`` times ``reproduce --quick`` (a small smoke configuration): a check that the benchmark
 works, not a measurement against the targets, which are for the paper's defaults.
@@ -321,6 +327,56 @@ def scaling_job(
     return {"workers": workers, "ok": True, **best, "tries_experiment_s": tries}
 
 
+#: The code of a busy process: a CPU-bound loop that ends by itself once its parent is gone.
+_BUSY_LOOP = """
+import os
+parent = os.getppid()
+while os.getppid() == parent:
+    for _ in range(200_000):
+        pass
+"""
+
+
+class BusyLoad:
+    """``n`` CPU-bound processes running while the block runs (another user's jobs).
+
+    They are killed when the block ends, however it ends; each also ends by itself once the
+    process that started it is gone (a benchmark killed with SIGKILL leaves none behind).
+
+    Examples
+    --------
+    >>> with BusyLoad(1) as load:
+    ...     len(load.processes)
+    1
+    >>> all(p.poll() is not None for p in load.processes)
+    True
+    """
+
+    def __init__(self, n: int) -> None:
+        self.n = n
+        self.processes: list[subprocess.Popen[bytes]] = []
+
+    def __enter__(self) -> BusyLoad:
+        try:
+            for _ in range(self.n):
+                self.processes.append(subprocess.Popen([sys.executable, "-c", _BUSY_LOOP]))
+        except BaseException:
+            self.stop()
+            raise
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.stop()
+
+    def stop(self) -> None:
+        """Kill and reap every busy process (those ended already are only reaped)."""
+        for proc in self.processes:
+            if proc.poll() is None:
+                proc.kill()
+        for proc in self.processes:
+            proc.wait()
+
+
 def _fmt(value: float | None, spec: str) -> str:
     return "n/a" if value is None else format(value, spec)
 
@@ -354,19 +410,34 @@ def main(argv: list[str] | None = None) -> int:
                         help="a checkout of an earlier commit: time its reproduce beside ours")
     parser.add_argument("--no-scaling", action="store_true",
                         help="skip the experiment-phase jobs (serial, 1 and 2 workers)")
+    parser.add_argument("--load", type=int, default=0, metavar="N",
+                        help="run N busy processes (CPU-bound loops) for the whole benchmark")
+    parser.add_argument("--seeds", type=int, default=None, metavar="N",
+                        help="pass --seeds N to our reproduce (explorations; earlier trees "
+                        "without the option run one)")
     args = parser.parse_args(argv)
     if args.timeout <= 0 or args.repeats < 1:
         parser.error("--timeout must be positive and --repeats at least 1")
+    if args.load < 0 or (args.seeds is not None and args.seeds < 1):
+        parser.error("--load must be at least 0 and --seeds at least 1")
+    with BusyLoad(args.load):
+        return _bench(args)
+
+
+def _bench(args: argparse.Namespace) -> int:
+    """The benchmark proper (``main``'s, inside its busy load)."""
     if args.base is not None and not (args.base / "src" / "subsymbolic").is_dir():
         parser.error(f"--base {args.base}: no src/subsymbolic there")
 
     load_start = os.getloadavg()
     mode = "quick" if args.quick else "paper"
     extra = (["--quick"] if args.quick else []) + (["--no-sweep"] if args.no_sweep else [])
+    ours_extra = [] if args.seeds is None else ["--seeds", str(args.seeds)]
     print(
-        f"reproduce ({mode} configuration{', no sweep' if args.no_sweep else ''}); "
-        f"{os.cpu_count()} CPUs, load average {load_start[0]:.2f} {load_start[1]:.2f} "
-        f"{load_start[2]:.2f}"
+        f"reproduce ({mode} configuration{', no sweep' if args.no_sweep else ''}"
+        f"{'' if args.seeds is None else f'; ours with --seeds {args.seeds}'}); "
+        f"{os.cpu_count()} CPUs, {args.load} busy process(es) beside it, load average "
+        f"{load_start[0]:.2f} {load_start[1]:.2f} {load_start[2]:.2f}"
     )
 
     with tempfile.TemporaryDirectory(prefix="bench_reproduce_") as tmp:
@@ -396,7 +467,8 @@ def main(argv: list[str] | None = None) -> int:
                       flush=True)
                 job = run_cli(
                     f"reproduce ({name}, {tree})",
-                    ["reproduce", "--out", str(run_dir), *extra],
+                    ["reproduce", "--out", str(run_dir), *extra,
+                     *(ours_extra if tree == "ours" else [])],
                     run_dir,
                     tree_cache,
                     log,
@@ -565,6 +637,8 @@ def main(argv: list[str] | None = None) -> int:
                 "benchmark": "reproduce",
                 "mode": mode,
                 "sweep": not args.no_sweep,
+                "busy_processes": args.load,
+                "seeds_ours": args.seeds,
                 "cold": cold,
                 "warm": warm,
                 "base": base_summary,

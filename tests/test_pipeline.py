@@ -2,17 +2,15 @@
 
 from __future__ import annotations
 
-import os
 import shutil
-import signal
 import subprocess
 import sys
-import time
 from pathlib import Path
 from typing import Any
 
 import pytest
 
+from store_helpers import kill_after_frames
 from subsymbolic.config import Config, load_config
 from subsymbolic.errors import InputError
 from subsymbolic.experiment.store import ResultsStore
@@ -78,37 +76,6 @@ def test_dask_local_cluster_gives_the_same_results(
     assert _comparable(rd.results()) == _comparable(serial_run.results())
 
 
-def _wal_frames(store: Path) -> int:
-    """Frames in the store's write-ahead log, read from its size: progress of a writing child
-    without opening a connection in this process (which could hold the log's index open)."""
-    wal = store.with_name(store.name + "-wal")
-    try:
-        with wal.open("rb") as fh:
-            header = fh.read(32)
-            size = wal.stat().st_size
-    except OSError:
-        return 0
-    if len(header) < 32:
-        return 0
-    page_size = int.from_bytes(header[8:12], "big")
-    return max(0, (size - 32) // (page_size + 24)) if page_size else 0
-
-
-def _kill_after_frames(child: subprocess.Popen[bytes], store: Path, frames: int) -> None:
-    """SIGKILL ``child`` once its store's log has grown by ``frames`` past its first frames."""
-    deadline = time.monotonic() + 300
-    first = 0
-    while child.poll() is None and time.monotonic() < deadline:
-        now = _wal_frames(store)
-        if first == 0:
-            first = now
-        elif now - first >= frames:
-            break
-        time.sleep(0.002)
-    os.kill(child.pid, signal.SIGKILL)
-    child.wait()
-
-
 def test_sigkill_midway_then_resume_gives_every_run_once(
     serial_run: RunDirectory, tmp_path: Path, tiny_config: Config
 ) -> None:
@@ -120,7 +87,7 @@ def test_sigkill_midway_then_resume_gives_every_run_once(
     for item in TINY_OVERRIDES:
         args += ["--set", item]
     child = subprocess.Popen(args, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    _kill_after_frames(child, rd.store_path, frames=6)
+    kill_after_frames(child, rd.store_path, frames=6)
     with ResultsStore(rd.store_path, tiny_config.fingerprint()) as store:
         killed_at = store.count()  # what the restarted experiment will find
     assert 0 < killed_at < 12, f"the child was killed after {killed_at} runs; expected midway"
@@ -155,7 +122,7 @@ def test_paper_experiment_killed_midway_ends_with_exactly_330_runs(
     ]
     child = subprocess.Popen(args, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     store = killed_dir / "results.sqlite"
-    _kill_after_frames(child, store, frames=150)
+    kill_after_frames(child, store, frames=150)
     with ResultsStore(store, paper.fingerprint()) as s:
         killed_at = s.count()
     assert 0 < killed_at < 330, f"killed after {killed_at} of 330 runs; expected midway"

@@ -4,7 +4,6 @@ the --quick study, SIGKILL and resume, a user's arena, finding a study next to a
 from __future__ import annotations
 
 import json
-import os
 import signal
 import subprocess
 import sys
@@ -14,6 +13,7 @@ from typing import Any
 
 import pytest
 
+from store_helpers import kill_after_frames
 from subsymbolic.config import Config, data_path, load_config
 from subsymbolic.errors import InputError
 from subsymbolic.experiment.study_files import StudyFiles, find_studies
@@ -303,21 +303,6 @@ def _done_cells(index: Path) -> int:
     return sum(1 for v in data.get("cells", {}).values() if v.get("done"))
 
 
-def _wal_frames(store: Path) -> int:
-    """Frames in a store's write-ahead log, read from its size (no connection opened here)."""
-    wal = store.with_name(store.name + "-wal")
-    try:
-        with wal.open("rb") as fh:
-            header = fh.read(32)
-            size = wal.stat().st_size
-    except OSError:
-        return 0
-    if len(header) < 32:
-        return 0
-    page_size = int.from_bytes(header[8:12], "big")
-    return max(0, (size - 32) // (page_size + 24)) if page_size else 0
-
-
 @pytest.mark.slow
 def test_sigkill_midway_then_resume_loses_and_repeats_nothing(tmp_path: Path) -> None:
     vary = "som.rows,som.cols=5;6;7"  # three conditions x two seeds: six cells
@@ -338,16 +323,8 @@ def test_sigkill_midway_then_resume_loses_and_repeats_nothing(tmp_path: Path) ->
     # cells run in order when serial: kill while the second cell commits its runs
     store = reference.cells[1].path.relative_to(reference.path)
     store = target / store / "results.sqlite"
-    first = 0
-    while child.poll() is None and time.monotonic() < deadline:
-        now = _wal_frames(store)
-        if first == 0:
-            first = now
-        elif now - first >= 4:
-            break
-        time.sleep(0.002)
-    os.kill(child.pid, signal.SIGKILL)
-    assert child.wait() == -signal.SIGKILL
+    kill_after_frames(child, store, frames=4)
+    assert child.returncode == -signal.SIGKILL
     study = _study(target, vary, base=base)
     finished = study.done()
     assert 1 <= len(finished) < 6, f"killed after {len(finished)} of 6 cells; expected midway"

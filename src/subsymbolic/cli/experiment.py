@@ -218,10 +218,13 @@ def _run_phases(
             f"{kept} more); the report judges every claim over all of them"
         )
     if report:
+        from subsymbolic.report.report import headline
+
         console.print(
             f"report: [bold]{escape(str(rd.report_html_path))}[/] "
             f"(and {escape(rd.report_md_path.name)})"
         )
+        console.print(f"[bold]verdict:[/] {escape(headline(rd.path))}")
     console.print(f"done in {time.perf_counter() - t0:.1f} s")
 
 

@@ -356,8 +356,14 @@ def similar_claim(ctx: ClaimContext) -> tuple[Judgement, str]:
 
 
 def table1_claim(ctx: ClaimContext) -> tuple[Judgement, str]:
-    inside = total = 0
+    """ "Table 1 agrees": the paper's 15 values against our Wilson intervals per task and
+    planner, the runs of every exploration of a task pooled into its cell."""
+    by_task: dict[int, dict[str, list[Result]]] = {}
     for (_, t), cell in ctx.strata.items():
+        for p, runs in cell.items():
+            by_task.setdefault(t, {}).setdefault(p, []).extend(runs)
+    inside = total = 0
+    for t, cell in sorted(by_task.items()):
         for p in PAPER_PLANNERS:
             runs = cell.get(p, [])
             paper = PAPER_FAILURE_RATE.get(t, {}).get(p)

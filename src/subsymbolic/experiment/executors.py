@@ -43,7 +43,7 @@ from concurrent.futures.process import BrokenProcessPool
 from multiprocessing.reduction import ForkingPickler
 from typing import TYPE_CHECKING, Any, Literal
 
-from subsymbolic.cores import usable_cores
+from subsymbolic.cores import worker_budget
 from subsymbolic.errors import InputError, SubsymbolicError
 from subsymbolic.experiment.specs import RunSpec, pending_specs
 from subsymbolic.processes import (
@@ -145,7 +145,8 @@ def run_all(
         Default: ``"dask"`` when ``scheduler`` is given, else ``"processes"``.
     workers
         Local worker processes (``"processes"``, and ``"dask"`` with ``scheduler="local"``);
-        default: the usable CPU cores. Ignored for a remote scheduler.
+        default: the free CPU cores (:func:`subsymbolic.cores.worker_budget`). Ignored for a
+        remote scheduler.
     scheduler
         ``"tcp://host:8786"``-style address of a running Dask scheduler, or ``"local"`` for a
         ``LocalCluster`` of ``workers`` single-threaded processes.
@@ -326,7 +327,7 @@ def _run_processes(
         return
     _check_picklable(fn, "run function")
     _check_picklable(payload, "payload")
-    n_workers = min(workers or usable_cores(), len(specs))
+    n_workers = min(workers, len(specs)) if workers else worker_budget(limit=len(specs))
     context = worker_context()
     quiet_resource_tracker()
     # the fork server imports the run function's module and the payload's type's once
@@ -424,7 +425,7 @@ def _run_dask(
     try:
         if address == "local":
             cluster = LocalCluster(
-                n_workers=workers or usable_cores(),
+                n_workers=workers or worker_budget(),
                 threads_per_worker=1,
                 processes=True,
                 dashboard_address=":0",

@@ -19,7 +19,7 @@ from pydantic import ValidationError
 
 from subsymbolic.actions import ACTION_NAMES, N_ACTIONS
 from subsymbolic.config import RbfConfig
-from subsymbolic.cores import usable_cores
+from subsymbolic.cores import worker_budget
 from subsymbolic.errors import InputError, format_validation_error
 from subsymbolic.estimator import Estimator, check_is_fitted
 from subsymbolic.io import atomic_save_npz, load_npz, parse_json
@@ -147,11 +147,15 @@ def _fit_all(
     Each network has its own Generator and data, and the Numba kernels release the GIL, so the
     fits run in parallel and give exactly the weights of fitting one after another. The largest
     networks start first (longest job first), so the last one to finish is a small one and no
-    core waits long for it. ``done(i)`` is called as job ``i`` finishes.
+    core waits long for it. ``done(i)`` is called as job ``i`` finishes. ``n_jobs`` None: the
+    free cores (:func:`subsymbolic.cores.worker_budget`).
     """
-    workers = usable_cores() if n_jobs is None else int(n_jobs)
-    if workers < 1:
+    if n_jobs is not None and int(n_jobs) < 1:
         raise InputError(f"n_jobs must be at least 1, got {n_jobs}", "n_jobs")
+    if len(jobs) <= 1:
+        workers = 1
+    else:
+        workers = worker_budget(limit=len(jobs)) if n_jobs is None else int(n_jobs)
 
     def fit(i: int) -> RBFNetwork:
         net, sub = jobs[i]
@@ -227,7 +231,7 @@ class PerceptionPredictor(Estimator):
         Generator or seed; each action gets its own child stream (split, then network).
     n_jobs
         Networks trained at the same time, in threads (the Numba kernels release the GIL);
-        ``None`` uses every usable core. Results do not depend on it.
+        ``None`` uses the free cores. Results do not depend on it.
 
     Attributes
     ----------

@@ -66,7 +66,7 @@ def sweep_hidden_units(
     progress
         Called as ``progress(done, total, label)`` after each (action, size) pair.
     n_jobs
-        Networks trained at the same time, in threads; ``None`` uses every usable core. The
+        Networks trained at the same time, in threads; ``None`` uses the free cores. The
         table does not depend on it.
     fitted
         Optional :class:`PerceptionPredictor` fitted with the same triples, ``config`` and

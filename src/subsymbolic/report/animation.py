@@ -24,6 +24,7 @@ Examples
 from __future__ import annotations
 
 import base64
+import functools
 import html
 import io
 import json
@@ -54,6 +55,7 @@ from subsymbolic.io import atomic_write_bytes, atomic_write_text
 from subsymbolic.planning.planners import Plan
 from subsymbolic.report.map_figure import link_segments
 from subsymbolic.report.png import encode_png
+from subsymbolic.report.render_pool import background_workers, run_in_background
 from subsymbolic.world import World
 from subsymbolic.world.drawing import TRAJECTORY_COLOUR, plot_arena, pose_glyph
 
@@ -66,6 +68,7 @@ __all__ = [
     "replay",
     "replay_run",
     "write_animation",
+    "write_step_throughs",
 ]
 
 #: The files :func:`write_animation` writes, by suffix.
@@ -590,3 +593,37 @@ def gif_bytes(frames: np.ndarray, fps: float) -> bytes:
     images[0].save(buf, format="GIF", save_all=True, append_images=images[1:],
                    duration=max(20, round(1000.0 / fps)), loop=0)
     return buf.getvalue()
+
+
+def write_step_throughs(config: Config, tasks: Sequence[Task], model: Any, arena: Any,
+                        runs: Sequence[tuple[Mapping[str, Any], Path]], *,
+                        dpi: int = 64) -> None:
+    """Write the HTML step-through of each ``(stored run, page path)``: the report's example runs.
+
+    Inside :func:`~subsymbolic.report.render_pool.background_rendering` the runs are shared
+    among the renderers. A run whose replay does not repeat the stored record gets no page (an
+    old page of that name is removed): a step-through of another run would mislead.
+
+    Examples
+    --------
+    >>> # write_step_throughs(config, tasks, model, arena, [(row, Path("figures/run_t1_rbf.html"))])
+    """
+    items = list(runs)
+    shares = max(1, min(background_workers(), len(items)))
+    for k in range(shares):
+        share = items[k::shares]
+        if share:
+            run_in_background(
+                functools.partial(_write_pages, config, tasks, model, arena, share, dpi),
+                f"{share[0][1].name} and {len(share) - 1} more", figures=len(share))
+
+
+def _write_pages(config: Config, tasks: Sequence[Task], model: Any, arena: Any,
+                 share: Sequence[tuple[Mapping[str, Any], Path]], dpi: int) -> None:
+    for row, page in share:
+        try:
+            steps = StepThrough(replay(config, tasks, model, arena, row), dpi=dpi, header=False)
+        except InputError:
+            page.unlink(missing_ok=True)
+            continue
+        write_animation(steps, page)

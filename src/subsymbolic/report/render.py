@@ -102,6 +102,9 @@ def render_html(report: Report, base: str | os.PathLike[str]) -> str:
         links = f' <a href="{png}">PNG</a>'
         if (root / Path(im.path).with_suffix(".pdf")).exists():
             links += f' · <a href="{pdf}">PDF</a>'
+        steps = Path(im.path).with_suffix(".html")  # a run's step-through (report.animation)
+        if (root / steps).exists():
+            links += f' · <a href="{html.escape(str(steps))}">step-through</a>'
         return (f'<figure><a href="{png}"><img src="{_data_uri(root / im.path)}" '
                 f'alt="{html.escape(im.caption)}"></a>'
                 f'<figcaption>{_html_inline(im.caption)} <span class="full">full size:{links}'

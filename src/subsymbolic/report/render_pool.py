@@ -2,9 +2,9 @@
 
 Inside :func:`background_rendering` the rendering of every figure saved
 (:func:`subsymbolic.report.saver.save_figure`), most of a figure's cost, happens in forked child
-processes, at most one per usable core, while the caller builds the next figures: a child
-inherits the finished figures in memory (nothing is pickled or sent), renders them, writes the
-files atomically and exits; leaving the block waits for every child and raises if one failed.
+processes, at most one per free core (:func:`subsymbolic.cores.worker_budget`), while the
+caller builds the next figures: a child inherits the finished figures in memory (nothing is
+pickled or sent), renders them, writes the files atomically and exits; leaving the block waits for every child and raises if one failed.
 The files are byte for byte those of rendering in the caller. The children are started by
 :class:`subsymbolic.processes.ForkedChildren` and follow its fork rule: they draw with the
 Matplotlib backends imported before the first fork and write files, nothing else.
@@ -29,7 +29,7 @@ import sys
 from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
 
-from subsymbolic.cores import usable_cores
+from subsymbolic.cores import worker_budget
 from subsymbolic.errors import SubsymbolicError
 from subsymbolic.io import write_group
 from subsymbolic.processes import ForkedChildren, can_fork
@@ -199,7 +199,7 @@ def background_rendering(workers: int | None = None, *,
                          hold: bool = False) -> Iterator[RenderPool]:
     """Render the figures saved inside the block in forked processes, several at once.
 
-    Yields the block's :class:`RenderPool` (default: one renderer per usable core). Where
+    Yields the block's :class:`RenderPool` (default: one renderer per free core). Where
     ``os.fork`` is missing (Windows) or ``workers`` is 1, figures are rendered in the caller as
     usual. Blocks do not nest (an inner block yields the outer one's pool). On leaving, every
     child has finished; a child that failed raises :class:`~subsymbolic.errors.SubsymbolicError`
@@ -227,7 +227,7 @@ def background_rendering(workers: int | None = None, *,
     if outer is not None:
         yield outer
         return
-    n = usable_cores() if workers is None else int(workers)
+    n = worker_budget() if workers is None else int(workers)
     pool = RenderPool(n, held=hold, fork=n > 1)
     if pool.forking:
         # the renderers load no module (the fork rule): the backends before the first fork,

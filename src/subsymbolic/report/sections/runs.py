@@ -10,23 +10,55 @@ from typing import Any
 
 from subsymbolic.experiment.success import GOAL_UNIT, Reading, arrival_reading
 from subsymbolic.experiment.tasks import Task
+from subsymbolic.report.animation import write_step_throughs
 from subsymbolic.report.arena_figures import RunPlot, plot_runs
 from subsymbolic.report.blocks import FigureJob, Gallery, Heading, Image, Paragraph, Report
 from subsymbolic.report.sections import ReportInputs, rel
 from subsymbolic.report.sections.front import TITLE
 
-__all__ = ["STEP", "choose_run", "example_runs", "trajectories"]
+__all__ = ["STEP", "STEPS", "choose_run", "example_runs", "trajectories"]
 
 #: The name of the example runs' figure job (drawn first, see
 #: :func:`subsymbolic.report.report.write_report`).
 STEP = "trajectories"
+#: The name of the example runs' step-throughs job (it needs the model: drawn after it is read).
+STEPS = "step-throughs"
 
 
 def trajectories(inputs: ReportInputs) -> Report:
-    """:func:`example_runs` of a report's inputs."""
-    return example_runs(inputs.results, inputs.tasks, inputs.planners, inputs.arena,
-                        inputs.figures_dir, inputs.config.robot.radius_m,
-                        arrival_reading(inputs.config.experiment))
+    """:func:`example_runs` of a report's inputs, and a step-through page of each example run
+    (``run_t<task>_<planner>.html`` beside its figure:
+    :func:`subsymbolic.report.animation.write_step_throughs`)."""
+    arrival = arrival_reading(inputs.config.experiment)
+    part = example_runs(inputs.results, inputs.tasks, inputs.planners, inputs.arena,
+                        inputs.figures_dir, inputs.config.robot.radius_m, arrival)
+    pages = [(chosen, inputs.figures_dir / f"run_t{task.number}_{p}.html")
+             for task, p, chosen, _ in _chosen(inputs.results, inputs.tasks, inputs.planners,
+                                               arrival)]
+    if pages:
+        part.figures.append(FigureJob(STEPS, functools.partial(
+            write_step_throughs, inputs.config, inputs.tasks, inputs.model, inputs.arena, pages)))
+        part.add(Paragraph(
+            "Each example run can be stepped through: figures/run_t<task>_<planner>.html (the "
+            "'step-through' link under its figure) shows every step, with a slider and "
+            "play/pause: the robot and its sonar cones, the trail, the action taken, and on the "
+            "map the perceived unit, the goal unit and the plan (guessed links dashed). The plans "
+            "come from replaying the run from its seed; a run whose replay does not repeat the "
+            "stored one gets no page. Any run: `subsymbolic animate RUN_DIR --task T --planner P "
+            "--run R --out FILE` (.html, .gif or .mp4)."))
+    return part
+
+
+def _chosen(results: Sequence[dict[str, Any]], tasks: Sequence[Task], planners: Sequence[str],
+            arrival: Reading) -> list[tuple[Task, str, dict[str, Any], str]]:
+    """The example run of each task and planner with runs: ``(task, planner, run, why)``."""
+    out = []
+    for task in tasks:
+        for p in planners:
+            cell = [r for r in results if int(r["task"]) == task.number and r["planner"] == p]
+            if cell:
+                out.append((task, p, *choose_run(cell, arrival)))
+    return out
 
 
 def choose_run(cell: Sequence[dict[str, Any]], arrival: Reading) -> tuple[dict[str, Any], str]:
@@ -92,17 +124,12 @@ def example_runs(results: Sequence[dict[str, Any]], tasks: Sequence[Task],
     """
     runs: list[RunPlot] = []
     captions: list[str] = []
-    for task in tasks:
-        for p in planners:
-            cell = [r for r in results if int(r["task"]) == task.number and r["planner"] == p]
-            if not cell:
-                continue
-            chosen, why = choose_run(cell, arrival)
-            outcome, aliased = _outcome(chosen, arrival)
-            runs.append(RunPlot(chosen, task.start, task.goal,
-                                figures_dir / f"run_t{task.number}_{p}.png",
-                                outcome=outcome, aliased=aliased))
-            captions.append(f"Task {task.number}, {p}, run {chosen['run']} ({why}).")
+    for task, p, chosen, why in _chosen(results, tasks, planners, arrival):
+        outcome, aliased = _outcome(chosen, arrival)
+        runs.append(RunPlot(chosen, task.start, task.goal,
+                            figures_dir / f"run_t{task.number}_{p}.png",
+                            outcome=outcome, aliased=aliased))
+        captions.append(f"Task {task.number}, {p}, run {chosen['run']} ({why}).")
     part = Report(TITLE)
     part.figures.append(FigureJob(STEP, functools.partial(plot_runs, arena, runs,
                                                           robot_radius_m=robot_radius_m)))
