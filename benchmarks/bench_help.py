@@ -3,8 +3,10 @@
 Each figure is the median wall clock of ``--runs`` fresh subprocesses (``python -m subsymbolic
 [COMMAND ...] --help``, or ``--version``), after one untimed warm-up run of the same command (so
 Python's byte-code and the operating system's file cache are warm: what a user sees from the
-second call on). The commands are every command and command group of the command line, read from
-the Typer application in a subprocess of each tree.
+second call on). Beside it, the median CPU time (user + system) of those runs: on a busy machine
+the wall clock grows with the load, the CPU time hardly, so it is what an idle machine's wall
+clock comes close to. The commands are every command and command group of the command line,
+read from the Typer application in a subprocess of each tree.
 
 With ``--base DIR`` (a checkout of an earlier commit, e.g. ``git archive HEAD | tar -x -C
 /tmp/base``) the same commands of the earlier code run too (``PYTHONPATH=DIR/src``), each run of
@@ -25,6 +27,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import resource
 import statistics
 import subprocess
 import sys
@@ -71,14 +74,18 @@ def list_commands(src: Path | None) -> list[tuple[str, ...]]:
     return [tuple(p) for p in json.loads(out.stdout)]
 
 
-def time_once(args: list[str], src: Path | None) -> float:
-    """Seconds of one ``python -m subsymbolic *args`` (output discarded; it must succeed)."""
+def time_once(args: list[str], src: Path | None) -> tuple[float, float]:
+    """Wall and CPU seconds of one ``python -m subsymbolic *args`` (output discarded; it must
+    succeed)."""
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
     t0 = time.perf_counter()
     subprocess.run(
         [sys.executable, "-m", "subsymbolic", *args], env=job_env(src), check=True,
         stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
     )
-    return time.perf_counter() - t0
+    wall = time.perf_counter() - t0
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return wall, (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
 
 
 def label(args: list[str]) -> str:
@@ -115,30 +122,37 @@ def main(argv: list[str] | None = None) -> int:
         in_base = base_src is not None and (job == ["--version"] or tuple(job[:-1]) in base_cmds)
         trees: list[Path | None] = [base_src, None] if in_base else [None]
         times: dict[str, list[float]] = {"base": [], "ours": []}
+        cpu: dict[str, list[float]] = {"base": [], "ours": []}
         for src in trees:  # warm-up: byte-code, the file cache
             time_once(job, src)
         for _ in range(args.runs):
             for src in trees:  # interleaved: both trees see the same load
-                times["ours" if src is None else "base"].append(time_once(job, src))
+                wall, used = time_once(job, src)
+                times["ours" if src is None else "base"].append(wall)
+                cpu["ours" if src is None else "base"].append(used)
         ours = statistics.median(times["ours"])
         base = statistics.median(times["base"]) if times["base"] else None
         rows.append({"command": label(job), "ours_s": ours, "base_s": base,
+                     "ours_cpu_s": statistics.median(cpu["ours"]),
+                     "base_cpu_s": statistics.median(cpu["base"]) if cpu["base"] else None,
                      "ours_runs_s": times["ours"], "base_runs_s": times["base"],
                      "speedup": None if base is None else base / ours,
                      "pass": ours <= TARGET_S})
+        print(f"  {label(job)}: {ours:.2f} s", flush=True)
     load_end = os.getloadavg()
 
     width = max(len(r["command"]) for r in rows) + 2
-    head = f"{'command':<{width}}{'ours s':>8}"
+    head = f"{'command':<{width}}{'ours s':>8}{'CPU s':>7}"
     if base_src is not None:
-        head += f"{'base s':>8}{'speed-up':>10}"
+        head += f"{'base s':>8}{'CPU s':>7}{'speed-up':>10}"
     print("\n" + head + f"{'target':>8}{'status':>8}")
     for r in rows:
-        line = f"{r['command']:<{width}}{r['ours_s']:>8.2f}"
+        line = f"{r['command']:<{width}}{r['ours_s']:>8.2f}{r['ours_cpu_s']:>7.2f}"
         if base_src is not None:
             earlier = "n/a" if r["base_s"] is None else f"{r['base_s']:.2f}"
+            earlier_cpu = "n/a" if r["base_cpu_s"] is None else f"{r['base_cpu_s']:.2f}"
             ratio = "n/a" if r["speedup"] is None else f"{r['speedup']:.1f}x"
-            line += f"{earlier:>8}{ratio:>10}"
+            line += f"{earlier:>8}{earlier_cpu:>7}{ratio:>10}"
         print(line + f"{'<= ' + format(TARGET_S, 'g'):>8}{'pass' if r['pass'] else 'FAIL':>8}")
     slowest = max(rows, key=lambda r: r["ours_s"])
     print(f"\nslowest: {slowest['command']} {slowest['ours_s']:.2f} s; load average at the end "

@@ -420,14 +420,14 @@ def main(argv: list[str] | None = None) -> int:
         parser.error("--timeout must be positive and --repeats at least 1")
     if args.load < 0 or (args.seeds is not None and args.seeds < 1):
         parser.error("--load must be at least 0 and --seeds at least 1")
+    if args.base is not None and not (args.base / "src" / "subsymbolic").is_dir():
+        parser.error(f"--base {args.base}: no src/subsymbolic there")
     with BusyLoad(args.load):
         return _bench(args)
 
 
 def _bench(args: argparse.Namespace) -> int:
     """The benchmark proper (``main``'s, inside its busy load)."""
-    if args.base is not None and not (args.base / "src" / "subsymbolic").is_dir():
-        parser.error(f"--base {args.base}: no src/subsymbolic there")
 
     load_start = os.getloadavg()
     mode = "quick" if args.quick else "paper"
@@ -448,7 +448,7 @@ def _bench(args: argparse.Namespace) -> int:
         base_jobs: dict[str, Job] = {}
         loads: dict[str, float] = {}
         trees: list[tuple[str, dict[str, str] | None]] = [("ours", None)]
-        ours_src = Path(__import__("subsymbolic").__file__).resolve().parents[1]
+        ours_src = Path(str(__import__("subsymbolic").__file__)).resolve().parents[1]
         sources = [ours_src]
         if args.base is not None:
             trees = [("base", {"PYTHONPATH": str(args.base.resolve() / "src")}), ("ours", None)]

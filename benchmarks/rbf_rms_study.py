@@ -38,14 +38,11 @@ from subsymbolic.actions import ACTION_NAMES
 from subsymbolic.config import RbfConfig, load_config
 from subsymbolic.experience import Experience
 from subsymbolic.prediction.baselines import baseline_rms
-from subsymbolic.prediction.network import RBFNetwork, gaussian_activations
+from subsymbolic.prediction.network import RBFNetwork
 from subsymbolic.prediction.predictor import _subsets
+from subsymbolic.prediction.rbf_math import gaussian_activations, rms
 from subsymbolic.presets import SWEEP_SIZES
 from subsymbolic.seeding import phase_rng
-
-
-def _rms(a: np.ndarray, b: np.ndarray) -> float:
-    return float(np.sqrt(np.mean((a - b) ** 2)))
 
 
 def _network(size: int, cfg: RbfConfig, rng: np.random.Generator, **changes: Any) -> RBFNetwork:
@@ -72,8 +69,8 @@ def _diagnose(net: RBFNetwork, X_val: np.ndarray, Y_val: np.ndarray) -> dict[str
         "max_phi_med": float(np.median(top)),
         "sum_phi_med": float(np.median(phi.sum(axis=1))),
         "uncovered": float(np.mean(~covered)),
-        "rms_covered": _rms(pred[covered], Y_val[covered]) if covered.any() else math.nan,
-        "rms_uncovered": _rms(pred[~covered], Y_val[~covered]) if (~covered).any() else math.nan,
+        "rms_covered": rms(pred[covered], Y_val[covered]) if covered.any() else math.nan,
+        "rms_uncovered": rms(pred[~covered], Y_val[~covered]) if (~covered).any() else math.nan,
         "out_norm": float(np.linalg.norm(pred, axis=1).mean()),
         "target_norm": float(np.linalg.norm(Y_val, axis=1).mean()),
     }

@@ -313,3 +313,55 @@ def test_constructor_raises_on_bad_input() -> None:
     arrays["action"][0] = 7
     with pytest.raises(InputError, match="unknown action id 7"):
         Experience(**arrays, metadata={"source": "simulation"})
+
+
+# --------------------------------------------------------------------------------------------
+# The number of actions is the data's
+# --------------------------------------------------------------------------------------------
+
+
+def test_a_dataset_without_an_action_count_has_the_sonar_robots_four(tmp_path: Path) -> None:
+    # written as every dataset was before datasets said how many actions they have
+    path = _write_raw(tmp_path / "old.npz", _valid_arrays())
+    exp = Experience.load(path)
+    assert "n_actions" not in exp.metadata
+    assert exp.n_actions == 4 and exp.action_names == ACTION_NAMES
+    assert exp.action_counts().shape == (4,)
+
+
+@pytest.mark.parametrize("n_actions", [3, 6])
+def test_a_dataset_with_its_own_action_count_round_trips(tmp_path: Path, n_actions: int) -> None:
+    arrays = _valid_arrays(n=12)
+    arrays["action"] = np.arange(12) % n_actions
+    names = [f"move {i}" for i in range(n_actions)]
+    meta = {"source": "simulation", "n_actions": n_actions, "action_names": names}
+    exp = Experience(**arrays, metadata=meta)
+    back = Experience.load(exp.save(tmp_path / "data.npz"))
+    assert back.n_actions == n_actions and back.action_names == tuple(names)
+    assert back.action_counts().tolist() == np.bincount(arrays["action"]).tolist()
+    assert back.subset(n_actions - 1).metadata["subset_action"] == names[-1]
+    with pytest.raises(ValueError, match=f"ids are 0..{n_actions - 1}"):
+        back.subset(n_actions)
+    unnamed = Experience(**arrays, metadata={"source": "simulation", "n_actions": n_actions})
+    assert unnamed.action_names == tuple(f"action {i}" for i in range(n_actions))
+
+
+@pytest.mark.parametrize(
+    ("meta", "action", "expected"),
+    [
+        ({"n_actions": 3}, 3, "unknown action id 3 (sample 0); ids are 0..2"),
+        ({"n_actions": 0}, 0, "metadata 'n_actions' must be an integer 1..127, got 0"),
+        ({"n_actions": True}, 0, "metadata 'n_actions' must be an integer"),
+        ({"n_actions": "6"}, 0, "metadata 'n_actions' must be an integer"),
+        ({"n_actions": 3, "action_names": ["a", "b"]}, 0, "must be a list of 3 names"),
+        ({"action_names": ["a", "b", "c", ""]}, 0, "must be a list of 4 names"),
+    ],
+)
+def test_load_rejects_a_bad_action_count(
+    tmp_path: Path, meta: dict[str, Any], action: int, expected: str
+) -> None:
+    arrays = _valid_arrays()
+    arrays["action"] = np.full(4, action)
+    full = {"source": "simulation", "format": "subsymbolic.experience", "format_version": 1,
+            **meta}
+    assert expected in _load_error(_write_raw(tmp_path / "n.npz", arrays, full))

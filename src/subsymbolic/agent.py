@@ -17,7 +17,9 @@ from typing import Any
 
 import numpy as np
 
+from subsymbolic.actions import N_ACTIONS
 from subsymbolic.angles import heading_difference_deg
+from subsymbolic.errors import InputError
 from subsymbolic.model import Model
 from subsymbolic.planning.planners import Plan, Planner
 from subsymbolic.plugins import foreign_origin, plugin_guard
@@ -183,10 +185,22 @@ def run_task(
     -------
     RunRecord
 
+    Raises
+    ------
+    InputError
+        The model's actions are not the sonar robot's four (a Gymnasium environment's model
+        runs in its environment: :func:`subsymbolic.gym.run_env_episode`).
+
     Examples
     --------
     >>> # record = run_task(model.world(), model, "rbf", start, goal, np.random.default_rng(0))
     """
+    if model.experience.n_actions != N_ACTIONS:
+        raise InputError(
+            f"the model knows {model.experience.n_actions} actions, but the robot's world "
+            f"executes its {N_ACTIONS} (forward, backward, left, right); run it in the "
+            "environment it was explored in (--env)"
+        )
     the_planner = model.planner(planner) if isinstance(planner, str) else planner
     limit = model.config.experiment.time_limit_s if time_limit_s is None else time_limit_s
     return run_episode(

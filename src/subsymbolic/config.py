@@ -26,7 +26,7 @@ from pydantic import (
     model_validator,
 )
 
-from subsymbolic.errors import InputError, format_validation_error
+from subsymbolic.errors import InputError, check_digits, format_validation_error
 from subsymbolic.plugins import BUILTIN_PLANNER_NAMES, planner_names
 
 
@@ -230,9 +230,24 @@ class RbfConfig(_Section):
     )
     bias: bool = Field(False, description="chosen: the paper names no bias unit")
 
-    def hidden_units(self) -> tuple[int, int, int, int]:
-        """Hidden units per action, in action-id order."""
-        return (self.hidden_forward, self.hidden_backward, self.hidden_left, self.hidden_right)
+    def hidden_units(self, n_actions: int = 4) -> tuple[int, ...]:
+        """Hidden units per action, in action-id order.
+
+        The sonar robot's four actions have the four named sizes (forward, backward, left,
+        right); data with any other number of actions (a Gymnasium environment's) give every
+        action's network ``hidden_forward`` units.
+
+        Examples
+        --------
+        >>> RbfConfig().hidden_units(), RbfConfig(hidden_forward=30).hidden_units(3)
+        ((250, 250, 200, 200), (30, 30, 30))
+        """
+        n = int(n_actions)
+        if n < 1:
+            raise ValueError(f"n_actions must be at least 1, got {n_actions}")
+        if n == 4:
+            return (self.hidden_forward, self.hidden_backward, self.hidden_left, self.hidden_right)
+        return (self.hidden_forward,) * n
 
 
 class NeighbourhoodPlannerConfig(_Section):
@@ -438,6 +453,7 @@ def parse_override(text: str) -> tuple[str, Any]:
     key, raw = (s.strip() for s in text.split("=", 1))
     if not key or any(not part.isidentifier() for part in key.split(".")):
         raise InputError(f"override {text!r} has an invalid key {key!r}")
+    check_digits(raw, f"override {key!r}: the value", "--set")
     try:
         value = tomllib.loads(f"v = {raw}")["v"]
     except tomllib.TOMLDecodeError:

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import errno
 import os
+import re
 from os import PathLike
 from pathlib import Path
 from typing import Final
@@ -42,6 +43,38 @@ class InputError(SubsymbolicError, ValueError):
 
     def __str__(self) -> str:
         return f"{self.path}: {self.message}" if self.path else self.message
+
+
+#: The most digits a whole number read from a file or an argument may have (Python's own limit
+#: for ``int()`` is 4,300, with a message of its own); checked by :func:`check_digits`.
+MAX_INT_DIGITS: Final = 100
+
+_DIGIT_RUN: Final = re.compile(rf"[0-9]{{{MAX_INT_DIGITS + 1},}}")
+
+
+def check_digits(
+    text: str, what: str, path: str | PathLike[str] | None = None
+) -> str:
+    """Refuse ``text`` if it holds a run of more than :data:`MAX_INT_DIGITS` digits.
+
+    Call it before ``int()`` (or a parser that calls it) on text from a file or an argument.
+
+    Examples
+    --------
+    >>> check_digits("ir12", "column")
+    'ir12'
+    >>> check_digits("ir" + "9" * 200, "column", "log.csv")
+    Traceback (most recent call last):
+    ...
+    subsymbolic.errors.InputError: log.csv: column 'ir99999999999999999999...' has a number of \
+more than 100 digits
+    """
+    if _DIGIT_RUN.search(text):
+        shown = text if len(text) <= 24 else text[:22] + "..."
+        raise InputError(
+            f"{what} {shown!r} has a number of more than {MAX_INT_DIGITS} digits", path
+        )
+    return text
 
 
 def format_validation_error(error: object) -> str:

@@ -3,8 +3,13 @@
 An experience is a set of perception-action-perception triples (paper, section 4.2) with the true
 poses, the reset flags and the action durations; it is saved as a deterministic ``.npz`` file with
 JSON metadata (``docs/dataset-format.md``). It comes from the simulator
-(:func:`subsymbolic.exploration.explore`) or from a real robot's CSV log
-(:meth:`Experience.from_csv`, parsed by :mod:`subsymbolic.robot_log`).
+(:func:`subsymbolic.exploration.explore`), from a real robot's CSV log
+(:meth:`Experience.from_csv`, parsed by :mod:`subsymbolic.robot_log`) or from a Gymnasium
+environment (:func:`subsymbolic.gym.explore_env`).
+
+The number of actions is the data's: ``metadata["n_actions"]`` (with ``metadata["action_names"]``)
+where a dataset says it -- a Gymnasium environment's datasets do --, else the sonar robot's four
+(:data:`~subsymbolic.actions.N_ACTIONS`; every dataset of the simulator, a CSV log or a ROS bag).
 """
 
 from __future__ import annotations
@@ -17,7 +22,7 @@ from typing import Any
 
 import numpy as np
 
-from subsymbolic.actions import ACTION_NAMES, N_ACTIONS, Action
+from subsymbolic.actions import N_ACTIONS, Action, default_action_names
 from subsymbolic.errors import InputError
 from subsymbolic.io import load_npz, save_npz_with_metadata, split_metadata
 from subsymbolic.robot_log import read_csv_log
@@ -126,12 +131,13 @@ def _validate(
             row = int(np.argwhere(arr < 0)[0, 0])
             raise _fail(f"array {name!r} has a negative range (sample {row})", path)
 
-    bad = (action < 0) | (action >= N_ACTIONS)
+    n_actions = _metadata_n_actions(metadata, path)
+    bad = (action < 0) | (action >= n_actions)
     if bad.any():
         row = int(np.flatnonzero(bad)[0])
         raise _fail(
             f"array 'action' has unknown action id {int(action[row])} (sample {row}); "
-            f"ids are 0..{N_ACTIONS - 1}",
+            f"ids are 0..{n_actions - 1}",
             path,
         )
 
@@ -148,6 +154,14 @@ def _validate(
     out["action"] = action.astype(np.int8)
     out["reset"] = reset
     return out
+
+
+def _metadata_n_actions(metadata: Mapping[str, Any], path: str | os.PathLike[str] | None) -> int:
+    """``metadata["n_actions"]`` (checked), else the sonar robot's four."""
+    n = metadata.get("n_actions", N_ACTIONS)
+    if isinstance(n, bool) or not isinstance(n, int) or not 1 <= n <= 127:
+        raise _fail(f"metadata 'n_actions' must be an integer 1..127, got {n!r}", path)
+    return n
 
 
 def _validate_metadata(metadata: Any, path: str | os.PathLike[str] | None) -> dict[str, Any]:
@@ -172,6 +186,16 @@ def _validate_metadata(metadata: Any, path: str | os.PathLike[str] | None) -> di
     source = meta.get("source")
     if source not in SOURCES:
         raise _fail(f"metadata 'source' must be one of {', '.join(SOURCES)}, got {source!r}", path)
+    names = meta.get("action_names")
+    if names is not None:
+        n = _metadata_n_actions(meta, path)
+        if (
+            not isinstance(names, list)
+            or len(names) != n
+            or not all(isinstance(v, str) and v for v in names)
+        ):
+            raise _fail(f"metadata 'action_names' must be a list of {n} names (one per action)",
+                        path)
     return meta
 
 
@@ -197,7 +221,9 @@ class Experience:
     before : ndarray of shape (N, S), float64
         Ranges in metres sensed before each action.
     action : ndarray of shape (N,), int8
-        Action ids 0..3 (:class:`subsymbolic.actions.Action`).
+        Action ids ``0 .. n_actions - 1``: the sonar robot's 0..3
+        (:class:`subsymbolic.actions.Action`), or a Gymnasium environment's actions in the order
+        of ``metadata["env_actions"]``.
     after : ndarray of shape (N, S), float64
         Ranges in metres sensed after each action.
     pose_before, pose_after : ndarray of shape (N, 3), float64
@@ -208,8 +234,10 @@ class Experience:
     duration_s : ndarray of shape (N,), float64
         Simulated (or logged) time each action took. NaN only for CSV logs without durations.
     metadata : dict
-        JSON-serialisable facts: ``source`` ("simulation" or "csv"), ``arena``, ``robot``,
-        ``seed``, ``steps``, ``resets``, ``version`` and more (``docs/dataset-format.md``).
+        JSON-serialisable facts: ``source`` ("simulation", "csv" or "rosbag"), ``arena``,
+        ``robot``, ``seed``, ``steps``, ``resets``, ``version``, for data with another number of
+        actions than the sonar robot's four ``n_actions`` and ``action_names``, and more
+        (``docs/dataset-format.md``).
 
     Examples
     --------
@@ -219,8 +247,8 @@ class Experience:
     ...     pose_before=np.zeros((2, 3)), pose_after=np.zeros((2, 3)),
     ...     reset=np.array([False, False]), duration_s=np.array([3.5, 2.3]),
     ...     metadata={"source": "simulation"})
-    >>> len(exp), exp.n_sensors, exp.action.dtype
-    (2, 16, dtype('int8'))
+    >>> len(exp), exp.n_sensors, exp.action.dtype, exp.n_actions
+    (2, 16, dtype('int8'), 4)
     """
 
     before: np.ndarray
@@ -253,12 +281,36 @@ class Experience:
         """Number of range sensors ``S`` in each perception."""
         return int(self.before.shape[1])
 
+    @property
+    def n_actions(self) -> int:
+        """Number of actions: ``metadata["n_actions"]``, else the sonar robot's four.
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> exp = Experience(np.ones((2, 3)), np.array([0, 5]), np.ones((2, 3)),
+        ...                  np.zeros((2, 3)), np.zeros((2, 3)), np.zeros(2, bool), np.ones(2),
+        ...                  metadata={"source": "simulation", "n_actions": 6})
+        >>> exp.n_actions, exp.action_counts().tolist()
+        (6, [1, 0, 0, 0, 0, 1])
+        """
+        return _metadata_n_actions(self.metadata, None)
+
+    @property
+    def action_names(self) -> tuple[str, ...]:
+        """Names of the action ids: ``metadata["action_names"]`` (a Gymnasium environment's),
+        else :func:`~subsymbolic.actions.default_action_names` (the sonar robot's four)."""
+        names = self.metadata.get("action_names")
+        if names is not None:
+            return tuple(str(v) for v in names)
+        return default_action_names(self.n_actions)
+
     def __len__(self) -> int:
         return self.n_samples
 
     def action_counts(self) -> np.ndarray:
-        """Number of triples of each action, in action-id order (shape ``(4,)``)."""
-        return np.bincount(self.action.astype(np.int64), minlength=N_ACTIONS)
+        """Number of triples of each action, in action-id order (shape ``(n_actions,)``)."""
+        return np.bincount(self.action.astype(np.int64), minlength=self.n_actions)
 
     @property
     def n_resets(self) -> int:
@@ -271,7 +323,7 @@ class Experience:
         Parameters
         ----------
         action
-            Action id 0..3 or :class:`~subsymbolic.actions.Action`.
+            Action id ``0 .. n_actions - 1`` or :class:`~subsymbolic.actions.Action`.
 
         Returns
         -------
@@ -287,11 +339,11 @@ class Experience:
         2
         """
         a = int(action)
-        if not 0 <= a < N_ACTIONS:
-            raise ValueError(f"unknown action id {a}; ids are 0..{N_ACTIONS - 1}")
+        if not 0 <= a < self.n_actions:
+            raise ValueError(f"unknown action id {a}; ids are 0..{self.n_actions - 1}")
         rows = self.action == a
         meta = dict(self.metadata)
-        meta["subset_action"] = ACTION_NAMES[a]
+        meta["subset_action"] = self.action_names[a]
         return Experience(
             **{name: getattr(self, name)[rows] for name in ARRAY_NAMES}, metadata=meta
         )

@@ -2,9 +2,10 @@
 
 A model directory holds ``model.json`` (format version, configuration, summaries), ``dataset.npz``
 (the exploration data it was trained on, so the directory is self-contained), ``som.npz``,
-``links.npz`` and ``rbf.npz`` (the four networks and their training curves). It is written
-atomically: a reader, or a process killed while saving, sees the previous model or the new one,
-never a mix. Loading validates every file; nothing is unpickled.
+``links.npz`` and ``rbf.npz`` (one network per action -- the sonar robot's four -- and their
+training curves). The number of actions is the dataset's (:attr:`Experience.n_actions`). It is
+written atomically: a reader, or a process killed while saving, sees the previous model or the new
+one, never a mix. Loading validates every file; nothing is unpickled.
 """
 
 from __future__ import annotations
@@ -19,11 +20,11 @@ from typing import Any
 import numpy as np
 
 from subsymbolic._version import __version__
-from subsymbolic.actions import ACTION_NAMES
 from subsymbolic.config import Config, PlannerConfig, config_from_dict
 from subsymbolic.errors import InputError
 from subsymbolic.experience import Experience
 from subsymbolic.io import (
+    WriteError,
     atomic_directory,
     atomic_save_npz,
     atomic_write_json,
@@ -31,7 +32,7 @@ from subsymbolic.io import (
     load_json,
     load_npz,
 )
-from subsymbolic.model_files import ModelFiles
+from subsymbolic.model_files import MAX_READING, ModelFiles
 from subsymbolic.perception.som import SelfOrganisingMap
 from subsymbolic.planning import ActionLinks, Planner, make_planner
 from subsymbolic.planning.registry import planner_entry
@@ -55,7 +56,7 @@ class Model:
     links
         The action-links between map units (action space layer).
     predictor
-        The four RBF perception predictors (``None`` if not trained).
+        The RBF perception predictors, one per action of the dataset (``None`` if not trained).
     """
 
     config: Config
@@ -114,12 +115,38 @@ class Model:
             "units_with_links": int(np.count_nonzero(self.links.in_degree + self.links.out_degree)),
         }
         if self.predictor is not None:
-            out["rbf"] = self.predictor.report()
+            names = self.experience.action_names
+            out["rbf"] = [{**row, "action": names[row["action_id"]]}
+                          for row in self.predictor.report()]
         return out
 
     def save(self, path: str | os.PathLike[str]) -> Path:
-        """Write the model directory atomically (previous model or new one, never a mix)."""
+        """Write the model directory atomically (previous model or new one, never a mix).
+
+        An existing directory is replaced only if it is a model directory this package wrote
+        and holds nothing else (:meth:`subsymbolic.model_files.ModelFiles.state`), whoever
+        calls (``train``, a run directory's train phase, a study's cell): a file of the user's
+        inside it is never deleted, a symbolic link in it never followed.
+
+        Raises
+        ------
+        InputError
+            Naming the directory, if it holds anything this package did not write.
+        """
         target = Path(path)
+        if file_kind(target) == "directory":
+            try:
+                ours, foreign = ModelFiles(target).state()
+                empty = not any(target.iterdir())
+            except OSError as e:
+                raise WriteError(e, target) from e
+            if foreign or not (ours or empty):
+                shown = ", ".join(foreign[:3]) or "model.json is not this program's"
+                raise InputError(
+                    f"the model directory holds files this program did not write ({shown}); "
+                    "it is never replaced: move them away or choose another path",
+                    target,
+                )
         with atomic_directory(target) as tmp:
             files = ModelFiles(tmp)
             self.experience.save(files.dataset)
@@ -189,7 +216,8 @@ class Model:
                 files.som,
             )
         links = ActionLinks.from_arrays(
-            load_npz(files.links), n_units=som.n_units, path=files.links
+            load_npz(files.links), n_units=som.n_units, path=files.links,
+            n_actions=experience.n_actions,
         )
         predictor = None
         if meta.get("has_rbf", True):
@@ -197,6 +225,12 @@ class Model:
             predictor = PerceptionPredictor.from_arrays(
                 load_npz(rbf_path), path=rbf_path, n_features=n_features
             )
+            if predictor.n_actions_ != experience.n_actions:
+                raise InputError(
+                    f"the predictor has {predictor.n_actions_} networks but the dataset has "
+                    f"{experience.n_actions} actions (one network per action)",
+                    rbf_path,
+                )
         return cls(config, experience, som, links, predictor)
 
 
@@ -217,7 +251,10 @@ def train_model(
     with_rbf: bool = True,
     progress: Callable[[str], None] | None = None,
 ) -> Model:
-    """Train the map, build the action-links and train the four RBF networks.
+    """Train the map, build the action-links and train one RBF network per action.
+
+    The actions are the dataset's (:attr:`~subsymbolic.experience.Experience.n_actions`: the
+    sonar robot's four, or a Gymnasium environment's), and so are the links' action ids.
 
     Parameters
     ----------
@@ -243,12 +280,21 @@ def train_model(
     root = cfg.seed if seed is None else int(seed)
     if experience.n_samples < 2:
         raise InputError(f"the dataset has {experience.n_samples} triple(s); at least 2 are needed")
+    for name in ("before", "after"):  # the bound the model's readers apply to the map's weights
+        values = getattr(experience, name)
+        if values.size and float(np.max(np.abs(values))) > MAX_READING:
+            row = int(np.argwhere(np.abs(values) > MAX_READING)[0, 0])
+            raise InputError(
+                f"the dataset's {name!r} readings reach {float(np.max(np.abs(values))):.3g} "
+                f"(sample {row}); readings must be within +-{MAX_READING:.0e} (rescale them)"
+            )
     som = SelfOrganisingMap.from_config(cfg.som, random_state=phase_rng(root, "som"))
 
     def map_and_links() -> ActionLinks:
         som.fit(distinct_perceptions(experience))
         return ActionLinks.from_experience(
-            experience.before, experience.action, experience.after, som
+            experience.before, experience.action, experience.after, som,
+            n_actions=experience.n_actions,
         )
 
     if progress:
@@ -265,9 +311,10 @@ def train_model(
             # a thread per network: their epoch counts are known only once trained, so with a
             # thread per core one core would idle while the other finishes the last network
             predictor = PerceptionPredictor.from_config(
-                cfg.rbf, random_state=phase_rng(root, "rbf"), n_jobs=len(ACTION_NAMES)
+                cfg.rbf, random_state=phase_rng(root, "rbf"), n_jobs=experience.n_actions
             )
-            predictor.fit(experience.before, experience.action, experience.after)
+            predictor.fit(experience.before, experience.action, experience.after,
+                          n_actions=experience.n_actions)
         except BaseException:
             links_future.cancel()
             raise

@@ -15,12 +15,19 @@ Examples
 
 from __future__ import annotations
 
+import json
 import os
+import stat
 from dataclasses import dataclass
 from pathlib import Path
 from typing import ClassVar
 
-__all__ = ["ModelFiles"]
+__all__ = ["MAX_READING", "ModelFiles"]
+
+#: The largest magnitude of a reading the model is trained on, and of a map weight a model
+#: directory's reader accepts (``subsymbolic.model.train_model`` refuses a dataset beyond it, so
+#: it never writes a model its readers refuse: squares and sums of such values stay finite).
+MAX_READING = 1e12
 
 
 @dataclass(frozen=True)
@@ -68,3 +75,50 @@ class ModelFiles:
     def rbf(self) -> Path:
         """``rbf.npz``: the four networks and their training curves."""
         return self.root / self.RBF
+
+    def state(self) -> tuple[bool, list[str]]:
+        """``(is_ours, foreign)`` of an existing directory: may a new model replace it?
+
+        ``foreign`` lists every entry this package does not write there: another name, and
+        also one of :data:`NAMES` that is not a regular file (a directory, a symbolic link, a
+        device). ``is_ours`` is whether ``model.json`` is this package's manifest. A model
+        directory is replaced only when it is ours and ``foreign`` is empty (or when empty).
+
+        Raises
+        ------
+        OSError
+            If the directory cannot be listed.
+
+        Examples
+        --------
+        >>> import tempfile
+        >>> d = Path(tempfile.mkdtemp())
+        >>> (d / "som.npz").mkdir()
+        >>> ModelFiles(d).state()
+        (False, ['som.npz (a directory)'])
+        """
+        foreign: list[str] = []
+        regular: set[str] = set()
+        for name in sorted(os.listdir(self.root)):
+            if name not in self.NAMES:
+                foreign.append(name)
+                continue
+            mode = os.lstat(self.root / name).st_mode
+            if stat.S_ISREG(mode):
+                regular.add(name)
+            elif stat.S_ISLNK(mode):
+                foreign.append(f"{name} (a symbolic link)")
+            elif stat.S_ISDIR(mode):
+                foreign.append(f"{name} (a directory)")
+            else:
+                foreign.append(f"{name} (not a regular file)")
+        ours = False
+        manifest = self.manifest
+        if self.MANIFEST in regular:
+            try:
+                small = manifest.stat().st_size < (1 << 26)
+                doc = json.loads(manifest.read_bytes().decode("utf-8")) if small else None
+            except (OSError, UnicodeDecodeError, ValueError, RecursionError):
+                doc = None
+            ours = isinstance(doc, dict) and doc.get("format") == self.FORMAT
+        return ours, foreign

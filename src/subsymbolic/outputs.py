@@ -9,9 +9,12 @@ Every command that writes a file or a directory asks :func:`check_output` first:
 * anything else is refused with :class:`~subsymbolic.errors.InputError` (exit code 2) and left
   untouched: a foreign directory, a file of another kind, a device, FIFO or socket, a path under a
   regular file, the working directory (or a folder holding it), and a path inside a run directory
-  that a running experiment holds. ``force=True`` lets a file of another kind (or, for a model, a
-  directory holding only model files) be replaced; it never lets a directory that holds foreign
-  files, a special file, the working directory or a run directory in use be replaced.
+  that a running experiment holds. ``force=True`` lets a file of another kind be replaced; it
+  never lets a directory that is not a model directory this package wrote (one holding any
+  other file, a model file that is a directory or a symbolic link, or a ``model.json`` not ours),
+  a special file, the working directory or a run directory in use be replaced. The writers
+  inside an output directory apply the same rule (``subsymbolic.model.Model.save`` through
+  ``subsymbolic.model_files.ModelFiles.state``).
 
 File-system faults are worded by :func:`subsymbolic.errors.os_error_message` and
 :func:`subsymbolic.errors.write_error` (the one place that turns an ``OSError`` into words).
@@ -156,20 +159,9 @@ def _is_kind(path: Path, kind: str, size: int) -> bool:
 def _model_dir_state(path: Path) -> tuple[bool, list[str]]:
     """``(is_ours, foreign_entries)`` for an existing directory given as a model output."""
     try:
-        entries = sorted(os.listdir(path))
+        return ModelFiles(path).state()
     except OSError as e:
         raise write_error(e, path, "cannot list the existing output") from None
-    foreign = [e for e in entries if e not in ModelFiles.NAMES]
-    manifest = ModelFiles(path).manifest
-    ours = False
-    small = manifest.is_file() and manifest.stat().st_size < (1 << 26)
-    if ModelFiles.MANIFEST in entries and small:
-        try:
-            doc = json.loads(manifest.read_bytes().decode("utf-8"))
-        except (OSError, UnicodeDecodeError, ValueError, RecursionError):
-            doc = None
-        ours = isinstance(doc, dict) and doc.get("format") == ModelFiles.FORMAT
-    return ours, foreign
 
 
 # -- the places that are never replaced -----------------------------------------------------------
@@ -308,8 +300,12 @@ def _check_target(target: Path, kind: str, what: str, force: bool) -> None:
                 f"({shown}); it is never replaced, choose another path",
                 target,
             )
-        if not ours and not force and os.listdir(target):
-            raise InputError(f"output exists and is not {what}{hint}", target)
+        if not ours and os.listdir(target):  # never replaced, also with --force
+            raise InputError(
+                f"output exists and is a directory that is not {what} this program wrote (its "
+                "model.json is not ours); it is never replaced, choose another path",
+                target,
+            )
         return
     if not stat.S_ISREG(mode):
         raise InputError(

@@ -343,9 +343,10 @@ class RunDirectory(RunDirFiles):
 
     def train(self, progress: Callable[[str], None] | None = None) -> Model:
         """Train the map, links and RBF networks (or load the model already trained)."""
-        if file_kind(self.model_dir) not in ("missing", "directory") or (
-            self.model_dir / "model.json"
-        ).exists():
+        kind = file_kind(self.model_dir)
+        if kind not in ("missing", "directory") or (
+            kind == "directory" and any(self.model_dir.iterdir())
+        ):  # a model made (or anything else there: refused, never replaced, before training)
             return self.read_model()
         experience = self.explore()
         t0 = time.perf_counter()

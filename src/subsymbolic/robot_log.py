@@ -19,7 +19,7 @@ import numpy as np
 from subsymbolic._version import __version__
 from subsymbolic.actions import ACTION_NAMES, N_ACTIONS
 from subsymbolic.config import CameraConfig, InfraredConfig
-from subsymbolic.errors import InputError
+from subsymbolic.errors import InputError, check_digits
 from subsymbolic.io import read_limited
 
 __all__ = ["MAX_CSV_BYTES", "read_csv_log"]
@@ -75,6 +75,7 @@ def _parse_header(fields: list[str], path: Path, line: int) -> _Header:
     cam_cols: dict[tuple[int, str], int] = {}
     known = {"action", "episode", "duration_s", *_POSE_COLUMNS}
     for col, name in enumerate(names):
+        check_digits(name, f"line {line}: column", path)  # before int() below
         cam = _CAMERA_COLUMN.fullmatch(name)
         if _RANGE_COLUMN.fullmatch(name):
             range_cols[int(name[1:])] = col

@@ -15,10 +15,12 @@ from subsymbolic.gym import (
     explore_env,
     minigrid_shortest_path,
     oracle_reason,
+    rbf_shortfall,
     run_env_episode,
     train_env_model,
 )
 from subsymbolic.gym.scaling import ObservationScaling
+from subsymbolic.planning import RbfPlanner
 
 pytest.importorskip("minigrid")
 
@@ -39,6 +41,34 @@ def test_minigrid_through_a_wrapper_with_three_of_its_seven_actions() -> None:
     assert meta["action_names"] == ["left", "right", "forward"] and meta["env_actions"] == [0, 1, 2]
     assert set(np.unique(exp.action).tolist()) == {0, 1, 2}
     assert EnvSpec.from_metadata(meta) == EMPTY5
+
+
+def test_all_seven_minigrid_actions_get_a_network_each_and_the_rbf_planner_runs() -> None:
+    spec = EnvSpec("MiniGrid-Empty-5x5-v0", wrappers=IMG)  # every action of its Discrete(7)
+    names = ("left", "right", "forward", "pickup", "drop", "toggle", "done")
+    with spec.make() as env:
+        assert env.n_actions == 7 and env.action_names == names
+    exp = explore_env(spec, 700, seed=4)
+    assert exp.n_actions == 7 and exp.action_names == names
+    assert exp.metadata["env_actions"] is None and set(exp.action.tolist()) == set(range(7))
+    cfg = load_config(overrides=["som.rows=6", "som.cols=6", "som.radius_start=3",
+                                 "som.epochs=10", "rbf.hidden_forward=6",
+                                 "rbf.max_iterations=60"])
+    assert rbf_shortfall(exp, cfg) is None
+    assert "fewer than its network's 250 hidden units" in str(rbf_shortfall(exp, load_config()))
+    model = train_env_model(exp, cfg, seed=4)
+    assert model.predictor is not None and model.predictor.n_actions_ == 7
+    assert model.links.n_actions == 7
+    assert [row["action"] for row in model.summary()["rbf"]] == list(names)
+    planner = model.planner("rbf")
+    assert isinstance(planner, RbfPlanner) and planner.guess_sources_.shape == (36, 7)
+    scaling = ObservationScaling.from_metadata(exp.metadata["scaling"])
+    with spec.make() as env:
+        ep = run_env_episode(env, model.som, planner, scaling, GoalSpec.parse("minigrid"),
+                             np.random.default_rng(0), env_seed=5, max_actions=30,
+                             goal_action=2, with_optimal=True)
+    assert ep.policy == "rbf" and ep.actions <= 30 and ep.plans >= 1
+    assert all(0 <= a < 7 for a in ep.actions_taken)
 
 
 def test_a_subset_maps_dataset_ids_onto_the_environments_actions() -> None:
@@ -63,7 +93,7 @@ def test_dict_observations_take_an_entry_or_a_flattening_wrapper() -> None:
 @pytest.mark.parametrize(
     ("spec", "problem"),
     [
-        (EnvSpec("MiniGrid-Empty-5x5-v0", wrappers=IMG), "7 actions; .* at most 4"),
+        (EnvSpec("MiniGrid-Empty-5x5-v0", wrappers=IMG, actions=(2,)), "at least two actions"),
         (EnvSpec("MiniGrid-Empty-5x5-v0", wrappers=IMG, actions=(0, 9)), "9 is not one"),
         (EnvSpec("MountainCar-v0", wrappers=("nosuchmodule:Wrap",)), "cannot import"),
         (EnvSpec("MountainCar-v0", wrappers=("gymnasium.wrappers",)), "module:Class"),

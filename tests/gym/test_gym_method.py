@@ -36,7 +36,8 @@ DEMO_GOAL = [-0.25, 0.0]
 
 @pytest.fixture(scope="module")
 def car_model():  # type: ignore[no-untyped-def]
-    """MountainCar-v0 as in the README's demonstration (no RBF: three actions)."""
+    """MountainCar-v0 as in the README's demonstration (an RBF network for each of its three
+    actions)."""
     exp = explore_env("MountainCar-v0", 2823, seed=20031)
     return train_env_model(exp, load_config(overrides=DEMO_MAP))
 
@@ -88,7 +89,8 @@ def test_unusable_environments_are_refused(env_id: str, problem: str) -> None:
 
 
 def test_a_planner_against_random_actions_on_the_same_episodes(car_model) -> None:  # type: ignore[no-untyped-def]
-    assert car_model.predictor is None  # three actions: no RBF networks
+    assert car_model.predictor is not None and car_model.predictor.n_actions_ == 3
+    assert car_model.links.n_actions == 3
     result = compare_with_random(car_model, "counted", DEMO_GOAL, episodes=6, seed=2)
     s = result.summary()
     assert s["episodes"] == 6 and len(result.random) == 6
@@ -103,8 +105,9 @@ def test_a_planner_against_random_actions_on_the_same_episodes(car_model) -> Non
     assert again.to_dict() == result.to_dict()
     # MountainCar needs a swing to get there: planning over the counted links beats random actions
     assert s["planner_goal_unit_pct"] > s["random_goal_unit_pct"]
-    with pytest.raises(InputError, match="needs a perception predictor"):
-        compare_with_random(car_model, "rbf", DEMO_GOAL, episodes=1)
+    rbf = compare_with_random(car_model, "rbf", DEMO_GOAL, episodes=2, seed=2)
+    assert [e.policy for e in rbf.episodes] == ["rbf", "rbf"]
+    assert all(a in (0, 1, 2) for e in rbf.episodes for a in e.actions_taken)
     with pytest.raises(InputError, match="2 finite numbers"):
         compare_with_random(car_model, "counted", [0.0, 0.0, 0.0], episodes=1)
 

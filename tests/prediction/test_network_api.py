@@ -10,8 +10,9 @@ import pytest
 from subsymbolic.config import RbfConfig
 from subsymbolic.errors import InputError
 from subsymbolic.estimator import NotFittedError
-from subsymbolic.prediction.network import CONFIG_PARAMETERS, RBFNetwork, validation_split
+from subsymbolic.prediction.network import CONFIG_PARAMETERS, RBFNetwork
 from subsymbolic.prediction.predictor import PerceptionPredictor
+from subsymbolic.prediction.rbf_math import validation_split
 
 
 def _data(n: int = 60) -> tuple[np.ndarray, np.ndarray]:

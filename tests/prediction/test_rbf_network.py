@@ -362,7 +362,7 @@ def test_predict_shapes() -> None:
 
 
 def test_competitive_rates_follow_the_paper() -> None:
-    from subsymbolic.prediction.network import _competitive_rates
+    from subsymbolic.prediction.rbf_math import competitive_rates as _competitive_rates
 
     rates = _competitive_rates(50, 0.05, 0.001)
     assert (

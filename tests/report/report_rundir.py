@@ -121,6 +121,29 @@ def write_sweep_csv(path: Path, scratch: Path) -> None:
     shutil.copyfile(csv_file, path)
 
 
+def add_exploration(run: Path, seed: int, results: list[dict[str, Any]]) -> Path:
+    """Give ``run`` one more finished exploration at ``seed`` with these results, as
+    ``subsymbolic reproduce`` leaves it: a study of one condition under ``run/explorations/``
+    (its index and the cell's ``config.toml`` and ``results.sqlite``). Returns the cell."""
+    from subsymbolic.experiment.study_files import StudyFiles
+    from subsymbolic.io import atomic_write_json
+    from subsymbolic.studies.design import grid
+    from subsymbolic.studies.study import Study
+
+    study = Study(run / "explorations", report_config(), grid([]), [seed])
+    cell = study.cells[0]
+    cell.path.mkdir(parents=True)
+    (cell.path / "config.toml").write_text(config_to_toml(cell.config), encoding="utf-8")
+    with ResultsStore(cell.files.store_path, cell.config.fingerprint()) as store:
+        for r in results:
+            store.add(r)
+    atomic_write_json(study.files.index, {
+        "format": StudyFiles.FORMAT, "version": StudyFiles.VERSION, "design": study.design(),
+        "arenas": [], "cells": {cell.key: {"done": True}},
+    })
+    return cell.path
+
+
 def build_run_dir(
     root: Path, model_dir: Path, *, sweep: bool = True, n_results: int | None = None
 ) -> Path:

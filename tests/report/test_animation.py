@@ -17,6 +17,7 @@ from cli_helpers import invoke_bad, invoke_ok
 from subsymbolic.config import Config
 from subsymbolic.errors import InputError
 from subsymbolic.experiment.rundir import RunDirFiles
+from subsymbolic.experiment.runner import RunContext
 from subsymbolic.pipeline import RunDirectory
 from subsymbolic.report.animation import (
     StepThrough,
@@ -66,8 +67,8 @@ def test_a_replay_that_differs_from_the_store_is_refused(run_dir: Path) -> None:
     row = _longest(run_dir)
     changed = {**row, "actions_taken": [*row["actions_taken"][:-1], 3 - row["actions_taken"][-1]]}
     with pytest.raises(InputError, match=r"did not give the stored run.*actions_taken"):
-        replay(config, files.read_tasks(config), files.read_model(), files.read_arena(config),
-               changed)
+        replay(RunContext(config, files.read_model(), tuple(files.read_tasks(config)),
+                          arena=files.read_arena(config)), changed)
 
 
 def test_unknown_runs_are_refused_naming_what(run_dir: Path) -> None:
@@ -88,7 +89,7 @@ def test_frames_change_with_the_step_and_the_last_tells_the_end(run_dir: Path) -
     assert not np.array_equal(first, second)
     assert np.array_equal(steps.frame(0), first)  # a frame does not depend on those before
     captions = steps.captions()
-    assert captions[0].startswith(f"step 1 of {row['actions']}: action ")
+    assert captions[0].startswith(f"step 0 of {row['actions']}: action 1 is ")
     assert captions[-1].startswith(f"end after {row['actions']} actions")
     assert ("did not arrive" in captions[-1]) != steps.replay.arrived
 

@@ -4,13 +4,21 @@ from __future__ import annotations
 
 import math
 from pathlib import Path
+from types import SimpleNamespace
+from typing import cast
 
 import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from matplotlib.axes import Axes
+from matplotlib.collections import LineCollection
+from matplotlib.figure import Figure
+from matplotlib.text import Annotation
 
+from subsymbolic.actions import ACTION_NAMES
 from subsymbolic.agent import RunRecord
+from subsymbolic.experiment.diagnostics import DiagnosticsTable
 from subsymbolic.experiment.tasks import Task
 from subsymbolic.perception.som import SelfOrganisingMap
 from subsymbolic.planning.links import ActionLinks
@@ -92,7 +100,7 @@ def test_plot_map_pdfs_carry_the_map_at_its_own_size(tmp_path: Path) -> None:
     som = SelfOrganisingMap.from_arrays({"weights": weights, "grid_shape": [rows, cols]})
     links = ActionLinks.from_units([0, 1, 5], [0, 1, 2], [1, 2, 9], n_units=rows * cols)
     files = plot_map(som, links, tmp_path / "map.png")
-    for pdf, images in ((files.pdf, 2), (tmp_path / "map_links.pdf", 1)):
+    for pdf, images in ((files.pdf, 2), (tmp_path / "map_links.pdf", len(ACTION_NAMES))):
         # an image's dictionary is not compressed: "/Subtype /Image /Width w /Height h"
         found = re.findall(rb"/Subtype /Image\s*/Width (\d+)\s*/Height (\d+)",
                            pdf.read_bytes())
@@ -195,3 +203,135 @@ def test_renderers_escape_their_markup(tmp_path: Path) -> None:
     assert "<strong>bold</strong> &lt;script&gt;" in page
     assert "<td>&lt;3&gt;</td>" in page and "<caption>cap</caption>" in page
     assert 'src="data:image/png;base64,iVBORw0KGgpmYWtl"' in page
+
+
+# ------------------------------------------------------------------------------ what is drawn
+
+
+class _Captured:
+    """Stands in for a figure module's save function: keeps the figure, writes nothing."""
+
+    def __init__(self) -> None:
+        self.figures: list[Figure] = []
+
+    def __call__(self, fig: Figure, out: object, *args: object) -> list[Path]:
+        self.figures.append(fig)
+        return [Path(str(out))]
+
+
+def _capture(monkeypatch: pytest.MonkeyPatch, module: object, name: str) -> _Captured:
+    captured = _Captured()
+    monkeypatch.setattr(module, name, captured)
+    return captured
+
+
+def _errorbar_lows(ax: Axes) -> list[float]:
+    """The lowest end of every error bar on ``ax``."""
+    lows = []
+    for collection in ax.collections:
+        if isinstance(collection, LineCollection):
+            lows += [float(np.min(seg[:, 1])) for seg in collection.get_segments()]
+    return lows
+
+
+def test_fig9_sd_bars_stop_at_zero_and_label_n(monkeypatch: pytest.MonkeyPatch,
+                                               tmp_path: Path) -> None:
+    import subsymbolic.report.bar_figures as bars
+
+    captured = _capture(monkeypatch, bars, "save_with_numbers")
+    # task 1: mean 8, SD 10.6 -- the bar below the mean would reach -2.6
+    results = [{"task": 1, "planner": "rbf", "run": r, "complete": True, "actions": a}
+               for r, a in ((1, 1), (2, 3), (3, 20))]
+    bars.plot_mean_actions(results, ("rbf",), 1, tmp_path / "fig9.png")
+    (ax,) = captured.figures[0].axes
+    lows = _errorbar_lows(ax)
+    assert lows and min(lows) == pytest.approx(0.0)
+    labels = [t for t in ax.texts if t.get_text() == "n=3"]
+    assert len(labels) == 1 and float(labels[0].get_fontsize()) >= 8
+    assert "cut at 0" in ax.get_title()
+
+
+def test_diagnostics_reference_line_only_over_reversals(monkeypatch: pytest.MonkeyPatch,
+                                                        tmp_path: Path) -> None:
+    import subsymbolic.report.diagnostics as diag
+
+    captured = _capture(monkeypatch, diag, "save_with_numbers")
+    nan = float("nan")
+    rows = {
+        "original": SimpleNamespace(unmapped_share=0.1, link_reliability=0.5,
+                                    guess_reliability=nan, reversal_rate=0.3,
+                                    aliasing_share=0.0),
+        "rbf": SimpleNamespace(unmapped_share=0.2, link_reliability=0.4,
+                               guess_reliability=0.2, reversal_rate=0.2, aliasing_share=0.1),
+    }
+    table = SimpleNamespace(planners=("original", "rbf"), overall=rows.__getitem__)
+    diag.plot_diagnostics(cast(DiagnosticsTable, table), tmp_path / "d.png")
+    (ax,) = captured.figures[0].axes
+    (line,) = [c for c in ax.collections if isinstance(c, LineCollection)]
+    (segment,) = line.get_segments()
+    group = [k for k, _ in diag.DIAGNOSTIC_SHARES].index("reversal_rate")
+    assert group - 0.5 < segment[:, 0].min() < segment[:, 0].max() < group + 0.5
+    assert segment[0, 1] == segment[1, 1] == 25.0
+    (na,) = [t for t in ax.texts if isinstance(t, Annotation) and t.get_text() == "n/a"]
+    guess = [k for k, _ in diag.DIAGNOSTIC_SHARES].index("guess_reliability")
+    assert guess - 0.5 < na.xy[0] < guess  # the original planner's slot, left of the group's middle
+
+
+def test_map_links_one_panel_per_action(monkeypatch: pytest.MonkeyPatch, tmp_path: Path) -> None:
+    import subsymbolic.report.map_figure as mf
+
+    captured = _capture(monkeypatch, mf, "save_figure")
+    monkeypatch.setattr(mf, "save_with_numbers", lambda fig, out, *a: captured(fig, out))
+    rows, cols = 4, 4
+    weights = np.random.default_rng(2).uniform(0.2, 3.0, size=(rows * cols, 5))
+    som = SelfOrganisingMap.from_arrays({"weights": weights, "grid_shape": [rows, cols]})
+    links = ActionLinks.from_units([0, 1, 5, 6, 7], [0, 1, 2, 3, 0], [1, 2, 9, 15, 3],
+                                   n_units=rows * cols)
+    mf.plot_map(som, links, tmp_path / "map.png")
+    full = captured.figures[0]  # every link, written first
+    panels = [ax for ax in full.axes if ax.get_visible() and ax.axison]
+    assert len(panels) == len(ACTION_NAMES)
+    for a, ax in enumerate(panels):
+        (drawn,) = [c for c in ax.collections if isinstance(c, LineCollection)]
+        expected = int(np.sum(np.asarray(links.action) == a))
+        assert len(drawn.get_segments()) == expected
+        assert ax.get_title().startswith(f"{ACTION_NAMES[a]}: {expected} links")
+
+
+def test_task_labels_sit_where_label_offsets_put_them(monkeypatch: pytest.MonkeyPatch,
+                                                      tmp_path: Path, lab: Arena) -> None:
+    import subsymbolic.report.arena_figures as af
+
+    captured = _capture(monkeypatch, af, "save_with_numbers")
+    tasks = [Task(1, (3.0, 1.0, 0.0), (3.1, 1.1, 1.0)), Task(2, (3.05, 0.95, 3.0),
+                                                             (2.9, 1.2, -1.0))]
+    af.plot_tasks(lab, tasks, tmp_path / "tasks.png", robot_radius_m=0.2)
+    ax = captured.figures[0].axes[0]
+    labels = {t.get_text(): t for t in ax.texts
+              if isinstance(t, Annotation) and t.get_text()[:1] in ("S", "G")}
+    assert set(labels) == {"S1", "G1", "S2", "G2"}
+    spots = np.array([label.xyann for label in labels.values()])
+    assert all(label.get_fontsize() == 7 for label in labels.values())
+    gaps = [float(np.hypot(*(p - q))) for i, p in enumerate(spots) for q in spots[i + 1:]]
+    assert min(gaps) > 0.05  # labels apart though the poses are 7 cm apart
+    region = [p for p in ax.patches if p.get_label() == "exploration region"]
+    assert region and region[0].get_edgecolor()[:3] != (0.0, 0.0, 0.0)
+    legend = ax.get_legend()
+    assert legend is not None
+    assert "exploration region" in [t.get_text() for t in legend.get_texts()]
+
+
+def test_fig7_legends_sit_below_their_panels(monkeypatch: pytest.MonkeyPatch,
+                                             tmp_path: Path) -> None:
+    import subsymbolic.report.rbf_figures as rf
+
+    captured = _capture(monkeypatch, rf, "save_figure")
+    monkeypatch.setattr(rf, "_write_csv", lambda path, *a: Path(path))
+    h = [{"train_rms": [1.0, 0.5, 0.4, 0.4], "val_rms": [1.0, 0.6, 0.55, 0.7]}] * 4
+    rf.plot_curves(h, tmp_path / "fig7")
+    fig = captured.figures[0]
+    fig.canvas.draw()  # lay it out
+    for ax in fig.axes:
+        legend = ax.get_legend()
+        assert legend is not None
+        assert legend.get_window_extent().y1 < ax.get_window_extent().y0  # below the panel

@@ -22,6 +22,7 @@ from report_rundir import (
     synthetic_results,
 )
 
+from subsymbolic.experiment.judge import CLAIM_RULE
 from subsymbolic.experiment.stats import PAPER_ACTIONS, PAPER_FAILURE_RATE, Z_95
 from subsymbolic.model import Model
 from subsymbolic.report.figures import read_csv
@@ -77,7 +78,7 @@ def test_markdown_has_every_section(written: dict[str, Any]) -> None:
     assert "Welch t-tests" in text and "Fisher exact tests" in text
     # every figure is linked relative to the run directory and exists
     links = re.findall(r"!\[[^\]]*\]\(([^)]+)\)", text)
-    assert len(links) == 7 + N_TASKS * len(PLANNERS)
+    assert len(links) == 9 + N_TASKS * len(PLANNERS)
     for link in links:
         assert (written["run"] / link).is_file()
 
@@ -136,27 +137,61 @@ def test_aliasing_and_reasons_counts(written: dict[str, Any]) -> None:
         assert f"| all | {p} | {len(mine)} | {' | '.join(map(str, counts))} |" in text
 
 
+def _claim_rows(text: str, heading: str) -> dict[str, list[str]]:
+    """The rows of the claim table under ``### heading...``, by claim, as cells."""
+    part = text.split(f"### {heading}")[1].split("\n#")[0]
+    rows = {}
+    for line in part.splitlines():
+        if line.startswith("| ") and not line.startswith("| claim"):
+            cells = [c.strip() for c in re.split(r"(?<!\\)\|", line.strip())[1:-1]]
+            rows[cells[0]] = cells
+    return rows
+
+
 def test_the_verdict_comes_first_and_reads_the_runs(written: dict[str, Any]) -> None:
     text = written["md_text"]
     headings = re.findall(r"^## (.+)$", text, re.M)
-    assert headings[0] == "Did it reproduce?"
-    section = text.split("## Did it reproduce?")[1].split("\n## ")[0]
+    assert headings[:3] == ["Did it reproduce?", "How to read this",
+                            "The paper's claims, judged"]
     results = synthetic_results()
+    failed = {p: [sum(not r["complete"] for r in _cells(results, t, p))
+                  for t in range(1, N_TASKS + 1)] for p in PLANNERS}
+    # 4 runs a cell: Fisher's test is significant only for 4 failures against 0, which this
+    # pattern never has, so the rule can show neither direction of "fails most"
+    assert all(abs(a - b) < N_RUNS for a, b in zip(*failed.values(), strict=True))
+    goal = _claim_rows(text, "Goal unit reached")
+    most = goal["The original planner fails most, in all cases (§4.3)"]
+    k_o, k_r = sum(failed["original"]), sum(failed["rbf"])
+    n = N_TASKS * N_RUNS
+    def per_task(p: str) -> str:  # one exploration: the rates of its tasks beside the pooled
+        return " / ".join(f"{100 * k / N_RUNS:.0f}" for k in failed[p])
 
-    def rate(t: int, p: str) -> float:
-        cell = _cells(results, t, p)
-        return sum(not r["complete"] for r in cell) / len(cell)
-
-    wins = sum(rate(t, "original") >= rate(t, "rbf") for t in range(1, N_TASKS + 1))
-    line = next(ln for ln in section.splitlines() if ln.startswith("| The original planner fails"))
-    expected = "holds" if wins == N_TASKS else (
-        "does not hold" if wins == 0 else f"holds in {wins} of {N_TASKS} tasks")
-    assert line.rstrip(" |").endswith(expected)
-    assert f"| {wins} of {N_TASKS} tasks;" in line
+    assert most[1] == (f"original {100 * k_o / n:.0f} % ({k_o}/{n}) ({per_task('original')}); "
+                       f"rbf {100 * k_r / n:.0f} % ({k_r}/{n}) ({per_task('rbf')})")
+    assert most[4] == "not shown" and most[5].startswith("no significant difference (CMH p")
+    assert f"{k_o}/{n} vs {k_r}/{n} failed" in most[5]
+    assert most[6] == "0 of 1"
     # the neighbourhood planner was not run: its claims cannot be tested
-    hood = next(ln for ln in section.splitlines()
-                if ln.startswith("| The neighbourhood planner fails less"))
-    assert "not run: neighbourhood" in hood and hood.rstrip(" |").endswith("not testable")
+    hood = goal["The neighbourhood planner fails far less than the original (§4.3, §5)"]
+    assert hood[4:6] == ["not shown", "not run: neighbourhood"]
+    # the original planner's failures end both ways in this pattern: "all no-plan" fails
+    reasons = {r["reason"] for r in results if r["planner"] == "original" and not r["complete"]}
+    assert reasons == {"no-plan", "timeout"}
+    stops = goal["The original planner's failures are all stops for want of a plan (§4.3)"]
+    assert stops[4] == "does not hold" and stops[6] == "0 of 1"
+    # the sentence counts the table's verdicts under the engine's rule, for each reading
+    arrived = _claim_rows(text, "Arrived")
+    counts = []
+    for rows in (goal, arrived):
+        verdicts = [cells[4] for cells in rows.values()]
+        counts.append(f"{verdicts.count('holds')} hold, {verdicts.count('does not hold')} do not "
+                      f"hold, {verdicts.count('not shown')} not shown")
+    assert (f"Of the paper's {len(goal)} claims, goal unit reached: {counts[0]}; arrived: "
+            f"{counts[1]}.") in text
+    assert "**The verdict rests on one exploration** (seed " in text
+    assert "The verdict rests on one exploration only.**" in text  # the first line says it too
+    assert "hold in only some" not in text
+    assert text.count(CLAIM_RULE) == 2  # under both claim tables
     # with one other planner the RBF planner cannot lie between others: nothing may say so
     assert len(PLANNERS) == 2 and "lies between" not in text and "in between" not in text
     assert "In this run the RBF planner's failure rate" in text
@@ -216,7 +251,7 @@ def test_timings_and_simulated_speed(written: dict[str, Any]) -> None:
 def test_html_is_self_contained_with_embedded_pngs(written: dict[str, Any]) -> None:
     page = written["html_text"]
     uris = re.findall(r'src="data:image/png;base64,([A-Za-z0-9+/=]+)"', page)
-    assert len(uris) == 7 + N_TASKS * len(PLANNERS)
+    assert len(uris) == 9 + N_TASKS * len(PLANNERS)
     assert all(base64.b64decode(u)[:8] == b"\x89PNG\r\n\x1a\n" for u in uris)
     assert 'src="figures/' not in page and "<link" not in page
     md_tables = sum(ln.startswith("|---") for ln in written["md_text"].splitlines())

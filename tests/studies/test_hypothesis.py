@@ -163,34 +163,50 @@ def _comparison(arena: str, perception: str, **kw: Any) -> Comparison:
     return Comparison(**fields)
 
 
+def _made_up_runs(condition: str, failures: dict[str, int], actions: dict[str, int],
+                  n: int = 20) -> dict[str, list[dict[str, Any]]]:
+    """``n`` runs per planner in each of 2 seeds x 2 tasks: the first ``failures[p]`` of them
+    fail, the others take ``actions[p] + i % 3`` actions."""
+    runs = [
+        {"seed": seed, "task": task, "planner": p, "complete": i >= failures[p],
+         "reason": "goal" if i >= failures[p] else "timeout", "actions": actions[p] + i % 3}
+        for seed in (1, 2) for task in (1, 2) for p in failures for i in range(n)
+    ]
+    return {condition: runs}
+
+
 @pytest.mark.parametrize(
-    ("rbf_rate", "nb_rate", "p", "expected"),
-    [
-        (10.0, 40.0, 0.01, "holds"),
-        (10.0, 40.0, 0.20, "not shown (difference not significant)"),
-        (40.0, 10.0, 0.01, "does not hold (the opposite is significant)"),
-        (40.0, 10.0, 0.30, "not shown (difference not significant)"),
-    ],
+    ("rbf_fails", "nb_fails", "expected"),
+    [(2, 12, "holds"), (6, 8, "not shown"), (12, 2, "does not hold")],
 )
-def test_failure_verdict_follows_the_rule(rbf_rate: float, nb_rate: float, p: float,
-                                          expected: str) -> None:
-    prop = _comparison("rich", "sonar+ir+camera", rbf_rate_pct=rbf_rate, nb_rate_pct=nb_rate,
-                       rbf_n=110, nb_n=110, fisher_p=p)
-    less, shorter = verdicts([prop])
+def test_failure_verdict_follows_the_engine(rbf_fails: int, nb_fails: int,
+                                            expected: str) -> None:
+    prop = _comparison("rich", "sonar+ir+camera")
+    runs = _made_up_runs(prop.condition, {"rbf": rbf_fails, "neighbourhood": nb_fails},
+                         {"rbf": 10, "neighbourhood": 10})
+    less, shorter = verdicts([prop], runs, 2)
     assert less.verdict == expected
-    assert shorter.verdict == "not testable"  # no complete runs given
+    assert "CMH p" in less.why and f"{4 * rbf_fails}/80 vs {4 * nb_fails}/80 failed" in less.why
+    # equal actions: the rank test of the actions is decided by the failures ranked last
+    assert shorter.verdict == {"holds": "holds", "not shown": "not shown",
+                               "does not hold": "does not hold"}[expected]
 
 
 def test_actions_verdict_and_missing_condition() -> None:
     prop = _comparison("rich", "sonar+ir+camera", rbf_actions_mean=10.0, nb_actions_mean=20.0,
-                       actions_ratio=0.5, welch_p=ALPHA / 2, rbf_complete=30, nb_complete=30)
+                       actions_ratio=0.5, welch_p=ALPHA / 2, rbf_complete=80, nb_complete=80)
     plain = _comparison("lab", "sonar", rbf_actions_mean=30.0, nb_actions_mean=20.0,
-                        welch_p=0.5, rbf_complete=30, nb_complete=30)
-    less, shorter = verdicts([plain, prop])
-    assert shorter.verdict == "holds"
-    assert "ratio 0.50" in shorter.evidence and shorter.plain_evidence.startswith("lab, sonar")
-    assert less.verdict == "not testable"  # no runs given
-    assert {v.verdict for v in verdicts([plain])} == {"not testable"}
+                        welch_p=0.5, rbf_complete=80, nb_complete=80)
+    none = {"rbf": 0, "neighbourhood": 0}
+    runs = {**_made_up_runs(prop.condition, none, {"rbf": 10, "neighbourhood": 20}),
+            **_made_up_runs(plain.condition, none, {"rbf": 30, "neighbourhood": 20})}
+    less, shorter = verdicts([plain, prop], runs, 2)
+    assert shorter.verdict == "holds" and "Mann-Whitney, failures last p < 0.001" in shorter.why
+    assert "ratio 0.50" in shorter.evidence and "Welch p = 0.025" in shorter.evidence
+    assert shorter.plain_evidence.startswith("does not hold: lab, sonar")
+    assert less.verdict == "not shown"  # no failures in either planner: no difference
+    assert {v.verdict for v in verdicts([plain], runs, 2)} == {"not shown"}
+    assert {v.why for v in verdicts([plain], runs, 2)} == {"the proposed condition is missing"}
 
 
 def test_bad_options_are_refused(tmp_path: Path) -> None:

@@ -19,6 +19,8 @@ from rich.progress import (
     MofNCompleteColumn,
     Progress,
     SpinnerColumn,
+    Task,
+    TaskID,
     TextColumn,
     TimeElapsedColumn,
     TimeRemainingColumn,
@@ -240,20 +242,65 @@ def say(text: object) -> None:
     console.print(printable(text), highlight=False, markup=False, soft_wrap=True)
 
 
-def parse_pose(text: str, what: str = "pose") -> tuple[float, float, float]:
-    """Parse ``x,y,deg`` (metres, metres, degrees) into ``(x, y, heading_rad)``."""
+def parse_pose(text: str, what: str) -> tuple[float, float, float]:
+    """Parse ``x,y,deg`` (metres, metres, degrees) into ``(x, y, heading_rad)``.
+
+    ``what`` names the pose's option (``"goal"`` for ``--goal``): a malformed pose is refused
+    naming its own option, whichever other option is also wrong or missing.
+
+    Examples
+    --------
+    >>> parse_pose("3, 1, 90", "goal")
+    (3.0, 1.0, 1.5707963267948966)
+    >>> try:
+    ...     parse_pose("3,1", "goal")
+    ... except InputError as e:
+    ...     print(e)
+    --goal: goal pose '3,1' must be x,y,deg (metres, metres, degrees)
+    """
     import math
 
+    option = f"--{what}"
     parts = [p.strip() for p in text.split(",")]
     if len(parts) != 3:
-        raise InputError(f"{what} {text!r} must be x,y,deg (metres, metres, degrees)", f"--{what}")
+        raise InputError(f"{what} pose {text!r} must be x,y,deg (metres, metres, degrees)",
+                         option)
     try:
         x, y, deg = (float(p) for p in parts)
     except ValueError:
-        raise InputError(f"{what} {text!r} has a part that is not a number", f"--{what}") from None
+        raise InputError(f"{what} pose {text!r} has a part that is not a number", option) from None
     if not all(math.isfinite(v) for v in (x, y, deg)):
-        raise InputError(f"{what} {text!r} must be finite numbers", f"--{what}")
+        raise InputError(f"{what} pose {text!r} must be finite numbers", option)
     return x, y, math.radians(deg)
+
+
+def smoke_note(config: Any, command: str) -> str | None:
+    """The terminal summary's banner for a run smaller than the paper's, else None: the line a
+    ``--quick`` page's banner says (:func:`subsymbolic.report.sections.front.scale_banner`).
+
+    Examples
+    --------
+    >>> from subsymbolic.config import Config
+    >>> smoke_note(Config(), "reproduce") is None
+    True
+    """
+    from subsymbolic.presets import smoke_run_kind
+
+    kind = smoke_run_kind(config)
+    if kind == "quick":
+        return (f"smoke run ({command} --quick), not a result: it checks that every phase works;"
+                f" run 'subsymbolic {command}' without --quick for the experiment")
+    if kind == "reduced":
+        return ("reduced-scale run: fewer tasks, runs, exploration steps or map units than the "
+                "paper's; compare with the paper's values with care")
+    return None
+
+
+def print_smoke_note(config: Any, command: str) -> None:
+    """Print :func:`smoke_note`'s line (in bold yellow), if there is one."""
+    note = smoke_note(config, command)
+    if note is not None:
+        console.print(Text(note, style="bold yellow"), highlight=False)
 
 
 #: Largest root seed accepted on the command line (NumPy seeds are unbounded; 128 bits is plenty).
@@ -310,9 +357,60 @@ SchedulerOpt = Annotated[
 ]
 
 
+class _PhaseLines(Progress):
+    """Progress for a console that is not a terminal (a file, a pipe): no bars, but one line
+    per phase as it finishes, with its count and elapsed time (a phase left unfinished gets its
+    line when the block ends).
+
+    Bars drawn into a file show only their last frame, all at the end, with a time-remaining
+    column that reads ``0:00:00`` however long the phase took.
+    """
+
+    def __init__(self, console: Console) -> None:
+        super().__init__(console=console, disable=True)
+        self._told: set[TaskID] = set()
+
+    def update(self, task_id: TaskID, **kwargs: Any) -> None:
+        super().update(task_id, **kwargs)
+        self._tell_if_finished(task_id)
+
+    def advance(self, task_id: TaskID, advance: float = 1) -> None:
+        super().advance(task_id, advance)
+        self._tell_if_finished(task_id)
+
+    def _tell_if_finished(self, task_id: TaskID) -> None:
+        task = self._tasks.get(task_id)
+        if task is not None and task.visible and task.finished and task_id not in self._told:
+            self._tell(task, "")
+
+    def _tell(self, task: Task, state: str) -> None:
+        from subsymbolic.fmt import duration_s
+
+        self._told.add(task.id)
+        seconds = task.finished_time if task.finished and task.finished_time else task.elapsed
+        count = (f"{task.completed:g}/{task.total:g}" if task.total is not None
+                 else f"{task.completed:g}")
+        self.console.print(f"  [bold]{task.description:<12}[/] {count} {state}in "
+                           f"{duration_s(seconds or 0.0)}", highlight=False)
+
+    def stop(self) -> None:
+        for task in list(self._tasks.values()):
+            if task.visible and task.id not in self._told:
+                self._tell(task, "(unfinished) ")
+        super().stop()
+
+
 @contextlib.contextmanager
 def progress_bars() -> Iterator[Progress]:
-    """Rich progress bars on the console (one per phase: :func:`progress_bar`)."""
+    """Rich progress bars on the console (one per phase: :func:`progress_bar`).
+
+    On a terminal the bars are live; piped to a file, each phase prints one line as it
+    finishes instead, ending with its elapsed time (:class:`_PhaseLines`).
+    """
+    if not console.is_terminal:
+        with _PhaseLines(console) as lines:
+            yield lines
+        return
     with Progress(
         SpinnerColumn(),
         TextColumn("[bold]{task.description:<12}"),

@@ -18,7 +18,8 @@ def benchmark(
     builtin: Annotated[
         str | None,
         typer.Option("--builtin", help="fourrooms | empty8 | mountaincar | acrobot | sonar "
-                     "(its environment, goal and sizes; options given override them)."),
+                     "(its environment, goal and sizes; options given override them, --actions "
+                     "its action subset)."),
     ] = None,
     env: Annotated[
         str | None, typer.Option("--env", help="A Gymnasium environment id (Discrete actions).")
@@ -38,7 +39,7 @@ def benchmark(
     planners: Annotated[
         str | None,
         typer.Option(help="Comma-separated planner names (default original,neighbourhood,"
-                     "counted; rbf where all four action ids are used)."),
+                     "rbf,counted; rbf where every action has the triples its network needs)."),
     ] = None,
     explore_steps: Annotated[
         int | None, typer.Option(help="Random actions of the exploration (default 2823).")
@@ -85,9 +86,14 @@ def benchmark(
         raise InputError(f"choose one of {', '.join(SUCCESS_RULES)}", "--success")
     if builtin is not None:
         spec = builtin_benchmark(builtin)
-        if any(v is not None for v in (env_arg, wrapper, obs_key, actions)):
+        if any(v is not None for v in (env_arg, wrapper, obs_key)):
             raise InputError("a built-in benchmark fixes its environment; use --env instead",
                              "--builtin")
+        if actions is not None:
+            from subsymbolic.cli.env import parse_actions
+
+            spec = dataclasses.replace(
+                spec, env=dataclasses.replace(spec.env, actions=parse_actions(actions)))
     else:
         assert env is not None
         from subsymbolic.gym import default_success_rule

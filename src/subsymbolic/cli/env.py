@@ -46,7 +46,7 @@ ActionsOpt = Annotated[
     typer.Option(
         "--actions",
         help="The environment's action ids to explore with, e.g. 0,1,2 (Minigrid's left, right, "
-        "forward); at most four (default: all, if at most four).",
+        "forward), or all (every action of its Discrete(n) space; the default with --env).",
     ),
 ]
 
@@ -59,15 +59,28 @@ def env_spec(
     actions: str | None = None,
 ) -> Any:
     """The :class:`~subsymbolic.gym.EnvSpec` of the command line's environment options."""
-    from subsymbolic.gym import EnvSpec, parse_action_subset
+    from subsymbolic.gym import EnvSpec
 
     return EnvSpec(
         env,
         parse_env_args(env_arg),
         tuple(wrapper or ()),
         obs_key,
-        None if actions is None else parse_action_subset(actions),
+        None if actions is None else parse_actions(actions),
     )
+
+
+def parse_actions(text: str) -> tuple[int, ...] | None:
+    """``--actions``: ``"all"`` -> ``None`` (every action of the space), else the ids.
+
+    Examples
+    --------
+    >>> parse_actions("all"), parse_actions("0,1,2")
+    (None, (0, 1, 2))
+    """
+    from subsymbolic.gym import parse_action_subset
+
+    return None if text.strip().lower() == "all" else parse_action_subset(text)
 
 
 def parse_env_args(items: list[str] | None) -> dict[str, Any]:
@@ -113,14 +126,13 @@ def parse_numbers(text: str, option: str) -> tuple[float, ...]:
     return values
 
 
-def check_dataset_env(experience: Any, env_id: str, no_rbf: bool, path: Any = None) -> bool:
-    """Refuse a dataset not gathered from ``env_id``; return ``no_rbf``, set where the dataset
-    uses fewer than four action ids (the RBF predictor is one network for each of four)."""
-    import numpy as np
-
-    from subsymbolic.actions import N_ACTIONS
+def check_dataset_env(
+    experience: Any, env_id: str, no_rbf: bool, path: Any = None, config: Any = None
+) -> bool:
+    """Refuse a dataset not gathered from ``env_id``; return ``no_rbf``, set (and said) where
+    an action has too few triples for its RBF network (:func:`subsymbolic.gym.rbf_shortfall`)."""
     from subsymbolic.cli._common import say
-    from subsymbolic.gym import dataset_env
+    from subsymbolic.gym import dataset_env, rbf_shortfall
 
     try:
         spec, _ = dataset_env(experience)
@@ -129,10 +141,9 @@ def check_dataset_env(experience: Any, env_id: str, no_rbf: bool, path: Any = No
     if spec.env_id != env_id:
         raise InputError(f"the dataset was gathered from {spec.env_id!r}, not {env_id!r}",
                          "--env")
-    used = int(np.count_nonzero(experience.action_counts()))
-    if not no_rbf and used < N_ACTIONS:
-        say(f"{env_id} was explored with {used} actions: training without the RBF predictors "
-            f"(they are one network for each of {N_ACTIONS} actions)")
+    reason = None if no_rbf else rbf_shortfall(experience, config)
+    if reason is not None:
+        say(f"training without the RBF predictors (one network per action): {reason}")
         return True
     return no_rbf
 

@@ -21,6 +21,7 @@ from subsymbolic.cli._common import (
     check_count,
     command,
     console,
+    print_smoke_note,
     progress_bars,
 )
 from subsymbolic.errors import InputError
@@ -178,6 +179,10 @@ def _run_phases(
             progress.update(train_bar, visible=True, completed=next(stages, 1),
                             description=f"train {name}")
 
+        def trained() -> None:  # training has ended where the next phase begins
+            if not progress.tasks[train_bar].finished:
+                progress.update(train_bar, visible=True, completed=2, description="train")
+
         sweep_bar = _phase_bar(progress, "rbf sweep")
         experiment_bar = _ExperimentBar(progress, scheduler)
         explorations_bar = _phase_bar(progress, "explorations")
@@ -192,8 +197,8 @@ def _run_phases(
             progress=PhaseProgress(
                 explore=explore_bar,
                 train=train_stage,
-                sweep=sweep_bar,
-                experiment=experiment_bar,
+                sweep=lambda done, total: (trained(), sweep_bar(done, total))[-1],
+                experiment=lambda done, total: (trained(), experiment_bar(done, total))[-1],
                 report=report_bar,
             ),
         )
@@ -225,6 +230,7 @@ def _run_phases(
             f"(and {escape(rd.report_md_path.name)})"
         )
         console.print(f"[bold]verdict:[/] {escape(headline(rd.path))}")
+    print_smoke_note(cfg, "reproduce")
     console.print(f"done in {time.perf_counter() - t0:.1f} s")
 
 

@@ -76,10 +76,12 @@ def train(
     force: ForceOpt = False,
     env: EnvOpt = None,
 ) -> None:
-    """Train the map, the action-links and the four RBF networks; save them as a model directory.
+    """Train the map, the action-links and one RBF network per action; save them as a model
+    directory.
 
-    With ``--env ID`` the dataset must come from ``subsymbolic explore --env ID``; an environment
-    with fewer than four actions is trained without the RBF networks (they need all four).
+    With ``--env ID`` the dataset must come from ``subsymbolic explore --env ID`` (any number of
+    actions); where an action has fewer triples than its network needs, the model is trained
+    without the RBF networks, and says why.
 
     An existing model directory at ``--out`` is replaced atomically; anything else there is
     refused (see ``--force``).
@@ -95,7 +97,7 @@ def train(
     cfg = load_config(config, set_)
     experience = Experience.load(dataset)
     if env is not None:
-        no_rbf = check_dataset_env(experience, env, no_rbf, dataset)
+        no_rbf = check_dataset_env(experience, env, no_rbf, dataset, cfg)
     with console.status("training") as status:
         model = train_model(
             experience,
@@ -163,6 +165,7 @@ def plan(
 
     from subsymbolic.agent import run_task
     from subsymbolic.experiment.manifest import verify_run_model
+    from subsymbolic.experiment.success import arrived
     from subsymbolic.experiment.tasks import check_pose
     from subsymbolic.io import atomic_write_json, write_group
     from subsymbolic.model import Model
@@ -202,12 +205,19 @@ def plan(
     record = run_task(
         world, model, planner, start_pose, goal_pose, plan_rng(seed), time_limit_s=time_limit_s
     )
+    exp = model.config.experiment
+    came = arrived(record, exp)
     status = "[green]complete[/]" if record.complete else "[red]incomplete[/]"
     console.print(
         f"{record.planner}: {status} ({record.reason}) after {record.actions} actions, "
         f"{record.sim_time_s:.1f} simulated s, {record.plans} plans; units "
-        f"{record.start_unit} -> {record.goal_unit}; ended {record.final_distance_m:.2f} m and "
-        f"{record.final_heading_error_deg:.0f} deg from the goal pose"
+        f"{record.start_unit} -> {record.goal_unit}"
+    )
+    console.print(
+        f"goal unit reached: {'yes' if record.complete else 'no'}; arrived: "
+        f"{'[green]yes[/]' if came else '[red]no[/]'} (ended {record.final_distance_m:.2f} m and "
+        f"{abs(record.final_heading_error_deg):.0f} deg from the goal pose; arrived means "
+        f"within {exp.far_from_goal_m:g} m and {exp.arrival_heading_deg:g} deg)"
     )
     console.print(
         f"guesses: {record.guesses} of {record.actions} actions executed a guessed link, "

@@ -8,7 +8,15 @@ from typing import Annotated
 import typer
 from rich.markup import escape
 
-from subsymbolic.cli._common import ForceOpt, ModelDirArg, check_seed, command, console
+from subsymbolic.cli._common import (
+    ForceOpt,
+    ModelDirArg,
+    check_seed,
+    command,
+    console,
+    progress_bar,
+    progress_bars,
+)
 from subsymbolic.errors import InputError
 from subsymbolic.presets import SWEEP_SIZES
 
@@ -41,8 +49,6 @@ def sweep(
     force: ForceOpt = False,
 ) -> None:
     """Fig. 6: validation RMS against the number of hidden units, one panel per action."""
-    from rich.progress import Progress
-
     from subsymbolic.io import write_group
     from subsymbolic.model import Model
     from subsymbolic.outputs import check_output
@@ -53,14 +59,13 @@ def sweep(
     check_seed(seed)
     check_output(out, "figure", force=force, beside=(".png", ".pdf", ".csv"))
     model = Model.load(model_dir)
-    with Progress(console=console) as progress:
-        task = progress.add_task("rbf sweep", total=len(size_list) * 4)
+    with progress_bars() as progress:  # piped to a file: one line, with the elapsed time
         table = sweep_table(
             model.experience,
             model.config,
             size_list,
             seed=seed,
-            progress=lambda done, total: progress.update(task, completed=done, total=total),
+            progress=progress_bar(progress, "rbf sweep", len(size_list) * 4),
         )
     with write_group():
         plot_sweep(table, out)

@@ -20,6 +20,7 @@ from subsymbolic.cli._common import (
     check_seed,
     command,
     console,
+    print_smoke_note,
     progress_bar,
     progress_bars,
 )
@@ -128,15 +129,27 @@ def study(
         f"study: [bold]{escape(str(files.html))}[/] (and {files.markdown.name}, "
         f"{files.csv.name}, figure {escape(str(files.figure.relative_to(the_study.path)))})"
     )
+    print_smoke_note(the_study.base_config, "study")
     console.print(f"done in {time.perf_counter() - t0:.1f} s")
 
 
 
 
+#: ``hypothesis``'s study directory when none is given.
+HYPOTHESIS_DIR = Path("runs/hypothesis")
+
+
 def hypothesis(
+    path: Annotated[
+        Path | None,
+        typer.Argument(help=f"Study directory (created if missing; default {HYPOTHESIS_DIR}).",
+                       show_default=False),
+    ] = None,
     out: Annotated[
-        Path, typer.Option("--out", "-o", help="Study directory (created if missing).")
-    ] = Path("runs/hypothesis"),
+        Path | None,
+        typer.Option("--out", "-o", help="The study directory as an option (the same as PATH).",
+                     show_default=False),
+    ] = None,
     seeds: Annotated[
         int | None,
         typer.Option(help=f"Seeds per condition (default {HYPOTHESIS_SEEDS}; "
@@ -167,12 +180,17 @@ def hypothesis(
     """Test the paper's hypothesis: arena (lab / rich) x perception (sonar / sonar+ir+camera).
 
     Each of the four conditions is a whole pipeline with the paper's protocol (one run directory
-    per condition and seed under OUT/cells/); writes OUT/hypothesis.md, .html and .csv. Started
+    per condition and seed under PATH/cells/); writes PATH/hypothesis.md, .html and .csv. Started
     again on the same directory (with the same options, or none) it resumes.
     """
+    from subsymbolic.errors import InputError
     from subsymbolic.experiment.study_files import StudyFiles
     from subsymbolic.studies.hypothesis import open_or_prepare, write_hypothesis_report
 
+    if path is not None and out is not None and path != out:
+        raise InputError(f"the study directory is given twice ({path} and {out}): give PATH "
+                         "or --out", "--out")
+    out = path or out or HYPOTHESIS_DIR
     t0 = time.perf_counter()
     check_count(seeds, "--seeds")
     check_seed(seed)
@@ -217,6 +235,7 @@ def hypothesis(
         f"report: [bold]{escape(str(files.html))}[/] (and {files.markdown.name}, "
         f"{files.csv.name})"
     )
+    print_smoke_note(study.base_config, "hypothesis")
     console.print(f"done in {time.perf_counter() - t0:.1f} s")
 
 

@@ -40,6 +40,7 @@ import numpy as np
 
 from subsymbolic.actions import ACTION_NAMES, N_ACTIONS
 from subsymbolic.errors import InputError
+from subsymbolic.prediction.rbf_math import rms
 
 if TYPE_CHECKING:
     from subsymbolic.model import Model
@@ -244,12 +245,9 @@ def dead_end_errors(
             before = np.stack([b for b, _ in transitions])
             after = np.stack([p for _, p in transitions])
             source, target = (after, before) if backward else (before, after)
-            net[a] = _rms(np.asarray(predictor.predict(a, source)), target)
-            mean[a] = _rms(np.broadcast_to(mean_target[a], target.shape), target)
-            same[a] = _rms(source, target)
+            net[a] = rms(np.asarray(predictor.predict(a, source)), target)
+            mean[a] = rms(np.broadcast_to(mean_target[a], target.shape), target)
+            same[a] = rms(source, target)
         out[name] = DeadEndErrors(name, steps, net, mean, same, validation)
     return out
 
-
-def _rms(pred: np.ndarray, target: np.ndarray) -> float:
-    return float(np.sqrt(np.mean((pred - target) ** 2)))

@@ -1,23 +1,36 @@
 """The statistics of the paper's hypothesis (RBF against neighbourhood per condition).
 
-:func:`compare` judges one condition's runs (pooled over tasks and seeds); :func:`verdicts`
-judges each half of the hypothesis in the proposed condition. The study that gathers the runs is
-:mod:`subsymbolic.studies.hypothesis`; the page is :mod:`subsymbolic.report.hypothesis_report`.
+:func:`compare` gives one condition's numbers (pooled over tasks and seeds); :func:`verdicts`
+judges each half of the hypothesis in the proposed condition with the claim engine
+(:mod:`subsymbolic.experiment.judge`), the same rule as every claim of the report. The study
+that gathers the runs is :mod:`subsymbolic.studies.hypothesis`; the page is
+:mod:`subsymbolic.report.hypothesis_report`.
 """
 
 from __future__ import annotations
 
 import math
 import warnings
-from collections.abc import Sequence
+from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import asdict, dataclass
 from typing import Any, Final
 
 import numpy as np
 from scipy import stats as sps
 
+from subsymbolic.experiment.judge import (
+    NOT_SHOWN,
+    Judgement,
+    actions_ordering,
+    judge,
+    rate_ordering,
+    stratify,
+)
+from subsymbolic.experiment.stats import Result
+
 __all__ = [
     "ALPHA",
+    "HALVES",
     "NEIGHBOURHOOD",
     "PLAIN",
     "PROPOSED",
@@ -27,6 +40,7 @@ __all__ = [
     "compare",
     "complete_actions",
     "p_text",
+    "seeded_runs",
     "verdicts",
 ]
 
@@ -159,10 +173,18 @@ def compare(
 
 @dataclass(frozen=True)
 class Verdict:
-    """One half of the hypothesis, judged in the proposed condition."""
+    """One half of the hypothesis, judged in the proposed condition by the claim engine
+    (:func:`~subsymbolic.experiment.judge.judge`, rule
+    :data:`~subsymbolic.experiment.judge.CLAIM_RULE`).
+
+    ``verdict`` is the engine's (``holds``, ``does not hold``, ``not shown``), ``why`` its
+    reason with the pooled test and n; ``evidence`` the condition's numbers;
+    ``plain_evidence`` the plain condition's verdict and numbers (empty without it).
+    """
 
     claim: str
     verdict: str
+    why: str
     evidence: str
     plain_evidence: str
 
@@ -204,53 +226,73 @@ def _actions_evidence(c: Comparison) -> str:
     )
 
 
-def _judge(lower: bool | None, p: float) -> str:
-    if lower is None or not math.isfinite(p):
-        return "not testable"
-    if lower and p < ALPHA:
-        return "holds"
-    if not lower and p < ALPHA:
-        return "does not hold (the opposite is significant)"
-    return "not shown (difference not significant)"
+#: The halves of the hypothesis, in the paper's order.
+HALVES: Final = ("less failures", "much shorter paths")
 
 
-def verdicts(comparisons: Sequence[Comparison]) -> list[Verdict]:
+def seeded_runs(cells: Iterable[tuple[str, int, Sequence[Result]]]) -> dict[str, list[Result]]:
+    """Every run of each condition, tagged with its cell's ``seed`` (the claim engine's strata
+    are (seed, task)): ``cells`` are ``(condition, seed, runs)``.
+
+    Examples
+    --------
+    >>> seeded_runs([("a", 1, [{"task": 1}]), ("a", 2, [{"task": 1}])])["a"]
+    [{'task': 1, 'seed': 1}, {'task': 1, 'seed': 2}]
+    """
+    out: dict[str, list[Result]] = {}
+    for condition, seed, runs in cells:
+        out.setdefault(condition, []).extend({**r, "seed": seed} for r in runs)
+    return out
+
+
+def _judged(runs: Sequence[Result], n_tasks: int) -> tuple[Judgement, Judgement]:
+    """Both halves on one condition's runs: RBF fails less than neighbourhood (Fisher per
+    stratum, CMH pooled); RBF takes fewer actions (Mann-Whitney, failures ranked last)."""
+    strata = stratify(runs, (RBF, NEIGHBOURHOOD), n_tasks)
+    fewer_failures = rate_ordering(strata, RBF, NEIGHBOURHOOD, more=False)
+    shorter = actions_ordering(strata, RBF, NEIGHBOURHOOD)
+    return (judge(fewer_failures, "overall", alpha=ALPHA), judge(shorter, "overall", alpha=ALPHA))
+
+
+def verdicts(
+    comparisons: Sequence[Comparison], runs: Mapping[str, Sequence[Result]], n_tasks: int
+) -> list[Verdict]:
     """The verdict of each half of the hypothesis in the proposed condition (``rich``,
-    ``sonar+ir+camera``); the plain condition (``lab``, ``sonar``) is quoted beside it.
+    ``sonar+ir+camera``); the plain condition (``lab``, ``sonar``) is judged and quoted beside
+    it.
 
-    Rule: a half *holds* when RBF is lower than neighbourhood (failure rate; mean actions of
-    complete runs) and the two-sided test (Fisher; Welch) gives p < 0.05; *does not hold* when it
-    is higher with p < 0.05; otherwise *not shown*. "Much" shorter is not quantified by the paper:
-    the ratio of mean actions is given, not judged.
+    The claim engine judges both, by its one rule
+    (:data:`~subsymbolic.experiment.judge.CLAIM_RULE`) for a claim without a quantifier:
+    "less failures" by :func:`~subsymbolic.experiment.judge.rate_ordering` (Fisher per (seed,
+    task), Cochran-Mantel-Haenszel pooled), "much shorter paths" by
+    :func:`~subsymbolic.experiment.judge.actions_ordering` (Mann-Whitney with the failures
+    ranked last, so a planner cannot look shorter by failing its long runs), the Welch p of the
+    complete runs beside it as evidence. "Much" is not quantified by the paper: the ratio of
+    mean actions is given, not judged.
+
+    Parameters
+    ----------
+    comparisons
+        One per condition (:func:`compare`).
+    runs
+        Every run of each condition, by condition name, each tagged with its ``seed``
+        (:func:`seeded_runs`).
+    n_tasks
+        Tasks ``1..n_tasks`` of every cell.
     """
     by = {(c.arena, c.perception): c for c in comparisons}
     prop = by.get(PROPOSED)
     plain = by.get(PLAIN)
-    out = []
     if prop is None:
-        return [
-            Verdict("less failures", "not testable", "the proposed condition is missing", ""),
-            Verdict("much shorter paths", "not testable", "the proposed condition is missing", ""),
-        ]
-    lower_f = None if not (prop.rbf_n and prop.nb_n) else prop.rbf_rate_pct < prop.nb_rate_pct
-    out.append(
-        Verdict(
-            "less failures",
-            _judge(lower_f, prop.fisher_p),
-            _failure_evidence(prop),
-            "" if plain is None else _failure_evidence(plain),
-        )
-    )
-    finite = math.isfinite(prop.rbf_actions_mean) and math.isfinite(prop.nb_actions_mean)
-    lower_a = prop.rbf_actions_mean < prop.nb_actions_mean if finite else None
-    out.append(
-        Verdict(
-            "much shorter paths",
-            _judge(lower_a, prop.welch_p),
-            _actions_evidence(prop),
-            "" if plain is None else _actions_evidence(plain),
-        )
-    )
+        missing = "the proposed condition is missing"
+        return [Verdict(h, NOT_SHOWN, missing, missing, "") for h in HALVES]
+    mine = _judged(runs.get(prop.condition, ()), n_tasks)
+    theirs = _judged(runs.get(plain.condition, ()), n_tasks) if plain is not None else None
+    evidence = (_failure_evidence, _actions_evidence)
+    out = []
+    for i, half in enumerate(HALVES):
+        beside = ""
+        if plain is not None and theirs is not None:
+            beside = f"{theirs[i].verdict}: {evidence[i](plain)}; {theirs[i].why}"
+        out.append(Verdict(half, mine[i].verdict, mine[i].why, evidence[i](prop), beside))
     return out
-
-

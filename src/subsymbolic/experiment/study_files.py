@@ -25,7 +25,7 @@ import hashlib
 import os
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, ClassVar
+from typing import Any, ClassVar, Final
 
 from subsymbolic.errors import InputError
 from subsymbolic.experiment.layout import ARENA_FILE, GUARD_FILE, LOCK_FILE
@@ -116,9 +116,29 @@ def file_sha256(path: Path) -> str:
     return hashlib.sha256(path.read_bytes()).hexdigest()
 
 
+#: How deep ``study.json`` may nest (a configuration and its overrides need a handful of levels).
+MAX_INDEX_DEPTH: Final = 32
+
+
+def _depth(value: Any) -> int:
+    """How deeply lists and objects nest in ``value`` (iteratively: no recursion limit)."""
+    deepest, stack = 0, [(value, 0)]
+    while stack:
+        item, depth = stack.pop()
+        deepest = max(deepest, depth)
+        if depth > MAX_INDEX_DEPTH:
+            break
+        if isinstance(item, dict):
+            stack.extend((v, depth + 1) for v in item.values())
+        elif isinstance(item, list):
+            stack.extend((v, depth + 1) for v in item)
+    return deepest
+
+
 def read_index(path: Path) -> dict[str, Any]:
-    """``study.json`` at ``path``, checked: format, version, and a design with base, conditions
-    and seeds of the right types (the values themselves are checked by the study that opens it).
+    """``study.json`` at ``path``, checked: nesting depth, format, version, and a design with
+    base, conditions and seeds of the right types (the values themselves are checked by the
+    study that opens it, naming this file).
 
     Raises
     ------
@@ -126,6 +146,12 @@ def read_index(path: Path) -> dict[str, Any]:
         Naming the file.
     """
     data = load_json(path)
+    if _depth(data) > MAX_INDEX_DEPTH:
+        raise InputError(
+            f"study index nested more than {MAX_INDEX_DEPTH} levels deep (it is this program's "
+            "own file: was it edited by hand?)",
+            path,
+        )
     if (
         not isinstance(data, dict)
         or data.get("format") != StudyFiles.FORMAT

@@ -7,10 +7,12 @@ Gymnasium environment:
 
 * :mod:`~subsymbolic.gym.spec` -- :class:`EnvSpec` (id, ``make`` arguments, wrappers, the entry
   of a Dict observation, the action subset) and the :class:`GymEnv` it makes (flat float
-  observations, dataset action ids, the environment's action names and step limit);
+  observations, dataset action ids -- any number of them --, the environment's action names
+  and step limit);
 * :mod:`~subsymbolic.gym.scaling` -- :class:`ObservationScaling` (min-max to [0, 1]);
 * :mod:`~subsymbolic.gym.explore` -- :func:`explore_env` (random actions into an
-  :class:`~subsymbolic.experience.Experience`), :func:`train_env_model`, :func:`dataset_env`;
+  :class:`~subsymbolic.experience.Experience`), :func:`train_env_model` (one RBF network per
+  action, where :func:`rbf_shortfall` finds enough triples), :func:`dataset_env`;
 * :mod:`~subsymbolic.gym.goals` -- :class:`GoalSpec`: goal perceptions (an observation, a pose,
   Minigrid's cell before the goal);
 * :mod:`~subsymbolic.gym.oracle` -- the shortest path over a true state where one is exposed
@@ -41,6 +43,7 @@ from subsymbolic.gym.explore import (
     as_spec,
     dataset_env,
     explore_env,
+    rbf_shortfall,
     reading_unit,
     train_env_model,
 )
@@ -77,6 +80,7 @@ __all__ = [
     "minigrid_shortest_path",
     "oracle_reason",
     "parse_action_subset",
+    "rbf_shortfall",
     "reading_unit",
     "run_env_episode",
     "train_env_model",

@@ -6,18 +6,19 @@ observations are scaled per dimension to ``[0, 1]`` over the exploration
 (:class:`~subsymbolic.gym.scaling.ObservationScaling`, kept in the dataset's metadata beside the
 :class:`~subsymbolic.gym.spec.EnvSpec`), except for the sonar robot, whose ranges in metres the
 paper's map uses as they are. :func:`train_env_model` is :func:`subsymbolic.model.train_model`
-with the RBF predictors only where all four action ids are used (they need four).
+with one RBF network per used action, where every action has the triples its network needs
+(:func:`rbf_shortfall` says why not).
 """
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable, Mapping
 from typing import Any
 
 import numpy as np
 
 from subsymbolic._version import __version__
-from subsymbolic.actions import N_ACTIONS
 from subsymbolic.errors import InputError
 from subsymbolic.experience import Experience
 from subsymbolic.gym.scaling import ObservationScaling
@@ -29,6 +30,7 @@ __all__ = [
     "as_spec",
     "dataset_env",
     "explore_env",
+    "rbf_shortfall",
     "reading_unit",
     "train_env_model",
 ]
@@ -196,22 +198,15 @@ def dataset_env(experience: Experience) -> tuple[EnvSpec, ObservationScaling]:
 
 def action_names_of(experience: Experience) -> tuple[str, ...]:
     """The names of a dataset's action ids: the environment's where it came from one, else the
-    sonar robot's (``forward``, ``backward``, ``left``, ``right``).
+    sonar robot's (``forward``, ``backward``, ``left``, ``right``);
+    :attr:`~subsymbolic.experience.Experience.action_names`.
 
     Examples
     --------
     >>> action_names_of(explore_env("CartPole-v1", 5, seed=0))
     ('push left', 'push right')
     """
-    from subsymbolic.actions import ACTION_NAMES
-
-    names = experience.metadata.get("action_names")
-    if isinstance(names, list) and names and all(isinstance(n, str) for n in names):
-        return tuple(names)
-    n = experience.metadata.get("n_actions")
-    if isinstance(n, int) and 1 <= n < N_ACTIONS:  # a dataset of an env explored before names
-        return tuple(f"action {i}" for i in range(n))
-    return ACTION_NAMES
+    return experience.action_names
 
 
 def reading_unit(experience: Experience) -> str:
@@ -225,12 +220,55 @@ def reading_unit(experience: Experience) -> str:
     return "m"
 
 
+def rbf_shortfall(experience: Experience, config: Any = None) -> str | None:
+    """Why the RBF predictor cannot be trained on ``experience`` (``None``: it can).
+
+    The predictor is one network per action of the dataset, sized by
+    :meth:`~subsymbolic.config.RbfConfig.hidden_units`; each action's triples are split
+    ``round(validation_fraction * n)`` for validation (at least 2) and the rest for training,
+    from which the network draws its centres (at least as many as its hidden units).
+
+    Parameters
+    ----------
+    experience
+        The dataset.
+    config
+        A :class:`~subsymbolic.config.Config` (default: the paper's sizes).
+
+    Examples
+    --------
+    >>> print(rbf_shortfall(explore_env("MountainCar-v0", 300, seed=1)))
+    action 'push left' has 97 triples: 87 for training, fewer than its network's 250 hidden units
+    """
+    from subsymbolic.config import Config
+
+    rbf = (config if config is not None else Config()).rbf
+    hidden = rbf.hidden_units(experience.n_actions)
+    names = experience.action_names
+    for a, n in enumerate(experience.action_counts().tolist()):
+        n_val = math.floor(rbf.validation_fraction * n + 0.5)
+        if n_val < 2:
+            return (f"action {names[a]!r} has {n} triples, too few for a validation split "
+                    "of at least 2")
+        if n - n_val < hidden[a]:
+            return (f"action {names[a]!r} has {n} triples: {n - n_val} for training, fewer "
+                    f"than its network's {hidden[a]} hidden units")
+    return None
+
+
 def train_env_model(experience: Experience, config: Any = None, **kwargs: Any) -> Any:
-    """:func:`subsymbolic.model.train_model`, without the RBF predictors unless the dataset uses
-    all four action ids (the predictor is one network per action of the four)."""
+    """:func:`subsymbolic.model.train_model` with one RBF network per action of the dataset,
+    or without them where :func:`rbf_shortfall` gives a reason (too few triples of an action).
+
+    Examples
+    --------
+    >>> model = train_env_model(explore_env("MountainCar-v0", 60, seed=1))
+    >>> model.predictor is None, model.links.n_actions
+    (True, 3)
+    """
     from subsymbolic.model import train_model
 
     with_rbf = kwargs.pop("with_rbf", True)
-    if with_rbf and np.count_nonzero(experience.action_counts()) < N_ACTIONS:
+    if with_rbf and rbf_shortfall(experience, config) is not None:
         with_rbf = False
     return train_model(experience, config, with_rbf=with_rbf, **kwargs)

@@ -10,10 +10,10 @@ An environment is used *as it comes*: ``gymnasium.make(env_id, **kwargs)``, then
   forward) chooses those explored; their position in ``actions`` is the action id of the dataset,
   so the dataset's ids ``0..k-1`` stand for the environment's ``actions[0..k-1]``.
 
-The dataset format, the action-links files and the RBF predictor hold at most
-:data:`~subsymbolic.actions.N_ACTIONS` (four) action ids -- the paper's robot's repertoire -- so
-an environment with more than four actions is explored with a chosen subset of at most four
-(``--actions``). Action names come from the environment (Minigrid's ``Actions`` enum, Atari's
+Any number of discrete actions is used (the dataset records ``n_actions``; the action-links and
+the RBF predictor, one network per action, take the dataset's): all of a ``Discrete(n)`` space, or
+the subset ``actions`` (``--actions``; at least two, to plan with). Action names come from the
+environment (Minigrid's ``Actions`` enum, Atari's
 ``get_action_meanings()``, a short table for Gymnasium's classic-control tasks, else ``action
 <id>``), and readings are in metres only for the sonar robot.
 
@@ -38,7 +38,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from subsymbolic.actions import ACTION_NAMES, N_ACTIONS
+from subsymbolic.actions import ACTION_NAMES
 from subsymbolic.errors import InputError
 from subsymbolic.world import ENV_ID
 
@@ -52,6 +52,9 @@ __all__ = [
 
 #: The sonar robot's Gymnasium id (registered by :mod:`subsymbolic.world`).
 SONAR_ENV_ID = ENV_ID
+
+#: Most actions a dataset holds (its action ids are ``int8``).
+_MAX_ACTIONS = 127
 
 #: Episode length when the environment sets none (the sonar robot has no step limit).
 DEFAULT_EPISODE_STEPS = 200
@@ -164,7 +167,7 @@ class EnvSpec:
     obs_key
         The entry of a ``Dict`` observation to use.
     actions
-        The environment's action ids to explore with (``None``: all of them, at most four).
+        The environment's action ids to explore with (``None``: all of them).
     """
 
     env_id: str
@@ -309,11 +312,11 @@ class GymEnv:
             if any(a >= n_env for a in used):
                 raise InputError(f"{spec.env_id} has actions 0..{n_env - 1}; "
                                  f"{max(used)} is not one of them", "--actions")
-            if len(used) > N_ACTIONS:
+            if len(used) > _MAX_ACTIONS:
                 raise InputError(
-                    f"{spec.env_id} has {len(used)} actions; the dataset and the action-links "
-                    f"hold at most {N_ACTIONS}: choose up to {N_ACTIONS} with --actions "
-                    "(e.g. --actions 0,1,2)", "--actions")
+                    f"{spec.env_id} has {len(used)} actions; a dataset holds at most "
+                    f"{_MAX_ACTIONS}: choose some with --actions (e.g. --actions 0,1,2)",
+                    "--actions")
             if len(used) < 2:
                 raise InputError("at least two actions are needed to plan", "--actions")
             names = _env_action_names(env, spec.env_id, n_env)

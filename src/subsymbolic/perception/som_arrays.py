@@ -24,6 +24,7 @@ import numpy as np
 
 from subsymbolic.config import SomConfig
 from subsymbolic.errors import InputError
+from subsymbolic.model_files import MAX_READING
 
 __all__ = ["SomArrays", "read_som_arrays"]
 
@@ -98,6 +99,9 @@ def read_som_arrays(d: Mapping[str, Any], path: str | os.PathLike[str] | None = 
     weights = np.ascontiguousarray(weights, dtype=np.float64)
     if not np.all(np.isfinite(weights)):
         raise InputError("SOM array 'weights' contains NaN or infinite values", path)
+    if weights.size and float(np.max(np.abs(weights))) > MAX_READING:
+        raise InputError(f"SOM array 'weights' exceeds +-{MAX_READING:.0e} (the readings' bound)",
+                         path)
     shape = get("grid_shape")
     if shape.shape != (2,) or shape.dtype.kind not in "iu":
         raise InputError(

@@ -21,7 +21,8 @@ which ``a`` is believed to lead to ``w``. A :class:`GuessSource` supplies those 
     by the straight motion is left out; a unit without such a pose gets no guess. This is what a
     perfect backward predictor of the explored places would answer.
 
-A source returns, for the units asked about, one source per action (``-1``: no guess); the
+A source returns, for the units asked about, one source per action (``-1``: no guess) -- the
+predicted and random ones for any number of actions, the oracle for the sonar robot's four; the
 planner drops a guess whose source is the unit itself (an action that does not leave the unit
 is no link). :attr:`GuessSource.per_run` tells the planner when to ask: a source that draws from
 the run's Generator is asked at the first replan of every run (so a run's guesses are its own
@@ -37,7 +38,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import NDArray
 
-from subsymbolic.actions import Action
+from subsymbolic.actions import N_ACTIONS, Action
 from subsymbolic.errors import InputError
 from subsymbolic.protocols import PerceptionMap, PerceptionPredictorLike
 
@@ -223,7 +224,7 @@ class OracleGuesses(GuessSource):
     experience
         The exploration: perceptions and their true poses.
     n_actions
-        Number of actions.
+        Number of actions: the sonar robot's four (the only ones it knows how to undo).
 
     Attributes
     ----------
@@ -236,6 +237,11 @@ class OracleGuesses(GuessSource):
     def __init__(
         self, som: PerceptionMap, world: World, experience: Experience, n_actions: int
     ) -> None:
+        if int(n_actions) != N_ACTIONS or experience.n_actions != N_ACTIONS:
+            raise InputError(
+                f"the oracle undoes the sonar robot's {N_ACTIONS} actions; these data have "
+                f"{experience.n_actions} and the links {int(n_actions)}"
+            )
         source = experience.metadata.get("source", "simulation")
         if source != "simulation":
             raise InputError(

@@ -380,19 +380,20 @@ class RbfPlanner(Planner):
     """Complete missing links with RBF perception predictors (paper, section 3.2, Fig. 3).
 
     When the observed links hold no path from the start to the goal, the search goes on with
-    guessed links: the four networks (one per action) predict the perception *before* each
-    action from a unit's weight vector, and the best matching unit of each prediction gets a
-    guessed link, labelled with that action, to the unit (none where it is the unit itself).
+    guessed links: the networks (one per action of the links: the sonar robot's four, or a
+    Gymnasium environment's) predict the perception *before* each action from a unit's weight
+    vector, and the best matching unit of each prediction gets a guessed link, labelled with
+    that action, to the unit (none where it is the unit itself).
     Which units get guesses is the reading of section 3.2 (``guess_units``):
 
     ``"scented"`` (default; ``DESIGN.md``, ``docs/paper-reading.md``)
         The scent spreads from the goal over the known links; once it stops, none of the units
         it has reached has a link towards it that the scent has not used, so every one of them
-        gets its four guessed links and the search continues "as usual" from their sources, over
-        the known links; where it stops again, the units reached since get theirs, and so on,
-        until the start is scented or nothing new is (:class:`~subsymbolic.planning.diffusion.
-        StagedSearcher`). A known link is always preferred: a guess enters a plan only where the
-        known links give no way on.
+        gets its guessed links (one per action) and the search continues "as usual" from their
+        sources, over the known links; where it stops again, the units reached since get
+        theirs, and so on, until the start is scented or nothing new is
+        (:class:`~subsymbolic.planning.diffusion.StagedSearcher`). A known link is always
+        preferred: a guess enters a plan only where the known links give no way on.
     ``"no-incoming"``
         Only units that no link points to get guesses (§3.2 read literally). The scent can enter
         such a unit only when it is the goal, so the guesses are almost never usable.
@@ -412,7 +413,8 @@ class RbfPlanner(Planner):
     links
         The observed action-links.
     predictor
-        The backward perception predictor (one network per action).
+        The backward perception predictor: one network per action of ``links`` (a predictor
+        that says how many it has, ``n_actions_``, must have ``links.n_actions``).
     only_without_known_path
         Employ the networks only when the observed links hold no path from start to goal (the
         caption of the paper's Fig. 3); a known path is then planned exactly as the original
@@ -461,6 +463,12 @@ class RbfPlanner(Planner):
         guess_units: str = _RBF.guess_units,
     ) -> None:
         super().__init__(som, links)
+        n_networks = getattr(predictor, "n_actions_", None)
+        if isinstance(n_networks, int) and n_networks != links.n_actions:
+            raise InputError(
+                f"the predictor has {n_networks} networks but the action-links have "
+                f"{links.n_actions} actions (one network per action)"
+            )
         self.predictor = predictor
         self._init_guesses(PredictedGuesses(som, predictor), only_without_known_path, guess_units)
 

@@ -8,8 +8,9 @@
   sizes: :data:`subsymbolic.presets.SWEEP_SIZES`).
 """
 
-from subsymbolic.prediction.network import RBFNetwork, gaussian_activations, rbf_widths
+from subsymbolic.prediction.network import RBFNetwork
 from subsymbolic.prediction.predictor import PerceptionPredictor
+from subsymbolic.prediction.rbf_math import gaussian_activations, rbf_widths
 from subsymbolic.prediction.sweep import sweep_hidden_units
 
 __all__ = [

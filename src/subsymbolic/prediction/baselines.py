@@ -37,6 +37,7 @@ from numpy.typing import NDArray
 from scipy.spatial import cKDTree
 
 from subsymbolic.errors import InputError
+from subsymbolic.prediction.rbf_math import rms
 
 __all__ = [
     "BASELINE_NAMES",
@@ -52,9 +53,6 @@ BASELINE_NAMES: tuple[str, ...] = ("mean", "no_change", "knn")
 #: The ``k`` tried by :func:`choose_k` (roughly geometric, 1 to 34).
 KNN_CANDIDATES: tuple[int, ...] = (1, 2, 3, 5, 8, 13, 21, 34)
 
-
-def _rms(pred: NDArray[np.float64], target: NDArray[np.float64]) -> float:
-    return float(np.sqrt(np.mean((pred - target) ** 2)))
 
 
 def _pair(X: object, Y: object, what: str) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
@@ -139,7 +137,7 @@ def choose_k(X_train: object, Y_train: object) -> tuple[int, dict[int, float]]:
     keep[np.arange(n), own] = False
     others = idx[keep].reshape(n, -1)
     cumulative = np.cumsum(y[others], axis=1)  # (n, K, outputs)
-    scores = {k: _rms(cumulative[:, k - 1] / k, y) for k in candidates}
+    scores = {k: rms(cumulative[:, k - 1] / k, y) for k in candidates}
     best = min(candidates, key=lambda k: (scores[k], k))
     return best, scores
 
@@ -175,7 +173,7 @@ def baseline_rms(
     xv, yv = _pair(X_val, Y_val, "validation split")
     if xv.shape[1] != yv.shape[1]:
         raise InputError("the no-change predictor needs inputs and targets of one width")
-    mean = _rms(np.broadcast_to(yt.mean(axis=0), yv.shape), yv)
+    mean = rms(np.broadcast_to(yt.mean(axis=0), yv.shape), yv)
     k, _ = choose_k(xt, yt)
-    knn = _rms(KnnRegressor(k).fit(xt, yt).predict(xv), yv)
-    return BaselineRms(mean, _rms(xv, yv), knn, k)
+    knn = rms(KnnRegressor(k).fit(xt, yt).predict(xv), yv)
+    return BaselineRms(mean, rms(xv, yv), knn, k)

@@ -44,22 +44,23 @@ from collections.abc import Mapping
 from typing import Any, Literal, Self
 
 import numpy as np
-from scipy.spatial.distance import cdist
 
 from subsymbolic.config import RbfConfig
 from subsymbolic.errors import InputError
 from subsymbolic.estimator import Estimator, check_is_fitted
 from subsymbolic.prediction import _rbf_kernels as kern
+from subsymbolic.prediction.rbf_math import (
+    PHI_FLOOR,
+    as_matrix,
+    competitive_rates,
+    gaussian_activations,
+    permutations,
+    rbf_widths,
+    rms,
+    validation_split,
+)
 
-__all__ = [
-    "CONFIG_PARAMETERS",
-    "PHI_FLOOR",
-    "RBFNetwork",
-    "RandomState",
-    "gaussian_activations",
-    "rbf_widths",
-    "validation_split",
-]
+__all__ = ["CONFIG_PARAMETERS", "PHI_FLOOR", "RBFNetwork", "RandomState"]
 
 RandomState = np.random.Generator | np.random.SeedSequence | int | None
 
@@ -78,129 +79,6 @@ _SOLVERS: tuple[str, ...] = ("delta", "lstsq")
 
 #: The paper's RBF settings: the constructor's defaults come from here (``config.py`` owns them).
 _PAPER = RbfConfig.model_validate({})
-
-
-# --------------------------------------------------------------------------------------------
-# Input checks and small helpers
-# --------------------------------------------------------------------------------------------
-
-
-def _as_matrix(
-    name: str, value: Any, path: str | os.PathLike[str] | None = None, *, allow_1d: bool = False
-) -> np.ndarray:
-    """``value`` as a finite float64 matrix (a 1-D array becomes one row when ``allow_1d``)."""
-    try:
-        arr = np.asarray(value, dtype=np.float64)
-    except (TypeError, ValueError):
-        raise InputError(f"{name} must be an array of numbers", path) from None
-    if arr.ndim == 1 and allow_1d:
-        arr = arr[None, :]
-    if arr.ndim != 2:
-        raise InputError(f"{name} must be a 2-D array, got shape {arr.shape}", path)
-    if arr.shape[0] == 0 or arr.shape[1] == 0:
-        raise InputError(f"{name} must not be empty, got shape {arr.shape}", path)
-    if not np.all(np.isfinite(arr)):
-        bad = int(np.count_nonzero(~np.isfinite(arr)))
-        raise InputError(f"{name} holds {bad} non-finite value(s) (NaN or infinity)", path)
-    return arr
-
-
-def _rms(pred: np.ndarray, target: np.ndarray) -> float:
-    """``sqrt(mean over samples and outputs of the squared error)``."""
-    return float(np.sqrt(np.mean((np.asarray(pred) - np.asarray(target)) ** 2)))
-
-
-#: Activations below this are set to exactly 0: their contribution to an output (< 1e-195 m for
-#: weights of metres) is far below rounding, and it keeps the delta-rule arithmetic out of subnormal
-#: numbers, which are two orders of magnitude slower on x86 CPUs.
-PHI_FLOOR = 1e-200
-
-
-def gaussian_activations(X: np.ndarray, centres: np.ndarray, sigmas: np.ndarray) -> np.ndarray:
-    """Hidden-unit outputs ``phi[i, k] = exp(-||X[i] - c_k||^2 / (2 sigma_k^2))``.
-
-    Values below :data:`PHI_FLOOR` (1e-200) are returned as 0.
-
-    Examples
-    --------
-    >>> import numpy as np
-    >>> gaussian_activations(np.zeros((1, 2)), np.array([[0.0, 0.0], [1.0, 0.0]]), np.ones(2))
-    array([[1.        , 0.60653066]])
-    """
-    d2 = cdist(np.asarray(X, dtype=np.float64), centres, metric="sqeuclidean")
-    phi: np.ndarray = np.exp(-d2 / (2.0 * np.square(sigmas))[None, :])
-    phi[phi < PHI_FLOOR] = 0.0
-    return phi
-
-
-def rbf_widths(
-    centres: np.ndarray, sigma_factor: float = 0.5, X: np.ndarray | None = None
-) -> np.ndarray:
-    """Unit widths: ``sigma_factor`` times the distance to the nearest other centre (paper: half).
-
-    A zero distance (duplicate centres) is replaced by the smallest positive nearest-centre
-    distance among all centres. If no centre has a positive distance to another (one unit, or all
-    centres equal) the fallback distance is the root-mean-square distance of ``X`` to its nearest
-    centre, or 1.0 if ``X`` is not given or that is zero too.
-
-    Examples
-    --------
-    >>> import numpy as np
-    >>> rbf_widths(np.array([[0.0, 0.0], [2.0, 0.0], [2.0, 3.0]]))
-    array([1. , 1. , 1.5])
-    """
-    c = np.asarray(centres, dtype=np.float64)
-    if len(c) > 1:
-        dist = cdist(c, c)
-        np.fill_diagonal(dist, np.inf)
-        nearest = dist.min(axis=1)
-    else:
-        nearest = np.zeros(len(c))
-    positive = nearest[nearest > 0]
-    if positive.size:
-        fallback = float(positive.min())
-    else:
-        fallback = 0.0
-        if X is not None:
-            d2 = cdist(np.asarray(X, dtype=np.float64), c, metric="sqeuclidean").min(axis=1)
-            fallback = float(np.sqrt(np.mean(d2)))
-        if not fallback > 0:
-            fallback = 1.0
-    nearest = np.where(nearest > 0, nearest, fallback)
-    return sigma_factor * nearest
-
-
-def _competitive_rates(iterations: int, start: float, step: float) -> np.ndarray:
-    """``eta_c`` of iterations 1..n: ``start - (t - 1) * step``, clipped at 0."""
-    rates: np.ndarray = np.maximum(start - step * np.arange(iterations, dtype=np.float64), 0.0)
-    return rates
-
-
-def _permutations(rng: np.random.Generator, rows: int, n: int) -> np.ndarray:
-    """``rows`` independent random orders of ``range(n)``."""
-    orders: np.ndarray = rng.permuted(np.tile(np.arange(n, dtype=np.int64), (rows, 1)), axis=1)
-    return orders
-
-
-
-def validation_split(
-    n: int, fraction: float, rng: np.random.Generator
-) -> tuple[np.ndarray, np.ndarray]:
-    """Indices ``(train, validation)`` of a random split of ``range(n)``, each sorted.
-
-    ``round(fraction * n)`` samples (halves rounded up) go to validation; one permutation is
-    drawn from ``rng``.
-
-    Examples
-    --------
-    >>> import numpy as np
-    >>> train, val = validation_split(10, 0.1, np.random.default_rng(0))
-    >>> len(train), len(val), sorted([*train, *val]) == list(range(10))
-    (9, 1, True)
-    """
-    n_val = math.floor(fraction * n + 0.5)
-    perm = rng.permutation(n)
-    return np.sort(perm[n_val:]), np.sort(perm[:n_val])
 
 
 # --------------------------------------------------------------------------------------------
@@ -410,8 +288,8 @@ class RBFNetwork(Estimator):
         True
         """
         self._check_params()
-        X = _as_matrix("X", X)
-        Y = _as_matrix("Y", Y)
+        X = as_matrix("X", X)
+        Y = as_matrix("Y", Y)
         if len(X) != len(Y):
             raise InputError(f"X has {len(X)} samples but Y has {len(Y)}")
         rng = np.random.default_rng(self.random_state)
@@ -427,8 +305,8 @@ class RBFNetwork(Estimator):
             X, Y, X_val, Y_val = X[train], Y[train], X[val], Y[val]
         elif X_val is None or Y_val is None:
             raise InputError("give both X_val and Y_val, or neither (validation_fraction)")
-        X_val = _as_matrix("X_val", X_val)
-        Y_val = _as_matrix("Y_val", Y_val)
+        X_val = as_matrix("X_val", X_val)
+        Y_val = as_matrix("Y_val", Y_val)
         if len(X_val) != len(Y_val):
             raise InputError(f"X_val has {len(X_val)} samples but Y_val has {len(Y_val)}")
         if X_val.shape[1] != X.shape[1]:
@@ -444,8 +322,8 @@ class RBFNetwork(Estimator):
             )
         centres = np.ascontiguousarray(X[rng.choice(n, size=self.n_hidden, replace=False)])
         if self.competitive_iterations > 0:
-            orders = _permutations(rng, self.competitive_iterations, n)
-            rates = _competitive_rates(
+            orders = permutations(rng, self.competitive_iterations, n)
+            rates = competitive_rates(
                 self.competitive_iterations, self.eta_c_start, self.eta_c_step
             )
             kern.competitive_learning(centres, np.ascontiguousarray(X), orders, rates)
@@ -492,7 +370,7 @@ class RBFNetwork(Estimator):
                 grown = min(2 * len(train_rms), self.max_iterations + 1)
                 train_rms = np.r_[train_rms, np.full(grown - len(train_rms), np.nan)]
                 val_rms = np.r_[val_rms, np.full(grown - len(val_rms), np.nan)]
-            orders = _permutations(rng, rows, n)
+            orders = permutations(rng, rows, n)
             kern.delta_rule_epochs(
                 phi_train,
                 Y,
@@ -540,8 +418,8 @@ class RBFNetwork(Estimator):
         W, *_ = np.linalg.lstsq(A, B, rcond=None)
         self.weights_ = W
         self.history_ = {
-            "train_rms": np.array([_rms(phi_train @ W0, Y), _rms(phi_train @ W, Y)]),
-            "val_rms": np.array([_rms(phi_val @ W0, Y_val), _rms(phi_val @ W, Y_val)]),
+            "train_rms": np.array([rms(phi_train @ W0, Y), rms(phi_train @ W, Y)]),
+            "val_rms": np.array([rms(phi_val @ W0, Y_val), rms(phi_val @ W, Y_val)]),
         }
         self.n_iterations_ = 1
         self.best_iteration_ = 1
@@ -565,7 +443,7 @@ class RBFNetwork(Estimator):
         """
         self._check_fitted()
         single = np.ndim(X) == 1
-        M = _as_matrix("X", X, allow_1d=True)
+        M = as_matrix("X", X, allow_1d=True)
         if M.shape[1] != self.n_features_in_:
             raise InputError(
                 f"X has {M.shape[1]} features, the network expects {self.n_features_in_}"
@@ -575,11 +453,11 @@ class RBFNetwork(Estimator):
 
     def rms(self, X: Any, Y: Any) -> float:
         """RMS prediction error on ``(X, Y)`` (root of the mean over samples and outputs)."""
-        pred = self.predict(_as_matrix("X", X))
-        target = _as_matrix("Y", Y)
+        pred = self.predict(as_matrix("X", X))
+        target = as_matrix("Y", Y)
         if target.shape != pred.shape:
             raise InputError(f"Y has shape {target.shape}, predictions have {pred.shape}")
-        return _rms(pred, target)
+        return rms(pred, target)
 
     # ---- persistence -----------------------------------------------------------------------
 

@@ -1,9 +1,12 @@
-"""The perception predictor: four RBF networks, one per motor action (paper, Fig. 3).
+"""The perception predictor: one RBF network per motor action (paper, Fig. 3: the four).
 
-Each action's triples are split once, 90 % training and 10 % validation (paper, section 4.2),
-from the action's own child of the root Generator; its network then trains from a second child
-(:class:`~subsymbolic.prediction.network.RBFNetwork`). The four networks train at the same time
-in threads (the Numba kernels release the GIL) and give exactly the weights of training them one
+The sonar robot's four actions give the paper's four networks; data with another number of
+actions (a Gymnasium environment's) give one network for each of theirs, sized by
+:meth:`~subsymbolic.config.RbfConfig.hidden_units`. Each action's triples are split once, 90 %
+training and 10 % validation (paper, section 4.2), from the action's own child of the root
+Generator; its network then trains from a second child
+(:class:`~subsymbolic.prediction.network.RBFNetwork`). The networks train at the same time in
+threads (the Numba kernels release the GIL) and give exactly the weights of training them one
 after another. The fitted predictor is saved as plain arrays (``rbf.npz``), never pickled.
 """
 
@@ -17,20 +20,15 @@ from typing import Any, Self
 import numpy as np
 from pydantic import ValidationError
 
-from subsymbolic.actions import ACTION_NAMES, N_ACTIONS
+from subsymbolic.actions import default_action_names
 from subsymbolic.config import RbfConfig
 from subsymbolic.cores import worker_budget
 from subsymbolic.errors import InputError, format_validation_error
 from subsymbolic.estimator import Estimator, check_is_fitted
 from subsymbolic.io import atomic_save_npz, load_npz, parse_json
 from subsymbolic.prediction.baselines import BaselineRms, baseline_rms
-from subsymbolic.prediction.network import (
-    RandomState,
-    RBFNetwork,
-    _as_matrix,
-    _rms,
-    validation_split,
-)
+from subsymbolic.prediction.network import RandomState, RBFNetwork
+from subsymbolic.prediction.rbf_math import as_matrix, rms, validation_split
 
 __all__ = ["PerceptionPredictor"]
 
@@ -38,17 +36,18 @@ _FORMAT_VERSION = 1
 
 
 def _check_triples(
-    before: Any, action: Any, after: Any
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    b = _as_matrix("before", before)
+    before: Any, action: Any, after: Any, n_actions: int | None
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, int]:
+    """The checked arrays and the number of actions (``n_actions``, else the largest id + 1)."""
+    b = as_matrix("before", before)
     a_raw = np.asarray(action)
-    p = _as_matrix("after", after)
+    p = as_matrix("after", after)
     if a_raw.ndim != 1:
         raise InputError(f"action must be a 1-D array of action ids, got shape {a_raw.shape}")
     if a_raw.dtype.kind not in "iuf":
         raise InputError(f"action must hold integer action ids, got dtype {a_raw.dtype}")
     if a_raw.dtype.kind == "f" and not np.all(np.isfinite(a_raw) & (a_raw == np.round(a_raw))):
-        raise InputError("action must hold integer action ids 0..3")
+        raise InputError("action must hold integer action ids")
     a = a_raw.astype(np.int64)
     if not (len(b) == len(a) == len(p)):
         raise InputError(
@@ -57,21 +56,29 @@ def _check_triples(
         )
     if b.shape[1] != p.shape[1]:
         raise InputError(f"before has {b.shape[1]} sensors but after has {p.shape[1]}")
-    bad = (a < 0) | (a >= N_ACTIONS)
+    if n_actions is None:
+        n = int(a.max()) + 1 if a.size else 1
+    elif isinstance(n_actions, bool) or not isinstance(n_actions, int | np.integer) \
+            or n_actions < 1:
+        raise InputError(f"n_actions must be an integer >= 1, got {n_actions!r}", "n_actions")
+    else:
+        n = int(n_actions)
+    bad = (a < 0) | (a >= n)
     if np.any(bad):
-        raise InputError(f"action ids must be 0..{N_ACTIONS - 1}; found {int(a[bad][0])}")
-    return b, a, p
+        raise InputError(f"action ids must be 0..{n - 1}; found {int(a[bad][0])}")
+    return b, a, p, n
 
 
-def _action_id(action: Any) -> int:
+def _action_id(action: Any, n_actions: int) -> int:
+    names = default_action_names(n_actions)
     if isinstance(action, str):
-        if action not in ACTION_NAMES:
-            raise InputError(f"unknown action {action!r}; expected one of {ACTION_NAMES}")
-        return ACTION_NAMES.index(action)
+        if action not in names:
+            raise InputError(f"unknown action {action!r}; expected one of {names}")
+        return names.index(action)
     if isinstance(action, bool) or not isinstance(action, int | np.integer):
-        raise InputError(f"action must be an id 0..{N_ACTIONS - 1} or a name, got {action!r}")
-    if not 0 <= int(action) < N_ACTIONS:
-        raise InputError(f"action id must be 0..{N_ACTIONS - 1}, got {action}")
+        raise InputError(f"action must be an id 0..{n_actions - 1} or a name, got {action!r}")
+    if not 0 <= int(action) < n_actions:
+        raise InputError(f"action id must be 0..{n_actions - 1}, got {action}")
     return int(action)
 
 
@@ -79,16 +86,22 @@ class _Subset:
     """One action's training and validation data."""
 
     def __init__(
-        self, a: int, X: np.ndarray, Y: np.ndarray, fraction: float, rng: np.random.Generator
+        self,
+        a: int,
+        name: str,
+        X: np.ndarray,
+        Y: np.ndarray,
+        fraction: float,
+        rng: np.random.Generator,
     ) -> None:
         n = len(X)
         train_idx, val_idx = validation_split(n, fraction, rng)
         n_val = len(val_idx)
         self.action = a
+        self.name = name
         self.n_total = n
         self.n_val = n_val
         self.n_train = n - n_val
-        name = ACTION_NAMES[a]
         if n_val < 2 or self.n_train < 1:
             raise InputError(
                 f"action {name!r} has {n} triples: a {fraction:.0%} validation split leaves "
@@ -97,7 +110,7 @@ class _Subset:
             )
         self.X_train, self.Y_train = X[train_idx], Y[train_idx]
         self.X_val, self.Y_val = X[val_idx], Y[val_idx]
-        self.mean_val_rms = _rms(
+        self.mean_val_rms = rms(
             np.broadcast_to(self.Y_train.mean(axis=0), self.Y_val.shape), self.Y_val
         )
         self._baselines: BaselineRms | None = None
@@ -112,27 +125,34 @@ class _Subset:
     def require_hidden(self, n_hidden: int) -> None:
         if n_hidden > self.n_train:
             raise InputError(
-                f"action {ACTION_NAMES[self.action]!r} has {self.n_total} triples: its "
+                f"action {self.name!r} has {self.n_total} triples: its "
                 f"{self.n_train} training triples are fewer than the {n_hidden} hidden units "
                 "(centres are drawn from the training triples)"
             )
 
 
 def _subsets(
-    before: Any, action: Any, after: Any, config: RbfConfig, random_state: RandomState
+    before: Any,
+    action: Any,
+    after: Any,
+    config: RbfConfig,
+    random_state: RandomState,
+    n_actions: int | None = None,
 ) -> tuple[list[_Subset], list[np.random.Generator], int]:
-    """Per-action splits (seeded) and one network Generator per action."""
-    b, a, p = _check_triples(before, action, after)
+    """Per-action splits (seeded) and one network Generator per action (``n_actions``: as
+    :meth:`PerceptionPredictor.fit`'s)."""
+    b, a, p, n = _check_triples(before, action, after, n_actions)
     X_all, Y_all = (p, b) if config.direction == "backward" else (b, p)
-    children = np.random.default_rng(random_state).spawn(N_ACTIONS)
+    children = np.random.default_rng(random_state).spawn(n)
+    names = default_action_names(n)
     subsets: list[_Subset] = []
     net_rngs: list[np.random.Generator] = []
     for act, child in enumerate(children):
         split_rng, net_rng = child.spawn(2)
         mask = a == act
-        subsets.append(
-            _Subset(act, X_all[mask], Y_all[mask], config.validation_fraction, split_rng)
-        )
+        subsets.append(_Subset(
+            act, names[act], X_all[mask], Y_all[mask], config.validation_fraction, split_rng
+        ))
         net_rngs.append(net_rng)
     return subsets, net_rngs, b.shape[1]
 
@@ -188,7 +208,7 @@ def _fit_all(
 
 
 def _recorded_baselines(
-    arrays: Mapping[str, np.ndarray], path: str | os.PathLike[str] | None
+    arrays: Mapping[str, np.ndarray], path: str | os.PathLike[str] | None, n_actions: int
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The no-change and kNN RMS and kNN ``k`` of a predictor file (NaN / -1: not recorded).
 
@@ -198,24 +218,24 @@ def _recorded_baselines(
     names = ("no_change_val_rms", "knn_val_rms", "knn_k")
     present = [n for n in names if n in arrays]
     if not present:
-        return np.full(N_ACTIONS, np.nan), np.full(N_ACTIONS, np.nan), np.full(N_ACTIONS, -1)
+        return np.full(n_actions, np.nan), np.full(n_actions, np.nan), np.full(n_actions, -1)
     if len(present) != len(names):
         missing = ", ".join(repr(n) for n in names if n not in arrays)
         raise InputError(f"missing array(s) {missing} beside the other baselines", path)
     out = []
     for name in names[:2]:
         v = np.asarray(arrays[name])
-        if v.shape != (N_ACTIONS,) or v.dtype.kind != "f" or not np.all(np.isfinite(v)):
-            raise InputError(f"array {name!r} must be {N_ACTIONS} finite numbers", path)
+        if v.shape != (n_actions,) or v.dtype.kind != "f" or not np.all(np.isfinite(v)):
+            raise InputError(f"array {name!r} must be {n_actions} finite numbers", path)
         out.append(v.astype(np.float64))
     k = np.asarray(arrays["knn_k"])
-    if k.shape != (N_ACTIONS,) or k.dtype.kind not in "iu" or np.any(k < 1):
-        raise InputError(f"array 'knn_k' must be {N_ACTIONS} positive integers", path)
+    if k.shape != (n_actions,) or k.dtype.kind not in "iu" or np.any(k < 1):
+        raise InputError(f"array 'knn_k' must be {n_actions} positive integers", path)
     return out[0], out[1], k.astype(np.int64)
 
 
 class PerceptionPredictor(Estimator):
-    """Four RBF networks, one per motor action, predicting perceptions (paper, Fig. 3).
+    """One RBF network per motor action, predicting perceptions (paper, Fig. 3: the four).
 
     :meth:`get_params` and :meth:`set_params` follow scikit-learn
     (:class:`~subsymbolic.estimator.Estimator`): the parameters are ``config``,
@@ -237,17 +257,19 @@ class PerceptionPredictor(Estimator):
     ----------
     networks_ : list of RBFNetwork
         One fitted network per action id.
+    n_actions_ : int
+        Number of actions (networks): the sonar robot's four, or the data's.
     n_features_in_ : int
         Sensors per perception.
-    split_sizes_ : ndarray of shape (4, 2)
+    split_sizes_ : ndarray of shape (n_actions, 2)
         Training and validation triples per action.
-    mean_val_rms_ : ndarray of shape (4,)
+    mean_val_rms_ : ndarray of shape (n_actions,)
         Validation RMS of the mean predictor (the training targets' mean), for comparison.
-    no_change_val_rms_, knn_val_rms_ : ndarray of shape (4,)
+    no_change_val_rms_, knn_val_rms_ : ndarray of shape (n_actions,)
         Validation RMS of the "no change" predictor (the target is the input) and of the
         k-nearest-neighbour regressor (:mod:`subsymbolic.prediction.baselines`); NaN for a
         predictor read from a file written before they were recorded.
-    knn_k_ : ndarray of int64, shape (4,)
+    knn_k_ : ndarray of int64, shape (n_actions,)
         The ``k`` the kNN regressor chose on each training split (-1 where not recorded).
 
     Examples
@@ -260,6 +282,10 @@ class PerceptionPredictor(Estimator):
     >>> pp = PerceptionPredictor(cfg, random_state=3).fit(before, action, after)
     >>> pp.predict_all(after[0]).shape
     (4, 16)
+    >>> six = PerceptionPredictor(RbfConfig(hidden_forward=8), random_state=3).fit(
+    ...     before, np.arange(400) % 6, after, n_actions=6)
+    >>> six.n_actions_, [row["hidden_units"] for row in six.report()]
+    (6, [8, 8, 8, 8, 8, 8])
     """
 
     def __init__(
@@ -285,23 +311,29 @@ class PerceptionPredictor(Estimator):
     def _config(self) -> RbfConfig:
         return self.config if self.config is not None else RbfConfig()
 
-    def fit(self, before: Any, action: Any, after: Any) -> Self:
-        """Train the four networks on experience triples.
+    def fit(self, before: Any, action: Any, after: Any, n_actions: int | None = None) -> Self:
+        """Train one network per action on experience triples.
 
         Parameters
         ----------
         before, after
             Perceptions before and after each action, ``(N, n_sensors)``.
         action
-            Action ids ``(N,)`` in ``0..3`` (:class:`~subsymbolic.actions.Action`).
+            Action ids ``(N,)`` in ``0 .. n_actions - 1`` (the sonar robot's
+            :class:`~subsymbolic.actions.Action`, or a Gymnasium environment's).
+        n_actions
+            Number of actions, one network each (``None``: the largest id + 1); every action
+            needs enough triples for its validation split and hidden units.
 
         Returns
         -------
         self
         """
         cfg = self._config
-        subsets, net_rngs, n_features = _subsets(before, action, after, cfg, self.random_state)
-        hidden = cfg.hidden_units()
+        subsets, net_rngs, n_features = _subsets(
+            before, action, after, cfg, self.random_state, n_actions
+        )
+        hidden = cfg.hidden_units(len(subsets))
         for sub in subsets:
             sub.require_hidden(hidden[sub.action])
         jobs = [
@@ -309,6 +341,7 @@ class PerceptionPredictor(Estimator):
             for sub, rng in zip(subsets, net_rngs, strict=True)
         ]
         self.networks_ = list(_fit_all(jobs, self.n_jobs))
+        self.n_actions_ = len(subsets)
         self.n_features_in_ = n_features
         self.split_sizes_ = np.array([[s.n_train, s.n_val] for s in subsets], dtype=np.int64)
         self.mean_val_rms_ = np.array([s.mean_val_rms for s in subsets])
@@ -327,10 +360,11 @@ class PerceptionPredictor(Estimator):
         ``action`` (the predecessor the scent search needs).
         """
         self._check_fitted()
-        return self.networks_[_action_id(action)].predict(perceptions)
+        return self.networks_[_action_id(action, self.n_actions_)].predict(perceptions)
 
     def predict_all(self, perception: Any) -> np.ndarray:
-        """All four networks applied to one perception: ``(4, n_sensors)``, in action-id order."""
+        """Every network applied to one perception: ``(n_actions, n_sensors)``, in action-id
+        order."""
         self._check_fitted()
         p = np.asarray(perception, dtype=np.float64)
         if p.ndim != 1:
@@ -346,11 +380,12 @@ class PerceptionPredictor(Estimator):
         """
         self._check_fitted()
         rows = []
+        names = default_action_names(self.n_actions_)
         for a, net in enumerate(self.networks_):
             best = net.best_iteration_
             rows.append(
                 {
-                    "action": ACTION_NAMES[a],
+                    "action": names[a],
                     "action_id": a,
                     "hidden_units": int(net.centres_.shape[0]),
                     "n_train": int(self.split_sizes_[a, 0]),
@@ -374,9 +409,10 @@ class PerceptionPredictor(Estimator):
     def histories(self) -> list[dict[str, Any]]:
         """Training curves per action, in the form :func:`.rbf_figures.plot_curves` takes."""
         self._check_fitted()
+        names = default_action_names(self.n_actions_)
         return [
             {
-                "action": ACTION_NAMES[a],
+                "action": names[a],
                 "train_rms": net.history_["train_rms"],
                 "val_rms": net.history_["val_rms"],
                 "best_iteration": net.best_iteration_,
@@ -460,35 +496,47 @@ class PerceptionPredictor(Estimator):
                 path,
             )
         split = need("split_sizes")
-        if split.shape != (N_ACTIONS, 2) or split.dtype.kind not in "iu" or np.any(split < 1):
-            raise InputError(f"array 'split_sizes' must be ({N_ACTIONS}, 2) positive counts", path)
+        if (
+            split.ndim != 2
+            or split.shape[0] < 1
+            or split.shape[1] != 2
+            or split.dtype.kind not in "iu"
+            or np.any(split < 1)
+        ):
+            raise InputError("array 'split_sizes' must be (n_actions, 2) positive counts", path)
+        n_actions = int(split.shape[0])  # one network per action; the sonar robot's files: 4
+        names = default_action_names(n_actions)
+        hidden = config.hidden_units(n_actions)
         mean_rms = need("mean_val_rms")
         if (
-            mean_rms.shape != (N_ACTIONS,)
+            mean_rms.shape != (n_actions,)
             or mean_rms.dtype.kind != "f"
             or not np.all(np.isfinite(mean_rms))
         ):
-            raise InputError(f"array 'mean_val_rms' must be {N_ACTIONS} finite numbers", path)
-        baselines = _recorded_baselines(arrays, path)
+            raise InputError(f"array 'mean_val_rms' must be {n_actions} finite numbers", path)
+        baselines = _recorded_baselines(arrays, path, n_actions)
+        if f"net{n_actions}_centres" in arrays:
+            raise InputError(f"the file holds more networks than its {n_actions} actions", path)
         networks = []
-        for a in range(N_ACTIONS):
+        for a in range(n_actions):
             net = RBFNetwork.from_arrays(arrays, path, prefix=f"net{a}_", config=config)
-            if net.centres_.shape[0] != config.hidden_units()[a] or net.bias != config.bias:
+            if net.centres_.shape[0] != hidden[a] or net.bias != config.bias:
                 raise InputError(
-                    f"network {a} ({ACTION_NAMES[a]}) has {net.centres_.shape[0]} hidden units "
+                    f"network {a} ({names[a]}) has {net.centres_.shape[0]} hidden units "
                     f"and bias={net.bias}, but its configuration says "
-                    f"{config.hidden_units()[a]} and bias={config.bias}",
+                    f"{hidden[a]} and bias={config.bias}",
                     path,
                 )
             if net.n_features_in_ != d or net.n_outputs_ != d:
                 raise InputError(
-                    f"network {a} ({ACTION_NAMES[a]}) maps {net.n_features_in_} to "
+                    f"network {a} ({names[a]}) maps {net.n_features_in_} to "
                     f"{net.n_outputs_} sensors but the file declares {d} sensors",
                     path,
                 )
             networks.append(net)
         pp = cls(config)
         pp.networks_ = networks
+        pp.n_actions_ = n_actions
         pp.n_features_in_ = d
         pp.split_sizes_ = split.astype(np.int64)
         pp.mean_val_rms_ = mean_rms.astype(np.float64)

@@ -12,7 +12,6 @@ from typing import Any
 
 import numpy as np
 
-from subsymbolic.actions import ACTION_NAMES
 from subsymbolic.config import RbfConfig
 from subsymbolic.errors import InputError
 from subsymbolic.prediction.network import RandomState, RBFNetwork
@@ -105,7 +104,7 @@ def sweep_hidden_units(
     if not size_list or any(s < 1 for s in size_list):
         raise InputError(f"sizes must be positive integers, got {list(sizes)}", "sizes")
     subsets, net_rngs, _ = _subsets(before, action, after, cfg, random_state)
-    hidden = cfg.hidden_units()
+    hidden = cfg.hidden_units(len(subsets))
     reused = _fitted_networks(fitted, subsets, hidden)
     kept_rows = _check_kept(kept, size_list, subsets)
     cells = [
@@ -138,7 +137,7 @@ def sweep_hidden_units(
         table_rows[(sub.action, size)] = row
         finished[0] += 1
         if progress is not None:
-            progress(finished[0], len(cells), f"{ACTION_NAMES[sub.action]} {size} units: {label}")
+            progress(finished[0], len(cells), f"{sub.name} {size} units: {label}")
 
     for sub, size, _rng in cells:  # what needs no training first: kept, skipped, the model's
         if (sub.action, size) in kept_rows:
@@ -217,7 +216,7 @@ def _cell_row(
     baselines = sub.baselines
     row: dict[str, Any] = {
         "action": sub.action,
-        "action_name": ACTION_NAMES[sub.action],
+        "action_name": sub.name,
         "n_hidden": size,
         "n_train": sub.n_train,
         "n_val": sub.n_val,
@@ -253,7 +252,7 @@ def _fitted_networks(
     out: dict[int, RBFNetwork] = {}
     for sub in subsets:
         net = networks[sub.action]
-        name = ACTION_NAMES[sub.action]
+        name = sub.name
         if net.n_hidden != hidden[sub.action] or net.n_features_in_ != sub.X_val.shape[1]:
             raise InputError(
                 f"the fitted predictor's {name!r} network has {net.n_hidden} units and "

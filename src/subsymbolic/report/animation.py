@@ -12,8 +12,10 @@ noise-free ranges at the pose), the trail so far, the action taken and its numbe
 map (its U-matrix) with the perceived unit, the goal unit and the plan's path over the links
 (guessed links dashed); the last frame tells why the run ended and whether it arrived
 (:func:`subsymbolic.experiment.success.arrived`). The arena and the map are drawn once; each
-frame restores their pixels and draws only what changes (blitting), so a 100-step run's frames
-take a second or two. :func:`write_animation` writes them by the file's suffix.
+frame restores their pixels and draws only what changes (blitting): about 30 ms a frame with
+its header text, under 10 ms without (the HTML page shows the header as text), so a 100-step
+run's frames take one to three seconds. :func:`write_animation` writes them by the file's
+suffix.
 
 Examples
 --------
@@ -189,19 +191,20 @@ def replay_run(run_dir: str | os.PathLike[str] | RunDirFiles, task: int, planner
     spec = RunSpec(task, planner, run)
     stored = _stored_run(files.read_results(config), spec, files.store_path)
     try:
-        return replay(config, tasks, files.read_model(), files.read_arena(config), stored)
+        context = RunContext(config, files.read_model(), tuple(tasks),
+                             arena=files.read_arena(config))
+        return replay(context, stored)
     except InputError as e:
         raise InputError(e.message, files.store_path) from None
 
 
-def replay(config: Config, tasks: Sequence[Task], model: Any, arena: Any,
-           stored: Mapping[str, Any]) -> RunReplay:
+def replay(context: RunContext, stored: Mapping[str, Any]) -> RunReplay:
     """Make the stored run ``stored`` (a results-store row) again, recording each plan.
 
     The run's Generator is :meth:`~subsymbolic.experiment.specs.RunSpec.rng` of the root seed
-    and the run's identity, its world and planner those of a
-    :class:`~subsymbolic.experiment.runner.RunContext`, as
-    :func:`~subsymbolic.experiment.runner.run_one` makes them.
+    and the run's identity, its world and planner those of ``context`` (the run directory's
+    configuration, tasks, model and arena; its planners are built once, for every run it
+    replays), as :func:`~subsymbolic.experiment.runner.run_one` makes them.
 
     Raises
     ------
@@ -210,7 +213,7 @@ def replay(config: Config, tasks: Sequence[Task], model: Any, arena: Any,
         a step-through of another run than the one stored would mislead.
     """
     spec = RunSpec(int(stored["task"]), str(stored["planner"]), int(stored["run"]))
-    context = RunContext(config, model, tuple(tasks), arena=arena)
+    config, model = context.config, context.model
     plans: list[Plan | None] = []
     the_task = context.tasks[spec.task - 1]
     replayed = run_episode(
@@ -225,7 +228,7 @@ def replay(config: Config, tasks: Sequence[Task], model: Any, arena: Any,
             f"replaying run {spec.key} did not give the stored run (it differs in "
             f"{', '.join(differ)}): the code or the files changed since it was made")
     return RunReplay(spec, dict(stored), tuple(plans), the_task, config,
-                     World(arena, config.robot), model.som, model.links)
+                     World(context.world().arena, config.robot), model.som, model.links)
 
 
 def _action_name(action: int) -> str:
@@ -386,7 +389,7 @@ class StepThrough:
         unit = self._units[i] if i < len(self._units) else -1
         if i < len(self._actions):
             a = self._actions[i]
-            head = f"step {i + 1} of {n}: action {a} ({_action_name(a)})"
+            head = f"step {i} of {n}: action {i + 1} is {a} ({_action_name(a)})"
             guess = plan is not None and plan.first_is_guess
             sub = (f"perceived unit {unit}; plan of {plan.length if plan else 0} links to goal "
                    f"unit {self._goal_unit}" + (", its first link a guess" if guess else ""))
@@ -620,9 +623,10 @@ def write_step_throughs(config: Config, tasks: Sequence[Task], model: Any, arena
 
 def _write_pages(config: Config, tasks: Sequence[Task], model: Any, arena: Any,
                  share: Sequence[tuple[Mapping[str, Any], Path]], dpi: int) -> None:
+    context = RunContext(config, model, tuple(tasks), arena=arena)
     for row, page in share:
         try:
-            steps = StepThrough(replay(config, tasks, model, arena, row), dpi=dpi, header=False)
+            steps = StepThrough(replay(context, row), dpi=dpi, header=False)
         except InputError:
             page.unlink(missing_ok=True)
             continue

@@ -84,7 +84,7 @@ def _grouped_bars(
                     top = h + (eh if math.isfinite(eh) else 0.0)
                     ax.annotate(labels[(t, p)], (x, top), xytext=(0, 2),
                                 textcoords="offset points", ha="center", va="bottom",
-                                fontsize=6, color=colour, zorder=4)
+                                fontsize=8, rotation=90, color=colour, zorder=4)
             if not xs:
                 continue
             if kind == "ours":
@@ -237,11 +237,12 @@ def plot_mean_actions(
     ours = {}
     paper = {}
     for r in table:
+        # the bars below the mean stop at 0: a run has no fewer than 0 actions
         sd = r.sd if math.isfinite(r.sd) else math.nan
-        ours[(r.task, r.planner)] = (r.mean, sd, sd)
+        ours[(r.task, r.planner)] = (r.mean, min(sd, r.mean), sd)
         pm = math.nan if r.paper_mean is None else float(r.paper_mean)
         ps = math.nan if r.paper_sd is None else float(r.paper_sd)
-        paper[(r.task, r.planner)] = (pm, ps, ps)
+        paper[(r.task, r.planner)] = (pm, min(ps, pm), ps)
     fig = Figure(figsize=(10.0, 4.8), layout="constrained")
     ax = fig.add_subplot()
     labels = {(r.task, r.planner): f"n={r.n_complete}" for r in table if r.n_complete}
@@ -249,11 +250,12 @@ def plot_mean_actions(
     tops = [h + e for h, _, e in list(ours.values()) + list(paper.values())
             if math.isfinite(h)]
     tops = [v for v in tops if math.isfinite(v)] or [1.0]
-    ax.set_ylim(0.0, 1.12 * max(tops))
+    ax.set_ylim(0.0, 1.2 * max(tops))  # room for the n labels above the bars
     ax.set_ylabel("actions per complete run (mean ± SD)" if reading.config is None
                   else "actions per run that arrived (mean ± SD)")
     ax.set_title(f"Figure 9{_tag(reading)}: mean number of motor actions of complete runs per "
-                 "task (error bars: SD; n = complete runs; paper: Table 2)", fontsize=10, y=1.0)
+                 "task (error bars: SD, cut at 0; n = complete runs; paper: Table 2)",
+                 fontsize=10, y=1.0)
     rows = [
         (r.task, r.planner, r.n_complete, r.mean, r.sd, r.paper_mean, r.paper_sd)
         for r in table

@@ -3,8 +3,10 @@
 :func:`plot_diagnostics` draws, for every planner, the shares of :func:`subsymbolic.experiment.
 diagnostics.diagnostics_table` (perceptions in unmapped units, links that held, guessed links that
 held, immediate reversals, aliased complete runs) as grouped bars, with the share of a random
-walk's reversals (a quarter) as a reference line, and writes the numbers as a CSV beside the
-PNG and PDF (as every figure of the report, :func:`subsymbolic.report.figures.save_with_numbers`).
+walk's reversals (a quarter) as a reference line over the reversals' group and "n/a" where a
+share has nothing to measure (a planner that never guesses); it writes the numbers as a CSV
+beside the PNG and PDF (as every figure of the report,
+:func:`subsymbolic.report.figures.save_with_numbers`).
 """
 
 from __future__ import annotations
@@ -58,11 +60,18 @@ def plot_diagnostics(table: DiagnosticsTable, out: str | os.PathLike[str]) -> Fi
         row = table.overall(p)
         values = [100.0 * float(getattr(row, key)) for key, _ in DIAGNOSTIC_SHARES]
         heights = [0.0 if math.isnan(v) else v for v in values]
-        ax.bar(x + (i - (len(planners) - 1) / 2) * width, heights, width,
-               color=planner_colour(p, planners), label=p)
+        where = x + (i - (len(planners) - 1) / 2) * width
+        colour = planner_colour(p, planners)
+        ax.bar(where, heights, width, color=colour, label=p)
+        for spot, v in zip(where, values, strict=True):
+            if math.isnan(v):  # nothing to measure (e.g. a planner that never guesses)
+                ax.annotate("n/a", (float(spot), 0.0), xytext=(0, 3), textcoords="offset points",
+                            ha="center", va="bottom", fontsize=7, color=colour,
+                            fontweight="bold")
         rows += [[p, key, v] for (key, _), v in zip(DIAGNOSTIC_SHARES, values, strict=True)]
-    ax.axhline(25.0, color="#555", lw=0.8, ls="--")
-    ax.annotate("random walk: 25 % reversals", (x[3], 25.0), xytext=(0, 3),
+    # a random walk reverses a quarter of its actions: a reference for the reversals only
+    ax.hlines(25.0, x[3] - 0.45, x[3] + 0.45, color="#555", lw=0.8, ls="--")
+    ax.annotate("random walk:\n25 % reversals", (x[3], 25.0), xytext=(0, 3),
                 textcoords="offset points", ha="center", fontsize=7, color="#555")
     ax.set_xticks(x, [label for _, label in DIAGNOSTIC_SHARES], fontsize=8)
     ax.set_ylabel("share (%)")

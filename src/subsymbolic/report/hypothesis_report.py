@@ -17,12 +17,12 @@ from matplotlib.figure import Figure
 from subsymbolic.config import Config
 from subsymbolic.experiment import stats
 from subsymbolic.experiment.hypothesis_stats import (
-    ALPHA,
     Comparison,
     Verdict,
     complete_actions,
     p_text,
 )
+from subsymbolic.experiment.judge import CLAIM_RULE
 from subsymbolic.experiment.stats import Z_95, wilson_interval
 from subsymbolic.experiment.study_files import StudyFiles
 from subsymbolic.io import atomic_write_text
@@ -30,6 +30,7 @@ from subsymbolic.report.blocks import Bullets, Heading, Image, Paragraph, Report
 from subsymbolic.report.figures import planner_colour
 from subsymbolic.report.render import render_html, render_markdown
 from subsymbolic.report.saver import save_figure
+from subsymbolic.report.sections.front import scale_banner
 from subsymbolic.report.study_report import write_study_csv
 from subsymbolic.report.tables import Table, actions_block, failure_block
 
@@ -82,7 +83,8 @@ def plot_hypothesis(page: HypothesisPage, out: Path) -> Path:
     width = 0.8 / max(1, len(planners))
     x = np.arange(len(comparisons))
     for j, planner in enumerate(planners):
-        rates, lo, hi, means, half = [], [], [], [], []
+        rates, lo, hi, means, half, below = [], [], [], [], [], []
+        n_runs, n_complete = [], []
         for ci in range(len(comparisons)):
             runs = [
                 r for c in page.cells if c.condition_index == ci for r in c.runs
@@ -99,18 +101,29 @@ def plot_hypothesis(page: HypothesisPage, out: Path) -> Path:
             means.append(float(acts.mean()) if acts.size else math.nan)
             half.append(Z_95 * float(acts.std(ddof=1)) / math.sqrt(acts.size)
                         if acts.size >= 2 else 0.0)
+            below.append(min(half[-1], means[-1]) if acts.size else 0.0)  # no run below 0
+            n_runs.append(n)
+            n_complete.append(int(acts.size))
         pos = x + (j - (len(planners) - 1) / 2) * width
         colour = planner_colour(planner, planners)
         ax_f.bar(pos, rates, width, yerr=[lo, hi], color=colour, label=planner, capsize=3)
-        ax_a.bar(pos, means, width, yerr=half, color=colour, label=planner, capsize=3)
+        ax_a.bar(pos, means, width, yerr=[below, half], color=colour, label=planner, capsize=3)
+        for ax, tops, counts in ((ax_f, np.add(rates, hi), n_runs),
+                                 (ax_a, np.add(means, half), n_complete)):
+            for spot, top, count in zip(pos, tops, counts, strict=True):
+                if count:  # n per bar: runs (failures), complete runs (actions)
+                    ax.annotate(f"n={count}", (float(spot), float(top)), xytext=(0, 2),
+                                textcoords="offset points", ha="center", va="bottom",
+                                fontsize=7, rotation=90, color=colour)
     ax_f.set_ylabel("failure rate (%)")
-    ax_f.set_ylim(0, 115)
+    ax_f.set_ylim(0, 135)  # room for the n labels above 100 %
     ax_f.set_yticks(range(0, 101, 20))
     ax_a.set_ylabel("actions per complete run")
+    ax_a.set_ylim(0, 1.25 * max(ax_a.get_ylim()[1], 1.0))  # room for the n labels
     ax_a.set_xticks(x, [c.condition.replace(", ", "\n") for c in comparisons])
     ax_f.legend(loc="upper center", fontsize=8, frameon=False, ncols=len(planners))
-    ax_f.set_title("Failure rate (Wilson 95 % CI) and actions (normal 95 % CI), pooled over tasks"
-                   " and seeds", fontsize=9)
+    ax_f.set_title("Failure rate (Wilson 95 % CI) and actions (normal 95 % CI, cut at 0), pooled "
+                   "over tasks and seeds; n = runs (top), complete runs (bottom)", fontsize=9)
     png, _ = save_figure(fig, out)
     return png
 
@@ -132,6 +145,7 @@ def write_hypothesis_page(page: HypothesisPage) -> HypothesisFiles:
 
     rep = Report("The paper's hypothesis, tested")
     rep.add(Heading("The paper's hypothesis, tested: arena x perception", 1))
+    rep.add(*scale_banner(page.base, "hypothesis"))
     rep.add(Paragraph(
         "Pisokas & Nehmzow (section 5): \"the RBF-planner will result in less failures and much "
         "shorter paths compared to the neighbourhood-planner when operating in environments where "
@@ -147,14 +161,14 @@ def write_hypothesis_page(page: HypothesisPage) -> HypothesisFiles:
     ))
     rep.add(Heading("Verdict", 2))
     rep.add(Table(
-        ("half of the hypothesis", "verdict (rich, sonar+ir+camera)", "evidence",
-         "plain condition (lab, sonar)"),
-        tuple((v.claim, v.verdict, v.evidence, v.plain_evidence) for v in judged),
-        f"Rule: a half holds when RBF is lower than neighbourhood and the two-sided test (Fisher "
-        f"exact on failures, Welch t on actions of complete runs; all tasks and seeds pooled) "
-        f"gives p < {ALPHA:g}; does not hold when it is higher with p < {ALPHA:g}; otherwise not "
-        "shown. 'Much' is not quantified by the paper: the ratio of mean actions is reported, not "
-        "judged.",
+        ("half of the hypothesis", "verdict (rich, sonar+ir+camera)", "why (pooled test, n)",
+         "evidence", "plain condition (lab, sonar)"),
+        tuple((v.claim, v.verdict, v.why, v.evidence, v.plain_evidence) for v in judged),
+        "Judged by the claim engine over every run of the condition, strata (seed, task): 'less "
+        "failures' is 'RBF fails less than neighbourhood', 'much shorter paths' is 'RBF takes "
+        "fewer actions than neighbourhood' (failures ranked last; the Welch p on complete runs "
+        "in the evidence, as the paper tested). 'Much' is not quantified by the paper: the "
+        f"ratio of mean actions is reported, not judged. {CLAIM_RULE}",
     ))
     rep.add(Heading("RBF against neighbourhood, per condition", 2))
     rep.add(Table(
@@ -217,7 +231,9 @@ def write_hypothesis_page(page: HypothesisPage) -> HypothesisFiles:
         "Actions count complete runs only. A planner that fails more often may complete only "
         "its easier runs, so a shorter mean next to many more failures is no sign of a better "
         "planner by itself; read both halves together (the n of each mean is in the tables).",
-        "P-values are uncorrected, as in the paper; one condition's verdict is one test per half.",
+        "The verdicts follow the same rule as every claim of the run report (printed under the "
+        "verdict table); the per-condition p-values of the table are uncorrected, as in the "
+        "paper.",
     )))
     md = atomic_write_text(files.hypothesis(".md"), render_markdown(rep))
     html = atomic_write_text(files.hypothesis(".html"), render_html(rep, root))

@@ -1,5 +1,5 @@
 """The map figure: the U-matrix of the self-organising map with its action-links, and the links
-per unit (:func:`plot_map`), every link at once in a second figure beside it.
+per unit (:func:`plot_map`), and every link, one small map per action, in a second figure.
 
 The links take the shortest way round the torus (:func:`link_segments`, :data:`WRAP_POLICY`).
 """
@@ -12,6 +12,7 @@ from typing import Any
 
 import numpy as np
 from matplotlib.axes import Axes
+from matplotlib.collections import LineCollection
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 
@@ -106,8 +107,9 @@ def plot_map(som: Any, links: Any, out: str | os.PathLike[str],
     to target, coloured by action (its outgoing links solid, its incoming ones faint). Links take
     the shortest way round the torus; see :data:`WRAP_POLICY`. The right panel shows each unit's
     number of links (in + out, self-links excluded); units that no link points to -- the gaps
-    the RBF planner fills -- are crossed. Every link at once, a dense drawing, is written as its
-    own figure, :func:`full_links_path` (``<stem>_links.png`` and ``.pdf``).
+    the RBF planner fills -- are crossed. Every link is drawn in a figure of its own, one small map
+    per action (all at once they hide each other), :func:`full_links_path` (``<stem>_links.png``
+    and ``.pdf``).
 
     The CSV beside the figure has one row per unit: ``unit, row, col, u_matrix, in_degree,
     out_degree, degree, no_incoming``.
@@ -210,28 +212,8 @@ def plot_map(som: Any, links: Any, out: str | os.PathLike[str],
                 fontsize=8, frameon=False)
     fig.suptitle(f"Self-organising map {rows}x{cols}" + (" (toroidal)" if toroidal else ""))
 
-    # -- every link at once, large, in its own file
-    side = 11.0 if big else 8.0
-    full = Figure(figsize=(side, side * rows / max(cols, 1) + 1.2), layout="constrained")
-    ax_f = full.add_subplot()
-    ax_f.imshow(umat, cmap="Greys", extent=extent, interpolation="none",
-                interpolation_stage="rgba")  # as above
-    arrow_w = 0.0012 if big else (0.0022 if max(rows, cols) > 12 else 0.004)
-    alpha = float(np.clip(500.0 / max(int(source.size), 1), 0.3, 0.8))
-    full_handles = _quiver_links(ax_f, x, y, dx, dy, action, arrow_w, alpha)
-    ax_f.set_xlim(-0.5, cols - 0.5)
-    ax_f.set_ylim(rows - 0.5, -0.5)
-    ax_f.set_xlabel("map column")
-    ax_f.set_ylabel("map row")
-    ax_f.set_title(
-        f"Every action-link of the {rows}x{cols} map over its U-matrix: {int(source.size)} "
-        f"links, {int(np.sum(wraps))} cross the torus border (clipped stubs)",
-        fontsize=10, y=1.0,
-    )
-    ax_f.legend(handles=full_handles, title="action (links)", loc="upper left",
-                bbox_to_anchor=(0.0, -0.05), ncol=4, fontsize=8, title_fontsize=8,
-                frameon=False)
-    save_figure(full, full_links_path(out))
+    # -- every link, one panel per action (all at once is a hairball), in its own file
+    save_figure(_links_by_action(umat, x, y, dx, dy, wraps, action, extent), full_links_path(out))
 
     r_all, c_all = np.divmod(np.arange(n_units), cols)
     table = [
@@ -242,3 +224,44 @@ def plot_map(som: Any, links: Any, out: str | os.PathLike[str],
     header = ("unit", "row", "col", "u_matrix", "in_degree", "out_degree", "degree",
               "no_incoming")
     return save_with_numbers(fig, out, header, table)
+
+
+def _links_by_action(umat: np.ndarray, x: np.ndarray, y: np.ndarray, dx: np.ndarray,
+                     dy: np.ndarray, wraps: np.ndarray, action: np.ndarray,
+                     extent: tuple[float, float, float, float]) -> Figure:
+    """Every action-link, one small map per action: a faint line from source to target with a
+    dot at the target (its direction), over the faint U-matrix."""
+    rows, cols = umat.shape
+    n_actions = len(ACTION_NAMES)
+    ncols = 2 if n_actions > 1 else 1
+    nrows = -(-n_actions // ncols)
+    side = 5.4
+    full = Figure(figsize=(side * ncols, side * nrows * rows / max(cols, 1) + 1.0),
+                  layout="constrained")
+    axes = np.atleast_1d(full.subplots(nrows, ncols, squeeze=False)).ravel()
+    alpha = float(np.clip(150.0 / max(int(x.size) / n_actions, 1.0), 0.15, 0.8))
+    for a, ax in enumerate(axes):
+        if a >= n_actions:
+            ax.set_axis_off()
+            continue
+        sel = action == a
+        colour = ACTION_COLOURS[a % len(ACTION_COLOURS)]
+        ax.imshow(umat, cmap="Greys", extent=extent, interpolation="none",
+                  interpolation_stage="rgba", alpha=0.45)
+        segments = np.stack([np.column_stack((x[sel], y[sel])),
+                             np.column_stack((x[sel] + dx[sel], y[sel] + dy[sel]))], axis=1)
+        ax.add_collection(LineCollection(list(segments.astype(np.float64)), colors=colour,
+                                         linewidths=0.6, alpha=alpha, zorder=3))
+        ax.plot(x[sel] + dx[sel], y[sel] + dy[sel], ".", color=colour, ms=2.0, alpha=alpha,
+                zorder=3)
+        ax.set_xlim(-0.5, cols - 0.5)
+        ax.set_ylim(rows - 0.5, -0.5)
+        ax.set_xlabel("map column")
+        ax.set_ylabel("map row")
+        ax.set_title(f"{ACTION_NAMES[a]}: {int(sel.sum())} links, "
+                     f"{int(np.sum(wraps & sel))} cross the torus border", fontsize=10, y=1.0)
+    full.suptitle(
+        f"Every action-link of the {rows}x{cols} map, one panel per action ({int(x.size)} in "
+        "all): a line from source to target unit, a dot at the target, over the U-matrix; a "
+        "link crossing the torus border is a stub leaving the panel", fontsize=10, wrap=True)
+    return full

@@ -263,7 +263,7 @@ def plot_curves(histories: Any, out_path: str | os.PathLike[str]) -> list[Path]:
     """
     curves = _histories(histories)
     rows_n, cols_n = _grid(len(curves))
-    fig = Figure(figsize=(4.5 * cols_n, 3.5 * rows_n), layout="constrained")
+    fig = Figure(figsize=(4.5 * cols_n, 4.1 * rows_n), layout="constrained")
     axes = np.atleast_1d(fig.subplots(rows_n, cols_n)).ravel()
     csv_rows: list[list[Any]] = []
     for c, ax in zip(curves, axes, strict=True):
@@ -285,7 +285,9 @@ def plot_curves(histories: Any, out_path: str | os.PathLike[str]) -> list[Path]:
         ax.set_xlabel("training iteration (delta-rule epoch)")
         ax.set_ylabel("RMS error (m)")
         ax.grid(alpha=0.3)
-        ax.legend(fontsize="small")
+        # below the panel: inside it, the legend would sit on the curves or the kept line
+        ax.legend(fontsize="x-small", loc="upper center", bbox_to_anchor=(0.5, -0.2), ncols=2,
+                  frameon=False)
         for e in it:
             csv_rows.append(
                 [

@@ -4,10 +4,11 @@ Inside :func:`background_rendering` the rendering of every figure saved
 (:func:`subsymbolic.report.saver.save_figure`), most of a figure's cost, happens in forked child
 processes, at most one per free core (:func:`subsymbolic.cores.worker_budget`), while the
 caller builds the next figures: a child inherits the finished figures in memory (nothing is
-pickled or sent), renders them, writes the files atomically and exits; leaving the block waits for every child and raises if one failed.
-The files are byte for byte those of rendering in the caller. The children are started by
-:class:`subsymbolic.processes.ForkedChildren` and follow its fork rule: they draw with the
-Matplotlib backends imported before the first fork and write files, nothing else.
+pickled or sent), renders them, writes the files atomically and exits; leaving the block waits
+for every child and raises if one failed. The files are byte for byte those of rendering in
+the caller. The children are started by :class:`subsymbolic.processes.ForkedChildren` and follow
+its fork rule: they draw with the Matplotlib backends imported before the first fork and write
+files, nothing else.
 
 A caller may start drawing before it has read all its input (``hold``: the files wait for
 :meth:`RenderPool.release`) and run whole drawing jobs in a renderer (:func:`run_in_background`,

@@ -70,7 +70,7 @@ SECTIONS: tuple[Callable[[ReportInputs], Report], ...] = (
 #: The order the figure jobs are drawn in: the example runs first (the costliest to render;
 #: they need only what is read first), the others in the order their renderers are best started.
 DRAW_ORDER: tuple[str, ...] = (runs.STEP, "map", "rbf", "tasks", "failure rate", "actions",
-                               "diagnostics")
+                               "diagnostics", runs.STEPS)
 
 
 def build_report(inputs: ReportInputs) -> Report:

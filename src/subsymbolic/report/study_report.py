@@ -10,8 +10,10 @@
   varied settings, one column per planner: the mean over seeds with its 95 % interval, each seed
   as a faint dot, and the paper's level (pooled over its five tasks) as a grey band.
 * ``study.md`` and a self-contained ``study.html`` -- the design, a generated sentence on where
-  the paper's level is matched, the figure and the table of means (two renderings of the same
-  blocks, as for the run report).
+  the paper's level is matched, the figure, the paper's claims judged in each condition by the
+  claim engine (:func:`study_claims`, under both readings of success, the engine's rule under
+  each table) and the table of means (two renderings of the same blocks, as for the run
+  report).
 
 "Matched" means the paper's pooled value lies inside our 95 % interval of the mean over seeds
 (see :func:`~subsymbolic.experiment.summary.summarise`).
@@ -30,7 +32,9 @@ from matplotlib.figure import Figure
 
 from subsymbolic.config import Config
 from subsymbolic.errors import InputError
+from subsymbolic.experiment.claims import ClaimTable, claim_table
 from subsymbolic.experiment.study_files import StudyFiles, find_studies
+from subsymbolic.experiment.success import readings
 from subsymbolic.experiment.summary import PaperLevel, paper_levels, summarise
 from subsymbolic.fmt import num as _num
 from subsymbolic.io import (
@@ -43,6 +47,7 @@ from subsymbolic.io import (
 from subsymbolic.report.blocks import Block, Bullets, Heading, Image, Paragraph, Report
 from subsymbolic.report.render import render_html, render_markdown
 from subsymbolic.report.saver import save_figure
+from subsymbolic.report.sections.front import scale_banner
 from subsymbolic.report.tables import Table
 
 __all__ = [
@@ -67,6 +72,8 @@ class StudyView(Protocol):
     def done(self) -> set[str]: ...
 
     def results(self) -> list[dict[str, Any]]: ...
+
+    def runs(self) -> dict[int, list[dict[str, Any]]]: ...
 
 
 #: Colours of the series (combinations of the factors other than the x-axis's).
@@ -359,10 +366,59 @@ def _interval(lo: Any, hi: Any) -> str:
     return f"{float(lo):.1f}–{float(hi):.1f}"
 
 
+def study_claims(study: StudyView) -> dict[str, tuple[ClaimTable, ...]]:
+    """The paper's claims judged by the claim engine in each condition, pooled over its seeds
+    (strata (seed, task)), one table per reading of success (goal unit reached, arrived)."""
+    runs = study.runs()
+    out = {}
+    for i, cond in enumerate(study.conditions):
+        cells = [c for c in study.cells if c.condition_index == i]
+        if not cells:
+            continue
+        exp = cells[0].config.experiment
+        out[cond.name] = tuple(
+            claim_table(runs.get(i + 1, []), tuple(exp.planners), exp.tasks, reading)
+            for reading in readings(exp)
+        )
+    return out
+
+
+def claims_blocks(claims: Mapping[str, Sequence[ClaimTable]]) -> list[Block]:
+    """One table per reading: a row per claim, a column per condition with the pooled verdict
+    and in how many seeds it holds alone; the engine's rule under each."""
+    if not claims:
+        return []
+    names = list(claims)
+    blocks: list[Block] = [Heading("The paper's claims in each condition", 2)]
+    for k, reading in enumerate(claims[names[0]]):
+        label = reading.reading.label
+        rows = []
+        for j, row in enumerate(reading):
+            cells = []
+            for name in names:
+                r = claims[name][k][j]
+                held = f" ({r.explorations_holding} of {r.explorations} seeds)" if (
+                    r.explorations) else ""
+                cells.append(f"{r.verdict}{held}")
+            rows.append((f"{row.claim} ({row.source})", *cells))
+        blocks += [
+            Heading(label[:1].upper() + label[1:], 3),
+            Table(("claim", *names), tuple(rows),
+                  "Each condition's runs of every seed pooled (strata: seed and task); in "
+                  "brackets, the seeds in which the claim holds alone. The reasons with their n "
+                  "are in each cell's own report. " + reading.rule),
+        ]
+    return blocks
+
+
 def build_study_report(
-    study: StudyView, summary: Sequence[Mapping[str, Any]], figure: str
+    study: StudyView,
+    summary: Sequence[Mapping[str, Any]],
+    figure: str,
+    claims: Mapping[str, Sequence[ClaimTable]] | None = None,
 ) -> Report:
-    """The study report's blocks (rendered by :func:`write_study_report`)."""
+    """The study report's blocks (rendered by :func:`write_study_report`); ``claims``
+    (:func:`study_claims`) adds the paper's claims judged in each condition."""
     cfg = study.base_config
     exp = cfg.experiment
     done = study.done()
@@ -370,6 +426,7 @@ def build_study_report(
     paper = paper_levels()
     report = Report(f"Sensitivity study {study.path.name}")
     report.add(Heading(f"Sensitivity study: {study.path.name}", 1))
+    report.add(*scale_banner(cfg, "study"))
     factors: dict[str, list[str]] = {}
     for c in study.conditions:
         for f, v in c.levels:
@@ -410,6 +467,7 @@ def build_study_report(
             "Intervals that leave a panel are cut at its edge; the table below has them all.",
         )
     )
+    report.add(*claims_blocks(claims or {}))
     report.add(Heading("Means over seeds", 2))
     body = []
     for r in summary:
@@ -471,7 +529,8 @@ def write_study_report(study: StudyView) -> StudyReportFiles:
     files = StudyFiles(study.path)
     csv_path = write_study_csv(records, files.csv)
     png, _, _ = plot_study(study, summary, files.figure)
-    report = build_study_report(study, summary, str(png.relative_to(study.path)))
+    report = build_study_report(study, summary, str(png.relative_to(study.path)),
+                                study_claims(study))
     md = atomic_write_text(files.markdown, render_markdown(report))
     page = atomic_write_text(files.html, render_html(report, study.path))
     sentences = match_sentences(summary)
@@ -483,8 +542,9 @@ def paper_report_blocks(run_dir: str | os.PathLike[str]) -> list[Block]:
     """Blocks for a run directory's report: the studies of its arena found beside it.
 
     For each study :func:`~subsymbolic.experiment.study_files.find_studies` finds whose report
-    has been written: a heading (once), a paragraph naming the study and linking its ``study.html``, its
-    sentences on where the paper's level is matched, and its figure (paths relative to
+    has been written: a heading (once), a paragraph naming the study and linking its
+    ``study.html``, its sentences on where the paper's level is matched, and its figure (paths
+    relative to
     ``run_dir``, as the run report's renderers expect). No study: no blocks.
 
     Examples

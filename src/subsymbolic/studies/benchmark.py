@@ -89,7 +89,8 @@ class BenchmarkSpec:
     episodes
         Episodes per policy.
     planners
-        Planner names (``rbf`` is left out where the model has no predictor).
+        Planner names (``rbf`` -- one network per action explored -- is left out where the model
+        has no predictor: an action with too few triples, :func:`subsymbolic.gym.rbf_shortfall`).
     explore_steps
         Random actions of the exploration.
     overrides
@@ -108,7 +109,7 @@ class BenchmarkSpec:
     env: EnvSpec
     goal: GoalSpec
     episodes: int = 100
-    planners: tuple[str, ...] = ("original", "neighbourhood", "counted")
+    planners: tuple[str, ...] = ("original", "neighbourhood", "rbf", "counted")
     explore_steps: int = 2823
     overrides: tuple[str, ...] = ()
     seed: int = 20031

@@ -31,7 +31,7 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any, Final, cast
 
-from subsymbolic.errors import InputError
+from subsymbolic.errors import InputError, check_digits
 from subsymbolic.seeding import study_seed
 
 __all__ = [
@@ -237,11 +237,13 @@ class Factor:
 
 def _parse_value(text: str) -> Any:
     """A value as TOML (``15``, ``0.5``, ``true``, ``"x"``, ``[1, 2]``), else the bare word."""
-    raw = text.strip()
+    raw = check_digits(text.strip(), "the value", "--vary")  # before TOML's int()
     try:
         return tomllib.loads(f"v = {raw}")["v"]
     except tomllib.TOMLDecodeError:
         return raw
+    except RecursionError:
+        raise InputError(f"the value {raw[:24]!r}... is nested too deeply", "--vary") from None
 
 
 def parse_vary(text: str) -> Factor:
@@ -322,6 +324,13 @@ def grid(factors: Sequence[Factor]) -> list[Condition]:
     """
     if not factors:
         return [Condition("base")]
+    size = math.prod(len(f.levels) for f in factors)  # known before one condition is built
+    if size > MAX_CELLS:
+        raise InputError(
+            f"the factors give {size} conditions ({' x '.join(str(len(f.levels)) for f in factors)}"
+            f"), more than the {MAX_CELLS} cells a study may have; vary fewer keys or levels",
+            "--vary",
+        )
     seen: set[str] = set()
     for f in factors:
         for key in f.keys:

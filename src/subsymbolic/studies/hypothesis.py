@@ -38,7 +38,7 @@ import numpy as np
 from subsymbolic.actions import ACTION_NAMES
 from subsymbolic.config import Config, config_from_dict
 from subsymbolic.errors import InputError
-from subsymbolic.experiment.hypothesis_stats import Comparison, compare, verdicts
+from subsymbolic.experiment.hypothesis_stats import Comparison, compare, seeded_runs, verdicts
 from subsymbolic.experiment.store import ResultsStore
 from subsymbolic.experiment.study_files import StudyFiles
 from subsymbolic.pipeline import RunDirectory
@@ -261,7 +261,11 @@ def hypothesis_page(study: Study) -> HypothesisPage:
         cells_total=len(study.cells),
         cells_done=len(done & {c.key for c in study.cells}),
         comparisons=tuple(comparisons),
-        verdicts=tuple(verdicts(comparisons)),
+        verdicts=tuple(verdicts(
+            comparisons,
+            seeded_runs((c.condition.name, c.seed, results[c.key]) for c in study.cells),
+            study.base_config.experiment.tasks,
+        )),
         cells=tuple(
             CellRuns(
                 condition=cell.condition.name,

@@ -282,13 +282,22 @@ class Study:
             raise InputError("not a study directory (no study.json); run `subsymbolic study`", root)
         design = read_index(index)["design"]
         base = config_from_dict(design["base"], index)
+        seeds, listed = design["seeds"], design["conditions"]
+        # the counts before anything is built from them, the file named (no option was given)
+        if not listed or not seeds or len(listed) * len(seeds) > MAX_CELLS:
+            raise InputError(
+                f"malformed study index: {len(listed)} condition(s) x {len(seeds)} seed(s); a "
+                f"study has 1..{MAX_CELLS} cells (it is this program's own file: use a new "
+                "study directory)",
+                index,
+            )
         try:
-            conditions = [Condition.from_json(c) for c in design["conditions"]]
-            return cls(root, base, conditions, design["seeds"])
+            conditions = [Condition.from_json(c) for c in listed]
+            return cls(root, base, conditions, seeds)
         except InputError as e:
             if e.path == str(index):
                 raise
-            raise InputError(f"malformed study index ({e})", index) from None
+            raise InputError(f"malformed study index: {e.message}", index) from None
 
     @classmethod
     def from_options(
@@ -502,6 +511,17 @@ class Study:
                     run_dir=str(cell.path.relative_to(self.path)),
                 )
                 out.append(record)
+        return out
+
+    def runs(self) -> dict[int, list[dict[str, Any]]]:
+        """Every stored run of each condition (by its index, from 1), each tagged with its
+        cell's ``seed`` (the claim engine's strata are (seed, task))."""
+        out: dict[int, list[dict[str, Any]]] = {}
+        for cell in self.cells:
+            mine = out.setdefault(cell.condition_index + 1, [])
+            if cell.files.store_path.exists():
+                with ResultsStore.open_readonly(cell.files.store_path) as s:
+                    mine += [{**r, "seed": cell.seed} for r in s.results()]
         return out
 
     def write_report(self) -> StudyReportFiles:

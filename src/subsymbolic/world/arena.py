@@ -87,12 +87,12 @@ Coordinate = Annotated[
     float, Field(strict=True, allow_inf_nan=False, ge=-MAX_COORDINATE_M, le=MAX_COORDINATE_M)
 ]
 Point = tuple[Coordinate, Coordinate]
-#: A colour channel, 0 (none) to 1 (full).
-Channel = Annotated[float, Field(allow_inf_nan=False, ge=0.0, le=1.0)]
+#: A colour channel, 0 (none) to 1 (full): a TOML number (strict, as coordinates).
+Channel = Annotated[float, Field(strict=True, allow_inf_nan=False, ge=0.0, le=1.0)]
 #: An RGB colour; in TOML ``[r, g, b]`` in 0..1 or a ``"#rrggbb"`` string.
 Colour = tuple[Channel, Channel, Channel]
 #: Fraction of infrared light a surface returns, 0 (absorbing) to 1 (the sensors' white target).
-Reflectance = Annotated[float, Field(allow_inf_nan=False, ge=0.0, le=1.0)]
+Reflectance = Annotated[float, Field(strict=True, allow_inf_nan=False, ge=0.0, le=1.0)]
 #: Colour of a surface that names none: a light grey, like the lab's chipboard panels.
 DEFAULT_COLOUR: tuple[float, float, float] = (0.6, 0.6, 0.6)
 #: Infrared reflectance of a surface that names none: the sensors' calibration target.

@@ -36,7 +36,9 @@ __all__ = [
 WALL_COLOUR = "black"
 OBJECT_COLOUR = "#7a6a58"
 TASK_COLOUR = "#c8c8c8"
-REGION_COLOUR = "#3b6fb6"
+#: The exploration region's dashed outline: a colour of its own, visible where the region's
+#: border runs along the walls (as in the shipped arenas).
+REGION_COLOUR = "#d6249f"
 TRAJECTORY_COLOUR = "#d2691e"
 
 Pose = Sequence[float] | np.ndarray
@@ -55,8 +57,8 @@ def label_offsets(
     """A direction for each point's text label that keeps labels apart (greedy placement).
 
     Each label goes, in turn, to the candidate direction (of eight) whose spot, ``scale_m`` from
-    its point, is farthest from every other point, every label placed so far and the point's own
-    heading arrow. Returns unit vectors ``(dx, dy)``.
+    its point, is farthest from every other point, every label placed so far and the heading
+    arrows (``2 * scale_m`` long: their middles and tips). Returns unit vectors ``(dx, dy)``.
 
     Examples
     --------
@@ -67,11 +69,13 @@ def label_offsets(
     pts = np.asarray(points, dtype=np.float64).reshape(-1, 2)
     placed: list[np.ndarray] = []
     out: list[tuple[float, float]] = []
+    arrows: list[np.ndarray] = []
+    if headings is not None:
+        for q, h in zip(pts, np.asarray(headings, dtype=np.float64), strict=True):
+            way = np.array([math.cos(float(h)), math.sin(float(h))])
+            arrows += [q + scale_m * way, q + 2.0 * scale_m * way]
     for i, p in enumerate(pts):
-        obstacles = [q for j, q in enumerate(pts) if j != i] + placed
-        if headings is not None:
-            h = float(headings[i])
-            obstacles.append(p + 1.2 * scale_m * np.array([math.cos(h), math.sin(h)]))
+        obstacles = [q for j, q in enumerate(pts) if j != i] + placed + arrows
         best, best_d = _LABEL_DIRECTIONS[0], -1.0
         for d in _LABEL_DIRECTIONS:
             spot = p + scale_m * np.asarray(d)
@@ -85,9 +89,14 @@ def label_offsets(
 
 def pose_glyph(
     ax: Axes, pose: Pose, label: str, colour: str, length_m: float, radius_m: float | None,
-    direction: tuple[float, float] = (0.7071, 0.7071),
+    direction: tuple[float, float] = (0.7071, 0.7071), *, offset_m: float | None = None,
+    fontsize: float = 8,
 ) -> None:
-    """Draw a pose as a heading arrow of ``length_m`` labelled ``label`` (and the robot's disc)."""
+    """Draw a pose as a heading arrow of ``length_m`` labelled ``label`` (and the robot's disc).
+
+    The label sits in ``direction`` from the pose: ``offset_m`` away (in data units: the spot
+    :func:`label_offsets` chose), or 9 points away where ``offset_m`` is None.
+    """
     x, y, h = float(pose[0]), float(pose[1]), float(pose[2])
     if radius_m is not None:
         ax.add_patch(Circle((x, y), radius_m, fill=False, edgecolor=colour, lw=1.0, zorder=5))
@@ -99,7 +108,11 @@ def pose_glyph(
         )
     )
     dx, dy = direction
-    ax.annotate(label, (x, y), xytext=(9 * dx, 9 * dy), textcoords="offset points", fontsize=8,
+    if offset_m is None:
+        spot, coords = (9 * dx, 9 * dy), "offset points"
+    else:
+        spot, coords = (x + offset_m * dx, y + offset_m * dy), "data"
+    ax.annotate(label, (x, y), xytext=spot, textcoords=coords, fontsize=fontsize,
                 color=colour, zorder=7, fontweight="bold",
                 ha="left" if dx > 0.3 else ("right" if dx < -0.3 else "center"),
                 va="bottom" if dy > 0.3 else ("top" if dy < -0.3 else "center"),
@@ -149,8 +162,8 @@ def plot_arena(
     """
     region = arena.exploration_polygon()
     ax.add_patch(
-        Polygon(region, closed=True, fill=False, edgecolor=REGION_COLOUR, ls="--", lw=1.0,
-                label="exploration region", zorder=3.5)
+        Polygon(region, closed=True, fill=False, edgecolor=REGION_COLOUR, ls=(0, (4, 3)),
+                lw=1.4, label="exploration region", zorder=3.5)
     )
     ax.add_patch(
         Polygon(arena.task_polygon(), closed=True, facecolor=TASK_COLOUR, edgecolor="none",
@@ -190,12 +203,13 @@ def plot_arena(
     if tasks:
         arrow = 0.08 * span
         poses = np.array([[float(v) for v in pose[:3]] for pair in tasks for pose in pair])
-        directions = label_offsets(poses[:, :2], poses[:, 2], scale_m=0.5 * arrow)
+        offset = 0.5 * arrow  # the labels go where label_offsets found room for them
+        directions = label_offsets(poses[:, :2], poses[:, 2], scale_m=offset)
         for k, (start, goal) in enumerate(tasks, start=1):
             pose_glyph(ax, start, f"S{k}", "tab:green", arrow, robot_radius_m,
-                        directions[2 * k - 2])
+                       directions[2 * k - 2], offset_m=offset, fontsize=7)
             pose_glyph(ax, goal, f"G{k}", "tab:red", arrow, robot_radius_m,
-                        directions[2 * k - 1])
+                       directions[2 * k - 1], offset_m=offset, fontsize=7)
     pad = 0.05 * span
     ax.set_xlim(x0 - pad, x1 + pad)
     ax.set_ylim(y0 - pad, y1 + pad)

@@ -38,8 +38,9 @@ def head(inputs: ReportInputs) -> Report:
     return part
 
 
-def scale_banner(config: Config) -> list[Paragraph]:
-    """A warning paragraph for a run smaller than the paper's (none for the paper's scale).
+def scale_banner(config: Config, command: str = "reproduce") -> list[Paragraph]:
+    """A warning paragraph for a run smaller than the paper's (none for the paper's scale);
+    ``command`` (``reproduce``, ``study``, ``hypothesis``) is the one whose page it heads.
 
     Examples
     --------
@@ -54,10 +55,10 @@ def scale_banner(config: Config) -> list[Paragraph]:
              f"{config.exploration.steps} exploration steps (the paper: 5 x 22 on 30x30 after "
              "2823)")
     if kind == "quick":
-        text = (f"**Smoke run (reproduce --quick), not a result:** {scale}. It checks that "
+        text = (f"**Smoke run ({command} --quick), not a result:** {scale}. It checks that "
                 "every phase works; its rates and tests say nothing about the paper, and the "
                 "paper's values below are shown only so the layout is the real one. Run "
-                "'subsymbolic reproduce' without --quick for the experiment.")
+                f"'subsymbolic {command}' without --quick for the experiment.")
     else:
         text = (f"**Reduced-scale run:** {scale}. Compare it with the paper's values with "
                 "care: fewer runs give wider intervals, a smaller map or exploration a "

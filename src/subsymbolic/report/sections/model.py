@@ -75,7 +75,8 @@ def map_and_links(inputs: ReportInputs) -> Report:
               "Left: U-matrix (light: similar neighbours) with the action-links of the unit "
               "with the most links (ringed), coloured by action; "
               f"{WRAP_POLICY}. Right: links per unit; crosses mark units no link points "
-              "to (where the original planner's search can dead-end). Every link at once, "
-              f"full size: figures/{full_links_path(out).name} (and .pdf)."),
+              "to (where the original planner's search can dead-end). Every link, one small "
+              "map per action (source to target, a dot at the target): "
+              f"figures/{full_links_path(out).name} (and .pdf)."),
     )
     return part

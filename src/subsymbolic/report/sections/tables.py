@@ -190,8 +190,8 @@ def actions(inputs: ReportInputs) -> Report:
                   + pooled_text, pooled, across),
             Image(rel(out),
                   f"Figure 9{'' if reading.config is None else ' (arrived)'}: mean number of "
-                  f"actions of the {runs} of the root exploration (error bars: SD); the paper's "
-                  "Table 2 hatched beside."),
+                  f"actions of the {runs} of the root exploration (error bars: SD, cut at 0 "
+                  "actions; n per bar); the paper's Table 2 hatched beside."),
         )
     return part
 
