@@ -12,10 +12,22 @@ from __future__ import annotations
 
 import signal
 import sys
+from typing import Final, NoReturn
+
+#: The line of a Ctrl-C before any command ran (``subsymbolic.cli._common.INTERRUPTED``'s words:
+#: a test checks that they agree; this module does not import the command line to say it).
+INTERRUPTED: Final = "interrupted; nothing was written"
+
+
+def _interrupted() -> NoReturn:
+    sys.stderr.write(f"{INTERRUPTED}\n")
+    sys.stderr.flush()
+    sys.exit(130)
 
 
 def main() -> None:
-    """Run the command line (:func:`subsymbolic.cli.main`); a Ctrl-C while it loads exits 130."""
+    """Run the command line (:func:`subsymbolic.cli.main`); a Ctrl-C while it loads, or at any
+    moment its own handlers do not cover, prints the one line and exits 130."""
     masking = hasattr(signal, "pthread_sigmask")
     try:
         previous = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT}) if masking else None
@@ -25,6 +37,8 @@ def main() -> None:
             if previous is not None:
                 signal.pthread_sigmask(signal.SIG_SETMASK, previous)  # a pending Ctrl-C: now
     except KeyboardInterrupt:
-        sys.stderr.write("error: interrupted; nothing was written\n")
-        sys.exit(130)
-    run()
+        _interrupted()
+    try:
+        run()
+    except KeyboardInterrupt:  # between the command line's own handlers (e.g. at its exit)
+        _interrupted()

@@ -67,6 +67,28 @@ def _as_float(
     return np.array(arr, dtype=np.float64, copy=True)
 
 
+def _check_headers(
+    headers: Mapping[str, tuple[tuple[int, ...], np.dtype]], path: str | os.PathLike[str]
+) -> None:
+    """The shapes of a dataset's arrays, from the ``.npz`` headers (before decompressing any):
+    every array must agree with ``before``'s ``(N, S)`` as :func:`_validate` checks again."""
+    if "before" not in headers:
+        return  # _validate names the missing array
+    before = headers["before"][0]
+    if len(before) != 2:
+        raise _fail(f"array 'before' must be 2-D (N, S), got shape {before}", path)
+    n, s = before
+    expected = {"after": (n, s), "pose_before": (n, 3), "pose_after": (n, 3),
+                "duration_s": (n,), "action": (n,), "reset": (n,)}
+    for name, shape in expected.items():
+        if name in headers and headers[name][0] != shape:
+            raise _fail(
+                f"array {name!r} has shape {headers[name][0]}, expected {shape} to match "
+                f"'before' {before}",
+                path,
+            )
+
+
 def _validate(
     arrays: Mapping[str, Any],
     metadata: Mapping[str, Any],
@@ -400,7 +422,7 @@ class Experience:
         ...
         subsymbolic.errors.InputError: no/such/file.npz: file not found
         """
-        raw = load_npz(path)
+        raw = load_npz(path, check_headers=lambda headers: _check_headers(headers, path))
         meta = _validate_metadata(split_metadata(raw, path), path)
         arrays = _validate(raw, meta, path, require_samples=True)
         return cls(**arrays, metadata=meta)

@@ -22,7 +22,7 @@ import stat
 import sys
 import tempfile
 import zipfile
-from collections.abc import Iterable, Iterator, Mapping, Sequence
+from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -368,9 +368,24 @@ def atomic_directory(path: str | os.PathLike[str]) -> Iterator[Path]:
         shutil.rmtree(tmp, ignore_errors=True)
         if isinstance(e, OSError):
             raise WriteError(e, target) from e
+        cause = e.__cause__
+        if isinstance(e, WriteError) and isinstance(cause, OSError) and _inside(e.path, tmp):
+            # a file of the directory being built: the user's path is the directory's
+            raise WriteError(cause, target) from cause
         raise
     finally:
         _GROUP.reset(token)
+
+
+def _inside(path: str | None, folder: Path) -> bool:
+    """Whether ``path`` names ``folder`` or something in it."""
+    if path is None:
+        return False
+    try:
+        Path(path).absolute().relative_to(folder.absolute())
+    except ValueError:
+        return False
+    return True
 
 
 def file_kind(path: str | os.PathLike[str]) -> str:
@@ -530,12 +545,19 @@ def _zip_entry_count(p: Path) -> int | None:
     return None if count == 0xFFFF else count
 
 
-def load_npz(path: str | os.PathLike[str], max_bytes: int = MAX_NPZ_BYTES) -> dict[str, np.ndarray]:
+def load_npz(
+    path: str | os.PathLike[str],
+    max_bytes: int = MAX_NPZ_BYTES,
+    check_headers: Callable[[dict[str, tuple[tuple[int, ...], np.dtype]]], None] | None = None,
+) -> dict[str, np.ndarray]:
     """Load every array of an ``.npz`` file safely.
 
     Object arrays (pickles) are refused without being unpickled, and the declared sizes of all
-    arrays are checked against ``max_bytes`` before any data is read. Any failure raises
-    :class:`~subsymbolic.errors.InputError` naming the file.
+    arrays are checked against ``max_bytes`` before any data is read. ``check_headers`` is given
+    every array's declared ``(shape, dtype)`` by name, also before any member is decompressed:
+    a reader that knows how its arrays' shapes agree refuses a file whose headers already
+    disagree (a small archive declaring large arrays of mismatched shapes) without inflating
+    it. Any failure raises :class:`~subsymbolic.errors.InputError` naming the file.
     """
     p = Path(path)
     _check_file(p)
@@ -555,6 +577,7 @@ def load_npz(path: str | os.PathLike[str], max_bytes: int = MAX_NPZ_BYTES) -> di
                     p,
                 )
             total = 0
+            headers: dict[str, tuple[tuple[int, ...], np.dtype]] = {}
             for info in infos:
                 if not info.filename.endswith(".npy"):
                     # np.load would hand it back as raw bytes, unchecked and fully decompressed
@@ -572,6 +595,9 @@ def load_npz(path: str | os.PathLike[str], max_bytes: int = MAX_NPZ_BYTES) -> di
                         f"arrays declare {total} bytes, over the limit of {max_bytes} bytes", p
                     )
                 _check_member_size(info, name, size, header_bytes, p)
+                headers[name] = (tuple(int(v) for v in shape), dtype)
+            if check_headers is not None:
+                check_headers(headers)
         with np.load(p, allow_pickle=False) as npz:
             return {name: npz[name] for name in npz.files}
     except InputError:

@@ -3,7 +3,8 @@
 Two kinds of processes are started: the experiment's worker processes
 (:mod:`subsymbolic.experiment.executors`, which schedules runs on them) and the report's figure
 renderers (:mod:`subsymbolic.report.render_pool`, which schedules figures on them). Both are
-started here, under one rule.
+started here, under one rule; how many of them run at once is :mod:`subsymbolic.cores`'s to say
+(:func:`~subsymbolic.cores.worker_budget`: the free cores).
 
 The fork rule
 -------------
@@ -25,6 +26,10 @@ the platform has no fork server (:func:`worker_context`).
 Ctrl-C reaches the whole process group. A worker ignores it (:func:`become_worker`; the parent
 stops the runs and ends its workers), and a worker ends by itself, silently, once the process
 that started it is gone. A forked renderer leaves when it has drawn, whatever the signal.
+
+The fork server lives as long as the process that started it, holding the modules it preloaded
+(150-200 MB); :func:`stop_forkserver` ends it when no worker is wanted for a while (before the
+report's renderers are forked), and the next pool starts a new one.
 """
 
 from __future__ import annotations
@@ -53,6 +58,7 @@ __all__ = [
     "can_fork",
     "quiet_resource_tracker",
     "start_forkserver",
+    "stop_forkserver",
     "terminate_workers",
     "worker_context",
     "worker_start_method",
@@ -247,6 +253,24 @@ def start_forkserver(context: Any, modules: Iterable[str]) -> None:
     finally:
         if folder is not None:
             shutil.rmtree(folder, ignore_errors=True)
+
+
+def stop_forkserver() -> None:
+    """End the fork server of the worker processes, if one runs, and give back its memory.
+
+    The server holds the modules it preloaded (NumPy, Numba, the package: 150-200 MB resident)
+    until the process that started it exits; once the experiment's workers are done it serves
+    nothing. Workers it forked already are not affected; the next pool
+    (:func:`start_forkserver`) starts a new server. Nothing happens where none runs.
+    """
+    from multiprocessing import forkserver
+
+    server = getattr(forkserver, "_forkserver", None)
+    stop = getattr(server, "_stop", None)
+    if getattr(server, "_forkserver_pid", None) is None or not callable(stop):
+        return
+    with contextlib.suppress(OSError):  # ended already (and reaped by someone else)
+        stop()
 
 
 def _wait_for_file(path: str, pid: int | None, timeout_s: float = _FORKSERVER_WAIT_S) -> None:

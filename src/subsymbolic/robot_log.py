@@ -11,6 +11,8 @@ from __future__ import annotations
 import csv
 import math
 import re
+from array import array
+from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
@@ -20,7 +22,7 @@ from subsymbolic._version import __version__
 from subsymbolic.actions import ACTION_NAMES, N_ACTIONS
 from subsymbolic.config import CameraConfig, InfraredConfig
 from subsymbolic.errors import InputError, check_digits
-from subsymbolic.io import read_limited
+from subsymbolic.io import file_kind
 
 __all__ = ["MAX_CSV_BYTES", "read_csv_log"]
 
@@ -142,6 +144,46 @@ def _number(text: str, what: str, path: Path, line: int) -> float:
     return value
 
 
+class _LogLines:
+    """The data lines of a CSV log, read as a stream: ``(line number, text)`` of every line that
+    is not blank or a ``#`` comment.
+
+    Lines are split as ``str.splitlines`` splits them; the file must be UTF-8 (a BOM is
+    skipped) and at most :data:`MAX_CSV_BYTES` long, checked from its size and again while
+    reading (a file that grows, or reports size 0, cannot exhaust memory).
+    """
+
+    def __init__(self, path: Path) -> None:
+        self.path = path
+
+    def __iter__(self) -> Iterator[tuple[int, str]]:
+        path = self.path
+        kind = file_kind(path)
+        if kind == "missing":
+            raise InputError("file not found", path)
+        if kind != "file":
+            raise InputError("not a regular file", path)
+        too_big = f"file is larger than the limit of {MAX_CSV_BYTES} bytes"
+        read = lineno = 0
+        try:
+            if path.stat().st_size > MAX_CSV_BYTES:
+                raise InputError(too_big, path)
+            with open(path, encoding="utf-8-sig", newline=None) as fh:
+                for physical in fh:
+                    read += len(physical)
+                    if read > MAX_CSV_BYTES:
+                        raise InputError(too_big, path)
+                    for text in physical.splitlines():
+                        lineno += 1
+                        stripped = text.strip()
+                        if stripped and not stripped.startswith("#"):
+                            yield lineno, text
+        except UnicodeDecodeError as e:
+            raise InputError(f"not UTF-8 text ({e})", path) from None
+        except OSError as e:
+            raise InputError(f"cannot read the file ({e.strerror or e})", path) from None
+
+
 def read_csv_log(
     path: Path, max_range_m: float | None
 ) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
@@ -169,27 +211,24 @@ def read_csv_log(
     """
     if max_range_m is not None and not (math.isfinite(max_range_m) and max_range_m > 0):
         raise InputError(f"max_range_m must be a positive number, got {max_range_m}", path)
-    try:
-        text = read_limited(path, MAX_CSV_BYTES).decode("utf-8-sig")
-    except UnicodeDecodeError as e:
-        raise InputError(f"not UTF-8 text ({e})", path) from None
-
     header: _Header | None = None
     n_columns = 0
-    ranges: list[list[float]] = []
-    actions: list[int | None] = []
-    poses: list[list[float]] = []
-    episodes: list[str] = []
-    durations: list[float] = []
-    lines: list[int] = []
+    # the rows as they are read, in typed buffers (8 bytes a number, not a Python float and a
+    # list slot): memory grows with the dataset, a small multiple of it, never with the file
+    ranges = array("d")
+    actions = array("b")  # -1: empty (the last row of an episode)
+    poses = array("d")
+    episode_ids = array("l")  # index into ``episode_names``
+    episode_names: dict[str, int] = {}
+    durations = array("d")
+    lines = array("l")
+    n_rows = 0
+    n_values = 0
     clipped = 0
     header_names: list[str] = []
     scales = _log_scales()
-    for lineno, raw_line in enumerate(text.splitlines(), start=1):
-        stripped = raw_line.strip()
-        if not stripped or stripped.startswith("#"):
-            continue
-        try:
+    for lineno, raw_line in _LogLines(path):
+        try:  # each line on its own, as it is written (a quote never spans lines)
             fields = next(csv.reader([raw_line], strict=True))
         except csv.Error as e:
             raise InputError(f"line {lineno}: malformed CSV ({e})", path) from None
@@ -197,13 +236,13 @@ def read_csv_log(
             header = _parse_header(fields, path, lineno)
             n_columns = len(fields)
             header_names = [fields[c].strip() for c in header[0]]
+            n_values = len(header[0])
             continue
         if len(fields) != n_columns:
             raise InputError(
                 f"line {lineno}: expected {n_columns} columns, found {len(fields)}", path
             )
         range_cols, action_col, pose_cols, episode_col, duration_col, kinds = header
-        row: list[float] = []
         for sensor, col in enumerate(range_cols):
             kind = kinds[sensor]
             label = ("range " if kind == "sonar" else "reading ") + header_names[sensor]
@@ -213,8 +252,7 @@ def read_csv_log(
             if kind == "sonar" and max_range_m is not None and value > max_range_m:
                 value = max_range_m
                 clipped += 1
-            row.append(value * scales[kind])
-        ranges.append(row)
+            ranges.append(value * scales[kind])
         action_text = fields[action_col].strip()
         action = _parse_action(action_text) if action_text else None
         if action_text and action is None:
@@ -223,9 +261,9 @@ def read_csv_log(
                 f"{', '.join(ACTION_NAMES)} or an id 0..{N_ACTIONS - 1})",
                 path,
             )
-        actions.append(action)
+        actions.append(-1 if action is None else action)
         if pose_cols is None:
-            poses.append([math.nan] * 3)
+            poses.extend((math.nan, math.nan, math.nan))
         else:
             cells = [fields[c].strip() for c in pose_cols]
             pose = [
@@ -233,8 +271,9 @@ def read_csv_log(
                 for cell, name in zip(cells, _POSE_COLUMNS, strict=True)
             ]
             pose[2] = math.radians(pose[2])
-            poses.append(pose)
-        episodes.append(fields[episode_col].strip() if episode_col is not None else "")
+            poses.extend(pose)
+        label = fields[episode_col].strip() if episode_col is not None else ""
+        episode_ids.append(episode_names.setdefault(label, len(episode_names)))
         if duration_col is not None and fields[duration_col].strip():
             duration = _number(fields[duration_col], "duration_s", path, lineno)
             if duration < 0:
@@ -243,18 +282,19 @@ def read_csv_log(
         else:
             durations.append(math.nan)
         lines.append(lineno)
+        n_rows += 1
 
     if header is None:
         raise InputError("no header row (expected r0, r1, ..., action)", path)
 
-    triples: list[int] = []
-    reset_flags: list[bool] = []
+    triples = array("q")
+    reset_flags = array("b")
     pending_reset = False
-    for i in range(len(ranges) - 1):
-        if episodes[i + 1] != episodes[i]:
+    for i in range(n_rows - 1):
+        if episode_ids[i + 1] != episode_ids[i]:
             pending_reset = bool(triples)
             continue
-        if actions[i] is None:
+        if actions[i] < 0:
             raise InputError(
                 f"line {lines[i]}: the action is empty but the next row continues the episode",
                 path,
@@ -267,10 +307,10 @@ def read_csv_log(
             "no triples: at least two consecutive rows of the same episode are needed", path
         )
 
-    idx = np.asarray(triples, dtype=np.intp)
-    r = np.asarray(ranges, dtype=np.float64)
-    p = np.asarray(poses, dtype=np.float64)
-    act = np.asarray([actions[i] for i in triples], dtype=np.int8)
+    idx = np.frombuffer(triples, dtype=np.int64).astype(np.intp)
+    r = np.frombuffer(ranges, dtype=np.float64).reshape(n_rows, n_values)
+    p = np.frombuffer(poses, dtype=np.float64).reshape(n_rows, 3)
+    act = np.frombuffer(actions, dtype=np.int8)[idx].copy()
     metadata: dict[str, Any] = {
         "source": "csv",
         "log": path.name,
@@ -279,8 +319,8 @@ def read_csv_log(
         "seed": None,
         "steps": len(triples),
         "resets": int(sum(reset_flags)),
-        "episodes": len(dict.fromkeys(episodes)),
-        "rows": len(ranges),
+        "episodes": len(episode_names),
+        "rows": n_rows,
         "n_sensors": int(r.shape[1]),
         "modalities": _log_modalities(header[5]),
         "max_range_m": max_range_m,
@@ -294,7 +334,7 @@ def read_csv_log(
         "after": r[idx + 1],
         "pose_before": p[idx],
         "pose_after": p[idx + 1],
-        "reset": np.asarray(reset_flags, dtype=bool),
-        "duration_s": np.asarray(durations, dtype=np.float64)[idx],
+        "reset": np.frombuffer(reset_flags, dtype=np.int8).astype(bool),
+        "duration_s": np.frombuffer(durations, dtype=np.float64)[idx],
     }
     return arrays, metadata

@@ -101,12 +101,16 @@ def test_the_command_line_refuses_in_one_line(tmp_path: Path) -> None:
     invoke_bad(["benchmark", "--builtin", "fourrooms", "--wrapper", "a:B", "-o", out],
                "--builtin", "fixes its environment")
     assert not (tmp_path / "x").exists()
+    # --actions replaces a built-in's action subset (all: every action of the space)
+    invoke_bad(["benchmark", "--builtin", "fourrooms", "--actions", "0,9", "-o",
+                str(tmp_path / "y")], "--actions", "9 is not one of them")
 
 
 def test_builtins_and_summary() -> None:
     assert set(BUILTIN_BENCHMARKS) == {"fourrooms", "empty8", "mountaincar", "acrobot", "sonar"}
     assert builtin_benchmark("mountaincar").success_rule == "terminated"
     assert builtin_benchmark("fourrooms").env.actions == (0, 1, 2)
+    assert "rbf" in builtin_benchmark("fourrooms").planners  # one network per action explored
     eps = [{"policy": "p", "success": s, "goal_unit_reached": False, "actions": a, "spl": v}
            for s, a, v in ((True, 10, 0.5), (False, 100, 0.0), (True, 5, 1.0))]
     row = summarise(eps, ["p"], seed=1)[0]

@@ -35,6 +35,20 @@ def test_progress_into_a_file_prints_one_line_per_phase_with_its_time() -> None:
     assert re.fullmatch(r"  experiment +4/10 \(unfinished\) in \d+\.\d s", lines[1])
 
 
+def test_a_phase_is_timed_from_when_it_is_first_shown() -> None:
+    out = io.StringIO()
+    now = [100.0]
+    progress = _PhaseLines(Console(file=out, force_terminal=False, width=100))
+    progress.get_time = lambda: now[0]
+    with progress:
+        sweep = progress.add_task("rbf sweep", total=2, visible=False)  # made at the start
+        now[0] = 160.0  # another phase ran meanwhile
+        progress.update(sweep, completed=1, visible=True)
+        now[0] = 172.5
+        progress.update(sweep, completed=2)
+    assert out.getvalue().splitlines() == ["  rbf sweep    2/2 in 12.5 s"]
+
+
 def test_rbf_sweep_piped_ends_with_its_elapsed_time(tiny_model_dir: Path, tmp_path: Path) -> None:
     text = invoke_ok(["rbf", "sweep", str(tiny_model_dir), "--sizes", "4", "--out",
                       str(tmp_path / "fig6.png")])

@@ -149,3 +149,27 @@ def test_a_hand_edited_study_index_is_one_line_naming_it(
     line = _one_line(["study", str(study)], "study.json")
     assert "--seeds" not in line  # no option was given: the file is to blame
     count("9 study.json validated")
+
+
+def test_a_full_disk_during_train_names_the_users_path(
+    tmp_path: Path, tiny_config: Config, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    from fs_faults import inject
+
+    from subsymbolic.exploration import explore_arena
+
+    dataset = tmp_path / "d.npz"
+    explore_arena("lab", 60, seed=2).save(dataset)
+    config = tmp_path / "tiny.toml"
+    config.write_text(config_to_toml(tiny_config), encoding="utf-8")
+    disk = tmp_path / "disk"
+    disk.mkdir()
+    out = disk / "model"
+    with inject("full", disk, monkeypatch):
+        code, _out, err = run_cli(["train", str(dataset), "--out", str(out), "--config",
+                                   str(config), "--no-rbf"])
+    line = err.strip()
+    assert code == 2 and "\n" not in line, err
+    assert line.startswith(f"error: {out}: cannot write") and ".tmp" not in line, line
+    assert not out.exists() and list(disk.iterdir()) == []
+    count("8 values what they claim")

@@ -23,10 +23,10 @@ from subsymbolic.report.animation import (
     StepThrough,
     gif_bytes,
     html_page,
-    replay,
-    replay_run,
     write_animation,
+    write_step_throughs,
 )
+from subsymbolic.report.replay import replay, replay_run
 
 
 @pytest.fixture(scope="module")
@@ -92,6 +92,20 @@ def test_frames_change_with_the_step_and_the_last_tells_the_end(run_dir: Path) -
     assert captions[0].startswith(f"step 0 of {row['actions']}: action 1 is ")
     assert captions[-1].startswith(f"end after {row['actions']} actions")
     assert ("did not arrive" in captions[-1]) != steps.replay.arrived
+
+
+def test_a_reused_step_through_draws_what_a_new_one_does(run_dir: Path) -> None:
+    rows = sorted(_stored(run_dir), key=lambda r: (r["task"], r["planner"], r["run"]))
+    first, second = (replay_run(run_dir, r["task"], r["planner"], r["run"])
+                     for r in (rows[0], rows[-1]))
+    assert first.task != second.task
+    reused = StepThrough(first, dpi=40)
+    reused.frame(0)
+    reused.use(second)
+    fresh = StepThrough(second, dpi=40)
+    assert reused.n_frames == fresh.n_frames
+    for i in (0, fresh.n_frames - 1):
+        assert np.array_equal(reused.frame(i), fresh.frame(i))
 
 
 def test_gif_and_mp4_have_one_frame_per_pose(run_dir: Path, tmp_path: Path) -> None:
@@ -195,3 +209,21 @@ def test_cli_writes_a_step_through_and_refuses_bad_input(run_dir: Path, tmp_path
     invoke_bad([*base, "--out", str(out), "--fps", "0"], "--fps")
     invoke_bad(["animate", str(run_dir), "--task", "0", "--planner", "rbf", "--run", "1",
                 "--out", str(out)], "--task")
+
+
+def test_report_pages_are_drawn_once_and_only_for_runs_that_replay(run_dir: Path,
+                                                                  tmp_path: Path) -> None:
+    files = RunDirFiles(run_dir)
+    config = files.read_config()
+    tasks, model, arena = files.read_tasks(config), files.read_model(), files.read_arena(config)
+    rows = sorted(_stored(run_dir), key=lambda r: r["actions"])[:2]
+    pages = [(row, tmp_path / f"run_{k}.html") for k, row in enumerate(rows)]
+    write_step_throughs(config, tasks, model, arena, pages, dpi=30)
+    stamps = [page.stat().st_mtime_ns for _, page in pages]
+    assert all(page.read_text(encoding="utf-8").startswith("<!DOCTYPE html>")
+               for _, page in pages)
+    write_step_throughs(config, tasks, model, arena, pages, dpi=30)  # the same: not drawn again
+    assert [page.stat().st_mtime_ns for _, page in pages] == stamps
+    other = {**rows[0], "actions_taken": [9, *rows[0]["actions_taken"]]}  # not what was run
+    write_step_throughs(config, tasks, model, arena, [(other, pages[0][1])], dpi=30)
+    assert not pages[0][1].exists() and pages[1][1].exists()

@@ -78,7 +78,11 @@ def test_the_claim_table_says_in_how_many_explorations_each_claim_holds(
     seed = report_config().seed
     assert f"pooled over **2 explorations** (seeds {seed}, {OTHER};" in text
     first = _section(text, "## Did it reproduce?\n\n").split("\n\n")[0]
-    assert first.startswith("**Holds, goal unit reached: ")
+    runs = synthetic_results() + other_results()
+    k = sum(1 for r in runs if not r["complete"])
+    # 4 runs a cell: too few for any ordering to be significant
+    assert first.startswith(f"**None of the paper's orderings holds. Failures "
+                            f"{100 * k / len(runs):.0f} % of {len(runs)} runs (goal unit ")
     assert first.endswith("The verdict rests on 2 explorations.**")
     for heading in ("### Goal unit reached", "### Arrived"):
         rows = {r[0]: r for r in _rows(_section(text, heading))}
@@ -168,8 +172,8 @@ def test_the_first_line_on_constructed_data() -> None:
     # 40 runs each: 36 and 4 failed, and 6 of the neighbourhood's 36 complete runs ended 2 m
     # away (46 of 80 did not arrive); the paper's task 1: (36 + 9) / 2 = 22.5 %
     assert line == (
-        "Holds, goal unit reached: the original planner fails most, in all cases; the "
-        "neighbourhood planner fails far less than the original; arrived: the same. Failures "
+        "Holds under both readings: the original planner fails most, in all cases; the "
+        "neighbourhood planner fails far less than the original. Failures "
         "50 % of 80 runs (goal unit reached; arrived: 58 %) against the paper's 22 % (Table 1, "
         "same tasks and planners). 6 of 40 complete runs (15 %) did not arrive. The verdict "
         "rests on 2 explorations."
@@ -178,9 +182,17 @@ def test_the_first_line_on_constructed_data() -> None:
     failing = [{**r, "complete": False, "reason": "timeout"} for r in runs]
     tables = [claim_table(failing, planners, 1, r) for r in (GOAL_UNIT, arrive)]
     line = first_screen(tables, failing, planners, 1, arrive)
-    assert line.startswith("Holds, goal unit reached: none of the paper's orderings; arrived: "
-                           "none of the paper's orderings. Failures 100 % of 80 runs")
+    assert line.startswith("None of the paper's orderings holds. Failures 100 % of 80 runs")
     assert "0 of 0 complete runs (n/a) did not arrive" in line
+    # an ordering that holds under one reading only is named as such
+    some = [{**r, "final_distance_m": 2.0} if r["planner"] == "neighbourhood" and r["run"] > 10
+            else r for r in runs]
+    tables = [claim_table(some, planners, 1, r) for r in (GOAL_UNIT, arrive)]
+    line = first_screen(tables, some, planners, 1, arrive)
+    assert line.startswith("Holds only with the goal unit reached: the original planner fails "
+                           "most, in all cases; the neighbourhood planner fails far less than "
+                           "the original. Failures 50 % of 80 runs (goal unit reached; arrived: "
+                           "82 %)")
 
 
 def test_the_rule_is_the_same_on_the_report_the_study_and_the_hypothesis_page(

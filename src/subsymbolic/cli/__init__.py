@@ -24,7 +24,7 @@ from subsymbolic.cli import (
     rosbag,
     study,
 )
-from subsymbolic.cli._common import print_error
+from subsymbolic.cli._common import EXIT_INTERRUPTED, INTERRUPTED, print_error
 from subsymbolic.errors import InputError
 
 #: The root's and every group's ``--help`` is False unless given. Without a default Typer checks
@@ -70,9 +70,19 @@ def main() -> None:
     """Console-script entry point."""
     try:
         app()
+    except SystemExit as e:
+        # Typer turns a Ctrl-C outside a command's own handler (while it parses the command
+        # line, or imports on the way to the command) into exit 130 with an empty line only
+        stopped = e.__context__
+        if e.code == EXIT_INTERRUPTED and isinstance(getattr(stopped, "__cause__", None),
+                                                     KeyboardInterrupt):
+            sys.stderr.write(f"{INTERRUPTED}\n")
+            sys.stderr.flush()
+        raise
     except InputError as e:  # a command outside handle_input_errors
         print_error(e)
         sys.exit(2)
     except KeyboardInterrupt:  # Ctrl-C outside a command (while the command line is read)
-        print_error(KeyboardInterrupt("interrupted"))
-        sys.exit(130)
+        sys.stderr.write(f"{INTERRUPTED}\n")  # the same line as a command's: nothing was run
+        sys.stderr.flush()
+        sys.exit(EXIT_INTERRUPTED)

@@ -8,6 +8,7 @@ import re
 import signal
 import sys
 import threading
+import warnings
 from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import Annotated, Any, TypeVar
@@ -137,7 +138,8 @@ def handle_input_errors(fn: F, interrupted: str = INTERRUPTED) -> F:
     def wrapper(*args: Any, **kwargs: Any) -> Any:
         from subsymbolic.errors import write_error
 
-        with _watch_interrupts() as interrupts:
+        with _watch_interrupts() as interrupts, warnings.catch_warnings():
+            warnings.showwarning = show_warning
             try:
                 result = fn(*args, **kwargs)
             except KeyboardInterrupt:
@@ -162,6 +164,29 @@ def handle_input_errors(fn: F, interrupted: str = INTERRUPTED) -> F:
             return result
 
     return wrapper  # type: ignore[return-value]
+
+
+#: ANSI colour sequences some libraries put in their warnings (Gymnasium's are yellow).
+_ANSI_SGR = re.compile(r"\x1b\[[0-9;]*m")
+
+
+def show_warning(
+    message: Warning | str,
+    category: type[Warning],
+    filename: str,
+    lineno: int,
+    file: Any = None,
+    line: str | None = None,
+) -> None:
+    """Show a library's warning as one line ``warning: ...``, its control characters escaped.
+
+    Installed as :func:`warnings.showwarning` while a command runs (:func:`handle_input_errors`):
+    a warning's colour codes are dropped, any other control character (an ``ESC``, a line
+    break from a mistyped id echoed back) is shown escaped, never sent to the terminal.
+    """
+    text = _ANSI_SGR.sub("", str(message)).strip()
+    err_console.print(f"warning: {printable(text)}", highlight=False, markup=False,
+                      soft_wrap=True)
 
 
 def _stop(message: str) -> None:
@@ -320,8 +345,13 @@ def check_seed(value: int | None, option: str = "--seed") -> int | None:
     return value
 
 
+#: The largest count any option takes unless it names its own (workers, seeds, episodes, ...):
+#: ``--episodes 10**30`` is refused at once instead of running for ever.
+MAX_COUNT = 1_000_000
+
+
 def check_count(
-    value: int | None, option: str, maximum: int | None = None, minimum: int = 1
+    value: int | None, option: str, maximum: int | None = MAX_COUNT, minimum: int = 1
 ) -> int | None:
     """Refuse an integer option outside ``minimum..maximum`` with one line naming ``option``.
 
@@ -345,7 +375,7 @@ ExecutorOpt = Annotated[
 ]
 #: (checked by the command with :func:`check_count`, for a one-line error)
 WorkersOpt = Annotated[
-    int | None, typer.Option(help="Local worker processes (default: one per core).")
+    int | None, typer.Option(help="Local worker processes (default: one per free core).")
 ]
 #: The model directory argument of the commands that read one.
 ModelDirArg = Annotated[Path, typer.Argument(help="Model directory from `subsymbolic train`.")]
@@ -359,8 +389,8 @@ SchedulerOpt = Annotated[
 
 class _PhaseLines(Progress):
     """Progress for a console that is not a terminal (a file, a pipe): no bars, but one line
-    per phase as it finishes, with its count and elapsed time (a phase left unfinished gets its
-    line when the block ends).
+    per phase as it finishes, with its count and the time since it was first shown (a phase
+    left unfinished gets its line when the block ends).
 
     Bars drawn into a file show only their last frame, all at the end, with a time-remaining
     column that reads ``0:00:00`` however long the phase took.
@@ -369,29 +399,40 @@ class _PhaseLines(Progress):
     def __init__(self, console: Console) -> None:
         super().__init__(console=console, disable=True)
         self._told: set[TaskID] = set()
+        self._began: dict[TaskID, float] = {}  # when each phase was first shown
+
+    def add_task(self, description: str, *args: Any, **kwargs: Any) -> TaskID:
+        task_id = super().add_task(description, *args, **kwargs)
+        self._note(task_id)
+        return task_id
 
     def update(self, task_id: TaskID, **kwargs: Any) -> None:
         super().update(task_id, **kwargs)
-        self._tell_if_finished(task_id)
+        self._note(task_id)
 
     def advance(self, task_id: TaskID, advance: float = 1) -> None:
         super().advance(task_id, advance)
-        self._tell_if_finished(task_id)
+        self._note(task_id)
 
-    def _tell_if_finished(self, task_id: TaskID) -> None:
+    def _note(self, task_id: TaskID) -> None:
+        """Start a phase's clock when it is first shown (a phase's bar is made hidden at the
+        start and shown from its first progress); tell of it once it has finished."""
         task = self._tasks.get(task_id)
-        if task is not None and task.visible and task.finished and task_id not in self._told:
+        if task is None or not task.visible:
+            return
+        self._began.setdefault(task_id, self.get_time())
+        if task.finished and task_id not in self._told:
             self._tell(task, "")
 
     def _tell(self, task: Task, state: str) -> None:
         from subsymbolic.fmt import duration_s
 
         self._told.add(task.id)
-        seconds = task.finished_time if task.finished and task.finished_time else task.elapsed
+        seconds = self.get_time() - self._began.get(task.id, self.get_time())
         count = (f"{task.completed:g}/{task.total:g}" if task.total is not None
                  else f"{task.completed:g}")
         self.console.print(f"  [bold]{task.description:<12}[/] {count} {state}in "
-                           f"{duration_s(seconds or 0.0)}", highlight=False)
+                           f"{duration_s(seconds)}", highlight=False)
 
     def stop(self) -> None:
         for task in list(self._tasks.values()):

@@ -24,8 +24,10 @@ def animate_command(
     fps: Annotated[float, typer.Option(help="Frames (steps) per second.")] = 4.0,
     force: ForceOpt = False,
 ) -> None:
-    """Step through one stored run: the robot, its sonar cones and trail in the arena, and the
-    map with the perceived unit, the goal unit and the plan (guessed links dashed).
+    """Step through one stored run: a GIF, an MP4 or one HTML page with a slider.
+
+    Each step shows the robot, its sonar cones and trail in the arena, the action taken, and
+    the map with the perceived unit, the goal unit and the plan (guessed links dashed).
 
     The plans are not stored: the run is made again from the root seed and its identity, and
     the command refuses unless the replay repeats the stored run exactly.
@@ -34,12 +36,8 @@ def animate_command(
 
     from subsymbolic.errors import InputError
     from subsymbolic.outputs import check_output
-    from subsymbolic.report.animation import (
-        ANIMATION_SUFFIXES,
-        StepThrough,
-        replay_run,
-        write_animation,
-    )
+    from subsymbolic.report.animation import ANIMATION_SUFFIXES, StepThrough, write_animation
+    from subsymbolic.report.replay import replay_run
 
     check_count(task, "--task")
     check_count(run, "--run")

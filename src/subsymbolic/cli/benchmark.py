@@ -8,7 +8,7 @@ from typing import Annotated
 
 import typer
 
-from subsymbolic.cli._common import SetOpt, check_seed, command, err_console, say
+from subsymbolic.cli._common import SetOpt, check_count, check_seed, command, err_console, say
 from subsymbolic.cli.env import ActionsOpt, EnvArgOpt, ObsKeyOpt, WrapperOpt, env_spec
 from subsymbolic.errors import InputError
 
@@ -80,6 +80,9 @@ def benchmark(
     from subsymbolic.studies.benchmark_page import write_benchmark_page
 
     check_seed(seed)
+    for value, option in ((episodes, "--episodes"), (explore_steps, "--explore-steps"),
+                          (workers, "--workers")):
+        check_count(value, option)
     if (builtin is None) == (env is None):
         raise InputError("give --builtin NAME or --env ID (one of them)", "--env")
     if success is not None and success not in SUCCESS_RULES:

@@ -117,12 +117,16 @@ def parse_numbers(text: str, option: str) -> tuple[float, ...]:
     """
     import math
 
+    from subsymbolic.model_files import MAX_READING
+
     try:
         values = tuple(float(v) for v in text.split(","))
     except ValueError:
         raise InputError(f"expected comma-separated numbers, got {text!r}", option) from None
     if not values or not all(math.isfinite(v) for v in values):
         raise InputError(f"expected comma-separated finite numbers, got {text!r}", option)
+    if any(abs(v) > MAX_READING for v in values):  # the bound of every reading the model has
+        raise InputError(f"the numbers must be within +-{MAX_READING:.0e}, got {text!r}", option)
     return values
 
 
@@ -163,15 +167,13 @@ def plan_env(
     """``subsymbolic plan --env``: the planner against random actions on the same episodes."""
     import math
 
-    from subsymbolic.cli._common import parse_pose, say
+    from subsymbolic.cli._common import check_count, parse_pose, say
     from subsymbolic.gym import SONAR_ENV_ID, compare_with_random, dataset_env
     from subsymbolic.io import atomic_write_json
     from subsymbolic.model import Model
 
-    if episodes < 1:
-        raise InputError(f"must be at least 1 (got {episodes})", "--episodes")
-    if max_actions is not None and max_actions < 1:
-        raise InputError(f"must be at least 1 (got {max_actions})", "--max-actions")
+    check_count(episodes, "--episodes")
+    check_count(max_actions, "--max-actions")
     model = Model.load(model_dir)
     try:
         spec, _ = dataset_env(model.experience)

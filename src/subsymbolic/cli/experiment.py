@@ -148,9 +148,11 @@ def _run_phases(
     from subsymbolic.pipeline import PhaseProgress
     from subsymbolic.presets import QUICK_SWEEP_SIZES, SWEEP_SIZES
     from subsymbolic.studies.reproduction import Reproduction
+    from subsymbolic.studies.study import check_executor
 
     check_count(workers, "--workers")
     check_count(explorations, "--seeds")
+    check_executor(executor, scheduler)  # the scheduler's address too, before any work
     t0 = time.perf_counter()
     cfg_now = _resolve(config, set_, quick)
     check_run_directory(run_dir)
@@ -179,9 +181,15 @@ def _run_phases(
             progress.update(train_bar, visible=True, completed=next(stages, 1),
                             description=f"train {name}")
 
-        def trained() -> None:  # training has ended where the next phase begins
-            if not progress.tasks[train_bar].finished:
-                progress.update(train_bar, visible=True, completed=2, description="train")
+        def after_training(bar: Callable[[int, int], None]) -> Callable[[int, int], None]:
+            """``bar``, which first ends the train bar: training ends where this phase begins."""
+
+            def update(done: int, total: int) -> None:
+                if not progress.tasks[train_bar].finished:
+                    progress.update(train_bar, visible=True, completed=2, description="train")
+                bar(done, total)
+
+            return update
 
         sweep_bar = _phase_bar(progress, "rbf sweep")
         experiment_bar = _ExperimentBar(progress, scheduler)
@@ -197,8 +205,8 @@ def _run_phases(
             progress=PhaseProgress(
                 explore=explore_bar,
                 train=train_stage,
-                sweep=lambda done, total: (trained(), sweep_bar(done, total))[-1],
-                experiment=lambda done, total: (trained(), experiment_bar(done, total))[-1],
+                sweep=after_training(sweep_bar),
+                experiment=after_training(experiment_bar),
                 report=report_bar,
             ),
         )
@@ -347,7 +355,7 @@ def register(app: typer.Typer) -> None:
     """Add the experiment commands."""
     command(app, "reproduce", resumable=True)(reproduce)
     command(app, "experiment", resumable=True)(experiment)
-    command(app, "report")(report)
+    command(app, "report", resumable=True)(report)
     command(app, "export")(export)
     command(config_app, "show")(config_show)
     app.add_typer(config_app, name="config")

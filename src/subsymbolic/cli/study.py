@@ -186,6 +186,7 @@ def hypothesis(
     from subsymbolic.errors import InputError
     from subsymbolic.experiment.study_files import StudyFiles
     from subsymbolic.studies.hypothesis import open_or_prepare, write_hypothesis_report
+    from subsymbolic.studies.study import check_executor
 
     if path is not None and out is not None and path != out:
         raise InputError(f"the study directory is given twice ({path} and {out}): give PATH "
@@ -195,6 +196,7 @@ def hypothesis(
     check_count(seeds, "--seeds")
     check_seed(seed)
     check_count(workers, "--workers")
+    check_executor(executor, scheduler)  # the scheduler's address too, before any work
     design_given = any(
         v not in (None, False, []) for v in (seeds, seed, config, set_, quick, paper_sizes)
     )
@@ -241,5 +243,5 @@ def hypothesis(
 
 def register(app: typer.Typer) -> None:
     """Add the ``study`` and ``hypothesis`` commands."""
-    command(app, "study")(study)
+    command(app, "study", resumable=True)(study)
     command(app, "hypothesis", resumable=True)(hypothesis)

@@ -35,6 +35,8 @@ from __future__ import annotations
 import contextvars
 import logging
 import os
+import re
+import signal
 import uuid
 from collections import Counter, deque
 from collections.abc import Callable, Generator, Sequence
@@ -204,13 +206,60 @@ def run_all(
             f"a Dask scheduler was given, but the executor is {executor!r}", "--scheduler"
         )
     if executor == "dask":
-        address = "local" if scheduler is None else scheduler.strip()
-        if not address:
-            raise InputError("the scheduler address is empty", "--scheduler")
+        address = "local" if scheduler is None else check_scheduler(scheduler)
         return _run_dask(fn, payload, specs, workers, address, retries, progress, timeout_s)
     if executor == "processes":
         return _run_processes(fn, payload, specs, workers, retries, progress)
     return _run_serial(fn, payload, specs, retries, progress)
+
+
+#: The address schemes of dask.distributed's transports.
+SCHEDULER_SCHEMES = ("tcp", "tls", "inproc", "ws", "wss", "ucx")
+_HOST_RE = re.compile(r"[A-Za-z0-9_.\-]{1,253}|\[[0-9A-Fa-f:.]{2,45}\]")
+
+
+def check_scheduler(address: str) -> str:
+    """A Dask scheduler address checked before anything connects: ``local`` or
+    ``[scheme://]host:port`` (scheme one of :data:`SCHEDULER_SCHEMES`, port 1..65535).
+
+    Examples
+    --------
+    >>> check_scheduler(" tcp://10.0.0.5:8786 ")
+    'tcp://10.0.0.5:8786'
+    >>> check_scheduler("bogus://x")
+    Traceback (most recent call last):
+    ...
+    subsymbolic.errors.InputError: --scheduler: 'bogus://x' is not a Dask scheduler address: \
+the scheme must be one of tcp, tls, inproc, ws, wss, ucx (e.g. tcp://host:8786, or local)
+    """
+    text = address.strip()
+    example = "(e.g. tcp://host:8786, or local)"
+    if not text:
+        raise InputError("the scheduler address is empty", "--scheduler")
+    if text == "local":
+        return text
+    shown = text if len(text) <= 80 else text[:77] + "..."
+    scheme, sep, rest = text.partition("://")
+    if not sep:
+        scheme, rest = "tcp", text
+    if scheme not in SCHEDULER_SCHEMES:
+        raise InputError(
+            f"{shown!r} is not a Dask scheduler address: the scheme must be one of "
+            f"{', '.join(SCHEDULER_SCHEMES)} {example}",
+            "--scheduler",
+        )
+    if scheme in ("inproc", "ucx") and rest:
+        return text
+    host, colon, port = rest.rpartition(":")
+    if not colon or not _HOST_RE.fullmatch(host) or not (
+        port.isdigit() and len(port) <= 5 and 1 <= int(port) <= 65535
+    ):
+        raise InputError(
+            f"{shown!r} is not a Dask scheduler address: expected host:port with a port "
+            f"1..65535 {example}",
+            "--scheduler",
+        )
+    return text
 
 
 def offset_progress(progress: Progress | None, already: int, total: int) -> Progress | None:
@@ -424,13 +473,28 @@ def _run_dask(
     futures: dict[Any, RunSpec] = {}
     try:
         if address == "local":
-            cluster = LocalCluster(
-                n_workers=workers or worker_budget(),
-                threads_per_worker=1,
-                processes=True,
-                dashboard_address=":0",
-            )
-            client = Client(cluster, timeout=timeout_s, set_as_default=False)
+            # SIGINT blocked while the cluster starts: its event-loop thread and every worker
+            # process it starts inherit the mask, so a Ctrl-C (sent by the terminal to the whole
+            # process group) reaches this process only, which closes the cluster in order,
+            # instead of each worker printing its own KeyboardInterrupt traceback
+            # (the resource tracker first: starting it unblocks SIGINT in the thread that starts
+            # it, and the cluster's thread would start it with the first worker)
+            from multiprocessing import resource_tracker
+
+            resource_tracker.ensure_running()
+            blocked = hasattr(signal, "pthread_sigmask")
+            mask = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT}) if blocked else None
+            try:
+                cluster = LocalCluster(
+                    n_workers=workers or worker_budget(),
+                    threads_per_worker=1,
+                    processes=True,
+                    dashboard_address=":0",
+                )
+                client = Client(cluster, timeout=timeout_s, set_as_default=False)
+            finally:
+                if mask is not None:
+                    signal.pthread_sigmask(signal.SIG_SETMASK, mask)  # a pending Ctrl-C: now
         else:
             try:
                 client = Client(address, timeout=timeout_s, set_as_default=False)

@@ -40,6 +40,7 @@ from numpy.typing import NDArray
 
 from subsymbolic.actions import ACTION_NAMES
 from subsymbolic.errors import InputError
+from subsymbolic.gym.env_args import check_env_kwargs
 from subsymbolic.world import ENV_ID
 
 __all__ = [
@@ -122,8 +123,9 @@ def _make_raw(env_id: str, kwargs: Mapping[str, Any]) -> Any:
                 raise InputError(
                     f"{env_id} needs the {package} package: {install}", "--env"
                 ) from None
+    checked = check_env_kwargs(env_id, kwargs)  # before the environment sees them
     try:
-        return gymnasium.make(env_id, **dict(kwargs))
+        return gymnasium.make(env_id, **checked)
     except (gymnasium.error.Error, TypeError, ValueError, ImportError) as e:
         message = str(e).strip().splitlines()[0] if str(e).strip() else type(e).__name__
         raise InputError(f"cannot make Gymnasium environment {env_id!r}: {message}",

@@ -23,7 +23,7 @@ action rather than forbidding it.
 
 The value function depends only on the goal unit, so it is solved once per goal (a Numba
 Gauss-Seidel value iteration, started from the breadth-first lower bound and swept in order of
-it) and kept; a replan after every action is then a lookup over four actions.
+it) and kept; a replan after every action is then a lookup over the actions.
 
 Three planners are built on :class:`CountedPlanner`:
 

@@ -20,7 +20,7 @@ from typing import Any, Self
 import numpy as np
 from pydantic import ValidationError
 
-from subsymbolic.actions import default_action_names
+from subsymbolic.actions import N_ACTIONS, default_action_names
 from subsymbolic.config import RbfConfig
 from subsymbolic.cores import worker_budget
 from subsymbolic.errors import InputError, format_validation_error
@@ -36,9 +36,9 @@ _FORMAT_VERSION = 1
 
 
 def _check_triples(
-    before: Any, action: Any, after: Any, n_actions: int | None
+    before: Any, action: Any, after: Any, n_actions: int
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, int]:
-    """The checked arrays and the number of actions (``n_actions``, else the largest id + 1)."""
+    """The checked arrays and the number of actions (``n_actions``, checked)."""
     b = as_matrix("before", before)
     a_raw = np.asarray(action)
     p = as_matrix("after", after)
@@ -56,13 +56,10 @@ def _check_triples(
         )
     if b.shape[1] != p.shape[1]:
         raise InputError(f"before has {b.shape[1]} sensors but after has {p.shape[1]}")
-    if n_actions is None:
-        n = int(a.max()) + 1 if a.size else 1
-    elif isinstance(n_actions, bool) or not isinstance(n_actions, int | np.integer) \
+    if isinstance(n_actions, bool) or not isinstance(n_actions, int | np.integer) \
             or n_actions < 1:
         raise InputError(f"n_actions must be an integer >= 1, got {n_actions!r}", "n_actions")
-    else:
-        n = int(n_actions)
+    n = int(n_actions)
     bad = (a < 0) | (a >= n)
     if np.any(bad):
         raise InputError(f"action ids must be 0..{n - 1}; found {int(a[bad][0])}")
@@ -137,7 +134,7 @@ def _subsets(
     after: Any,
     config: RbfConfig,
     random_state: RandomState,
-    n_actions: int | None = None,
+    n_actions: int = N_ACTIONS,
 ) -> tuple[list[_Subset], list[np.random.Generator], int]:
     """Per-action splits (seeded) and one network Generator per action (``n_actions``: as
     :meth:`PerceptionPredictor.fit`'s)."""
@@ -311,7 +308,7 @@ class PerceptionPredictor(Estimator):
     def _config(self) -> RbfConfig:
         return self.config if self.config is not None else RbfConfig()
 
-    def fit(self, before: Any, action: Any, after: Any, n_actions: int | None = None) -> Self:
+    def fit(self, before: Any, action: Any, after: Any, n_actions: int = N_ACTIONS) -> Self:
         """Train one network per action on experience triples.
 
         Parameters
@@ -322,8 +319,9 @@ class PerceptionPredictor(Estimator):
             Action ids ``(N,)`` in ``0 .. n_actions - 1`` (the sonar robot's
             :class:`~subsymbolic.actions.Action`, or a Gymnasium environment's).
         n_actions
-            Number of actions, one network each (``None``: the largest id + 1); every action
-            needs enough triples for its validation split and hidden units.
+            Number of actions, one network each (default: the sonar robot's four; a dataset's
+            :attr:`~subsymbolic.experience.Experience.n_actions`); every action needs enough
+            triples for its validation split and hidden units.
 
         Returns
         -------

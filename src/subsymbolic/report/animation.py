@@ -1,11 +1,7 @@
 """Step-throughs of stored runs: every step of one run, as GIF, MP4 or a self-contained HTML page.
 
-A stored run has its trajectory, the map unit of every perception and the actions taken, but not
-the plans. :func:`replay_run` makes the run again -- its Generator comes from the experiment's
-root seed and the run's identity only (:meth:`~subsymbolic.experiment.specs.RunSpec.rng`, as
-:func:`~subsymbolic.experiment.runner.run_one` makes it) -- with a hook on
-:func:`~subsymbolic.agent.run_episode` that records each plan, and refuses to go on unless the
-replay gives the stored record exactly.
+The plans come from replaying the run (:func:`subsymbolic.report.replay.replay_run`, which
+refuses unless the replay repeats the stored record exactly).
 
 :class:`StepThrough` draws the frames: the robot in the arena with its sonar cones (the
 noise-free ranges at the pose), the trail so far, the action taken and its number; beside it the
@@ -19,8 +15,8 @@ suffix.
 
 Examples
 --------
->>> # replay = replay_run("runs/paper", task=1, planner="rbf", run=1)
->>> # write_animation(StepThrough(replay), "t1-rbf-r01.html")
+>>> # from subsymbolic.report.replay import replay_run
+>>> # write_animation(StepThrough(replay_run("runs/paper", 1, "rbf", 1)), "t1-rbf-r01.html")
 """
 
 from __future__ import annotations
@@ -33,7 +29,6 @@ import json
 import math
 import os
 from collections.abc import Iterator, Mapping, Sequence
-from dataclasses import dataclass, fields
 from pathlib import Path
 from typing import Any
 
@@ -45,30 +40,25 @@ from matplotlib.lines import Line2D
 from matplotlib.patches import Circle
 
 from subsymbolic.actions import ACTION_NAMES
-from subsymbolic.agent import RunRecord, run_episode
 from subsymbolic.config import Config
 from subsymbolic.errors import InputError
-from subsymbolic.experiment.rundir import RunDirFiles
 from subsymbolic.experiment.runner import RunContext
-from subsymbolic.experiment.specs import RunSpec
-from subsymbolic.experiment.success import arrived
 from subsymbolic.experiment.tasks import Task
 from subsymbolic.io import atomic_write_bytes, atomic_write_text
 from subsymbolic.planning.planners import Plan
 from subsymbolic.report.map_figure import link_segments
 from subsymbolic.report.png import encode_png
 from subsymbolic.report.render_pool import background_workers, run_in_background
-from subsymbolic.world import World
+from subsymbolic.report.replay import UNREPEATABLE, RunReplay, replay
 from subsymbolic.world.drawing import TRAJECTORY_COLOUR, plot_arena, pose_glyph
 
 __all__ = [
     "ANIMATION_SUFFIXES",
-    "RunReplay",
+    "PAGE_FORMAT",
     "StepThrough",
     "gif_bytes",
     "html_page",
-    "replay",
-    "replay_run",
+    "page_key",
     "write_animation",
     "write_step_throughs",
 ]
@@ -76,8 +66,11 @@ __all__ = [
 #: The files :func:`write_animation` writes, by suffix.
 ANIMATION_SUFFIXES: tuple[str, ...] = (".gif", ".mp4", ".html")
 
-#: Fields of a stored run that a replay need not repeat: the wall-clock time it took.
-_UNREPEATABLE = frozenset({"wall_s"})
+#: The version of the step-through pages' drawing (:func:`page_key`): raised when it changes, so
+#: that the report draws its pages again.
+PAGE_FORMAT = 1
+#: Frames per second of the report's step-through pages.
+_FPS = 4.0
 
 _KNOWN_COLOUR = "#e07b00"
 _GUESS_COLOUR = "#c2185b"
@@ -86,149 +79,6 @@ _GOAL_COLOUR = "#d62728"
 _CONE_COLOUR = "#4a90d9"
 _OWN_COLOURS = (_KNOWN_COLOUR, _GUESS_COLOUR, _UNIT_COLOUR, _GOAL_COLOUR, _CONE_COLOUR,
                 TRAJECTORY_COLOUR, "#000000", "#ffffff")
-
-
-@dataclass(frozen=True)
-class RunReplay:
-    """A stored run made again, with the plan of every step.
-
-    Attributes
-    ----------
-    spec
-        The run's identity.
-    record
-        The stored run (the results store's row).
-    plans
-        The plan made at each step (``None`` where the planner found none): one per executed
-        action, and one more for a run that ended for want of a plan.
-    task
-        The task (start and goal poses).
-    config
-        The run directory's configuration.
-    world
-        A world of the run's arena and robot (for the sonar cones; not the replay's own).
-    som, links
-        The trained map and its action-links.
-    """
-
-    spec: RunSpec
-    record: dict[str, Any]
-    plans: tuple[Plan | None, ...]
-    task: Task
-    config: Config
-    world: World
-    som: Any
-    links: Any
-
-    @property
-    def trajectory(self) -> np.ndarray:
-        """``(steps + 1, 3)`` poses, the start first."""
-        return np.asarray(self.record["trajectory"], dtype=np.float64).reshape(-1, 3)
-
-    @property
-    def arrived(self) -> bool:
-        """Whether the run arrived (:func:`subsymbolic.experiment.success.arrived`)."""
-        return arrived(self.record, self.config.experiment)
-
-
-def _stored_run(results: Sequence[Mapping[str, Any]], spec: RunSpec,
-                store: Path) -> dict[str, Any]:
-    for row in results:
-        if (int(row["task"]), str(row["planner"]), int(row["run"])) == (
-                spec.task, spec.planner, spec.run):
-            return dict(row)
-    raise InputError(f"run {spec.key} is not in the results store (is the experiment done?)",
-                     store)
-
-
-def _differences(replayed: RunRecord, stored: Mapping[str, Any]) -> list[str]:
-    """The fields in which a replay differs from the stored run (optional ones missing there
-    are not compared)."""
-    made = replayed.to_dict()
-    out = []
-    for f in fields(RunRecord):
-        if f.name in _UNREPEATABLE or (f.metadata["optional"] and stored.get(f.name) is None):
-            continue
-        if made[f.name] != stored.get(f.name):
-            out.append(f.name)
-    return out
-
-
-def replay_run(run_dir: str | os.PathLike[str] | RunDirFiles, task: int, planner: str,
-               run: int) -> RunReplay:
-    """Make a stored run of a run directory again, recording each plan (:func:`replay`).
-
-    Parameters
-    ----------
-    run_dir
-        The run directory (configuration, tasks, model and results store).
-    task, planner, run
-        The run's identity (tasks and runs numbered from 1).
-
-    Returns
-    -------
-    RunReplay
-
-    Raises
-    ------
-    InputError
-        When the run is not stored, or the replay differs from it (naming the fields).
-
-    Examples
-    --------
-    >>> # replay = replay_run("runs/paper", 1, "rbf", 1); len(replay.plans)
-    """
-    files = RunDirFiles.of(run_dir)
-    config = files.read_config()
-    tasks = files.read_tasks(config)
-    planners = tuple(config.experiment.planners)
-    if planner not in planners:
-        raise InputError(f"planner {planner!r} is not one of this experiment's {planners}",
-                         files.config_path)
-    if not 1 <= task <= len(tasks):
-        raise InputError(f"task {task} is not one of this experiment's 1..{len(tasks)}",
-                         files.tasks_path)
-    spec = RunSpec(task, planner, run)
-    stored = _stored_run(files.read_results(config), spec, files.store_path)
-    try:
-        context = RunContext(config, files.read_model(), tuple(tasks),
-                             arena=files.read_arena(config))
-        return replay(context, stored)
-    except InputError as e:
-        raise InputError(e.message, files.store_path) from None
-
-
-def replay(context: RunContext, stored: Mapping[str, Any]) -> RunReplay:
-    """Make the stored run ``stored`` (a results-store row) again, recording each plan.
-
-    The run's Generator is :meth:`~subsymbolic.experiment.specs.RunSpec.rng` of the root seed
-    and the run's identity, its world and planner those of ``context`` (the run directory's
-    configuration, tasks, model and arena; its planners are built once, for every run it
-    replays), as :func:`~subsymbolic.experiment.runner.run_one` makes them.
-
-    Raises
-    ------
-    InputError
-        When the replay differs from the stored run in any field but ``wall_s`` (naming them):
-        a step-through of another run than the one stored would mislead.
-    """
-    spec = RunSpec(int(stored["task"]), str(stored["planner"]), int(stored["run"]))
-    config, model = context.config, context.model
-    plans: list[Plan | None] = []
-    the_task = context.tasks[spec.task - 1]
-    replayed = run_episode(
-        context.world(), model.som, context.planner(spec.planner), the_task.start,
-        the_task.goal, spec.rng(config.seed, config.experiment.planners),
-        time_limit_s=config.experiment.time_limit_s,
-        on_step=lambda _unit, plan: plans.append(plan),
-    )
-    differ = _differences(replayed, stored)
-    if differ:
-        raise InputError(
-            f"replaying run {spec.key} did not give the stored run (it differs in "
-            f"{', '.join(differ)}): the code or the files changed since it was made")
-    return RunReplay(spec, dict(stored), tuple(plans), the_task, config,
-                     World(context.world().arena, config.robot), model.som, model.links)
 
 
 def _action_name(action: int) -> str:
@@ -265,18 +115,48 @@ class StepThrough:
         self.replay = replay
         self.dpi = dpi
         self.header = header
-        self._traj = replay.trajectory
-        rec = replay.record
-        self._units = [int(u) for u in rec.get("units") or []]
-        self._actions = [int(a) for a in rec.get("actions_taken") or []]
-        self._goal_unit = int(rec["goal_unit"])
         self._rows, self._cols = int(replay.som.rows), int(replay.som.cols)
         self._toroidal = bool(getattr(replay.som, "toroidal", True))
         sonar = replay.config.robot.sonar
         self._radius = float(replay.config.robot.radius_m)
         self._mounts = np.arange(sonar.count) * (2.0 * math.pi / sonar.count)
         self._half_cone = math.radians(sonar.cone_width_deg) / 2.0
+        self._run_artists: list[Any] = []
         self._build()
+        self.use(replay)
+
+    def use(self, replay: RunReplay) -> None:
+        """Step through ``replay`` next: another run of the same run directory (the same arena,
+        map and robot), drawn on this figure without drawing the arena and the map again.
+
+        Examples
+        --------
+        >>> # steps = StepThrough(first); ...; steps.use(second); frames = list(steps.frames())
+        """
+        self.replay = replay
+        self._traj = replay.trajectory
+        rec = replay.record
+        self._units = [int(u) for u in rec.get("units") or []]
+        self._actions = [int(a) for a in rec.get("actions_taken") or []]
+        self._goal_unit = int(rec["goal_unit"])
+        for artist in self._run_artists:
+            artist.remove()
+        ax_a, ax_m = self._ax_a, self._ax_m
+        before = set(ax_a.get_children())
+        pose_glyph(ax_a, replay.task.start, "S", "tab:green", self._arrow, None,
+                   (-0.7071, 0.7071))
+        pose_glyph(ax_a, replay.task.goal, "G", "tab:red", self._arrow, None, (0.7071, 0.7071))
+        self._run_artists = [a for a in ax_a.get_children() if a not in before]
+        gr, gc = divmod(self._goal_unit, self._cols)
+        self._run_artists += ax_m.plot([gc], [gr], "*", color=_GOAL_COLOUR, ms=14, zorder=5)
+        ax_a.set_title(f"{self.title}: arena", fontsize=10, parse_math=False)
+        # the run's own static parts, drawn over the arena and the map once: its background
+        self._canvas.restore_region(self._base)
+        for artist in sorted(self._run_artists, key=lambda a: a.get_zorder()):
+            artist.set_animated(True)
+            self.figure.draw_artist(artist)
+        self.figure.draw_artist(ax_a.title)
+        self._background = self._canvas.copy_from_bbox(self.figure.bbox)
 
     @property
     def n_frames(self) -> int:
@@ -291,19 +171,16 @@ class StepThrough:
         bottom, height = (0.14, 0.67) if self.header else (0.15, 0.77)
         ax_a = fig.add_axes((0.05, bottom, 0.5, height))
         ax_m = fig.add_axes((0.6, bottom, 0.36, height))
+        self._ax_a, self._ax_m = ax_a, ax_m
         plot_arena(ax_a, replay.world.arena, legend=False)
         x0, x1 = ax_a.get_xlim()
         y0, y1 = ax_a.get_ylim()
-        arrow = 0.06 * max(x1 - x0, y1 - y0)
-        pose_glyph(ax_a, replay.task.start, "S", "tab:green", arrow, None, (-0.7071, 0.7071))
-        pose_glyph(ax_a, replay.task.goal, "G", "tab:red", arrow, None, (0.7071, 0.7071))
-        ax_a.set_title(f"{self.title}: arena", fontsize=10, parse_math=False)
-        # the map: its U-matrix, the goal unit, and the things that change
+        self._arrow = 0.06 * max(x1 - x0, y1 - y0)
+        ax_a.title.set_animated(True)  # the run's name: drawn with the run (:meth:`use`)
+        # the map: its U-matrix, and the things that change
         umat = np.asarray(replay.som.u_matrix(), dtype=np.float64).reshape(self._rows, self._cols)
         ax_m.imshow(umat, cmap="Greys", extent=(-0.5, self._cols - 0.5, self._rows - 0.5, -0.5),
                     interpolation="none", interpolation_stage="rgba", alpha=0.6)
-        gr, gc = divmod(self._goal_unit, self._cols)
-        ax_m.plot([gc], [gr], "*", color=_GOAL_COLOUR, ms=14, zorder=5)
         ax_m.set_xlim(-0.5, self._cols - 0.5)
         ax_m.set_ylim(self._rows - 0.5, -0.5)
         ax_m.set_xlabel("map column")
@@ -349,7 +226,7 @@ class StepThrough:
                               animated=True)
         self._sub = fig.text(0.05, 0.895, "", fontsize=10, va="center", animated=True)
         self._canvas.draw()
-        self._background = self._canvas.copy_from_bbox(fig.bbox)
+        self._base = self._canvas.copy_from_bbox(fig.bbox)  # the arena and the map alone
 
     def _cone_polygons(self, i: int) -> list[np.ndarray]:
         world = self.replay.world
@@ -397,7 +274,8 @@ class StepThrough:
         reason = str(rec.get("reason", "?"))
         state = "complete" if rec.get("complete") else "incomplete"
         where = "arrived" if self.replay.arrived else "did not arrive"
-        head = f"end after {n} actions: {state}, {_REASONS.get(reason, reason)}"
+        head = (f"end after {n} action{'' if n == 1 else 's'}: {state}, "
+                f"{_REASONS.get(reason, reason)}")
         sub = (f"perceived unit {unit} (goal unit {self._goal_unit}); {where}: ends "
                f"{float(rec['final_distance_m']):.2f} m and "
                f"{abs(float(rec['final_heading_error_deg'])):.0f} deg from the goal pose")
@@ -451,12 +329,14 @@ class StepThrough:
 
 
 def html_page(frames_png: Sequence[bytes], captions: Sequence[str], title: str, *,
-              fps: float = 4.0) -> str:
+              fps: float = 4.0, key: str = "") -> str:
     """One self-contained page: the frames as PNG data URIs, a slider and play/pause.
 
     No external script or style. The page honours ``?frame=N``: it moves the slider to frame
     ``N`` (as a reader would: the slider's ``input`` event shows the frame), and the shown frame's
-    number is the image's ``data-frame`` attribute.
+    number is the image's ``data-frame`` attribute. ``key`` (:func:`page_key`) is kept in a
+    ``<meta name="subsymbolic-step-through">`` tag, so that a page already written for the same
+    run need not be drawn again.
 
     Examples
     --------
@@ -472,7 +352,9 @@ def html_page(frames_png: Sequence[bytes], captions: Sequence[str], title: str, 
     delay = max(1, round(1000.0 / fps))
     t = html.escape(title)
     return f"""<!DOCTYPE html>
-<html lang="en"><head><meta charset="utf-8"><title>{t}: step-through</title>
+<html lang="en"><head><meta charset="utf-8">
+<meta name="subsymbolic-step-through" content="{html.escape(key)}">
+<title>{t}: step-through</title>
 <style>
 body {{ font-family: sans-serif; margin: 1em; }}
 #frame {{ max-width: 100%; border: 1px solid #ccc; }}
@@ -545,7 +427,8 @@ def write_animation(steps: StepThrough, out: str | os.PathLike[str], *,
         if steps.header:  # the page shows the header as text: frames without it
             steps = StepThrough(steps.replay, dpi=steps.dpi, header=False)
         pngs = [encode_png(f, None, steps.dpi) for f in steps.frames()]
-        atomic_write_text(path, html_page(pngs, steps.captions(), steps.title, fps=fps))
+        atomic_write_text(path, html_page(pngs, steps.captions(), steps.title, fps=fps,
+                                          key=page_key(steps.replay.record, steps.dpi, fps)))
         return path
     frames = np.stack(list(steps.frames()))
     if suffix == ".gif":
@@ -621,13 +504,49 @@ def write_step_throughs(config: Config, tasks: Sequence[Task], model: Any, arena
                 f"{share[0][1].name} and {len(share) - 1} more", figures=len(share))
 
 
+def page_key(record: Mapping[str, Any], dpi: int, fps: float) -> str:
+    """What a step-through page shows, as a hash: the stored run (all but its wall time), the
+    frames' resolution and speed, and :data:`PAGE_FORMAT`.
+
+    Examples
+    --------
+    >>> a, b = ({"task": 1, "wall_s": s} for s in (1.0, 2.0))
+    >>> page_key(a, 64, 4.0) == page_key(b, 64, 4.0)
+    True
+    """
+    import hashlib
+
+    shown = {k: v for k, v in record.items() if k not in UNREPEATABLE and k != "committed_utc"}
+    text = json.dumps([PAGE_FORMAT, dpi, fps, shown], sort_keys=True, default=str)
+    return hashlib.sha256(text.encode("utf-8")).hexdigest()[:32]
+
+
+def _page_is_current(page: Path, key: str) -> bool:
+    """Whether ``page`` is a step-through already written with ``key`` (its head says so)."""
+    try:
+        with open(page, "rb") as fh:
+            head = fh.read(512)
+    except OSError:
+        return False
+    return f'name="subsymbolic-step-through" content="{key}"'.encode() in head
+
+
 def _write_pages(config: Config, tasks: Sequence[Task], model: Any, arena: Any,
                  share: Sequence[tuple[Mapping[str, Any], Path]], dpi: int) -> None:
+    todo = [(row, page) for row, page in share
+            if not _page_is_current(page, page_key(row, dpi, _FPS))]
+    if not todo:  # every page is the one this run would give: nothing is drawn again
+        return
     context = RunContext(config, model, tuple(tasks), arena=arena)
-    for row, page in share:
+    steps: StepThrough | None = None  # one figure for them all: the arena and map drawn once
+    for row, page in todo:
         try:
-            steps = StepThrough(replay(context, row), dpi=dpi, header=False)
+            again = replay(context, row)
         except InputError:
             page.unlink(missing_ok=True)
             continue
-        write_animation(steps, page)
+        if steps is None:
+            steps = StepThrough(again, dpi=dpi, header=False)
+        else:
+            steps.use(again)
+        write_animation(steps, page, fps=_FPS)

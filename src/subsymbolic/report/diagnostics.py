@@ -70,9 +70,11 @@ def plot_diagnostics(table: DiagnosticsTable, out: str | os.PathLike[str]) -> Fi
                             fontweight="bold")
         rows += [[p, key, v] for (key, _), v in zip(DIAGNOSTIC_SHARES, values, strict=True)]
     # a random walk reverses a quarter of its actions: a reference for the reversals only
-    ax.hlines(25.0, x[3] - 0.45, x[3] + 0.45, color="#555", lw=0.8, ls="--")
-    ax.annotate("random walk:\n25 % reversals", (x[3], 25.0), xytext=(0, 3),
-                textcoords="offset points", ha="center", fontsize=7, color="#555")
+    ax.hlines(25.0, x[3] - 0.45, x[3] + 0.45, color="black", lw=1.0, ls="--", zorder=3)
+    ax.annotate("random walk: 25 % reversals", (x[3], 25.0), xytext=(0, 3),
+                textcoords="offset points", ha="center", va="bottom", fontsize=7,
+                color="black", zorder=4,
+                bbox={"boxstyle": "round,pad=0.15", "fc": "white", "ec": "none", "alpha": 0.85})
     ax.set_xticks(x, [label for _, label in DIAGNOSTIC_SHARES], fontsize=8)
     ax.set_ylabel("share (%)")
     ax.set_ylim(0, 100)

@@ -111,10 +111,10 @@ def plot_hypothesis(page: HypothesisPage, out: Path) -> Path:
         for ax, tops, counts in ((ax_f, np.add(rates, hi), n_runs),
                                  (ax_a, np.add(means, half), n_complete)):
             for spot, top, count in zip(pos, tops, counts, strict=True):
-                if count:  # n per bar: runs (failures), complete runs (actions)
-                    ax.annotate(f"n={count}", (float(spot), float(top)), xytext=(0, 2),
-                                textcoords="offset points", ha="center", va="bottom",
-                                fontsize=7, rotation=90, color=colour)
+                # n per bar: runs (failures), complete runs (actions); n=0 where none is drawn
+                ax.annotate(f"n={count}", (float(spot), float(top) if count else 0.0),
+                            xytext=(0, 2), textcoords="offset points", ha="center",
+                            va="bottom", fontsize=7, rotation=90, color=colour)
     ax_f.set_ylabel("failure rate (%)")
     ax_f.set_ylim(0, 135)  # room for the n labels above 100 %
     ax_f.set_yticks(range(0, 101, 20))
@@ -123,7 +123,7 @@ def plot_hypothesis(page: HypothesisPage, out: Path) -> Path:
     ax_a.set_xticks(x, [c.condition.replace(", ", "\n") for c in comparisons])
     ax_f.legend(loc="upper center", fontsize=8, frameon=False, ncols=len(planners))
     ax_f.set_title("Failure rate (Wilson 95 % CI) and actions (normal 95 % CI, cut at 0), pooled "
-                   "over tasks and seeds; n = runs (top), complete runs (bottom)", fontsize=9)
+                   "over tasks and seeds\nn = runs (top), complete runs (bottom)", fontsize=9)
     png, _ = save_figure(fig, out)
     return png
 

@@ -33,7 +33,7 @@ from dataclasses import dataclass
 from subsymbolic.cores import worker_budget
 from subsymbolic.errors import SubsymbolicError
 from subsymbolic.io import write_group
-from subsymbolic.processes import ForkedChildren, can_fork
+from subsymbolic.processes import ForkedChildren, can_fork, stop_forkserver
 
 __all__ = ["RenderPool", "active", "background_rendering", "background_workers",
            "run_in_background"]
@@ -240,6 +240,9 @@ def background_rendering(workers: int | None = None, *,
 
         codecs.lookup("utf-16-be")
         Image.preinit()
+        # the renderers are copies of this process: the experiment's fork server, idle by now,
+        # is ended first, so as not to hold its 150-200 MB beside them
+        stop_forkserver()
         sys.stdout.flush()
         sys.stderr.flush()
     token = _ACTIVE.set(pool)

@@ -55,7 +55,7 @@ import numpy as np
 
 from subsymbolic.config import Config, config_from_dict, load_config
 from subsymbolic.errors import InputError
-from subsymbolic.experiment.executors import EXECUTORS, ExecutorName, run_all
+from subsymbolic.experiment.executors import EXECUTORS, ExecutorName, check_scheduler, run_all
 from subsymbolic.experiment.extend import extendable
 from subsymbolic.experiment.lock import acquire_lock
 from subsymbolic.experiment.rundir import RunDirFiles
@@ -538,7 +538,8 @@ class Study:
 
 
 def check_executor(executor: str | None, scheduler: str | None) -> None:
-    """Refuse an unknown executor, or a scheduler with a non-Dask one, before any work.
+    """Refuse an unknown executor, a scheduler with a non-Dask one, or a scheduler address that
+    is not one, before any work.
 
     Examples
     --------
@@ -550,6 +551,8 @@ def check_executor(executor: str | None, scheduler: str | None) -> None:
         raise InputError(
             f"a Dask scheduler was given, but the executor is {executor!r}", "--scheduler"
         )
+    if scheduler is not None:
+        check_scheduler(scheduler)  # before any work or connection
 
 
 def _lookup(tree: Mapping[str, Any], key: str) -> Any:

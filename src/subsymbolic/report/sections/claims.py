@@ -74,18 +74,21 @@ def first_screen(
     >>> tables = [claim_table(rs, ("original", "neighbourhood"), 1, r) for r in (GOAL_UNIT, arrive)]
     >>> print(first_screen(tables, rs, ("original", "neighbourhood"), 1, arrive))
     ... # doctest: +NORMALIZE_WHITESPACE
-    Holds, goal unit reached: the neighbourhood planner fails far less than the original;
-    arrived: the same. Failures 42 % of 24 runs (goal unit reached; arrived: 42 %) against the
-    paper's 22 % (Table 1, same tasks and planners). 0 of 14 complete runs (0 %) did not arrive.
-    The verdict rests on one exploration only.
+    Holds under both readings: the original planner fails most, in all cases; the neighbourhood
+    planner fails far less than the original. Failures 42 % of 24 runs (goal
+    unit reached; arrived: 42 %) against the paper's 22 % (Table 1, same tasks and planners). 0
+    of 14 complete runs (0 %) did not arrive. The verdict rests on one exploration only.
     """
     goal, arrived = tables[0], tables[1]
     paper_names = [p for p in planners if p in PAPER_FAILURE_RATE[1]]
     held_goal, held_arrived = _holding(goal), _holding(arrived)
-    goal_text = "; ".join(held_goal) if held_goal else "none of the paper's orderings"
-    arrived_text = ("the same" if held_arrived == held_goal and held_goal
-                    else "; ".join(held_arrived) if held_arrived
-                    else "none of the paper's orderings")
+    both = [c for c in held_goal if c in held_arrived]
+    parts = [f"Holds {label}: {'; '.join(claims)}" for label, claims in (
+        ("under both readings", both),
+        ("only with the goal unit reached", [c for c in held_goal if c not in both]),
+        ("only for the runs that arrived", [c for c in held_arrived if c not in both]))
+        if claims]
+    holds = ". ".join(parts) if parts else "None of the paper's orderings holds"
     runs = [r for r in results if str(r["planner"]) in paper_names
             and 1 <= int(r["task"]) <= n_tasks]
     failed_goal = sum(1 for r in runs if not GOAL_UNIT.success(r))
@@ -99,7 +102,7 @@ def first_screen(
     not_arrived = sum(1 for r in complete if not arrival.success(r))
     seeds = len(goal.seeds)
     return (
-        f"Holds, goal unit reached: {goal_text}; arrived: {arrived_text}. "
+        f"{holds}. "
         f"Failures {_fmt_pct(failed_goal, len(runs))} of {len(runs)} runs (goal unit reached; "
         f"arrived: {_fmt_pct(failed_arrived, len(runs))}){paper_text}. "
         f"{not_arrived} of {len(complete)} complete runs ({_fmt_pct(not_arrived, len(complete))})"
@@ -113,10 +116,10 @@ def verdict_counts(table: ClaimTable) -> str:
     Examples
     --------
     >>> from subsymbolic.experiment.claims import claim_table
-    >>> rs = [{"task": 1, "planner": "original", "complete": True, "reason": "goal",
-    ...        "actions": 3}]
-    >>> verdict_counts(claim_table(rs, ("original",), 1))
-    '0 hold, 0 do not hold, 18 not shown'
+    >>> rs = [{"task": 1, "planner": p, "complete": i >= k, "reason": "timeout", "actions": 5}
+    ...       for p, k in (("original", 9), ("neighbourhood", 1)) for i in range(12)]
+    >>> verdict_counts(claim_table(rs, ("original", "neighbourhood"), 1))
+    '3 hold, 3 do not hold, 12 not shown'
     """
     counts = {v: sum(1 for r in table if r.verdict == v) for v in (HOLDS, DOES_NOT_HOLD,
                                                                     NOT_SHOWN)}
