@@ -66,13 +66,14 @@ def check_digits(
     >>> check_digits("ir" + "9" * 200, "column", "log.csv")
     Traceback (most recent call last):
     ...
-    subsymbolic.errors.InputError: log.csv: column 'ir99999999999999999999...' has a number of \
-more than 100 digits
+    subsymbolic.errors.InputError: log.csv: column 'ir99999999999999999999...' has a number with \
+too many digits (more than 100)
     """
     if _DIGIT_RUN.search(text):
         shown = text if len(text) <= 24 else text[:22] + "..."
         raise InputError(
-            f"{what} {shown!r} has a number of more than {MAX_INT_DIGITS} digits", path
+            f"{what} {shown!r} has a number with too many digits (more than {MAX_INT_DIGITS})",
+            path,
         )
     return text
 

@@ -477,7 +477,9 @@ class RunDirectory(RunDirFiles):
             return []
         return self.read_results(self.config)
 
-    def report(self, progress: Callable[[str], None] | None = None) -> tuple[Path, Path]:
+    def report(
+        self, progress: Callable[[str], None] | None = None, *, step_throughs: bool = False
+    ) -> tuple[Path, Path]:
         """Write ``report.md`` and ``report.html`` with every table and figure.
 
         ``progress(step)`` is told the name of each step as it starts.
@@ -487,7 +489,7 @@ class RunDirectory(RunDirFiles):
         self.verify()  # the report shows what the phases made, not files put there since
         t0 = time.perf_counter()
         with _tidy_on_failure(self.figures_dir):
-            paths = write_report(self.path, progress=progress)
+            paths = write_report(self.path, progress=progress, step_throughs=step_throughs)
         self._record(report_s=time.perf_counter() - t0)
         return paths
 

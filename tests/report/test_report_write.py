@@ -24,6 +24,7 @@ from report_rundir import (
 
 from subsymbolic.experiment.judge import CLAIM_RULE
 from subsymbolic.experiment.stats import PAPER_ACTIONS, PAPER_FAILURE_RATE, Z_95
+from subsymbolic.experiment.success import arrived
 from subsymbolic.model import Model
 from subsymbolic.report.figures import read_csv
 from subsymbolic.report.report import write_report
@@ -336,3 +337,21 @@ def test_fig6_redrawn_from_the_sweep_table(written: dict[str, Any]) -> None:
     source = read_csv(written["run"] / "rbf_sweep.csv")
     assert [r["val_rms"] for r in rows] == [r["val_rms"] for r in source]
     assert "Figure 6 was not produced" not in written["md_text"]
+
+
+def test_example_runs_are_chosen_among_the_runs_that_arrived(written: dict[str, Any]) -> None:
+    text = written["md_text"]
+    arrival = report_config().experiment
+    for task in TASKS:
+        for p in PLANNERS:
+            cell = sorted(_cells(synthetic_results(), task.number, p), key=lambda r: r["run"])
+            came = [r for r in cell if arrived(r, arrival)]
+            done = [r for r in cell if r["complete"]]
+            if came:
+                why = f"run {came[0]['run']} (first run that arrived)"
+            elif done:
+                why = (f"run {done[0]['run']} (no run arrived: first complete run, an aliased "
+                       f"arrival {done[0]['final_distance_m']:.2f} m from the goal)")
+            else:
+                why = "run 1 (no run complete: first run)"
+            assert f"![Task {task.number}, {p}, {why}.]" in text

@@ -308,12 +308,17 @@ def experiment(
 
 def report(
     run_dir: RunDirArg,
+    step_throughs: Annotated[
+        bool,
+        typer.Option("--step-throughs", help="Also write a step-through page of each example "
+                     "run (figures/run_t<task>_<planner>.html; seconds of drawing per run)."),
+    ] = False,
 ) -> None:
     """Write report.md and a self-contained report.html for a run directory."""
     from subsymbolic.pipeline import RunDirectory
 
     rd = RunDirectory(run_dir)
-    md, html = rd.report()
+    md, html = rd.report(step_throughs=step_throughs)
     console.print(f"report: {escape(str(html))} (and {escape(md.name)})")
 
 

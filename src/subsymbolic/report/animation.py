@@ -93,12 +93,14 @@ class StepThrough:
     """The frames of a run's step-through, drawn on one figure reused for every frame.
 
     Frame ``i`` shows pose ``i`` of the trajectory (0: the start), the unit perceived there and
-    the plan made from it, and the action then taken; there is one frame per pose.
+    the plan made from it, and the action then taken; there is one frame per pose. The arena
+    and the map are drawn once; :meth:`use` moves the figure on to another run of the same run
+    directory without drawing them again.
 
     Parameters
     ----------
     replay
-        From :func:`replay_run`.
+        From :func:`subsymbolic.report.replay.replay_run`.
     dpi
         Pixels per inch of the 12 x 6 inch frames (80: 960 x 480 pixels).
     header
@@ -108,6 +110,7 @@ class StepThrough:
 
     Examples
     --------
+    >>> # from subsymbolic.report.replay import replay_run
     >>> # frames = list(StepThrough(replay_run("runs/paper", 1, "rbf", 1)).frames())
     """
 
@@ -487,8 +490,10 @@ def write_step_throughs(config: Config, tasks: Sequence[Task], model: Any, arena
     """Write the HTML step-through of each ``(stored run, page path)``: the report's example runs.
 
     Inside :func:`~subsymbolic.report.render_pool.background_rendering` the runs are shared
-    among the renderers. A run whose replay does not repeat the stored record gets no page (an
-    old page of that name is removed): a step-through of another run would mislead.
+    among the renderers, each drawing its share on one reused figure. A page already written
+    for the same run (:func:`page_key`) is not drawn again. A run whose replay does not repeat
+    the stored record gets no page (an old page of that name is removed): a step-through of
+    another run would mislead.
 
     Examples
     --------

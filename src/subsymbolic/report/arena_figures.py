@@ -76,7 +76,7 @@ class RunPlot(NamedTuple):
     #: Replaces the outcome in the title ("complete" / "incomplete (reason)"), e.g. "arrived".
     outcome: str | None = None
     #: The run reached the goal's map unit away from the goal pose: the end is joined to the
-    #: goal by a dashed line, in the legend as an aliased arrival.
+    #: goal by a dotted line, in the legend as an aliased arrival.
     aliased: bool = False
 
 
@@ -140,9 +140,9 @@ def _draw_run(ax: Axes, length: float, rec: Mapping[str, Any], traj: np.ndarray,
     handles.append(Line2D([], [], color="#d2691e", lw=1.6, marker=".", label="trajectory"))
     if aliased:
         added += ax.plot([traj[-1, 0], float(goal_pose[0])], [traj[-1, 1], float(goal_pose[1])],
-                         "--", color=_ALIASED_COLOUR, lw=1.4, zorder=7)
-        handles.append(Line2D([], [], color=_ALIASED_COLOUR, ls="--", lw=1.4,
-                              label="aliased: goal unit\nreached here"))
+                         ":", color=_ALIASED_COLOUR, lw=1.8, zorder=7)
+        handles.append(Line2D([], [], color=_ALIASED_COLOUR, ls=":", lw=1.8,
+                              label="aliased"))
     planner = str(rec.get("planner", "?"))
     complete = bool(rec.get("complete", False))
     state = outcome or ("complete" if complete else f"incomplete ({rec.get('reason', '?')})")
@@ -165,8 +165,8 @@ def _draw_run(ax: Axes, length: float, rec: Mapping[str, Any], traj: np.ndarray,
     return added
 
 
-#: The dashed line from an aliased arrival's end to the goal.
-_ALIASED_COLOUR = "#c2185b"
+#: The dotted line from an aliased arrival's end to the goal.
+_ALIASED_COLOUR = "tab:purple"
 
 _RUN_CSV_HEADER = ("step", "x_m", "y_m", "heading_deg", "action")
 

@@ -97,6 +97,7 @@ def write_report(
     run_dir: str | os.PathLike[str] | RunDirFiles,
     *,
     progress: Callable[[str], None] | None = None,
+    step_throughs: bool = False,
 ) -> tuple[Path, Path]:
     """Write ``run_dir/report.md`` and a self-contained ``run_dir/report.html``.
 
@@ -117,6 +118,10 @@ def write_report(
         :class:`~subsymbolic.experiment.rundir.RunDirFiles` or its path.
     progress
         Optional callback told the name of each step as it starts.
+    step_throughs
+        Also write a step-through page of each example run (``figures/run_t<task>_<planner>.
+        html``, :func:`subsymbolic.report.animation.write_step_throughs`): off by default, as
+        replaying and drawing every step costs seconds per run.
 
     Returns
     -------
@@ -160,7 +165,8 @@ def write_report(
                               tasks=tasks, results=results, arena=arena,
                               timings=files.read_timings(), sweep=files.read_sweep(),
                               model=files.read_model(),
-                              explorations=files.read_explorations(config))
+                              explorations=files.read_explorations(config),
+                              step_throughs=step_throughs)
         pool.release()
         gc.freeze()  # the run's data lives as long as the report: no collection walks it again
         step("tables")

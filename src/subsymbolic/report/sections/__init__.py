@@ -68,6 +68,8 @@ class ReportInputs:
     timings: dict[str, Any] | None
     sweep: dict[str, Any] | None
     explorations: Mapping[int, list[dict[str, Any]]] = field(default_factory=dict)
+    #: Also write a step-through page of each example run (its frames cost seconds each).
+    step_throughs: bool = False
 
     @property
     def planners(self) -> tuple[str, ...]:

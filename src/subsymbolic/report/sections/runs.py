@@ -35,7 +35,14 @@ def trajectories(inputs: ReportInputs) -> Report:
     pages = [(chosen, inputs.figures_dir / f"run_t{task.number}_{p}.html")
              for task, p, chosen, _ in _chosen(inputs.results, inputs.tasks, inputs.planners,
                                                arrival)]
-    if pages:
+    if pages and not inputs.step_throughs:
+        part.add(Paragraph(
+            "Any example run (or any other) can be stepped through, step by step with its plans: "
+            "`subsymbolic report RUN_DIR --step-throughs` writes a page beside each example "
+            "figure (figures/run_t<task>_<planner>.html, linked under it; a few seconds of "
+            "drawing per run), and `subsymbolic animate RUN_DIR --task T --planner P --run R "
+            "--out FILE` one run as .html, .gif or .mp4."))
+    elif pages:
         part.figures.append(FigureJob(STEPS, functools.partial(
             write_step_throughs, inputs.config, inputs.tasks, inputs.model, inputs.arena, pages)))
         part.add(Paragraph(
@@ -139,7 +146,7 @@ def example_runs(results: Sequence[dict[str, Any]], tasks: Sequence[Task],
         Heading("Example trajectories"),
         Paragraph("One run per task and planner, of the root exploration: the first run that "
                   "arrived (lowest run number); where none arrived, the first that reached the "
-                  "goal unit (titled 'aliased arrival' when it ended away from the goal, a dashed "
+                  "goal unit (titled 'aliased arrival' when it ended away from the goal, a dotted "
                   "line joining its end to the goal); where none did, run 1."),
     )
     if images:

@@ -140,8 +140,8 @@ def failure(inputs: ReportInputs) -> Report:
         what = ("incomplete runs" if reading.config is None
                 else "runs that did not arrive (incomplete, or complete away from the goal pose)")
         pooled_text = (f" Pooled: all runs of the {len(inputs.seeds)} explorations, with the 95 % "
-                       "Student t interval of the mean of the explorations' rates."
-                       if several else "")
+                       "Student t interval of the mean of the explorations' rates (task k of each "
+                       "exploration is its own k-th random task)." if several else "")
         part.add(
             Heading(_reading_heading(reading), 3),
             failure_block(table,
@@ -180,8 +180,8 @@ def actions(inputs: ReportInputs) -> Report:
             plot_mean_actions, results, planners, n_tasks, out, reading)))
         runs = "complete runs" if reading.config is None else "runs that arrived"
         pooled_text = (f" Pooled: all such runs of the {len(inputs.seeds)} explorations, with "
-                       "the 95 % Student t interval of the mean of the explorations' means."
-                       if several else "")
+                       "the 95 % Student t interval of the mean of the explorations' means (task k "
+                       "of each exploration is its own k-th random task)." if several else "")
         part.add(
             Heading(_reading_heading(reading), 3),
             actions_block(table,
