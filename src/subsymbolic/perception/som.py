@@ -637,7 +637,7 @@ class SelfOrganisingMap(Estimator):
             rows=arrays.rows,
             cols=arrays.cols,
             toroidal=arrays.toroidal,
-            **arrays.params,  # type: ignore[arg-type]
+            **arrays.params,
         )
         try:
             som._check_params()
