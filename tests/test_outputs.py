@@ -78,7 +78,14 @@ def test_model_directories(tmp_path: Path) -> None:
     (model / "model.json").write_text('{"format": "other"}', encoding="utf-8")
     with pytest.raises(InputError, match="not a model directory"):
         check_output(model, "model")
-    check_output(model, "model", force=True)  # model files only
+    with pytest.raises(InputError, match="never replaced"):  # not ours: not even with --force
+        check_output(model, "model", force=True)
+    (model / "model.json").write_text('{"format": "subsymbolic-model"}', encoding="utf-8")
+    (model / "som.npz").unlink()
+    (model / "som.npz").mkdir()  # a model file that is a directory: never replaced
+    with pytest.raises(InputError, match=r"som\.npz \(a directory\)"):
+        check_output(model, "model", force=True)
+    (model / "som.npz").rmdir()
     (model / "thesis.tex").write_text("x", encoding="utf-8")
     with pytest.raises(InputError, match=r"thesis\.tex"):
         check_output(model, "model", force=True)

@@ -15,8 +15,10 @@ over a short window (:data:`WINDOW_S`) the busy time of the usable cores, less t
 tree's own CPU time in the same window (:func:`busy_cores`). So on an idle 2-core machine the
 budget is 2, beside one CPU-bound job of someone else's 1, and never more than the cores: a
 thread or process beyond the free cores only takes turns with the others (and with their
-caches). The 1-minute load average is not used: it lags a minute behind and counts this
-process's own threads.
+caches) and holds memory. The price is paid on a busy machine: the operating system shares the
+cores per thread, so fewer threads get this process a smaller share, and its phases take longer
+than with a thread per core (the other work, in turn, is not slowed). The 1-minute load average
+is not used: it lags a minute behind and counts this process's own threads.
 
 Examples
 --------

@@ -179,7 +179,7 @@ def test_a_ctrl_c_while_the_command_line_loads_says_interrupted_without_a_traceb
     done = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True,
                           timeout=60)
     assert done.returncode == 130
-    assert done.stderr == "error: interrupted; nothing was written\n"
+    assert done.stderr == "interrupted; nothing was written\n"  # the line of a command's Ctrl-C
     assert done.stdout == ""
     entry = subprocess.run([sys.executable, "-c", "import sys, subsymbolic._entry; "
                             "print(sorted(m for m in ('numpy', 'scipy', 'numba', 'typer') "
@@ -205,4 +205,4 @@ def test_a_ctrl_c_during_the_loading_arrives_once_it_is_loaded() -> None:
                                                                         signal.SIG_DFL))
     assert done.stdout == "sent\n"  # the import went on after the signal
     assert done.returncode == 130, done.stderr
-    assert done.stderr == "error: interrupted; nothing was written\n"
+    assert done.stderr == "interrupted; nothing was written\n"

@@ -11,8 +11,14 @@ from typing import Any
 import pytest
 
 from cli_helpers import invoke_bad, invoke_ok
-from subsymbolic.config import Config, load_config
-from subsymbolic.experiment.hypothesis_stats import ALPHA, Comparison, verdicts
+from subsymbolic.config import Config, ExperimentConfig, load_config
+from subsymbolic.experiment.hypothesis_stats import (
+    ALPHA,
+    Comparison,
+    arrivals_within,
+    interaction_test,
+    verdicts,
+)
 from subsymbolic.pipeline import RunDirectory
 from subsymbolic.studies.design import study_seeds
 from subsymbolic.studies.hypothesis import (
@@ -136,6 +142,11 @@ def test_report_has_every_condition_tables_figure_and_verdict(tiny_study: Study)
     assert md.count("Table 1, failure rate per task") == 4
     assert md.count("Table 2, actions of complete runs per task") == 4
     assert "| less failures |" in md and "| much shorter paths |" in md
+    for heading in ("Network sizes and map size, per condition",
+                    "RBF networks against the mean predictor",
+                    "Arrivals within k actions", "Educated guesses? RBF against random guesses"):
+        assert f"## {heading}" in md
+    assert "verdict on the arena x perception interaction" in md and "Woolf" in md
     assert [v.claim for v in files.verdicts] == ["less failures", "much shorter paths"]
     assert "data:image/png;base64," in files.html.read_text()
     assert files.figure.stat().st_size > 0
@@ -163,13 +174,17 @@ def _comparison(arena: str, perception: str, **kw: Any) -> Comparison:
     return Comparison(**fields)
 
 
+EXP = ExperimentConfig()
+
+
 def _made_up_runs(condition: str, failures: dict[str, int], actions: dict[str, int],
                   n: int = 20) -> dict[str, list[dict[str, Any]]]:
     """``n`` runs per planner in each of 2 seeds x 2 tasks: the first ``failures[p]`` of them
     fail, the others take ``actions[p] + i % 3`` actions."""
     runs = [
         {"seed": seed, "task": task, "planner": p, "complete": i >= failures[p],
-         "reason": "goal" if i >= failures[p] else "timeout", "actions": actions[p] + i % 3}
+         "reason": "goal" if i >= failures[p] else "timeout", "actions": actions[p] + i % 3,
+         "final_distance_m": 0.1, "final_heading_error_deg": 0.0}
         for seed in (1, 2) for task in (1, 2) for p in failures for i in range(n)
     ]
     return {condition: runs}
@@ -184,7 +199,7 @@ def test_failure_verdict_follows_the_engine(rbf_fails: int, nb_fails: int,
     prop = _comparison("rich", "sonar+ir+camera")
     runs = _made_up_runs(prop.condition, {"rbf": rbf_fails, "neighbourhood": nb_fails},
                          {"rbf": 10, "neighbourhood": 10})
-    less, shorter = verdicts([prop], runs, 2)
+    less, shorter = verdicts([prop], runs, 2, EXP)
     assert less.verdict == expected
     assert "CMH p" in less.why and f"{4 * rbf_fails}/80 vs {4 * nb_fails}/80 failed" in less.why
     # equal actions: the rank test of the actions is decided by the failures ranked last
@@ -200,13 +215,63 @@ def test_actions_verdict_and_missing_condition() -> None:
     none = {"rbf": 0, "neighbourhood": 0}
     runs = {**_made_up_runs(prop.condition, none, {"rbf": 10, "neighbourhood": 20}),
             **_made_up_runs(plain.condition, none, {"rbf": 30, "neighbourhood": 20})}
-    less, shorter = verdicts([plain, prop], runs, 2)
+    less, shorter = verdicts([plain, prop], runs, 2, EXP)
     assert shorter.verdict == "holds" and "Mann-Whitney, failures last p < 0.001" in shorter.why
     assert "ratio 0.50" in shorter.evidence and "Welch p = 0.025" in shorter.evidence
     assert shorter.plain_evidence.startswith("does not hold: lab, sonar")
     assert less.verdict == "not shown"  # no failures in either planner: no difference
-    assert {v.verdict for v in verdicts([plain], runs, 2)} == {"not shown"}
-    assert {v.why for v in verdicts([plain], runs, 2)} == {"the proposed condition is missing"}
+    assert {v.verdict for v in verdicts([plain], runs, 2, EXP)} == {"not shown"}
+    assert {v.why for v in verdicts([plain], runs, 2, EXP)} == {"the proposed condition is missing"}
+
+
+def test_interaction_is_woolfs_z_on_the_difference_of_log_odds_ratios() -> None:
+    def runs(f_rbf: int, f_nb: int, n: int = 40) -> list[dict[str, Any]]:
+        return [{"planner": p, "complete": i >= f} for p, f in
+                (("rbf", f_rbf), ("neighbourhood", f_nb)) for i in range(n)]
+
+    def failed(r: dict[str, Any]) -> bool:
+        return not r["complete"]
+
+    t = interaction_test("failure", runs(10, 30), runs(30, 10), failed)
+    lp = math.log((10.5 * 10.5) / (30.5 * 30.5))  # (a d) / (b c), 0.5 in every cell
+    assert t.log_or_proposed == pytest.approx(lp) and t.log_or_plain == pytest.approx(-lp)
+    se = math.sqrt(2 * (2 / 10.5 + 2 / 30.5))
+    assert t.se == pytest.approx(se) and t.z == pytest.approx(2 * lp / se)
+    assert t.p_value == pytest.approx(math.erfc(abs(2 * lp / se) / math.sqrt(2)))
+    # the same gain in both conditions: no interaction, whatever the main effect
+    same = interaction_test("failure", runs(10, 30), runs(10, 30), failed)
+    assert same.difference == 0.0 and same.p_value == pytest.approx(1.0)
+    # judged by the engine's rule: holds where RBF gains in the proposed condition only ...
+    prop, plain = _comparison("rich", "sonar+ir+camera"), _comparison("lab", "sonar")
+    tag = [{**r, "seed": 1, "task": 1, "reason": "x", "actions": 5, "final_distance_m": 0.1,
+            "final_heading_error_deg": 0.0} for r in runs(10, 30)]
+    flip = [{**r, "seed": 1, "task": 1, "reason": "x", "actions": 5, "final_distance_m": 0.1,
+             "final_heading_error_deg": 0.0} for r in runs(30, 10)]
+    less = verdicts([plain, prop], {prop.condition: tag, plain.condition: flip}, 1, EXP)[0]
+    assert less.interaction == "holds" and "Woolf z p < 0.001" in less.interaction_why
+    # ... and does not hold the other way round
+    less = verdicts([plain, prop], {prop.condition: flip, plain.condition: tag}, 1, EXP)[0]
+    assert less.interaction == "does not hold"
+    # no runs of a planner: not shown
+    empty = interaction_test("failure", [], runs(1, 1), failed)
+    assert math.isnan(empty.p_value)
+
+
+def test_arrivals_within_k_count_only_runs_that_arrived_in_time() -> None:
+    here = {"complete": True, "final_distance_m": 0.1, "final_heading_error_deg": 0.0}
+    rows = [
+        {**here, "planner": "rbf", "actions": 8},
+        {**here, "planner": "rbf", "actions": 20},
+        {**here, "planner": "rbf", "actions": 41},
+        {**here, "planner": "rbf", "actions": 5, "final_distance_m": 3.0},  # aliased stop
+        {**here, "planner": "rbf", "actions": 5, "complete": False},  # gave up near the goal
+        {**here, "planner": "neighbourhood", "actions": 40},
+    ]
+    rbf, nb = arrivals_within("c", rows, ["rbf", "neighbourhood"], EXP)
+    assert (rbf.n, rbf.ks, rbf.within) == (5, (10, 20, 40), (1, 2, 2))
+    assert rbf.complete == 4 and rbf.mean_complete == pytest.approx((8 + 20 + 41 + 5) / 4)
+    assert (nb.n, nb.within) == (1, (0, 0, 1))
+    assert arrivals_within("c", rows, ["rbf"], EXP, ks=(5,))[0].within == (0,)
 
 
 def test_bad_options_are_refused(tmp_path: Path) -> None:

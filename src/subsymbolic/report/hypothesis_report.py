@@ -17,7 +17,11 @@ from matplotlib.figure import Figure
 from subsymbolic.config import Config
 from subsymbolic.experiment import stats
 from subsymbolic.experiment.hypothesis_stats import (
+    ARRIVAL_KS,
+    CONTROL,
+    Arrivals,
     Comparison,
+    GuessVerdict,
     Verdict,
     complete_actions,
     p_text,
@@ -34,7 +38,7 @@ from subsymbolic.report.sections.front import scale_banner
 from subsymbolic.report.study_report import write_study_csv
 from subsymbolic.report.tables import Table, actions_block, failure_block
 
-__all__ = ["CellRuns", "HypothesisFiles", "HypothesisPage", "plot_hypothesis",
+__all__ = ["CellModel", "CellRuns", "HypothesisFiles", "HypothesisPage", "plot_hypothesis",
            "write_hypothesis_page"]
 
 
@@ -61,6 +65,21 @@ class CellRuns:
 
 
 @dataclass(frozen=True)
+class CellModel:
+    """One cell's trained model: its map, network sizes, quantisation error (m) and the RBF
+    rows of its summary (``val_rms``, the baselines, ``beats_mean``); ``rbf`` is empty before
+    training or without networks."""
+
+    condition: str
+    condition_index: int
+    seed: int
+    map: str
+    hidden_units: tuple[int, ...]
+    quantisation_error_m: float
+    rbf: tuple[dict[str, Any], ...]
+
+
+@dataclass(frozen=True)
 class HypothesisPage:
     """What the hypothesis page shows (gathered by :mod:`subsymbolic.studies.hypothesis`)."""
 
@@ -72,6 +91,9 @@ class HypothesisPage:
     comparisons: tuple[Comparison, ...]
     verdicts: tuple[Verdict, ...]
     cells: tuple[CellRuns, ...]
+    models: tuple[CellModel, ...]
+    arrivals: tuple[Arrivals, ...]
+    guesses: tuple[GuessVerdict, ...]
 
 
 def plot_hypothesis(page: HypothesisPage, out: Path) -> Path:
@@ -132,6 +154,122 @@ def _num(v: float, digits: int = 1) -> str:
     return "n/a" if not math.isfinite(v) else f"{v:.{digits}f}"
 
 
+def _sizes_blocks(page: HypothesisPage) -> list[Any]:
+    """Per condition: the chosen hidden units, the map and its quantisation error per seed."""
+    rows = []
+    for c in page.comparisons:
+        mine = [m for m in page.models if m.condition == c.condition]
+        if not mine:
+            continue
+        errors = ", ".join(f"{_num(m.quantisation_error_m, 2)} (seed {m.seed})" for m in mine)
+        rows.append((c.condition, str(c.readings), " / ".join(map(str, mine[0].hidden_units)),
+                     mine[0].map, errors))
+    return [
+        Heading("Network sizes and map size, per condition", 2),
+        Table(
+            ("condition", "readings", "hidden units (forward / backward / left / right)",
+             "map", "quantisation error (m)"),
+            tuple(rows),
+            "Hidden units: re-selected per condition by the paper's Fig. 6 procedure on the "
+            "condition's own exploration at the root seed (the smallest size whose validation "
+            "RMS is within the stated tolerance of the best; subsymbolic hypothesis "
+            "--paper-sizes keeps the configuration's). Map: kept at the configuration's size in "
+            "every condition, because the paper gives no rule to scale it with the input (it "
+            "sets 30x30 for its 16 sonars without a reason that would carry over); the "
+            "quantisation error (mean distance of an exploration perception to its best unit, "
+            "from each cell's model summary) shows what that costs as the input grows.",
+        ),
+    ]
+
+
+def _rms_cell(row: dict[str, Any]) -> str:
+    flag = "" if row.get("beats_mean", True) else " **does not beat the mean**"
+    return (f"{_num(float(row['val_rms']), 3)} vs mean {_num(float(row['mean_val_rms']), 3)}"
+            f"{flag}")
+
+
+def _networks_blocks(page: HypothesisPage) -> list[Any]:
+    """Per cell: each network's validation RMS beside the mean predictor's, flagged."""
+    rows = []
+    for m in sorted(page.models, key=lambda m: (m.condition_index, m.seed)):
+        if not m.rbf:
+            continue
+        useless = sum(1 for r in m.rbf if not r.get("beats_mean", True))
+        rows.append((m.condition, str(m.seed), *(_rms_cell(r) for r in m.rbf),
+                     f"{useless} of {len(m.rbf)}"))
+    if not rows:
+        return [Heading("RBF networks against the mean predictor", 2),
+                Paragraph("No cell has trained RBF networks yet.")]
+    return [
+        Heading("RBF networks against the mean predictor", 2),
+        Table(
+            ("condition", "seed", "forward", "backward", "left", "right",
+             "networks not beating the mean"),
+            tuple(rows),
+            "Validation RMS (m) of each network against the mean predictor's (which always "
+            "answers the training mean). A network that does not beat it is flagged: the RBF "
+            "planner's guesses from it carry no information about the perception; where every "
+            "network of a condition is flagged the verdict says so.",
+        ),
+    ]
+
+
+def _arrivals_blocks(page: HypothesisPage) -> list[Any]:
+    """Arrivals within k actions per planner and condition, beside the mean of complete runs."""
+    ks = page.arrivals[0].ks if page.arrivals else ARRIVAL_KS
+    rows = tuple(
+        (a.condition, a.planner, str(a.n),
+         *(f"{w} ({_num(100.0 * w / a.n if a.n else math.nan)} %)" for w in a.within),
+         f"{_num(a.mean_complete)} (n {a.complete})")
+        for a in page.arrivals
+    )
+    return [
+        Heading("Arrivals within k actions (censoring-aware path length)", 2),
+        Table(
+            ("condition", "planner", "runs", *(f"arrived within {k}" for k in ks),
+             "paper's reading: mean actions of complete runs"),
+            rows,
+            "Arrived: the run was complete and ended within "
+            f"{page.base.experiment.far_from_goal_m:g} m and "
+            f"{page.base.experiment.arrival_heading_deg:g} deg of the goal pose; within k: after "
+            "at most k actions. A failed or late run counts as not arrived, so a planner cannot "
+            "look short by failing its long runs; the paper's mean over complete runs is beside "
+            "it. Pooled over tasks and seeds.",
+        ),
+    ]
+
+
+def _beating(page: HypothesisPage, condition: str) -> str:
+    """``"3 of 12"``, with a warning where none does (the guesses cannot be educated)."""
+    rows = [r for m in page.models if m.condition == condition for r in m.rbf]
+    good = sum(1 for r in rows if r.get("beats_mean", True))
+    if not rows:
+        return "n/a"
+    return f"{good} of {len(rows)}" + (" (all uninformative)" if not good else "")
+
+
+def _guesses_blocks(page: HypothesisPage) -> list[Any]:
+    """Per condition: are the RBF planner's guesses educated (rbf against rbf_random)?"""
+    if not page.guesses:
+        return [Heading("Educated guesses? RBF against random guesses", 2),
+                Paragraph(f"The random-guess control ({CONTROL}) did not run.")]
+    return [
+        Heading("Educated guesses? RBF against random guesses", 2),
+        Table(
+            ("condition", "RBF fails less than random guesses", "RBF fails to arrive less",
+             "what it shows", "networks beating the mean predictor"),
+            tuple((g.condition, f"{g.failure.verdict}: {g.failure.why}",
+                   f"{g.arrival.verdict}: {g.arrival.why}", g.plainly,
+                   _beating(page, g.condition)) for g in page.guesses),
+            f"{CONTROL} is the RBF planner's staged search with every guessed source unit drawn "
+            "at random instead of predicted by the networks: the same model and tasks. Judged "
+            "by the claim engine (Fisher per (seed, task), CMH pooled), on the goal unit "
+            "reached and on arrival (what the experimenter saw). Where neither differs, the "
+            "guesses act as an escape from dead ends whatever they predict.",
+        ),
+    ]
+
+
 def write_hypothesis_page(page: HypothesisPage) -> HypothesisFiles:
     """Write ``hypothesis.csv``, ``figures/hypothesis.png`` (and PDF), ``hypothesis.md`` and a
     self-contained ``hypothesis.html`` into the study directory, each atomically."""
@@ -162,14 +300,27 @@ def write_hypothesis_page(page: HypothesisPage) -> HypothesisFiles:
     rep.add(Heading("Verdict", 2))
     rep.add(Table(
         ("half of the hypothesis", "verdict (rich, sonar+ir+camera)", "why (pooled test, n)",
-         "evidence", "plain condition (lab, sonar)"),
-        tuple((v.claim, v.verdict, v.why, v.evidence, v.plain_evidence) for v in judged),
+         "evidence", "verdict on the arena x perception interaction",
+         "plain condition (lab, sonar)"),
+        tuple((v.claim, v.verdict, v.why, v.evidence, f"{v.interaction}: {v.interaction_why}",
+               v.plain_evidence) for v in judged),
         "Judged by the claim engine over every run of the condition, strata (seed, task): 'less "
         "failures' is 'RBF fails less than neighbourhood', 'much shorter paths' is 'RBF takes "
         "fewer actions than neighbourhood' (failures ranked last; the Welch p on complete runs "
         "in the evidence, as the paper tested). 'Much' is not quantified by the paper: the "
-        f"ratio of mean actions is reported, not judged. {CLAIM_RULE}",
+        "ratio of mean actions is reported, not judged. The interaction: the log odds ratio "
+        "RBF vs neighbourhood of the bad outcome (failure; for paths, not arriving within "
+        f"{max(ARRIVAL_KS)} actions), 0.5 added to every cell, in the proposed minus the plain "
+        "condition, by Woolf's z, two-sided; the claimed direction is a lower value in the "
+        f"proposed condition (the hypothesis is about that environment). {CLAIM_RULE}",
     ))
+    notes = sorted({v.note for v in judged if v.note})
+    if notes:
+        rep.add(Paragraph("**Uninformative predictors.** " + " ".join(notes)))
+    rep.add(*_sizes_blocks(page))
+    rep.add(*_networks_blocks(page))
+    rep.add(*_arrivals_blocks(page))
+    rep.add(*_guesses_blocks(page))
     rep.add(Heading("RBF against neighbourhood, per condition", 2))
     rep.add(Table(
         ("condition", "readings", "perception change / action", "RBF failures",

@@ -28,6 +28,7 @@ proposed setup (``rich``, ``sonar+ir+camera``) by a rule stated in the report.
 
 from __future__ import annotations
 
+import json
 import math
 from collections.abc import Mapping, Sequence
 from pathlib import Path
@@ -38,13 +39,23 @@ import numpy as np
 from subsymbolic.actions import ACTION_NAMES
 from subsymbolic.config import Config, config_from_dict
 from subsymbolic.errors import InputError
-from subsymbolic.experiment.hypothesis_stats import Comparison, compare, seeded_runs, verdicts
+from subsymbolic.experiment.hypothesis_stats import (
+    CONTROL,
+    Comparison,
+    arrivals_within,
+    compare,
+    guess_verdicts,
+    seeded_runs,
+    verdicts,
+)
 from subsymbolic.experiment.store import ResultsStore
 from subsymbolic.experiment.study_files import StudyFiles
+from subsymbolic.model_files import ModelFiles
 from subsymbolic.pipeline import RunDirectory
 from subsymbolic.prediction.size_selection import SIZE_TOLERANCE, select_hidden_units
 from subsymbolic.presets import HYPOTHESIS_SEEDS, QUICK_SWEEP_SIZES, SWEEP_SIZES
 from subsymbolic.report.hypothesis_report import (
+    CellModel,
     CellRuns,
     HypothesisFiles,
     HypothesisPage,
@@ -66,8 +77,6 @@ __all__ = [
     "write_hypothesis_report",
 ]
 
-#: The control planner every cell runs beside the paper's three.
-CONTROL = "rbf_random"
 #: The arena factor's levels: the paper's plain lab and the perceptually rich arena.
 ARENAS: tuple[str, ...] = ("lab", "rich")
 #: The perception factor's levels: name -> ``robot.sensors.modalities``.
@@ -250,10 +259,51 @@ def analyse(study: Study) -> tuple[list[Comparison], dict[str, list[dict[str, An
     return comparisons, results
 
 
+def cell_model(cell: Cell) -> CellModel:
+    """The trained model's numbers of one cell (from its ``model.json`` summary): the map, its
+    quantisation error and the RBF networks against their baselines (empty before training)."""
+    cfg = cell.config
+    hidden = cfg.rbf.hidden_units()
+    summary: dict[str, Any] = {}
+    manifest = ModelFiles(cell.files.model_dir).manifest
+    if manifest.is_file():
+        summary = json.loads(manifest.read_text(encoding="utf-8")).get("summary") or {}
+    return CellModel(
+        condition=cell.condition.name,
+        condition_index=cell.condition_index,
+        seed=cell.seed,
+        map=f"{cfg.som.rows}x{cfg.som.cols}",
+        hidden_units=tuple(int(n) for n in hidden),
+        quantisation_error_m=float(summary.get("quantisation_error_m", math.nan)),
+        rbf=tuple(dict(r) for r in summary.get("rbf") or ()),
+    )
+
+
+def uninformative_notes(models: Sequence[CellModel]) -> dict[str, str]:
+    """By condition, a sentence for each condition whose every trained cell has only networks
+    that do not beat the mean predictor (empty where any network of a cell beats it)."""
+    out: dict[str, str] = {}
+    by: dict[str, list[CellModel]] = {}
+    for m in models:
+        if m.rbf:
+            by.setdefault(m.condition, []).append(m)
+    for condition, cells in by.items():
+        if all(not any(r.get("beats_mean", True) for r in m.rbf) for m in cells):
+            out[condition] = (
+                f"In {condition} every RBF network of every seed validates no better than the "
+                "mean predictor: the RBF planner there planned with uninformative predictors."
+            )
+    return out
+
+
 def hypothesis_page(study: Study) -> HypothesisPage:
     """Everything the hypothesis page shows, read from the study's cells."""
     comparisons, results = analyse(study)
     done = study.done()
+    exp = study.base_config.experiment
+    seeded = seeded_runs((c.condition.name, c.seed, results[c.key]) for c in study.cells)
+    models = tuple(cell_model(c) for c in study.cells)
+    planners = tuple(exp.planners)
     return HypothesisPage(
         root=study.path,
         base=study.base_config,
@@ -261,11 +311,8 @@ def hypothesis_page(study: Study) -> HypothesisPage:
         cells_total=len(study.cells),
         cells_done=len(done & {c.key for c in study.cells}),
         comparisons=tuple(comparisons),
-        verdicts=tuple(verdicts(
-            comparisons,
-            seeded_runs((c.condition.name, c.seed, results[c.key]) for c in study.cells),
-            study.base_config.experiment.tasks,
-        )),
+        verdicts=tuple(verdicts(comparisons, seeded, exp.tasks, exp,
+                                uninformative_notes(models))),
         cells=tuple(
             CellRuns(
                 condition=cell.condition.name,
@@ -277,6 +324,14 @@ def hypothesis_page(study: Study) -> HypothesisPage:
             )
             for cell in study.cells
         ),
+        models=models,
+        arrivals=tuple(
+            a for cond in study.conditions
+            for a in arrivals_within(cond.name, seeded.get(cond.name, []), planners, exp)
+        ),
+        guesses=tuple(guess_verdicts(
+            {cond.name: seeded.get(cond.name, []) for cond in study.conditions}, exp.tasks, exp
+        )),
     )
 
 
