@@ -25,6 +25,11 @@ from subsymbolic.cli._common import (
     progress_bars,
 )
 from subsymbolic.errors import InputError
+
+if TYPE_CHECKING:
+    from subsymbolic.config import ExperimentConfig
+    from subsymbolic.experiment.rundir import RunDirFiles
+    from subsymbolic.experiment.store import ResultsStore
 from subsymbolic.presets import EXPLORATIONS, QUICK_EXPLORATIONS
 
 if TYPE_CHECKING:
@@ -347,13 +352,31 @@ def export(
     target = out or run_dir / f"results.{format_}"
     check_output(target, "csv" if format_ == "csv" else "parquet", force=force, busy_ok=out is None)
     with ResultsStore.open_readonly(store_path) as store:
-        experiment = files.read_config().experiment  # the tolerances of the `arrived` column
+        experiment = _experiment_section(files, store)  # the tolerances of `arrived`
         if format_ == "csv":
             store.to_csv(target, experiment)
         else:
             store.to_parquet(target, experiment)
         n = store.count()
     console.print(f"{n} runs written to {escape(str(target))}")
+
+
+def _experiment_section(files: RunDirFiles, store: ResultsStore) -> ExperimentConfig:
+    """The experiment section whose tolerances decide the export's ``arrived`` column: the run
+    directory's ``config.toml``, else the configuration the store itself records, else the
+    defaults (a lone ``results.sqlite`` of an older version)."""
+    import json
+
+    from subsymbolic.config import ExperimentConfig, config_from_dict
+
+    if files.config_path.exists():
+        return files.read_config().experiment
+    if store.config_json is not None:
+        try:
+            return config_from_dict(json.loads(store.config_json), store.path).experiment
+        except (ValueError, InputError):
+            pass
+    return ExperimentConfig()
 
 
 def register(app: typer.Typer) -> None:

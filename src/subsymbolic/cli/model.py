@@ -76,8 +76,7 @@ def train(
     force: ForceOpt = False,
     env: EnvOpt = None,
 ) -> None:
-    """Train the map, the action-links and one RBF network per action; save them as a model
-    directory.
+    """Train the map, the action-links and one RBF network per action into a model directory.
 
     With ``--env ID`` the dataset must come from ``subsymbolic explore --env ID`` (any number of
     actions); where an action has fewer triples than its network needs, the model is trained
