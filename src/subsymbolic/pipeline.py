@@ -10,6 +10,7 @@ A run directory is self-contained::
     tasks.json       the tasks
     results.sqlite   one row per finished run, committed run by run
     timings.json     seconds per phase
+    manifest.json    what each phase wrote, with its content hash (checked by every reader)
     figures/         PNG + PDF (+ CSV) of every figure
     report.md, report.html
 

@@ -166,3 +166,16 @@ def test_bad_task_poses_are_refused_by_report_and_export(
     for argv in _commands(run, config_file)[1:]:
         _refused(argv, "tasks.json")
         count(CAUSE)
+
+
+def test_a_study_refuses_a_cells_changed_file(tmp_path: Path, config_file: Path) -> None:
+    study = tmp_path / "study"
+    argv = ["study", str(study), "--config", str(config_file), "--vary", "som.rows=4",
+            "--seeds", "1", "--executor", "serial"]
+    code, _out, err = run_cli(argv)
+    assert code == 0, err
+    (cell,) = [p.parent for p in study.rglob("config.toml") if (p.parent / "tasks.json").exists()]
+    arena = cell / "arena.toml"
+    arena.write_text(arena.read_text(encoding="utf-8") + "\n# edited\n", encoding="utf-8")
+    _refused(["study", str(study)], "arena.toml")
+    count(CAUSE)

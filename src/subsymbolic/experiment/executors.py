@@ -490,6 +490,9 @@ def _run_dask(
                     threads_per_worker=1,
                     processes=True,
                     dashboard_address=":0",
+                    # its workers' own log lines (a run cancelled by Ctrl-C is a WARNING there)
+                    # are not the user's business: errors still show
+                    silence_logs=logging.ERROR,
                 )
                 client = Client(cluster, timeout=timeout_s, set_as_default=False)
             finally:

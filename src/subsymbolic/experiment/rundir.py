@@ -10,6 +10,8 @@ One experiment lives in one directory::
     tasks.json       the drawn tasks (headings in degrees)
     results.sqlite   one row per finished run (subsymbolic.experiment.store)
     timings.json     seconds per phase, optional
+    manifest.json    every file above a phase wrote, with its content hash
+                     (subsymbolic.experiment.manifest: a changed or foreign file is refused)
     experiment.lock  held while an experiment writes
     figures/         every figure of the report (PNG, PDF, CSV)
     explorations/    the other explorations of ``reproduce`` (a study directory), optional
