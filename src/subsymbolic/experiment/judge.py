@@ -218,7 +218,30 @@ def rate_ordering(
         sign * pooled,
         cmh.p_value,
         f"{fa_all}/{na_all} vs {fb_all}/{nb_all} failed",
-        len({k[0] for k in strata}) > 1,
+        _several_tasks(strata),
+    )
+
+
+def _several_tasks(strata: Strata) -> bool:
+    """Whether the strata span more than one task (their labels then name the task)."""
+    return len({k[0] for k in strata}) > 1
+
+
+def _mann_whitney_ordering(
+    text: str,
+    test: str,
+    tests: Sequence[StratumTest],
+    pairs: Sequence[tuple[Sequence[float], Sequence[float]]],
+    n: str,
+    strata: Strata,
+) -> Ordering:
+    """The :class:`Ordering` whose pooled test is the stratified Mann-Whitney of ``pairs``
+    (:func:`~subsymbolic.experiment.significance.stratified_mann_whitney`); its direction is
+    the sign of the pooled effect less one half."""
+    pooled = stratified_mann_whitney(pairs)
+    return Ordering(
+        text, test, tuple(tests), _sign(pooled.effect - 0.5), pooled.p_value, n,
+        _several_tasks(strata),
     )
 
 
@@ -262,15 +285,13 @@ def actions_ordering(
         ok_a += sum(math.isfinite(x) for x in xa)
         ok_b += sum(math.isfinite(x) for x in xb)
         n_a, n_b = n_a + len(xa), n_b + len(xb)
-    pooled = stratified_mann_whitney(pairs)
-    return Ordering(
+    return _mann_whitney_ordering(
         f"{fewer} takes fewer actions than {more}",
         "Mann-Whitney, failures last",
-        tuple(tests),
-        _sign(pooled.effect - 0.5),
-        pooled.p_value,
+        tests,
+        pairs,
         f"{ok_a}/{n_a} vs {ok_b}/{n_b} complete",
-        len({k[0] for k in strata}) > 1,
+        strata,
     )
 
 
@@ -307,15 +328,13 @@ def spread_ordering(
         pairs.append((da, db))
         p = brown_forsythe(xa, xb)
         tests.append(StratumTest(key, _sign(xb.std(ddof=1) - xa.std(ddof=1)), p))
-    pooled = stratified_mann_whitney(pairs)
-    return Ordering(
+    return _mann_whitney_ordering(
         f"{smaller}'s SD is smaller than {larger}'s",
         "stratified Mann-Whitney on |x - median|",
-        tuple(tests),
-        _sign(pooled.effect - 0.5),
-        pooled.p_value,
+        tests,
+        pairs,
         f"{with_sd} of {len(strata)} tasks with 2+ complete runs each",
-        len({k[0] for k in strata}) > 1,
+        strata,
     )
 
 

@@ -533,24 +533,17 @@ class ResultsStore:
         >>> d = pathlib.Path(tempfile.mkdtemp())
         >>> with ResultsStore(d, fingerprint="abc123") as store:
         ...     out = store.to_csv(d / "results.csv", ExperimentConfig())
-        >>> out.read_text().split(",")[:3]
-        ['task', 'planner', 'run']
+        ...     parquet = store.to_parquet(d / "results.parquet", ExperimentConfig())
+        >>> out.read_text().split(",")[:3], parquet.name
+        (['task', 'planner', 'run'], 'results.parquet')
         """
         return export.write_csv(self.results(), path, experiment)
 
     def to_parquet(self, path: str | os.PathLike[str], experiment: ExperimentConfig) -> Path:
         """Export all results to Parquet, atomically; the configuration fingerprint goes in the
         schema metadata (:func:`subsymbolic.experiment.export.write_parquet`; needs pyarrow;
-        ``experiment`` gives the tolerances of its ``arrived`` column).
-
-        Examples
-        --------
-        >>> import tempfile, pathlib
-        >>> from subsymbolic.config import ExperimentConfig
-        >>> d = pathlib.Path(tempfile.mkdtemp())
-        >>> with ResultsStore(d, fingerprint="abc123") as store:
-        ...     store.to_parquet(d / "results.parquet", ExperimentConfig()).name
-        'results.parquet'
+        ``experiment`` gives the tolerances of its ``arrived`` column; example:
+        :meth:`to_csv`'s).
         """
         return export.write_parquet(self.results(), path, self.fingerprint, experiment)
 

@@ -38,12 +38,9 @@ class RandomGuessPlanner(RbfPlanner):
 
     Parameters
     ----------
-    som
-        The trained self-organising map.
-    links
-        The observed action-links.
-    only_without_known_path, guess_units
-        As for :class:`~subsymbolic.planning.planners.RbfPlanner` (``[planner.rbf]``).
+    som, links, only_without_known_path, guess_units
+        As for :class:`~subsymbolic.planning.planners.RbfPlanner` (the options'
+        defaults: ``[planner.rbf]``).
 
     Examples
     --------
@@ -77,10 +74,8 @@ class OracleGuessPlanner(RbfPlanner):
 
     Parameters
     ----------
-    som
-        The trained self-organising map.
-    links
-        The observed action-links.
+    som, links
+        As for :class:`~subsymbolic.planning.planners.RbfPlanner`.
     world
         The simulated world the exploration was made in (a copy of it is not needed: its pose
         is restored after the guesses are made).

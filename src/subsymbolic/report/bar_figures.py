@@ -4,6 +4,22 @@
   Wilson interval, beside the paper's Table 1.
 * :func:`plot_mean_actions` -- Fig. 9: mean (SD) number of actions of the complete runs, beside
   the paper's Table 2.
+
+Each writes the figure as PNG and PDF and the numbers it draws as a CSV beside them.
+
+Examples
+--------
+>>> import tempfile
+>>> from pathlib import Path
+>>> from subsymbolic.report.figures import read_csv
+>>> rs = [{"task": 1, "planner": "rbf", "complete": i % 4 > 0, "actions": 2 * (i % 4)}
+...       for i in range(8)]
+>>> files = plot_failure_rates(rs, ["rbf"], 1, Path(tempfile.mkdtemp()) / "fig8.png")
+>>> read_csv(files.csv)[0]["rate_pct"]
+'25.0'
+>>> files = plot_mean_actions(rs, ["rbf"], 1, Path(tempfile.mkdtemp()) / "fig9.png")
+>>> read_csv(files.csv)[0]["mean"]
+'4.0'
 """
 
 from __future__ import annotations
@@ -23,12 +39,17 @@ from subsymbolic.report.figures import FigureFiles, planner_colour, save_with_nu
 
 __all__ = ["plot_failure_rates", "plot_mean_actions"]
 
+#: Bar heights and error bars by ``(task, planner)``: ``(height, err_low, err_high)``.
+_Cells = Mapping[tuple[int, str], tuple[float, float, float]]
+#: :func:`_grouped_bars`' arguments after the axes: planners, n_tasks, ours, paper, labels.
+_Bars = tuple[Sequence[str], int, _Cells, _Cells, Mapping[tuple[int, str], str] | None]
+
 def _grouped_bars(
     ax: Axes,
     planners: Sequence[str],
     n_tasks: int,
-    ours: Mapping[tuple[int, str], tuple[float, float, float]],
-    paper: Mapping[tuple[int, str], tuple[float, float, float]],
+    ours: _Cells,
+    paper: _Cells,
     labels: Mapping[tuple[int, str], str] | None = None,
 ) -> None:
     """Bars per task: per planner ours (solid) and the paper's (hatched, lighter) beside it.
@@ -111,6 +132,29 @@ def _grouped_bars(
               frameon=False)
 
 
+def _bar_figure(
+    out: str | os.PathLike[str],
+    bars: _Bars,
+    axis: tuple[float, str, str],
+    numbers: tuple[Sequence[str], Iterable[Sequence[Any]]],
+) -> FigureFiles:
+    """Draw one grouped-bar figure and save it with its numbers (Figs. 8 and 9).
+
+    ``bars`` are :func:`_grouped_bars`' arguments after the axes, ``axis`` the y axis' top,
+    the y label and the title, ``numbers`` the CSV's header and rows
+    (:func:`~subsymbolic.report.figures.save_with_numbers`).
+    """
+    fig = Figure(figsize=(10.0, 4.8), layout="constrained")
+    ax = fig.add_subplot()
+    _grouped_bars(ax, *bars)
+    y_top, ylabel, title = axis
+    ax.set_ylim(0.0, y_top)
+    ax.set_ylabel(ylabel)
+    # placed (the ticks are below), not searched for at every draw
+    ax.set_title(title, fontsize=10, y=1.0)
+    return save_with_numbers(fig, out, *numbers)
+
+
 def _tag(reading: Reading) -> str:
     """Nothing for the paper's reading; `` (arrived)`` for the experimenter's."""
     return "" if reading.config is None else " (arrived)"
@@ -148,16 +192,7 @@ def plot_failure_rates(
     Returns
     -------
     FigureFiles
-
-    Examples
-    --------
-    >>> import tempfile
-    >>> from pathlib import Path
-    >>> from subsymbolic.report.figures import read_csv
-    >>> rs = [{"task": 1, "planner": "rbf", "complete": i % 4 > 0} for i in range(8)]
-    >>> files = plot_failure_rates(rs, ["rbf"], 1, Path(tempfile.mkdtemp()) / "fig8.png")
-    >>> read_csv(files.csv)[0]["rate_pct"]
-    '25.0'
+        The PNG, PDF and CSV written (example: the module's).
     """
     table = failure_table(results, planners, n_tasks, reading)
     ours = {}
@@ -167,19 +202,8 @@ def plot_failure_rates(
         ours[(r.task, r.planner)] = (rate, rate - r.ci_low_pct, r.ci_high_pct - rate)
         pp = math.nan if r.paper_pct is None else float(r.paper_pct)
         paper[(r.task, r.planner)] = (pp, math.nan, math.nan)
-    fig = Figure(figsize=(10.0, 4.8), layout="constrained")
-    ax = fig.add_subplot()
-    _grouped_bars(ax, table.planners, n_tasks, ours, paper)
-    ax.set_ylim(0.0, 105.0)
-    ax.set_ylabel("failure rate (% of runs incomplete)" if reading.config is None
-                  else "failure rate (% of runs that did not arrive)")
     runs = sorted({r.n for r in table})
     runs_text = ", ".join(str(n) for n in runs) if len(runs) <= 3 else f"{runs[0]}-{runs[-1]}"
-    ax.set_title(
-        f"Figure 8{_tag(reading)}: failure rate per task (ours: {runs_text} runs per bar, "
-        "95 % Wilson interval; paper: Table 1, 22 runs)",
-        fontsize=10, y=1.0,  # placed (the ticks are below), not searched for at every draw
-    )
     rows = [
         (r.task, r.planner, r.n, r.failures, r.rate_pct, r.ci_low_pct, r.ci_high_pct,
          r.paper_pct)
@@ -187,7 +211,15 @@ def plot_failure_rates(
     ]
     header = ("task", "planner", "n", "failures", "rate_pct", "ci_low_pct", "ci_high_pct",
               "paper_pct")
-    return save_with_numbers(fig, out, header, rows)
+    return _bar_figure(
+        out, (table.planners, n_tasks, ours, paper, None),
+        (105.0,
+         "failure rate (% of runs incomplete)" if reading.config is None
+         else "failure rate (% of runs that did not arrive)",
+         f"Figure 8{_tag(reading)}: failure rate per task (ours: {runs_text} runs per bar, "
+         "95 % Wilson interval; paper: Table 1, 22 runs)"),
+        (header, rows),
+    )
 
 
 def plot_mean_actions(
@@ -207,31 +239,13 @@ def plot_mean_actions(
 
     Parameters
     ----------
-    results
-        Run result dicts (``task``, ``planner``, ``complete``, ``actions``).
-    planners
-        The planners, in bar order.
-    n_tasks
-        Tasks ``1..n_tasks`` are drawn.
-    out
-        Figure path (``.png``; PDF and CSV beside it).
-    reading
-        What counts as success (:mod:`subsymbolic.experiment.success`): the goal unit reached
-        (the paper's, the default) or arrived (the title says "(arrived)").
+    results, planners, n_tasks, out, reading
+        As for :func:`plot_failure_rates`; the results also need ``actions``.
 
     Returns
     -------
     FigureFiles
-
-    Examples
-    --------
-    >>> import tempfile
-    >>> from pathlib import Path
-    >>> from subsymbolic.report.figures import read_csv
-    >>> rs = [{"task": 1, "planner": "rbf", "complete": True, "actions": a} for a in (4, 8)]
-    >>> files = plot_mean_actions(rs, ["rbf"], 1, Path(tempfile.mkdtemp()) / "fig9.png")
-    >>> read_csv(files.csv)[0]["mean"]
-    '6.0'
+        As for :func:`plot_failure_rates`.
     """
     table = actions_table(results, planners, n_tasks, reading)
     ours = {}
@@ -243,22 +257,21 @@ def plot_mean_actions(
         pm = math.nan if r.paper_mean is None else float(r.paper_mean)
         ps = math.nan if r.paper_sd is None else float(r.paper_sd)
         paper[(r.task, r.planner)] = (pm, min(ps, pm), ps)
-    fig = Figure(figsize=(10.0, 4.8), layout="constrained")
-    ax = fig.add_subplot()
     labels = {(r.task, r.planner): f"n={r.n_complete}" for r in table if r.n_complete}
-    _grouped_bars(ax, table.planners, n_tasks, ours, paper, labels)
     tops = [h + e for h, _, e in list(ours.values()) + list(paper.values())
             if math.isfinite(h)]
     tops = [v for v in tops if math.isfinite(v)] or [1.0]
-    ax.set_ylim(0.0, 1.2 * max(tops))  # room for the n labels above the bars
-    ax.set_ylabel("actions per complete run (mean ± SD)" if reading.config is None
-                  else "actions per run that arrived (mean ± SD)")
-    ax.set_title(f"Figure 9{_tag(reading)}: mean number of motor actions of complete runs per "
-                 "task (error bars: SD, cut at 0; n = complete runs; paper: Table 2)",
-                 fontsize=10, y=1.0)
     rows = [
         (r.task, r.planner, r.n_complete, r.mean, r.sd, r.paper_mean, r.paper_sd)
         for r in table
     ]
     header = ("task", "planner", "n_complete", "mean", "sd", "paper_mean", "paper_sd")
-    return save_with_numbers(fig, out, header, rows)
+    return _bar_figure(
+        out, (table.planners, n_tasks, ours, paper, labels),
+        (1.2 * max(tops),  # room for the n labels above the bars
+         "actions per complete run (mean ± SD)" if reading.config is None
+         else "actions per run that arrived (mean ± SD)",
+         f"Figure 9{_tag(reading)}: mean number of motor actions of complete runs per "
+         "task (error bars: SD, cut at 0; n = complete runs; paper: Table 2)"),
+        (header, rows),
+    )

@@ -247,12 +247,12 @@ def plot_curves(histories: Any, out_path: str | os.PathLike[str]) -> list[Path]:
         ``best_iteration`` (the kept epoch; default: the lowest validation error), ``action`` and
         ``mean_val_rms`` (the mean predictor's validation RMS, drawn as a line).
     out_path
-        Stem of the output files; ``.png``, ``.pdf`` and ``.csv`` are written.
+        As for :func:`plot_sweep`.
 
     Returns
     -------
     list of Path
-        The PNG, PDF and CSV files written.
+        As for :func:`plot_sweep`.
 
     Examples
     --------

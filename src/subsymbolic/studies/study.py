@@ -13,12 +13,9 @@ Layout of a study directory::
 
 Seeds
 -----
-Each seed is the root seed of one cell's pipeline (``Config.seed``). :func:`study_seeds` derives
-``n`` of them from the study's root seed: the first *is* the root seed (so a condition that
-changes nothing gives exactly ``subsymbolic reproduce``'s run of that seed), and seed ``i >= 1``
-is the first 32-bit word of ``SeedSequence(root, spawn_key=(STUDY_SPAWN_KEY, i))``. That key is
-two elements long, so it never meets the one-element phase keys of :mod:`subsymbolic.seeding` nor
-the three-element run keys.
+Each seed is the root seed of one cell's pipeline (``Config.seed``), derived from the study's
+root seed by :func:`~subsymbolic.studies.design.study_seeds`; how, and why it never meets the
+other seeds of a run: :mod:`subsymbolic.studies.design`.
 
 Executors and resuming
 ----------------------

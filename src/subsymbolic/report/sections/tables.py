@@ -5,8 +5,9 @@ from __future__ import annotations
 
 import functools
 import math
-from collections.abc import Mapping, Sequence
-from typing import Any
+from collections.abc import Callable, Iterable, Mapping, Sequence
+from pathlib import Path
+from typing import Any, TypeVar
 
 import numpy as np
 from scipy import stats as sps
@@ -45,6 +46,45 @@ def _by_seed(inputs: ReportInputs) -> list[list[dict[str, Any]]]:
     """The runs of each exploration, the root seed's first."""
     others = [runs for seed, runs in inputs.explorations.items() if seed != inputs.config.seed]
     return [inputs.results, *others]
+
+
+_Table = TypeVar("_Table", stats.FailureTable, stats.ActionsTable)
+
+
+def _reading_tables(
+    inputs: ReportInputs,
+    reading: Reading,
+    table_of: Callable[[Iterable[dict[str, Any]], Sequence[str], int, Reading], _Table],
+    value: Callable[[Any], float],
+) -> tuple[_Table, _Table | None, dict[tuple[int, str], tuple[float, float]] | None]:
+    """One table under ``reading``: the root exploration's, the pooled one and, per cell, the
+    95 % interval across explorations of the row's ``value`` (both ``None`` with one
+    exploration)."""
+    planners, n_tasks = inputs.planners, inputs.n_tasks
+    table = table_of(inputs.results, planners, n_tasks, reading)
+    if len(inputs.seeds) <= 1:
+        return table, None, None
+    pooled = table_of(inputs.pooled, planners, n_tasks, reading)
+    per_seed = [table_of(runs, planners, n_tasks, reading) for runs in _by_seed(inputs)]
+    across = {(r.task, r.planner): _across([value(t[i]) for t in per_seed])
+              for i, r in enumerate(table)}
+    return table, pooled, across
+
+
+def _queue_figure(
+    part: Report,
+    inputs: ReportInputs,
+    reading: Reading,
+    figure: tuple[str, str, Callable[..., Any]],
+) -> Path:
+    """Queue in ``part`` the root exploration's bar figure under ``reading``: ``figure`` is its
+    file stem, job step and plot function; returns the PNG's path."""
+    stem, step, plot = figure
+    tag = "" if reading.config is None else "_arrived"
+    out = inputs.figures_dir / f"{stem}{tag}.png"
+    part.figures.append(FigureJob(step, functools.partial(
+        plot, inputs.results, inputs.planners, inputs.n_tasks, out, reading)))
+    return out
 
 
 def _reading_heading(reading: Reading) -> str:
@@ -120,23 +160,14 @@ def failure(inputs: ReportInputs) -> Report:
     """Table 1 and Figure 8 under each reading: the failure rate per task and planner, with
     Wilson intervals; with several explorations the pooled rate beside the root seed's, with
     its 95 % interval across explorations."""
-    results, planners, n_tasks = inputs.results, inputs.planners, inputs.n_tasks
     several = len(inputs.seeds) > 1
     part = Report(TITLE)
     part.add(Heading("Table 1 and Figure 8: failure rate"))
     for reading in inputs.readings:
-        table = stats.failure_table(results, planners, n_tasks, reading)
-        pooled = across = None
-        if several:
-            pooled = stats.failure_table(inputs.pooled, planners, n_tasks, reading)
-            per_seed = [stats.failure_table(runs, planners, n_tasks, reading)
-                        for runs in _by_seed(inputs)]
-            across = {(r.task, r.planner): _across([t[i].rate_pct for t in per_seed])
-                      for i, r in enumerate(table)}
-        tag = "" if reading.config is None else "_arrived"
-        out = inputs.figures_dir / f"fig8_failure{tag}.png"
-        part.figures.append(FigureJob("failure rate", functools.partial(
-            plot_failure_rates, results, planners, n_tasks, out, reading)))
+        table, pooled, across = _reading_tables(
+            inputs, reading, stats.failure_table, lambda row: row.rate_pct)
+        out = _queue_figure(part, inputs, reading,
+                            ("fig8_failure", "failure rate", plot_failure_rates))
         what = ("incomplete runs" if reading.config is None
                 else "runs that did not arrive (incomplete, or complete away from the goal pose)")
         pooled_text = (f" Pooled: all runs of the {len(inputs.seeds)} explorations, with the 95 % "
@@ -161,23 +192,14 @@ def actions(inputs: ReportInputs) -> Report:
     """Table 2 and Figure 9 under each reading: the number of actions of the successful runs;
     with several explorations the pooled values beside the root seed's, with the 95 % interval
     of the mean across explorations."""
-    results, planners, n_tasks = inputs.results, inputs.planners, inputs.n_tasks
     several = len(inputs.seeds) > 1
     part = Report(TITLE)
     part.add(Heading("Table 2 and Figure 9: number of actions"))
     for reading in inputs.readings:
-        table = stats.actions_table(results, planners, n_tasks, reading)
-        pooled = across = None
-        if several:
-            pooled = stats.actions_table(inputs.pooled, planners, n_tasks, reading)
-            per_seed = [stats.actions_table(runs, planners, n_tasks, reading)
-                        for runs in _by_seed(inputs)]
-            across = {(r.task, r.planner): _across([t[i].mean for t in per_seed])
-                      for i, r in enumerate(table)}
-        tag = "" if reading.config is None else "_arrived"
-        out = inputs.figures_dir / f"fig9_actions{tag}.png"
-        part.figures.append(FigureJob("actions", functools.partial(
-            plot_mean_actions, results, planners, n_tasks, out, reading)))
+        table, pooled, across = _reading_tables(
+            inputs, reading, stats.actions_table, lambda row: row.mean)
+        out = _queue_figure(part, inputs, reading,
+                            ("fig9_actions", "actions", plot_mean_actions))
         runs = "complete runs" if reading.config is None else "runs that arrived"
         pooled_text = (f" Pooled: all such runs of the {len(inputs.seeds)} explorations, with "
                        "the 95 % Student t interval of the mean of the explorations' means (task k "
