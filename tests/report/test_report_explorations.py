@@ -221,12 +221,14 @@ def test_the_rule_is_the_same_on_the_report_the_study_and_the_hypothesis_page(
                                "perception": "sonar+ir+camera", "seeds": 2, "readings": 56,
                                "rbf_failures": 4, "rbf_n": 40, "nb_failures": 30, "nb_n": 40,
                                "rbf_complete": 36, "nb_complete": 10})
-    judged = verdicts([comparison], seeded_runs((c, s, r) for c, s, r in cells), 1)
+    judged = verdicts([comparison], seeded_runs((c, s, r) for c, s, r in cells), 1,
+                      Config().experiment)
     assert [v.verdict for v in judged] == ["holds", "holds"]
     page = HypothesisPage(
         root=tmp_path, base=Config(), seeds=(1, 2), cells_total=2, cells_done=2,
         comparisons=(comparison,), verdicts=tuple(judged),
-        cells=tuple(CellRuns(c, 0, s, Path(f"cells/{s}"), 1, r) for c, s, r in cells))
+        cells=tuple(CellRuns(c, 0, s, Path(f"cells/{s}"), 1, r) for c, s, r in cells),
+        models=(), arrivals=(), guesses=())
     files = write_hypothesis_page(page)
     assert files.markdown.read_text(encoding="utf-8").count(CLAIM_RULE) == 1
     assert all(t.rule is CLAIM_RULE for t in claims["base"])
