@@ -39,6 +39,9 @@ __all__ = ["ReportInputs", "rel"]
 class ReportInputs:
     """Everything a report is made of: a run directory's files, read.
 
+    The claim tables (:attr:`claims`, one per reading of success) are computed once, when a
+    section first asks for them.
+
     Attributes
     ----------
     root
@@ -53,9 +56,8 @@ class ReportInputs:
         The finished runs of the other explorations, by seed
         (:meth:`~subsymbolic.experiment.rundir.RunDirFiles.read_explorations`); empty for a
         single exploration.
-
-    The claim tables (:attr:`claims`, one per reading of success) are computed once, when a
-    section first asks for them.
+    step_throughs
+        Also write a step-through page of each example run (its frames cost seconds each).
     """
 
     root: Path
@@ -68,7 +70,6 @@ class ReportInputs:
     timings: dict[str, Any] | None
     sweep: dict[str, Any] | None
     explorations: Mapping[int, list[dict[str, Any]]] = field(default_factory=dict)
-    #: Also write a step-through page of each example run (its frames cost seconds each).
     step_throughs: bool = False
 
     @property
