@@ -102,6 +102,8 @@ def _steps(row: Mapping[str, Any]) -> tuple[list[int], list[int], list[Sequence[
     units = [int(u) for u in row.get("units") or []]
     actions = [int(a) for a in row.get("actions_taken") or []]
     trajectory = list(row.get("trajectory") or [])
+    if actions and not units:  # a run stored before units were recorded: nothing to tell
+        return [], [], []
     if actions and (len(units) < len(actions) or len(trajectory) < len(actions) + 1):
         raise InputError(
             f"run {row.get('task')}/{row.get('planner')}/{row.get('run')}: {len(actions)} actions "
@@ -133,10 +135,11 @@ def hit_rates(
         t = totals.setdefault(str(row["planner"]), [0] * 6)
         units, actions, _ = _steps(row)
         t[0] += 1
-        t[1] += int(row["guesses"])
-        t[2] += int(row["guess_link_matches"])
-        t[3] += int(row["link_predictions"])
-        t[4] += int(row["link_matches"])
+        # the counts are optional columns: a run stored before they existed counts as 0
+        t[1] += int(row.get("guesses") or 0)
+        t[2] += int(row.get("guess_link_matches") or 0)
+        t[3] += int(row.get("link_predictions") or 0)
+        t[4] += int(row.get("link_matches") or 0)
         if dead_ends is not None:
             t[5] += sum(bool(dead_ends[u]) for u in units[: len(actions)])
     return {p: GuessHits(p, *t) for p, t in totals.items()}
