@@ -20,7 +20,7 @@ from subsymbolic.errors import InputError
 from subsymbolic.planning import ActionLinks, Planner, make_planner, registry
 from subsymbolic.plugins import BUILTIN_PLANNER_NAMES
 
-FIXTURE = Path(__file__).resolve().parents[1] / "fixtures" / "example_planner_pkg"
+FIXTURE = Path(__file__).resolve().parents[2] / "examples" / "plugin_planner"  # the example plug-in
 REPO_SRC = Path(__file__).resolve().parents[2] / "src"
 
 
