@@ -53,12 +53,29 @@ def test_busy_cores_leave_out_this_process_trees_own_work(monkeypatch: pytest.Mo
 
 
 def test_busy_cores_see_another_cpu_bound_process() -> None:
-    loop = subprocess.Popen([sys.executable, "-c", "while True: pass"])
+    import os
+    import signal
+    import time
+
+    import psutil
+
+    # another program, not a child of ours (our own process tree's CPU is left out): the loop is
+    # started by a process that exits at once, so it is re-parented away from this one
+    starter = subprocess.run(
+        [sys.executable, "-c", "import subprocess, sys; "
+         "print(subprocess.Popen([sys.executable, '-c', 'while True: pass'], "
+         "stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL).pid)"],
+        capture_output=True, text=True, check=True,
+    )
+    pid = int(starter.stdout.strip())
     try:
+        # measure once the loop really runs (its CPU time says so; the deadline guards a hang)
+        other, deadline = psutil.Process(pid), time.monotonic() + 30
+        while sum(other.cpu_times()[:2]) < 0.3 and time.monotonic() < deadline:
+            time.sleep(0.05)
         assert busy_cores(0.5) >= 0.5
     finally:
-        loop.kill()
-        loop.wait()
+        os.kill(pid, signal.SIGKILL)
 
 
 def test_the_networks_threads_take_the_budget(monkeypatch: pytest.MonkeyPatch) -> None:
