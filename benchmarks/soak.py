@@ -43,6 +43,7 @@ from typing import Any
 import psutil
 
 from subsymbolic.config import load_config
+from subsymbolic.experiment.executors import Execution
 from subsymbolic.io import atomic_write_json
 from subsymbolic.pipeline import RunDirectory
 
@@ -198,7 +199,7 @@ def soak(
                 sampler.after_runs = True
 
         t0 = time.perf_counter()
-        made = rd.experiment(executor="processes", workers=workers, progress=progress)
+        made = rd.experiment(execution=Execution("processes", workers), progress=progress)
         experiment_s = time.perf_counter() - t0
     load_after = os.getloadavg()
     stored = len(rd.results())

@@ -13,6 +13,7 @@ import pytest
 from store_helpers import kill_after_frames
 from subsymbolic.config import Config, load_config
 from subsymbolic.errors import InputError
+from subsymbolic.experiment.executors import Execution
 from subsymbolic.experiment.store import ResultsStore
 from subsymbolic.pipeline import RunDirectory
 from tiny_setup import TINY_OVERRIDES
@@ -25,7 +26,7 @@ def _comparable(results: list[dict[str, Any]]) -> list[dict[str, Any]]:
 @pytest.fixture(scope="module")
 def serial_run(tmp_path_factory: pytest.TempPathFactory, tiny_config: Config) -> RunDirectory:
     rd = RunDirectory(tmp_path_factory.mktemp("serial") / "run", tiny_config)
-    assert rd.experiment(executor="serial") == 12
+    assert rd.experiment(execution=Execution("serial")) == 12
     return rd
 
 
@@ -46,7 +47,7 @@ def test_experiment_fills_the_store(serial_run: RunDirectory, tiny_config: Confi
 
 def test_second_start_makes_nothing(serial_run: RunDirectory, tiny_config: Config) -> None:
     again = RunDirectory(serial_run.path, tiny_config)
-    assert again.experiment(executor="serial") == 0
+    assert again.experiment(execution=Execution("serial")) == 0
     assert len(again.results()) == 12
 
 
@@ -63,7 +64,7 @@ def test_processes_give_the_same_results(
     serial_run: RunDirectory, tmp_path: Path, tiny_config: Config
 ) -> None:
     rd = RunDirectory(tmp_path / "run", tiny_config)
-    assert rd.experiment(executor="processes", workers=2) == 12
+    assert rd.experiment(execution=Execution("processes", 2)) == 12
     assert _comparable(rd.results()) == _comparable(serial_run.results())
 
 
@@ -72,7 +73,7 @@ def test_dask_local_cluster_gives_the_same_results(
 ) -> None:
     pytest.importorskip("distributed")
     rd = RunDirectory(tmp_path / "run", tiny_config)
-    assert rd.experiment(scheduler="local", workers=2) == 12
+    assert rd.experiment(execution=Execution(scheduler="local", workers=2)) == 12
     assert _comparable(rd.results()) == _comparable(serial_run.results())
 
 
@@ -92,7 +93,7 @@ def test_sigkill_midway_then_resume_gives_every_run_once(
         killed_at = store.count()  # what the restarted experiment will find
     assert 0 < killed_at < 12, f"the child was killed after {killed_at} runs; expected midway"
     resumed = RunDirectory(run_dir, tiny_config)
-    assert resumed.experiment(executor="serial") == 12 - killed_at
+    assert resumed.experiment(execution=Execution("serial")) == 12 - killed_at
     assert _comparable(resumed.results()) == _comparable(serial_run.results())
 
 
@@ -127,7 +128,7 @@ def test_paper_experiment_killed_midway_ends_with_exactly_330_runs(
         killed_at = s.count()
     assert 0 < killed_at < 330, f"killed after {killed_at} of 330 runs; expected midway"
     resumed = RunDirectory(killed_dir, paper)
-    assert resumed.experiment(executor="serial") == 330 - killed_at
-    assert whole.experiment(executor="serial") == 330
+    assert resumed.experiment(execution=Execution("serial")) == 330 - killed_at
+    assert whole.experiment(execution=Execution("serial")) == 330
     assert len(resumed.results()) == 330
     assert _comparable(resumed.results()) == _comparable(whole.results())

@@ -39,6 +39,7 @@ _LAZY: dict[str, str] = {
     "RunRecord": "subsymbolic.agent",
     "run_task": "subsymbolic.agent",
     "RunDirectory": "subsymbolic.pipeline",
+    "Execution": "subsymbolic.experiment.executors",
     "ResultsStore": "subsymbolic.experiment.store",
     "arrived": "subsymbolic.experiment.success",
     "Reproduction": "subsymbolic.studies.reproduction",
@@ -53,6 +54,7 @@ if TYPE_CHECKING:
     from subsymbolic._version import __version__
     from subsymbolic.agent import RunRecord, run_task
     from subsymbolic.config import Config, load_config
+    from subsymbolic.experiment.executors import Execution
     from subsymbolic.experiment.store import ResultsStore
     from subsymbolic.experiment.success import arrived
     from subsymbolic.exploration import Experience, explore, explore_arena
@@ -92,6 +94,7 @@ __all__ = [
     "ActionLinks",
     "Arena",
     "Config",
+    "Execution",
     "Experience",
     "InputError",
     "Model",

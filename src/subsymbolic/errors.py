@@ -78,6 +78,33 @@ too many digits (more than 100)
     return text
 
 
+def check_format_version(
+    value: object, expected: int, what: str, path: str | PathLike[str] | None = None
+) -> int:
+    """``value``, the format version read from a file, if it is exactly ``expected``.
+
+    Strict: a JSON integer only, so neither ``true`` nor ``1.0`` passes for ``1``.
+
+    Raises
+    ------
+    InputError
+        ``unsupported {what} {value!r} (this version reads {expected})``, naming ``path``.
+
+    Examples
+    --------
+    >>> check_format_version(1, 1, "model format version")
+    1
+    >>> check_format_version(True, 1, "model format version", "model.json")
+    Traceback (most recent call last):
+    ...
+    subsymbolic.errors.InputError: model.json: unsupported model format version True (this \
+version reads 1)
+    """
+    if type(value) is not int or value != expected:
+        raise InputError(f"unsupported {what} {value!r} (this version reads {expected})", path)
+    return value
+
+
 def format_validation_error(error: object) -> str:
     """Render a pydantic ``ValidationError`` as short ``location: message`` lines."""
     errors = getattr(error, "errors", None)

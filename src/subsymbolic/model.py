@@ -21,7 +21,7 @@ import numpy as np
 
 from subsymbolic._version import __version__
 from subsymbolic.config import Config, PlannerConfig, config_from_dict
-from subsymbolic.errors import InputError
+from subsymbolic.errors import InputError, check_format_version
 from subsymbolic.experience import Experience
 from subsymbolic.io import (
     WriteError,
@@ -188,14 +188,9 @@ class Model:
         meta = load_json(meta_path)
         if not isinstance(meta, dict) or meta.get("format") != ModelFiles.FORMAT:
             raise InputError("not a subsymbolic model description", meta_path)
-        version = meta.get("format_version")
-        # strict: not true, not 1.0
-        if type(version) is not int or version != ModelFiles.FORMAT_VERSION:
-            raise InputError(
-                f"unsupported model format version {version!r} "
-                f"(this version reads {ModelFiles.FORMAT_VERSION})",
-                meta_path,
-            )
+        check_format_version(
+            meta.get("format_version"), ModelFiles.FORMAT_VERSION, "model format version", meta_path
+        )
         if not isinstance(meta.get("config"), dict):
             raise InputError("missing 'config' section", meta_path)
         if not isinstance(meta.get("has_rbf", True), bool):

@@ -3,12 +3,17 @@
 :class:`ModelFiles` names the files of a model directory (``subsymbolic.model.Model.save``
 writes them, ``Model.load`` reads them, the output policy and the run directory's model hash list
 them). It imports nothing heavy, so the output policy can ask it before a command loads NumPy.
+:class:`FileName` declares one file of a directory once, with its name and its meaning; every
+class naming a directory's files (this one, ``StudyFiles``) is a :class:`DirectoryFiles` built of
+them.
 
 Examples
 --------
 >>> files = ModelFiles("model")
 >>> files.manifest.name, files.som.name
 ('model.json', 'som.npz')
+>>> ModelFiles.manifest
+FileName('model.json')
 >>> ModelFiles.NAMES
 ('model.json', 'dataset.npz', 'som.npz', 'links.npz', 'rbf.npz')
 """
@@ -20,9 +25,9 @@ import os
 import stat
 from dataclasses import dataclass
 from pathlib import Path
-from typing import ClassVar
+from typing import Any, ClassVar, final, overload
 
-__all__ = ["MAX_READING", "ModelFiles"]
+__all__ = ["MAX_READING", "DirectoryFiles", "FileName", "ModelFiles"]
 
 #: The largest magnitude of a reading the model is trained on, and of a map weight a model
 #: directory's reader accepts (``subsymbolic.model.train_model`` refuses a dataset beyond it, so
@@ -30,51 +35,100 @@ __all__ = ["MAX_READING", "ModelFiles"]
 MAX_READING = 1e12
 
 
-@dataclass(frozen=True)
-class ModelFiles:
-    """The files of the model directory at ``root``."""
+@dataclass(frozen=True, init=False)
+class DirectoryFiles:
+    """The files of the directory at ``root``: the base of every class naming a directory's files.
+
+    A subclass declares each file once, as a :class:`FileName` class attribute.
+
+    Parameters
+    ----------
+    root
+        The directory (it need not exist to name its paths).
+    """
 
     root: Path
+
+    def __init__(self, root: str | os.PathLike[str]) -> None:
+        object.__setattr__(self, "root", Path(root))
+
+
+@final
+class FileName:
+    """One file (or sub-directory) of a directory, declared once: its name and its meaning.
+
+    A class attribute of a :class:`DirectoryFiles`: read on an instance it is the path
+    ``instance.root / name``; read on the class it is this declaration, whose :attr:`name` is the
+    bare name (relative to the root) for code that lists or compares names.
+
+    Parameters
+    ----------
+    name
+        The name, relative to the directory (``figures/study.png`` for one below it).
+    doc
+        What the file holds, for the documentation (its docstring is the name, then this).
+    directory
+        Whether it is a sub-directory (shown with a trailing ``/``).
+
+    Examples
+    --------
+    >>> class Files(DirectoryFiles):
+    ...     table = FileName("table.csv", "one row per run")
+    >>> Files("out").table.as_posix(), Files.table.name
+    ('out/table.csv', 'table.csv')
+    >>> print(Files.table.__doc__)
+    ``table.csv`` — one row per run.
+    """
+
+    def __init__(self, name: str, doc: str = "", *, directory: bool = False) -> None:
+        self.name = name
+        self.directory = directory
+        shown = f"``{name}/``" if directory else f"``{name}``"
+        # not "name: doc": Napoleon reads an attribute's "x: y" first line as "type: text"
+        self.__doc__ = f"{shown} — {doc}." if doc else f"{shown}."
+
+    def child(self, name: str, doc: str = "") -> FileName:
+        """The file ``name`` inside this sub-directory.
+
+        Examples
+        --------
+        >>> FileName("figures", directory=True).child("study.png").name
+        'figures/study.png'
+        """
+        return FileName(f"{self.name}/{name}", doc)
+
+    def __repr__(self) -> str:
+        return f"{type(self).__name__}({self.name!r})"
+
+    @overload
+    def __get__(self, instance: None, owner: type[Any] | None = None) -> FileName: ...
+
+    @overload
+    def __get__(self, instance: DirectoryFiles, owner: type[Any] | None = None) -> Path: ...
+
+    def __get__(
+        self, instance: DirectoryFiles | None, owner: type[Any] | None = None
+    ) -> FileName | Path:
+        return self if instance is None else instance.root / self.name
+
+
+@dataclass(frozen=True, init=False)
+class ModelFiles(DirectoryFiles):
+    """The files of the model directory at ``root``."""
 
     #: The ``format`` field of ``model.json``.
     FORMAT: ClassVar[str] = "subsymbolic-model"
     #: The ``format_version`` this package writes and reads.
     FORMAT_VERSION: ClassVar[int] = 1
-    MANIFEST: ClassVar[str] = "model.json"
-    DATASET: ClassVar[str] = "dataset.npz"
-    SOM: ClassVar[str] = "som.npz"
-    LINKS: ClassVar[str] = "links.npz"
-    RBF: ClassVar[str] = "rbf.npz"
+
+    manifest = FileName("model.json", "format, configuration, summaries")
+    dataset = FileName("dataset.npz", "the exploration the model was trained on")
+    som = FileName("som.npz", "the map")
+    links = FileName("links.npz", "the action-links with their counts")
+    rbf = FileName("rbf.npz", "the four networks and their training curves")
+
     #: Every file a model directory may hold (``rbf.npz`` only for a model with its predictor).
-    NAMES: ClassVar[tuple[str, ...]] = (MANIFEST, DATASET, SOM, LINKS, RBF)
-
-    def __init__(self, root: str | os.PathLike[str]) -> None:
-        object.__setattr__(self, "root", Path(root))
-
-    @property
-    def manifest(self) -> Path:
-        """``model.json``: format, configuration, summaries."""
-        return self.root / self.MANIFEST
-
-    @property
-    def dataset(self) -> Path:
-        """``dataset.npz``: the exploration the model was trained on."""
-        return self.root / self.DATASET
-
-    @property
-    def som(self) -> Path:
-        """``som.npz``: the map."""
-        return self.root / self.SOM
-
-    @property
-    def links(self) -> Path:
-        """``links.npz``: the action-links with their counts."""
-        return self.root / self.LINKS
-
-    @property
-    def rbf(self) -> Path:
-        """``rbf.npz``: the four networks and their training curves."""
-        return self.root / self.RBF
+    NAMES: ClassVar[tuple[str, ...]] = tuple(f.name for f in (manifest, dataset, som, links, rbf))
 
     def state(self) -> tuple[bool, list[str]]:
         """``(is_ours, foreign)`` of an existing directory: may a new model replace it?
@@ -114,7 +168,7 @@ class ModelFiles:
                 foreign.append(f"{name} (not a regular file)")
         ours = False
         manifest = self.manifest
-        if self.MANIFEST in regular:
+        if manifest.name in regular:
             try:
                 small = manifest.stat().st_size < (1 << 26)
                 doc = json.loads(manifest.read_bytes().decode("utf-8")) if small else None

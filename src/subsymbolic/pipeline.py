@@ -34,8 +34,10 @@ from __future__ import annotations
 import contextlib
 import json
 import os
+import threading
 import time
 from collections.abc import Callable, Iterator, Mapping, Sequence
+from concurrent.futures import ThreadPoolExecutor, wait
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -44,6 +46,7 @@ import numpy as np
 
 from subsymbolic.config import Config, config_from_dict, config_to_toml
 from subsymbolic.errors import InputError
+from subsymbolic.experiment.executors import Execution
 from subsymbolic.experiment.extend import Extension, extend_run_directory, extendable
 from subsymbolic.experiment.layout import (
     ARENA_FILE,
@@ -424,13 +427,18 @@ class RunDirectory(RunDirFiles):
     def experiment(
         self,
         *,
-        executor: str | None = None,
-        workers: int | None = None,
-        scheduler: str | None = None,
+        execution: Execution | None = None,
         progress: Progress | None = None,
     ) -> int:
-        """Run every missing run, committing each to ``results.sqlite``; returns runs made now."""
+        """Run every missing run, committing each to ``results.sqlite``; returns runs made now.
+
+        ``execution`` says where the runs run
+        (:class:`~subsymbolic.experiment.executors.Execution`; default: local worker processes,
+        one per free core).
+        """
         from subsymbolic.experiment.runner import RunContext, run_experiment
+
+        execution = Execution() if execution is None else execution
 
         with self.locked():
             self.verify()  # every file the phases wrote is still theirs (hashed once here)
@@ -447,9 +455,7 @@ class RunDirectory(RunDirFiles):
                 made = run_experiment(
                     store,
                     context,
-                    executor=executor,
-                    workers=workers,
-                    scheduler=scheduler,
+                    execution=execution,
                     progress=progress,
                 )
                 elapsed = time.perf_counter() - t0
@@ -460,8 +466,8 @@ class RunDirectory(RunDirFiles):
                 experiment_s=float(prev.get("experiment_s", 0.0)) + elapsed,
                 runs=runs,
                 sim_time_s=sim,
-                executor=executor or ("dask" if scheduler else "processes"),
-                workers=workers,
+                executor=execution.name,
+                workers=execution.workers,
             )
         return made
 
@@ -499,28 +505,72 @@ class RunDirectory(RunDirFiles):
         *,
         sweep_sizes: Sequence[int] | None = SWEEP_SIZES,
         report: bool = True,
-        executor: str | None = None,
-        workers: int | None = None,
-        scheduler: str | None = None,
+        execution: Execution | None = None,
         progress: PhaseProgress | None = None,
+        beside: Callable[[], object] | None = None,
     ) -> int:
         """Every phase in order: explore, train, the Fig. 6 sweep (unless ``sweep_sizes`` is
-        None), tasks, experiment, and the report (unless ``report`` is False).
+        None), tasks, experiment (where ``execution`` says, as for :meth:`experiment`), and the
+        report (unless ``report`` is False).
 
         Finished phases and runs are kept, so this resumes an interrupted directory. The lock
         is held from the first phase, so a second experiment on the directory is refused at
         once, not after it explored, trained and swept. Returns the runs made now.
+
+        ``beside`` is further work that shares nothing with this directory's phases (the other
+        explorations of a :class:`~subsymbolic.studies.reproduction.Reproduction`): it runs in
+        this thread while the sweep trains its networks in another, so the cores the sweep
+        leaves idle (its last networks, each on one core) do that work; without a sweep it runs
+        after the experiment. Neither changes the other's results.
         """
         p = progress or PhaseProgress()
         with self.locked():
             self.explore(p.explore)
             self.train(p.train)
-            if sweep_sizes is not None:
+            if sweep_sizes is not None and beside is not None:
+                self._sweep_beside(tuple(sweep_sizes), p.sweep, beside)
+                beside = None
+            elif sweep_sizes is not None:
                 self.sweep(tuple(sweep_sizes), p.sweep)
             self.tasks()
-            made = self.experiment(
-                executor=executor, workers=workers, scheduler=scheduler, progress=p.experiment
-            )
+            made = self.experiment(execution=execution, progress=p.experiment)
+            if beside is not None:
+                beside()
         if report:
             self.report(p.report)
         return made
+
+    def _sweep_beside(
+        self, sizes: tuple[int, ...], progress: Progress | None, work: Callable[[], object]
+    ) -> None:
+        """:meth:`sweep` in a thread of its own while ``work`` runs in this one.
+
+        When ``work`` fails or is interrupted (Ctrl-C reaches this thread only), the sweep stops
+        at its next finished network -- every finished one is kept, as for a killed sweep -- and
+        the error goes on once it has; an error of the sweep goes on once ``work`` is done.
+        """
+        stop = threading.Event()
+
+        def watched(done: int, total: int) -> None:
+            if stop.is_set():
+                raise _Stopped
+            if progress is not None:
+                progress(done, total)
+
+        with ThreadPoolExecutor(max_workers=1, thread_name_prefix="subsymbolic-sweep") as pool:
+            swept = pool.submit(self.sweep, sizes, watched)
+            try:
+                self._kernels_ready()  # cold cache: the work's processes load the helper's kernels
+                work()
+                swept.result()
+            except BaseException:
+                stop.set()
+                # the networks in training finish, then this error goes on (not the sweep's
+                # own _Stopped, nor a second Ctrl-C that cut this wait short)
+                with contextlib.suppress(BaseException):
+                    wait([swept])
+                raise
+
+
+class _Stopped(Exception):
+    """Raised in the sweep's thread to stop it (:meth:`RunDirectory._sweep_beside`)."""

@@ -227,31 +227,35 @@ def _latest(stream: _Stream, t: float, max_age: float) -> Any | None:
     return stream.values[i]
 
 
+def _action_of(
+    forward: float, turn: float, moved: bool, turned: bool, both: str, neither: str
+) -> int | str:
+    """The action id of a motion (or a command) along ``forward`` and round ``turn``: 0
+    forward, 1 backward (by the sign of ``forward``), 2 left, 3 right (by the sign of ``turn``);
+    ``moved`` and ``turned`` say which part is large enough. With both or neither it is no
+    action, and the reason ``both`` or ``neither`` comes back instead."""
+    if moved and turned:
+        return both
+    if moved:
+        return 0 if forward > 0 else 1
+    if turned:
+        return 2 if turn > 0 else 3
+    return neither
+
+
 def _classify(delta: tuple[float, float, float], opts: BagOptions) -> int | str:
     fwd, lat, turn = delta
     moved, turned = abs(fwd) >= opts.step_m, abs(math.degrees(turn)) >= opts.step_deg
     if abs(lat) > abs(fwd) and math.hypot(fwd, lat) >= opts.step_m:
         return "sideways motion"
-    if moved and turned:
-        return "arcs (moved and turned)"
-    if moved:
-        return 0 if fwd > 0 else 1
-    if turned:
-        return 2 if turn > 0 else 3
-    return "too little motion"
+    return _action_of(fwd, turn, moved, turned, "arcs (moved and turned)", "too little motion")
 
 
 def _command_class(cmd: Any, opts: BagOptions) -> int | str:
     twist = getattr(cmd, "twist", cmd)
     v, w = float(twist.linear.x), float(twist.angular.z)
-    moving, turning = abs(v) >= opts.cmd_v, abs(w) >= opts.cmd_w
-    if moving and turning:
-        return "mixed commands (moved and turned)"
-    if moving:
-        return 0 if v > 0 else 1
-    if turning:
-        return 2 if w > 0 else 3
-    return "commanded standstill"
+    return _action_of(v, w, abs(v) >= opts.cmd_v, abs(w) >= opts.cmd_w,
+                      "mixed commands (moved and turned)", "commanded standstill")
 
 
 def _classify_cmd(stream: _Stream, t0: float, t1: float, opts: BagOptions) -> int | str:

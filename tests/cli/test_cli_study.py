@@ -100,10 +100,10 @@ def test_a_different_design_on_an_existing_study_is_refused(tmp_path: Path) -> N
     target = tmp_path / "study"
     invoke_ok(["study", str(target), "--vary", "som.rows,som.cols=6;7", "--seeds", "1",
                "--executor", "serial", *_tiny_args()])
-    index = (target / StudyFiles.INDEX).read_bytes()
+    index = (target / StudyFiles.index.name).read_bytes()
     invoke_bad(["study", str(target), "--vary", "som.rows,som.cols=6;8", "--seeds", "1",
                 "--executor", "serial", *_tiny_args()], "different study")
-    assert (target / StudyFiles.INDEX).read_bytes() == index
+    assert (target / StudyFiles.index.name).read_bytes() == index
     assert json.loads(index)["design"]["seeds"] == [20031]
 
 

@@ -15,6 +15,7 @@ from cli_helpers import invoke_bad, invoke_ok, runner
 from subsymbolic import _precompile
 from subsymbolic.cli import _common, app
 from subsymbolic.config import load_config
+from subsymbolic.experiment.executors import Execution
 from subsymbolic.experiment.store import acquire_lock
 from subsymbolic.pipeline import RunDirectory
 from tiny_setup import TINY_OVERRIDES
@@ -25,12 +26,14 @@ def test_kept_phases_report_themselves_done(tmp_path: Path) -> None:
     rd = RunDirectory(tmp_path / "run", config)
     rd.explore()
     rd.sweep((3,))
-    rd.experiment(executor="serial")
+    rd.experiment(execution=Execution("serial"))
     seen: dict[str, tuple[int, int]] = {}
     again = RunDirectory(tmp_path / "run", config)
     again.explore(lambda d, t: seen.__setitem__("explore", (d, t)))
     again.sweep((3,), lambda d, t: seen.__setitem__("sweep", (d, t)))
-    again.experiment(executor="serial", progress=lambda d, t: seen.__setitem__("exp", (d, t)))
+    again.experiment(
+        execution=Execution("serial"), progress=lambda d, t: seen.__setitem__("exp", (d, t))
+    )
     assert seen["explore"] == (config.exploration.steps, config.exploration.steps)
     assert seen["sweep"] == (4, 4)
     assert seen["exp"] == (3, 3)  # 1 task x 1 run x 3 planners, none left to run
@@ -39,7 +42,7 @@ def test_kept_phases_report_themselves_done(tmp_path: Path) -> None:
 def test_a_finished_run_leaves_no_lock_guard_or_log_files(tmp_path: Path) -> None:
     config = load_config(overrides=[*TINY_OVERRIDES, "experiment.tasks=1", "experiment.runs=1"])
     rd = RunDirectory(tmp_path / "run", config)
-    rd.experiment(executor="serial")
+    rd.experiment(execution=Execution("serial"))
     left = {p.name for p in rd.path.iterdir()}
     assert "results.sqlite" in left
     assert not left & {".experiment.lock.guard", "experiment.lock", "results.sqlite-wal",

@@ -103,7 +103,7 @@ def experiment_payload(n_tasks: int, n_runs: int, **extra: Any) -> dict[str, Any
 
 def main(argv: list[str]) -> int:
     """The fake experiment loop: lock the directory, open the store, run what is missing."""
-    from subsymbolic.experiment.executors import run_pending
+    from subsymbolic.experiment.executors import Execution, run_pending
     from subsymbolic.experiment.store import ResultsStore, acquire_lock
 
     run_dir, n_tasks, n_runs, sleep_s, gate_after = argv
@@ -117,7 +117,7 @@ def main(argv: list[str]) -> int:
     )
     specs = experiment_specs(int(n_tasks), int(n_runs), PLANNERS)
     with acquire_lock(run_dir), ResultsStore(run_dir, FINGERPRINT, '{"fake": true}') as store:
-        made = run_pending(fake_run, payload, specs, store, executor="serial")
+        made = run_pending(fake_run, payload, specs, store, execution=Execution("serial"))
     print(made)
     return 0
 

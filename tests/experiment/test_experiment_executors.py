@@ -20,7 +20,7 @@ from experiment_fakes import (
 )
 
 from subsymbolic.errors import InputError
-from subsymbolic.experiment.executors import RunFailedError, run_all
+from subsymbolic.experiment.executors import Execution, RunFailedError, run_all
 from subsymbolic.experiment.specs import RunSpec, experiment_specs
 from subsymbolic.processes import FORKSERVER_ENV, worker_start_method
 
@@ -53,32 +53,34 @@ def dask_address() -> Iterator[str]:
 
 @pytest.fixture(scope="module")
 def serial_results() -> list[tuple[RunSpec, dict[str, Any]]]:
-    return by_key(run_all(fake_run, experiment_payload(N_TASKS, N_RUNS), SPECS, executor="serial"))
+    payload = experiment_payload(N_TASKS, N_RUNS)
+    return by_key(run_all(fake_run, payload, SPECS, execution=Execution("serial")))
 
 
 def test_serial_matches_direct_computation_in_spec_order() -> None:
     payload = experiment_payload(N_TASKS, N_RUNS)
-    pairs = list(run_all(fake_run, payload, SPECS, executor="serial"))
+    pairs = list(run_all(fake_run, payload, SPECS, execution=Execution("serial")))
     assert [s for s, _ in pairs] == SPECS
     assert [r for _, r in pairs] == [fake_result(s, payload["seed"], PLANNERS) for s in SPECS]
 
 
 def test_processes_equal_serial(serial_results: list[Any]) -> None:
     payload = experiment_payload(N_TASKS, N_RUNS)
-    got = by_key(run_all(fake_run, payload, SPECS, executor="processes", workers=2))
+    got = by_key(run_all(fake_run, payload, SPECS, execution=Execution("processes", 2)))
     assert got == serial_results
 
 
 def test_dask_cluster_equals_serial(serial_results: list[Any], dask_address: str) -> None:
     payload = experiment_payload(N_TASKS, N_RUNS)
-    got = by_key(run_all(fake_run, payload, SPECS, scheduler=dask_address))
+    got = by_key(run_all(fake_run, payload, SPECS, execution=Execution(scheduler=dask_address)))
     assert got == serial_results
 
 
 def test_dask_local_cluster_equals_serial(serial_results: list[Any]) -> None:
     pytest.importorskip("distributed")
     payload = experiment_payload(N_TASKS, N_RUNS)
-    got = by_key(run_all(fake_run, payload, SPECS, scheduler="local", workers=1))
+    local = Execution(scheduler="local", workers=1)
+    got = by_key(run_all(fake_run, payload, SPECS, execution=local))
     assert got == serial_results
 
 
@@ -86,8 +88,8 @@ def test_results_depend_on_root_seed() -> None:
     a = experiment_payload(1, 1)
     b = dict(a, seed=a["seed"] + 1)
     specs = experiment_specs(1, 1, PLANNERS)
-    ra = [r for _, r in run_all(fake_run, a, specs, executor="serial")]
-    rb = [r for _, r in run_all(fake_run, b, specs, executor="serial")]
+    ra = [r for _, r in run_all(fake_run, a, specs, execution=Execution("serial"))]
+    rb = [r for _, r in run_all(fake_run, b, specs, execution=Execution("serial"))]
     assert ra != rb
 
 
@@ -95,13 +97,13 @@ def test_results_depend_on_root_seed() -> None:
 def test_fail_once_is_retried(
     executor: str, tmp_path: Path, serial_results: list[Any], request: pytest.FixtureRequest
 ) -> None:
-    kwargs: dict[str, Any] = {"executor": executor, "retries": 1}
+    kwargs: dict[str, Any] = {"executor": executor}
     if executor == "dask":
         kwargs["scheduler"] = request.getfixturevalue("dask_address")
     elif executor == "processes":
         kwargs["workers"] = 2
     payload = experiment_payload(N_TASKS, N_RUNS, marker_dir=str(tmp_path))
-    got = by_key(run_all(flaky_run, payload, SPECS, **kwargs))
+    got = by_key(run_all(flaky_run, payload, SPECS, execution=Execution(**kwargs), retries=1))
     assert got == serial_results
     # every run did fail once: its marker was made by the failed first attempt
     assert sorted(p.name for p in tmp_path.iterdir()) == sorted(s.key for s in SPECS)
@@ -109,13 +111,13 @@ def test_fail_once_is_retried(
 
 @pytest.mark.parametrize("executor", ["serial", "processes", "dask"])
 def test_persistent_failure_names_the_run(executor: str, request: pytest.FixtureRequest) -> None:
-    kwargs: dict[str, Any] = {"executor": executor, "retries": 1}
+    kwargs: dict[str, Any] = {"executor": executor}
     if executor == "dask":
         kwargs["scheduler"] = request.getfixturevalue("dask_address")
     bad = SPECS[3]
     payload = experiment_payload(N_TASKS, N_RUNS, bad=bad.key)
     with pytest.raises(RunFailedError, match=f"run {bad.key} failed after 2 attempt") as info:
-        list(run_all(broken_run, payload, SPECS, **kwargs))
+        list(run_all(broken_run, payload, SPECS, execution=Execution(**kwargs), retries=1))
     assert info.value.spec == bad
     assert "bad input" in str(info.value)
 
@@ -123,20 +125,21 @@ def test_persistent_failure_names_the_run(executor: str, request: pytest.Fixture
 def test_no_retries_means_one_attempt(tmp_path: Path) -> None:
     payload = experiment_payload(N_TASKS, N_RUNS, marker_dir=str(tmp_path))
     with pytest.raises(RunFailedError, match="after 1 attempt"):
-        list(run_all(flaky_run, payload, SPECS, executor="serial", retries=0))
+        list(run_all(flaky_run, payload, SPECS, execution=Execution("serial"), retries=0))
 
 
 def test_dead_worker_process_is_replaced(tmp_path: Path, serial_results: list[Any]) -> None:
     victim = SPECS[1]
     payload = experiment_payload(N_TASKS, N_RUNS, marker_dir=str(tmp_path), victim=victim.key)
-    got = by_key(run_all(dying_run, payload, SPECS, executor="processes", workers=2, retries=2))
+    two = Execution("processes", 2)
+    got = by_key(run_all(dying_run, payload, SPECS, execution=two, retries=2))
     assert got == serial_results
     assert (tmp_path / victim.key).exists()
 
 
 def test_non_dict_result_is_a_failure() -> None:
     with pytest.raises(RunFailedError, match="not dict"):
-        list(run_all(not_a_dict_run, {}, SPECS[:1], executor="processes", retries=0))
+        list(run_all(not_a_dict_run, {}, SPECS[:1], execution=Execution("processes"), retries=0))
 
 
 def test_progress_and_early_close() -> None:
@@ -144,11 +147,15 @@ def test_progress_and_early_close() -> None:
     payload = experiment_payload(N_TASKS, N_RUNS)
     list(
         run_all(
-            fake_run, payload, SPECS, executor="serial", progress=lambda d, t: calls.append((d, t))
+            fake_run,
+            payload,
+            SPECS,
+            execution=Execution("serial"),
+            progress=lambda d, t: calls.append((d, t)),
         )
     )
     assert calls == [(i, len(SPECS)) for i in range(1, len(SPECS) + 1)]
-    gen = run_all(fake_run, payload, SPECS, executor="processes", workers=2)
+    gen = run_all(fake_run, payload, SPECS, execution=Execution("processes", 2))
     first = next(gen)
     gen.close()  # cancels the rest and shuts the pool down
     assert first[0] in SPECS
@@ -156,24 +163,25 @@ def test_progress_and_early_close() -> None:
 
 def test_unpicklable_payload_refused() -> None:
     with pytest.raises(TypeError, match="payload cannot be pickled"):
-        list(run_all(fake_run, {"f": lambda: 0}, SPECS, executor="processes"))
+        list(run_all(fake_run, {"f": lambda: 0}, SPECS, execution=Execution("processes")))
 
 
 def test_empty_specs() -> None:
-    assert list(run_all(fake_run, {}, [], executor="processes")) == []
+    assert list(run_all(fake_run, {}, [], execution=Execution("processes"))) == []
 
 
 @pytest.mark.timeout(60)
 def test_unreachable_scheduler_is_an_input_error() -> None:
     pytest.importorskip("distributed")
     with pytest.raises(InputError, match=r"cannot reach Dask scheduler at tcp://127\.0\.0\.1:1"):
-        list(run_all(fake_run, {}, SPECS, scheduler="tcp://127.0.0.1:1", timeout_s=1))
+        unreachable = Execution(scheduler="tcp://127.0.0.1:1")
+        list(run_all(fake_run, {}, SPECS, execution=unreachable, timeout_s=1))
 
 
 def test_missing_dask_is_an_input_error(monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.setitem(sys.modules, "distributed", None)
     with pytest.raises(InputError, match=r"pip install 'subsymbolic\[distributed\]'"):
-        list(run_all(fake_run, {}, SPECS, executor="dask"))
+        list(run_all(fake_run, {}, SPECS, execution=Execution("dask")))
 
 
 @pytest.mark.parametrize(
@@ -186,9 +194,10 @@ def test_missing_dask_is_an_input_error(monkeypatch: pytest.MonkeyPatch) -> None
     ],
 )
 def test_bad_arguments(kwargs: dict[str, Any], match: str) -> None:
-    """What a command's options reach (--executor, --workers, --scheduler): an InputError."""
+    """What a command's options reach (--executor, --workers, --scheduler): an InputError, from
+    the Execution itself, before any run."""
     with pytest.raises(InputError, match=match) as info:
-        run_all(fake_run, {}, SPECS, **kwargs)
+        Execution(**kwargs)
     assert info.value.path in ("--executor", "--workers", "--scheduler")
 
 
@@ -204,7 +213,7 @@ def test_bad_programmatic_arguments(kwargs: dict[str, Any], match: str) -> None:
 
 def test_duplicate_specs_refused() -> None:
     with pytest.raises(ValueError, match="distinct"):
-        run_all(fake_run, {}, [SPECS[0], SPECS[0]], executor="serial")
+        run_all(fake_run, {}, [SPECS[0], SPECS[0]], execution=Execution("serial"))
 
 
 def test_start_method_is_not_fork() -> None:
@@ -224,12 +233,12 @@ def run(payload, spec):
 
 _PRELOAD_SCRIPT = '''
 import json, os, sys
-from subsymbolic.experiment.executors import run_all
+from subsymbolic.experiment.executors import Execution, run_all
 from subsymbolic.experiment.specs import experiment_specs
 import recorder
 
 pids = [r["pid"] for _, r in run_all(recorder.run, {"x": 1}, experiment_specs(2, 2, ("rbf",)),
-                                     executor="processes", workers=2)]
+                                     execution=Execution("processes", 2))]
 print(json.dumps({"main": os.getpid(), "workers": sorted(set(pids))}))
 '''
 

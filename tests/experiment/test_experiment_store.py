@@ -24,7 +24,7 @@ from hypothesis import strategies as st
 
 from subsymbolic.config import ExperimentConfig
 from subsymbolic.errors import InputError
-from subsymbolic.experiment.executors import run_pending
+from subsymbolic.experiment.executors import Execution, run_pending
 from subsymbolic.experiment.layout import LOCK_FILE as LOCK_FILENAME
 from subsymbolic.experiment.layout import RESULTS_FILE as DEFAULT_FILENAME
 from subsymbolic.experiment.schema import COLUMNS, OPTIONAL_FIELDS, RESULT_FIELDS
@@ -528,12 +528,12 @@ def test_sigkill_midway_then_resume_runs_each_exactly_once(tmp_path: Path) -> No
 
     payload = experiment_payload(n_tasks, n_runs)
     with acquire_lock(killed_dir), ResultsStore(killed_dir, FINGERPRINT) as store:
-        made = run_pending(fake_run, payload, specs, store, executor="serial")
+        made = run_pending(fake_run, payload, specs, store, execution=Execution("serial"))
         resumed = store.results()
         assert store.count() == total
     assert made == total - len(done_before)
     with ResultsStore(clean_dir, FINGERPRINT) as store:
-        assert run_pending(fake_run, payload, specs, store, executor="serial") == total
+        assert run_pending(fake_run, payload, specs, store, execution=Execution("serial")) == total
         uninterrupted = store.results()
     assert canonical(resumed) == canonical(uninterrupted)
     assert len({(r["task"], r["planner"], r["run"]) for r in resumed}) == total

@@ -12,6 +12,7 @@ import pytest
 from subsymbolic.config import Config, load_config
 from subsymbolic.errors import InputError
 from subsymbolic.experiment import extend as extend_module
+from subsymbolic.experiment.executors import Execution
 from subsymbolic.experiment.extend import examine, extend_run_directory, extendable, mismatch_text
 from subsymbolic.experiment.lock import acquire_lock
 from subsymbolic.experiment.manifest import model_content_hash
@@ -46,7 +47,7 @@ def _snapshot(root: Path) -> dict[str, bytes]:
 def fresh(tmp_path_factory: pytest.TempPathFactory) -> RunDirectory:
     """A fresh directory of the target configuration, run once."""
     rd = RunDirectory(tmp_path_factory.mktemp("fresh") / "run", _cfg(*TARGET, PLANNERS))
-    assert rd.experiment(executor="serial") == 3 * 4 * 3
+    assert rd.experiment(execution=Execution("serial")) == 3 * 4 * 3
     return rd
 
 
@@ -55,7 +56,7 @@ def small(tmp_path_factory: pytest.TempPathFactory) -> Path:
     """A finished directory of the brief's small experiment (3 tasks x 2 runs), read-only."""
     rd = RunDirectory(tmp_path_factory.mktemp("small") / "run",
                       _cfg(*BASE, "experiment.tasks=3", "experiment.runs=2"))
-    assert rd.experiment(executor="serial") == 18
+    assert rd.experiment(execution=Execution("serial")) == 18
     return rd.path
 
 
@@ -179,11 +180,11 @@ def test_extended_directory_equals_a_fresh_one(
     source: list[str], fresh: RunDirectory, tmp_path: Path
 ) -> None:
     small = RunDirectory(tmp_path / "run", _cfg(*source))
-    made = small.experiment(executor="serial")
+    made = small.experiment(execution=Execution("serial"))
     target = _cfg(*TARGET, PLANNERS)
     extended = RunDirectory(small.path, target, extend=True)
     assert extended.extension is not None and extended.extension.kept_runs == made
-    assert extended.experiment(executor="serial") == 36 - made
+    assert extended.experiment(execution=Execution("serial")) == 36 - made
     assert _rows(extended) == _rows(fresh)
     for name in ("config.toml", "tasks.json", "dataset.npz", "model/model.json"):
         assert (extended.path / name).read_bytes() == (fresh.path / name).read_bytes(), name
@@ -200,11 +201,11 @@ def test_appended_task_poses_extend_like_drawn_tasks(tmp_path: Path) -> None:
     two = f"{one}, [[3.39, 0.38, 0], [3.0, 0.76, 135]]"
     target = _cfg(*BASE, f"experiment.task_poses=[{two}]")
     fresh = RunDirectory(tmp_path / "fresh", target)
-    fresh.experiment(executor="serial")
+    fresh.experiment(execution=Execution("serial"))
     small = RunDirectory(tmp_path / "run", _cfg(*BASE, f"experiment.task_poses=[{one}]"))
-    assert small.experiment(executor="serial") == 6
+    assert small.experiment(execution=Execution("serial")) == 6
     extended = RunDirectory(small.path, target, extend=True)
-    assert extended.experiment(executor="serial") == 6
+    assert extended.experiment(execution=Execution("serial")) == 6
     assert _rows(extended) == _rows(fresh) and len(extended.tasks()) == 2
 
 
@@ -220,7 +221,7 @@ def test_extending_a_directory_without_runs_yet(tmp_path: Path, fresh: RunDirect
     rd.train()  # model, no tasks, no store
     extended = RunDirectory(rd.path, _cfg(*TARGET, PLANNERS), extend=True)
     assert extended.extension is not None and extended.extension.kept_runs == 0
-    extended.experiment(executor="serial")
+    extended.experiment(execution=Execution("serial"))
     assert _rows(extended) == _rows(fresh)
 
 
@@ -316,10 +317,10 @@ def test_an_interrupted_extension_is_told_and_finished_by_extending_again(
     assert not (run / "experiment.lock").exists()  # the lock went with the interruption
     # the old configuration no longer fits the store, and is told why
     with pytest.raises(InputError, match=r"interrupted: run the same command with --extend"):
-        RunDirectory(run, saved).experiment(executor="serial")
+        RunDirectory(run, saved).experiment(execution=Execution("serial"))
     again = RunDirectory(run, target, extend=True)
     assert again.extension is not None and again.extension.kept_runs == 18
-    again.experiment(executor="serial")
+    again.experiment(execution=Execution("serial"))
     assert _rows(again) == _rows(fresh)
 
 

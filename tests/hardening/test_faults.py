@@ -37,6 +37,7 @@ from typer.testing import CliRunner
 
 from subsymbolic.cli import app
 from subsymbolic.config import Config, load_config
+from subsymbolic.experiment.executors import Execution
 from subsymbolic.experiment.layout import LOCK_FILE as LOCK_FILENAME
 from subsymbolic.exploration import Experience, explore_arena
 from subsymbolic.model import Model, train_model
@@ -118,7 +119,7 @@ def serial_reference(tmp_path_factory: pytest.TempPathFactory) -> RunDirectory:
     """The whole experiment of :data:`EXPERIMENT_OVERRIDES`, run serially without faults."""
     config = load_config(overrides=EXPERIMENT_OVERRIDES)
     rd = RunDirectory(tmp_path_factory.mktemp("serial") / "run", config)
-    assert rd.experiment(executor="serial") == TOTAL_RUNS
+    assert rd.experiment(execution=Execution("serial")) == TOTAL_RUNS
     return rd
 
 
@@ -310,7 +311,8 @@ def test_dask_worker_killed_mid_experiment_every_run_once(
             # Go on as soon as the scheduler knows, while it computes the lost runs again.
             wait_until(lambda: address not in workers(), "the scheduler to drop the worker")
 
-        made = rd.experiment(scheduler=cluster.scheduler_address, progress=progress)
+        on_cluster = Execution(scheduler=cluster.scheduler_address)
+        made = rd.experiment(execution=on_cluster, progress=progress)
         survivors = client.run(os.getpid)
     assert killed["busy"] > 0 and killed["held"] >= 5, killed
     assert killed["pid"] not in survivors.values()

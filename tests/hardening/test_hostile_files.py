@@ -37,6 +37,7 @@ from fuzz_helpers import (
 
 from subsymbolic.config import Config, config_to_toml, load_config
 from subsymbolic.errors import InputError
+from subsymbolic.experiment.executors import Execution
 from subsymbolic.exploration import MAX_CSV_BYTES, Experience, explore_arena
 from subsymbolic.io import MAX_JSON_BYTES, MAX_NPZ_BYTES, load_json, load_npz, read_toml
 from subsymbolic.model import Model
@@ -711,7 +712,7 @@ def test_run_directory_writes_only_inside_itself(tmp_path: Path) -> None:
     rd.explore()
     rd.train()
     rd.tasks()
-    assert rd.experiment(executor="serial") == 1
+    assert rd.experiment(execution=Execution("serial")) == 1
     after = _listing(parent)
     new = set(after) - set(before)
     assert {k: v for k, v in after.items() if k in before} == before
@@ -743,7 +744,11 @@ def test_links_planted_in_a_run_directory_do_not_redirect_writes(tmp_path: Path)
     rd.tasks()
     # SQLite would follow a dangling link and create the store outside: refused instead
     (run / "results.sqlite").symlink_to(Path("..") / "escaped.sqlite")
-    refused("planted link", lambda: rd.experiment(executor="serial"), "dangling symbolic link")
+    refused(
+        "planted link",
+        lambda: rd.experiment(execution=Execution("serial")),
+        "dangling symbolic link",
+    )
     assert sorted(p.name for p in parent.iterdir()) == ["outside.json", "run"]
     assert outside.read_text(encoding="utf-8") == '{"sweep_s": 1.0}'
     for name in ("config.toml", "arena.toml", "tasks.json", "timings.json"):

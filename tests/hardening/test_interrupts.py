@@ -231,3 +231,45 @@ def test_ctrl_c_at_random_moments_of_reproduce_resumes_to_the_same_result(
         assert (run / "model" / name).read_bytes() == (plain / "model" / name).read_bytes()
     assert (run / "report.md").exists()
     shutil.rmtree(plain)
+
+
+@pytest.mark.slow
+def test_ctrl_c_while_the_explorations_run_beside_the_sweep_resumes_to_the_same_result(
+    tmp_path: Path, tiny_config: Config
+) -> None:
+    """``reproduce`` trains the Fig. 6 sweep in a thread while the other explorations run in
+    the main one: a Ctrl-C then stops both (the sweep at its next network), and started again
+    the command ends with every store, the sweep's table and the model as never interrupted."""
+    slow_sweep = tiny_config.model_copy(update={"rbf": tiny_config.rbf.model_copy(
+        # every network trains all its epochs: a sweep of some seconds
+        update={"max_iterations": 20000, "stop_patience": 20000, "stop_rising": 20000}
+    )})
+    toml = tmp_path / "slow_sweep.toml"
+    toml.write_text(config_to_toml(slow_sweep), encoding="utf-8")
+    args = ["--config", str(toml), "--seeds", "3", "--workers", "2"]
+    plain = tmp_path / "plain"
+    done = subprocess.run(_argv("reproduce", "--out", str(plain), *args), capture_output=True,
+                          timeout=600)
+    assert done.returncode == 0, done.stderr.decode()
+    run = tmp_path / "interrupted"
+    cells = run / "explorations" / "cells"
+
+    def both_running() -> bool:
+        return bool(list(cells.glob("*/*/dataset.npz"))) and not (run / "rbf_sweep.csv").exists()
+
+    proc = _start(_argv("reproduce", "--out", str(run), *args))
+    code, stderr, seen = interrupt(proc, 0.0, both_running)
+    assert check_interrupted(code, stderr, seen), "the reproduction finished before the Ctrl-C"
+    assert not (run / "rbf_sweep.csv").exists(), "the sweep had finished: nothing was beside it"
+    assert not (run / "experiment.lock").exists()
+    final = subprocess.run(_argv("reproduce", "--out", str(run), *args), capture_output=True,
+                           timeout=600)
+    assert final.returncode == 0, final.stderr.decode()
+    assert (run / "rbf_sweep.csv").read_bytes() == (plain / "rbf_sweep.csv").read_bytes()
+    assert comparable(run) == comparable(plain)
+    stores = sorted(p.relative_to(plain) for p in (plain / "explorations").rglob("results.sqlite"))
+    assert len(stores) == 2
+    for store in stores:
+        assert comparable((run / store).parent) == comparable((plain / store).parent), store
+    for name in ("model.json", "som.npz", "links.npz", "rbf.npz"):
+        assert (run / "model" / name).read_bytes() == (plain / "model" / name).read_bytes()

@@ -20,6 +20,7 @@ from fuzz_helpers import copy_tree, run_cli
 from tally import count
 
 from subsymbolic.config import Config, config_to_toml
+from subsymbolic.experiment.executors import Execution
 from subsymbolic.exploration import explore_arena
 from subsymbolic.model import train_model
 from subsymbolic.pipeline import RunDirectory
@@ -31,7 +32,7 @@ CAUSE = "2 run-directory files bound to the run"
 def made(tmp_path_factory: pytest.TempPathFactory, tiny_config: Config) -> Path:
     """A run directory the phases made, with its experiment finished (read-only: copy it)."""
     run = tmp_path_factory.mktemp("issue24_run") / "run"
-    RunDirectory(run, tiny_config).experiment(executor="serial")
+    RunDirectory(run, tiny_config).experiment(execution=Execution("serial"))
     return run
 
 

@@ -59,14 +59,6 @@ def numpy_values(
     raise AssertionError("plain value iteration did not converge")
 
 
-class Ring:
-    """A map stand-in of ``n`` units (the counted planner needs only its size)."""
-
-    def __init__(self, n: int) -> None:
-        self.rows, self.cols = 1, n
-        self.weights_ = np.zeros((n, 16))
-
-
 # ------------------------------------------------------------------------- the hand-solved MDP
 
 # Unit 0: action 0 went to unit 1 three times; action 1 went to the goal 2 once and to the dead
@@ -85,7 +77,7 @@ def test_hand_solved_mdp() -> None:
     v1 = 5 / 3
     assert values.tolist() == pytest.approx([4 / 3 + v1, v1, 0.0, 100.0])
     assert reached.tolist() == [True, True, True, False]
-    planner = CountedPlanner(Ring(4), links)
+    planner = CountedPlanner(grid_som(1, 4), links)
     assert planner.q_values(2, 0).tolist() == pytest.approx([4 / 3 + v1, 51.5, np.inf, np.inf])
     plan = planner.plan_units(0, 2, np.random.default_rng(0))
     assert plan is not None
@@ -94,9 +86,8 @@ def test_hand_solved_mdp() -> None:
         (1, 0, 2, False),
     ]
     # the paper's planner takes the one-action gamble instead
-    assert OriginalPlanner(Ring(4), links).plan_units(0, 2, np.random.default_rng(0)).actions == (
-        1,
-    )
+    plan = OriginalPlanner(grid_som(1, 4), links).plan_units(0, 2, np.random.default_rng(0))
+    assert plan is not None and plan.actions == (1,)
 
 
 def test_prior_zero_is_the_deterministic_shortest_path_on_single_outcomes() -> None:
@@ -110,7 +101,7 @@ def test_a_dead_end_risk_is_charged_not_forbidden() -> None:
     links = triples_links([(0, 0, 1, 1), (0, 0, 2, 1)], 3)
     values, _, _ = solve_values(TransitionModel(links, prior=0.0), 1, dead_end_cost=10.0)
     assert values.tolist() == pytest.approx([1 + 0.5 * 10.0, 0.0, 10.0])
-    plan = CountedPlanner(Ring(3), links, prior=0.0, dead_end_cost=10.0).plan_units(
+    plan = CountedPlanner(grid_som(1, 3), links, prior=0.0, dead_end_cost=10.0).plan_units(
         0, 1, np.random.default_rng(0)
     )
     assert plan is not None and plan.actions == (0,)
@@ -145,9 +136,8 @@ def test_values_match_plain_numpy_value_iteration(
     np.testing.assert_allclose(values, expected, rtol=1e-7, atol=1e-7)
     assert np.all(values[~reached] == dead_end) and values[goal] == 0.0
     # and the planner acts greedily on them
-    planner = CountedPlanner(
-        Ring(links.n_units), links, prior=prior, use_counts=use_counts, dead_end_cost=dead_end
-    )
+    som = grid_som(1, links.n_units)
+    planner = CountedPlanner(som, links, prior=prior, use_counts=use_counts, dead_end_cost=dead_end)
     for start in range(links.n_units):
         plan = planner.plan_units(start, goal, np.random.default_rng(start))
         if plan is None:
@@ -194,7 +184,7 @@ def test_uncounted_ignores_counts_and_self_links() -> None:
     assert counted.probabilities(0, 0) == pytest.approx({0: 6 / 16, 1: 9 / 16, 2: 1 / 16})
     flat = TransitionModel(links, prior=1.0, use_counts=False)
     assert flat.probabilities(0, 0) == pytest.approx({0: 1 / 3, 1: 1 / 3, 2: 1 / 3})
-    assert UncountedPlanner(Ring(3), links).use_counts is False
+    assert UncountedPlanner(grid_som(1, 3), links).use_counts is False
 
 
 def test_unobserved_pairs_filled_from_the_predictor_or_left_out() -> None:
@@ -222,7 +212,7 @@ def test_unobserved_pairs_filled_from_the_predictor_or_left_out() -> None:
 
 def test_ties_between_actions_are_broken_by_the_generator() -> None:
     links = triples_links([(0, 0, 1, 1), (0, 1, 1, 1)], 2)
-    planner = CountedPlanner(Ring(2), links)
+    planner = CountedPlanner(grid_som(1, 2), links)
     firsts = {planner.plan_units(0, 1, np.random.default_rng(s)).first_action for s in range(40)}
     assert firsts == {0, 1}
     again = [planner.plan_units(0, 1, np.random.default_rng(7)).first_action for _ in range(3)]
@@ -231,7 +221,7 @@ def test_ties_between_actions_are_broken_by_the_generator() -> None:
 
 def test_start_is_goal_plans_the_way_back() -> None:
     links = triples_links([(0, 0, 1, 1), (1, 1, 0, 1)], 2)
-    plan = CountedPlanner(Ring(2), links).plan_units(0, 0, np.random.default_rng(0))
+    plan = CountedPlanner(grid_som(1, 2), links).plan_units(0, 0, np.random.default_rng(0))
     assert plan is not None and plan.actions == (0, 1) and plan.steps[-1].target == 0
 
 
@@ -240,13 +230,13 @@ def test_make_planner_reads_the_counted_options() -> None:
     cfg = PlannerConfig(
         counted=CountedPlannerConfig(prior=0.0, dead_end_cost=7.0, unobserved="omit")
     )
-    planner = make_planner("counted", Ring(4), links, config=cfg)
+    planner = make_planner("counted", grid_som(1, 4), links, config=cfg)
     assert isinstance(planner, CountedPlanner) and planner.name == "counted"
     assert planner.dead_end_cost == 7.0 and planner.unobserved == "omit"
     values, _ = planner.values(2)
     assert values[1] == pytest.approx(4 / 3)  # prior 0: P(2 | 1, 0) = 3 / 4
-    assert make_planner("counted_known", Ring(4), links).name == "counted_known"
-    assert make_planner("uncounted", Ring(4), links).name == "uncounted"
+    assert make_planner("counted_known", grid_som(1, 4), links).name == "counted_known"
+    assert make_planner("uncounted", grid_som(1, 4), links).name == "uncounted"
 
 
 def test_bad_arguments_are_refused() -> None:
@@ -254,9 +244,9 @@ def test_bad_arguments_are_refused() -> None:
     with pytest.raises(InputError, match="prior"):
         TransitionModel(links, prior=-1.0)
     with pytest.raises(InputError, match="unobserved"):
-        CountedPlanner(Ring(4), links, unobserved="guess")  # type: ignore[arg-type]
+        CountedPlanner(grid_som(1, 4), links, unobserved="guess")  # type: ignore[arg-type]
     with pytest.raises(InputError, match="dead_end_cost"):
-        CountedPlanner(Ring(4), links, dead_end_cost=0.0)
+        CountedPlanner(grid_som(1, 4), links, dead_end_cost=0.0)
     with pytest.raises(InputError, match="goal unit 9"):
         solve_values(TransitionModel(links), 9)
 
@@ -317,7 +307,7 @@ def test_the_counted_section_is_the_constructors_parameters(cls: type[CountedPla
     options = CountedPlannerConfig().model_dump()
     params = inspect.signature(cls).parameters
     assert {name: params[name].default for name in options} == options  # one owner: the config
-    planner = cls(Ring(4), triples_links(HAND, 4), **PlannerConfig().counted.model_dump())
+    planner = cls(grid_som(1, 4), triples_links(HAND, 4), **PlannerConfig().counted.model_dump())
     assert {k: v for k, v in planner.get_params().items() if k in options} == options | (
         {"unobserved": "omit"} if cls is CountedKnownPlanner else {}
     )
@@ -328,7 +318,9 @@ def test_a_counted_planner_rebuilt_from_its_params_plans_the_same(
     cls: type[CountedPlanner],
 ) -> None:
     links = triples_links(HAND, 4)
-    planner = cls(Ring(4), links, prior=0.5, dead_end_cost=9.0, tolerance=1e-9, cache_goals=2)
+    planner = cls(
+        grid_som(1, 4), links, prior=0.5, dead_end_cost=9.0, tolerance=1e-9, cache_goals=2
+    )
     params = planner.get_params()
     assert params["use_counts"] is (cls is not UncountedPlanner)
     twin = cls(**params)
@@ -342,7 +334,7 @@ def test_a_counted_planner_rebuilt_from_its_params_plans_the_same(
 
 def test_set_params_on_a_counted_planner_solves_anew() -> None:
     links = triples_links(HAND, 4)
-    planner = CountedPlanner(Ring(4), links)
+    planner = CountedPlanner(grid_som(1, 4), links)
     assert planner.values(2)[0][1] != pytest.approx(4 / 3)
     assert planner.set_params(prior=0.0, unobserved="omit") is planner
     assert planner.prior == 0.0

@@ -14,6 +14,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from planning_helpers import grid_som
 
 from subsymbolic.config import load_config
 from subsymbolic.errors import InputError
@@ -88,11 +89,6 @@ def cli(args: list[str], site: Path, cwd: Path) -> subprocess.CompletedProcess[s
     )
 
 
-class Ring:
-    rows, cols = 1, 4
-    weights_ = np.zeros((4, 16))
-
-
 def test_builtins_in_order_and_usable() -> None:
     names = registry.planner_names()
     assert names[:6] == (
@@ -100,11 +96,11 @@ def test_builtins_in_order_and_usable() -> None:
     )
     links = ActionLinks.from_units([0, 1], [0, 0], [1, 2], n_units=4)
     for name in ("original", "neighbourhood", "counted", "counted_known", "uncounted"):
-        planner = make_planner(name, Ring(), links)
+        planner = make_planner(name, grid_som(1, 4), links)
         assert isinstance(planner, Planner) and planner.name == name
         assert planner.plan_units(0, 2, np.random.default_rng(0)).actions == (0, 0)
     with pytest.raises(InputError, match="needs a perception predictor"):
-        make_planner("rbf", Ring(), links)
+        make_planner("rbf", grid_som(1, 4), links)
     assert all(e.description for e in registry.BUILTIN_PLANNERS)
     assert tuple(e.name for e in registry.BUILTIN_PLANNERS) == BUILTIN_PLANNER_NAMES
 
@@ -137,7 +133,8 @@ def test_broken_and_clashing_plug_ins_are_listed_not_fatal(tmp_path: Path) -> No
         assert "shadowed by the built-in" in (counted[1].error or "")
         assert registry.planner_entry("counted").builtin
         with pytest.raises(InputError, match=r"cannot be used.*no_such_module"):
-            make_planner("nowhere", Ring(), ActionLinks.from_units([0], [0], [1], n_units=4))
+            links = ActionLinks.from_units([0], [0], [1], n_units=4)
+            make_planner("nowhere", grid_som(1, 4), links)
     finally:
         sys.path.remove(str(site))
         registry.clear_cache()
@@ -149,7 +146,7 @@ def test_a_factory_must_return_a_planner(monkeypatch: pytest.MonkeyPatch) -> Non
     bad = Plugin("bad", "plug-in test", factory=lambda inputs: object())
     monkeypatch.setattr(CATALOGUE, "_plugins", (bad,))
     with pytest.raises(InputError, match=r"returned object, not a subsymbolic\.planning\.Planner"):
-        make_planner("bad", Ring(), ActionLinks.from_units([0], [0], [1], n_units=4))
+        make_planner("bad", grid_som(1, 4), ActionLinks.from_units([0], [0], [1], n_units=4))
 
 
 def test_installed_plug_in_is_registered_and_plans(plugin_site: Path) -> None:
@@ -158,7 +155,7 @@ def test_installed_plug_in_is_registered_and_plans(plugin_site: Path) -> None:
     assert entry.description.startswith("Shortest chain of links")
     # the link seen twice wins over the one seen once
     links = ActionLinks.from_units([0, 0, 0, 1], [0, 1, 1, 2], [1, 1, 1, 2], n_units=4)
-    planner = make_planner("most_seen", Ring(), links)
+    planner = make_planner("most_seen", grid_som(1, 4), links)
     plan = planner.plan_units(0, 2, np.random.default_rng(0))
     assert plan is not None and plan.actions == (1, 2)
     cfg = load_config(overrides=['experiment.planners=["original", "most_seen"]'])

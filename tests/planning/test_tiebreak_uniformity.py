@@ -9,21 +9,15 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from planning_helpers import grid_som
 from scipy.stats import chisquare
 
+from subsymbolic.perception.som import SelfOrganisingMap
 from subsymbolic.planning import ActionLinks
 from subsymbolic.planning.planners import OriginalPlanner
 
 
-class _Ring:
-    """A bare ``1 x n`` map: the planners' unit-level search needs only the shape."""
-
-    def __init__(self, n: int) -> None:
-        self.rows, self.cols = 1, n
-        self.weights_ = np.zeros((n, 16))
-
-
-def _fan(k: int, depth2: int = 1) -> tuple[_Ring, ActionLinks, int]:
+def _fan(k: int, depth2: int = 1) -> tuple[SelfOrganisingMap, ActionLinks, int]:
     """Start 0 -> k middle units -> (depth2 units each) -> goal: k * depth2 equal shortest paths."""
     src: list[int] = []
     act: list[int] = []
@@ -41,7 +35,7 @@ def _fan(k: int, depth2: int = 1) -> tuple[_Ring, ActionLinks, int]:
             dst += [nxt, goal]
             nxt += 1
     n = goal + 1
-    return _Ring(n), ActionLinks.from_units(src, act, dst, n_units=n), goal
+    return grid_som(1, n), ActionLinks.from_units(src, act, dst, n_units=n), goal
 
 
 @pytest.mark.parametrize("k", [2, 3, 5, 7])

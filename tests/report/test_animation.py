@@ -16,6 +16,7 @@ import pytest
 from cli_helpers import invoke_bad, invoke_ok
 from subsymbolic.config import Config
 from subsymbolic.errors import InputError
+from subsymbolic.experiment.executors import Execution
 from subsymbolic.experiment.rundir import RunDirFiles
 from subsymbolic.experiment.runner import RunContext
 from subsymbolic.pipeline import RunDirectory
@@ -33,7 +34,7 @@ from subsymbolic.report.replay import replay, replay_run
 def run_dir(tmp_path_factory: pytest.TempPathFactory, tiny_config: Config) -> Path:
     """A tiny experiment made for real (12 runs), so that its runs can be replayed."""
     rd = RunDirectory(tmp_path_factory.mktemp("anim") / "run", tiny_config)
-    rd.experiment(executor="serial")
+    rd.experiment(execution=Execution("serial"))
     return rd.path
 
 

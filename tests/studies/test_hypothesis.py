@@ -12,6 +12,7 @@ import pytest
 
 from cli_helpers import invoke_bad, invoke_ok
 from subsymbolic.config import Config, ExperimentConfig, load_config
+from subsymbolic.experiment.executors import Execution
 from subsymbolic.experiment.hypothesis_stats import (
     ALPHA,
     Comparison,
@@ -157,7 +158,7 @@ def test_report_has_every_condition_tables_figure_and_verdict(tiny_study: Study)
 def test_processes_give_the_same_results(tiny_study: Study, tmp_path: Path) -> None:
     other = Study(tmp_path / "procs", tiny_study.base_config, tiny_study.conditions,
                   tiny_study.seeds)
-    assert other.run(executor="processes", workers=2) == 4
+    assert other.run(execution=Execution("processes", 2)) == 4
     mine, theirs = _runs(tiny_study), _runs(other)
     assert list(mine.values()) == list(theirs.values())
 

@@ -16,6 +16,7 @@ import pytest
 from store_helpers import kill_after_frames
 from subsymbolic.config import Config, data_path, load_config
 from subsymbolic.errors import InputError
+from subsymbolic.experiment.executors import Execution
 from subsymbolic.experiment.study_files import StudyFiles, find_studies
 from subsymbolic.experiment.summary import paper_levels, summarise
 from subsymbolic.pipeline import RunDirectory
@@ -58,7 +59,7 @@ def _runs(study: Study) -> dict[str, list[dict[str, Any]]]:
 @pytest.fixture(scope="module")
 def serial_study(tmp_path_factory: pytest.TempPathFactory) -> Study:
     study = _study(tmp_path_factory.mktemp("study") / "serial")
-    assert study.run(executor="serial") == 4
+    assert study.run(execution=Execution("serial")) == 4
     return study
 
 
@@ -142,12 +143,12 @@ def test_invalid_condition_refused_before_anything_is_written(
 
 
 def test_a_different_study_in_the_same_directory_is_refused(serial_study: Study) -> None:
-    before = (serial_study.path / StudyFiles.INDEX).read_bytes()
+    before = (serial_study.path / StudyFiles.index.name).read_bytes()
     with pytest.raises(InputError, match="different study"):
         _study(serial_study.path, "som.rows,som.cols=6;9")
     with pytest.raises(InputError, match="different study"):
         _study(serial_study.path, n_seeds=3)
-    assert (serial_study.path / StudyFiles.INDEX).read_bytes() == before
+    assert (serial_study.path / StudyFiles.index.name).read_bytes() == before
 
 
 def test_a_directory_that_is_not_a_study_is_refused(tmp_path: Path) -> None:
@@ -181,7 +182,7 @@ def test_study_runs_every_cell_and_every_run(serial_study: Study) -> None:
         assert rd.count() == runs_per_planner * len(cfg.experiment.planners)
         assert not (cell.path / "rbf_sweep.csv").exists()  # no sweep unless asked
         assert not (cell.path / "report.md").exists()  # no per-run report unless asked
-    index = json.loads((serial_study.path / StudyFiles.INDEX).read_text())
+    index = json.loads((serial_study.path / StudyFiles.index.name).read_text())
     assert sorted(index["cells"]) == sorted(c.key for c in serial_study.cells)
     assert all(v["done"] for v in index["cells"].values())
 
@@ -192,7 +193,7 @@ def test_first_seed_of_an_unchanged_condition_is_the_plain_experiment(
     base = _tiny()
     plain = RunDirectory(tmp_path / "plain", load_config(overrides=[*TINY_OVERRIDES,
                                                                     "som.rows=6", "som.cols=6"]))
-    plain.experiment(executor="serial")
+    plain.experiment(execution=Execution("serial"))
     cell = serial_study.cells[0]
     assert cell.seed == base.seed
     assert _runs(serial_study)[cell.key] == [
@@ -203,7 +204,7 @@ def test_first_seed_of_an_unchanged_condition_is_the_plain_experiment(
 
 def test_second_start_makes_nothing(serial_study: Study) -> None:
     again = Study.open(serial_study.path)
-    assert again.run(executor="serial") == 0
+    assert again.run(execution=Execution("serial")) == 0
     assert again.results() == serial_study.results()
 
 
@@ -272,13 +273,13 @@ def _quick(path: Path) -> Study:
 @pytest.fixture(scope="module")
 def quick_serial(tmp_path_factory: pytest.TempPathFactory) -> Study:
     study = _quick(tmp_path_factory.mktemp("quick") / "serial")
-    assert study.run(executor="serial") == 4
+    assert study.run(execution=Execution("serial")) == 4
     return study
 
 
 def test_processes_give_the_same_results(quick_serial: Study, tmp_path: Path) -> None:
     study = _quick(tmp_path / "processes")
-    assert study.run(executor="processes", workers=2) == 4
+    assert study.run(execution=Execution("processes", 2)) == 4
     assert study.results() == quick_serial.results()
     assert _runs(study) == _runs(quick_serial)
 
@@ -287,7 +288,7 @@ def test_processes_give_the_same_results(quick_serial: Study, tmp_path: Path) ->
 def test_dask_local_cluster_gives_the_same_results(quick_serial: Study, tmp_path: Path) -> None:
     pytest.importorskip("distributed")
     study = _quick(tmp_path / "dask")
-    assert study.run(scheduler="local", workers=2) == 4
+    assert study.run(execution=Execution(scheduler="local", workers=2)) == 4
     assert study.results() == quick_serial.results()
     assert _runs(study) == _runs(quick_serial)
 
@@ -309,7 +310,7 @@ def test_sigkill_midway_then_resume_loses_and_repeats_nothing(tmp_path: Path) ->
     overrides = [*TINY_OVERRIDES, "experiment.runs=5"]  # 30 runs per cell
     base = load_config(overrides=overrides)
     reference = _study(tmp_path / "reference", vary, base=base)
-    assert reference.run(executor="serial") == 6
+    assert reference.run(execution=Execution("serial")) == 6
     target = tmp_path / "killed"
     args = [sys.executable, "-m", "subsymbolic", "study", str(target), "--vary", vary,
             "--seeds", "2", "--executor", "serial"]
@@ -317,7 +318,7 @@ def test_sigkill_midway_then_resume_loses_and_repeats_nothing(tmp_path: Path) ->
         args += ["--set", item]
     child = subprocess.Popen(args, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     deadline = time.monotonic() + 240  # a guard against hanging, not a timing assertion
-    while _done_cells(target / StudyFiles.INDEX) < 1 and child.poll() is None:
+    while _done_cells(target / StudyFiles.index.name) < 1 and child.poll() is None:
         assert time.monotonic() < deadline, "the study finished no cell"
         time.sleep(0.002)
     # cells run in order when serial: kill while the second cell commits its runs
@@ -333,8 +334,8 @@ def test_sigkill_midway_then_resume_loses_and_repeats_nothing(tmp_path: Path) ->
     total = per_cell.tasks * per_cell.runs * len(per_cell.planners)
     partial = [k for k, n in before.items() if 0 < n < total]
     assert partial, f"no cell was killed midway through its runs: {before}"
-    study.run(executor="serial")
-    index = json.loads((target / StudyFiles.INDEX).read_text())["cells"]
+    study.run(execution=Execution("serial"))
+    index = json.loads((target / StudyFiles.index.name).read_text())["cells"]
     for cell in study.cells:
         if cell.key in finished:
             continue  # not touched again
@@ -353,7 +354,7 @@ def test_user_arena_file_and_find_studies(tmp_path: Path) -> None:
     mine.write_text(lab.replace('name = "lab"', 'name = "mine"'))
     base = load_config(overrides=[*TINY_OVERRIDES, f'arena="{mine}"'])
     study = _study(tmp_path / "runs" / "study", "som.rows=6", 1, base)
-    assert study.run(executor="serial") == 1
+    assert study.run(execution=Execution("serial")) == 1
     cell = study.cells[0]
     assert (cell.path / "arena.toml").read_bytes() == mine.read_bytes()
     write_study_report(study)
@@ -389,12 +390,12 @@ def test_user_arena_file_and_find_studies(tmp_path: Path) -> None:
 def test_a_malformed_index_is_refused(tmp_path: Path) -> None:
     target = tmp_path / "study"
     target.mkdir()
-    (target / StudyFiles.INDEX).write_text('{"format": "something else"}')
+    (target / StudyFiles.index.name).write_text('{"format": "something else"}')
     with pytest.raises(InputError, match="not a study index"):
         Study.open(target)
     with pytest.raises(InputError, match="not a study index"):
         _study(target)
-    (target / StudyFiles.INDEX).write_text("{not json")
+    (target / StudyFiles.index.name).write_text("{not json")
     with pytest.raises(InputError):
         Study.open(target)
 

@@ -11,7 +11,7 @@ import threading
 import warnings
 from collections.abc import Callable, Iterator
 from pathlib import Path
-from typing import Annotated, Any, TypeVar
+from typing import TYPE_CHECKING, Annotated, Any, TypeVar
 
 import typer
 from rich.console import Console
@@ -29,6 +29,9 @@ from rich.progress import (
 from rich.text import Text
 
 from subsymbolic.errors import InputError, SubsymbolicError
+
+if TYPE_CHECKING:
+    from subsymbolic.experiment.executors import Execution
 
 # soft_wrap: a long line stays one line when the output is a file or a pipe (logs, grep)
 console = Console(soft_wrap=True)
@@ -116,6 +119,14 @@ ForceOpt = Annotated[
         help="Replace an existing output even if it is not one this program wrote (never a "
         "directory holding other files, a device or the working directory).",
     ),
+]
+#: ``--out`` of the commands that draw one figure (written as a group: PNG, PDF and CSV).
+FigureOutOpt = Annotated[
+    Path, typer.Option("--out", "-o", help="Figure (PNG; PDF and CSV beside).")
+]
+#: ``--out`` of the commands that write a dataset.
+DatasetOutOpt = Annotated[
+    Path, typer.Option("--out", "-o", help="Dataset file to write (.npz).")
 ]
 
 #: The one line printed when Ctrl-C stops a resumable command.
@@ -332,6 +343,12 @@ def print_smoke_note(config: Any, command: str) -> None:
 MAX_SEED = 2**128 - 1
 
 
+#: ``--seed`` of the commands that take the root seed (checked with :func:`check_seed`).
+RootSeedOpt = Annotated[
+    int | None, typer.Option(help="Root seed, non-negative (default: the config's).")
+]
+
+
 def check_seed(value: int | None, option: str = "--seed") -> int | None:
     """Refuse a negative or absurdly large seed with one line naming ``option``.
 
@@ -385,6 +402,24 @@ SchedulerOpt = Annotated[
     str | None,
     typer.Option(help="Dask scheduler address (tcp://host:8786), or 'local' for a LocalCluster."),
 ]
+
+
+def execution_options(
+    executor: str | None, workers: int | None, scheduler: str | None = None
+) -> Execution:
+    """The :class:`~subsymbolic.experiment.executors.Execution` of ``--executor``,
+    ``--workers`` and ``--scheduler``, built before any work: a bad value is one line and exit
+    code 2 at once (``--workers`` also within :func:`check_count`'s bounds).
+
+    Examples
+    --------
+    >>> execution_options("serial", 2).name
+    'serial'
+    """
+    from subsymbolic.experiment.executors import Execution
+
+    check_count(workers, "--workers")
+    return Execution(executor, workers, scheduler)  # type: ignore[arg-type]  # checked there
 
 
 class _PhaseLines(Progress):

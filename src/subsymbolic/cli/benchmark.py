@@ -8,7 +8,15 @@ from typing import Annotated
 
 import typer
 
-from subsymbolic.cli._common import SetOpt, check_count, check_seed, command, err_console, say
+from subsymbolic.cli._common import (
+    SetOpt,
+    check_count,
+    check_seed,
+    command,
+    err_console,
+    execution_options,
+    say,
+)
 from subsymbolic.cli.env import ActionsOpt, EnvArgOpt, ObsKeyOpt, WrapperOpt, env_spec
 from subsymbolic.errors import InputError
 
@@ -80,9 +88,9 @@ def benchmark(
     from subsymbolic.studies.benchmark_page import write_benchmark_page
 
     check_seed(seed)
-    for value, option in ((episodes, "--episodes"), (explore_steps, "--explore-steps"),
-                          (workers, "--workers")):
+    for value, option in ((episodes, "--episodes"), (explore_steps, "--explore-steps")):
         check_count(value, option)
+    execution = execution_options(executor, workers)  # before any work
     if (builtin is None) == (env is None):
         raise InputError("give --builtin NAME or --env ID (one of them)", "--env")
     if success is not None and success not in SUCCESS_RULES:
@@ -160,8 +168,7 @@ def benchmark(
                               highlight=False)
         last[0] = phase
 
-    result = run_benchmark(spec, out, executor=executor, workers=workers,
-                           progress=progress)
+    result = run_benchmark(spec, out, execution=execution, progress=progress)
     seconds = time.monotonic() - started
     md, html = write_benchmark_page(spec, result, out, seconds)
     from subsymbolic.studies.benchmark_page import benchmark_rows

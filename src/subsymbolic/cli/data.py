@@ -13,7 +13,11 @@ from typing import TYPE_CHECKING, Annotated, Any
 import typer
 
 from subsymbolic.cli._common import (
+    ConfigOpt,
+    DatasetOutOpt,
     ForceOpt,
+    RootSeedOpt,
+    SetOpt,
     check_count,
     check_seed,
     command,
@@ -75,7 +79,7 @@ dataset_app = typer.Typer(
 
 
 def explore(
-    out: Annotated[Path, typer.Option("--out", "-o", help="Dataset file to write (.npz).")],
+    out: DatasetOutOpt,
     arena: Annotated[
         str | None,
         typer.Option(help="Arena name or TOML file (default: the config's, 'lab')."),
@@ -84,17 +88,9 @@ def explore(
         int | None,
         typer.Option(help="Number of random actions (default: the config's, 2823)."),
     ] = None,
-    seed: Annotated[
-        int | None, typer.Option(help="Root seed, non-negative (default: the config's).")
-    ] = None,
-    config: Annotated[
-        Path | None,
-        typer.Option("--config", "-c", help="A TOML configuration (defaults: the paper's)."),
-    ] = None,
-    set_: Annotated[
-        list[str] | None,
-        typer.Option("--set", help="Override a configuration value: section.key=value."),
-    ] = None,
+    seed: RootSeedOpt = None,
+    config: ConfigOpt = None,
+    set_: SetOpt = None,
     force: ForceOpt = False,
     env: EnvOpt = None,
     env_arg: EnvArgOpt = None,
@@ -162,7 +158,7 @@ def explore(
 
 def import_log(
     log: Annotated[Path, typer.Argument(help="CSV log of a real robot.")],
-    out: Annotated[Path, typer.Option("--out", "-o", help="Dataset file to write (.npz).")],
+    out: DatasetOutOpt,
     max_range_m: Annotated[
         float | None, typer.Option("--max-range-m", help="Clip ranges above this (metres).")
     ] = None,

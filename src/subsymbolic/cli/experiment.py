@@ -21,6 +21,7 @@ from subsymbolic.cli._common import (
     check_count,
     command,
     console,
+    execution_options,
     print_smoke_note,
     progress_bars,
 )
@@ -28,6 +29,7 @@ from subsymbolic.errors import InputError
 
 if TYPE_CHECKING:
     from subsymbolic.config import ExperimentConfig
+    from subsymbolic.experiment.executors import Execution
     from subsymbolic.experiment.rundir import RunDirFiles
     from subsymbolic.experiment.store import ResultsStore
 from subsymbolic.presets import EXPLORATIONS, QUICK_EXPLORATIONS
@@ -140,9 +142,7 @@ def _run_phases(
     config: Path | None,
     set_: list[str] | None,
     *,
-    executor: str | None,
-    workers: int | None,
-    scheduler: str | None,
+    execution: Execution,
     quick: bool = False,
     sweep: bool = False,
     report: bool = False,
@@ -153,11 +153,8 @@ def _run_phases(
     from subsymbolic.pipeline import PhaseProgress
     from subsymbolic.presets import QUICK_SWEEP_SIZES, SWEEP_SIZES
     from subsymbolic.studies.reproduction import Reproduction
-    from subsymbolic.studies.study import check_executor
 
-    check_count(workers, "--workers")
     check_count(explorations, "--seeds")
-    check_executor(executor, scheduler)  # the scheduler's address too, before any work
     t0 = time.perf_counter()
     cfg_now = _resolve(config, set_, quick)
     check_run_directory(run_dir)
@@ -197,16 +194,14 @@ def _run_phases(
             return update
 
         sweep_bar = _phase_bar(progress, "rbf sweep")
-        experiment_bar = _ExperimentBar(progress, scheduler)
+        experiment_bar = _ExperimentBar(progress, execution.scheduler)
         explorations_bar = _phase_bar(progress, "explorations")
         report_bar = _ReportBar(progress)
         made = reproduction.run(
             explorations_progress=explorations_bar,
             sweep_sizes=(QUICK_SWEEP_SIZES if quick else SWEEP_SIZES) if sweep else None,
             report=report,
-            executor=executor,  # type: ignore[arg-type]
-            workers=workers,
-            scheduler=scheduler,
+            execution=execution,
             progress=PhaseProgress(
                 explore=explore_bar,
                 train=train_stage,
@@ -276,15 +271,14 @@ def reproduce(
     directory made with another configuration is refused, naming the keys that differ; with
     --extend a larger experiment of the same settings (more runs, tasks or planners) keeps it.
     """
+    execution = execution_options(executor, workers, scheduler)  # before any work
     _run_phases(
         out,
         config,
         set_,
         quick=quick,
         sweep=sweep,
-        executor=executor,
-        workers=workers,
-        scheduler=scheduler,
+        execution=execution,
         report=True,
         extend=extend,
         explorations=seeds if seeds is not None else (
@@ -307,8 +301,8 @@ def experiment(
     A directory made with another configuration is refused, naming the keys that differ; with
     --extend a larger experiment of the same settings (more runs, tasks or planners) keeps it.
     """
-    _run_phases(run_dir, config, set_, executor=executor, workers=workers, scheduler=scheduler,
-                extend=extend)
+    execution = execution_options(executor, workers, scheduler)  # before any work
+    _run_phases(run_dir, config, set_, execution=execution, extend=extend)
 
 
 def report(

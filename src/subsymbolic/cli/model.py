@@ -11,8 +11,10 @@ from rich.table import Table
 
 from subsymbolic.cli._common import (
     ConfigOpt,
+    FigureOutOpt,
     ForceOpt,
     ModelDirArg,
+    RootSeedOpt,
     SetOpt,
     check_seed,
     command,
@@ -71,7 +73,7 @@ def train(
     out: Annotated[Path, typer.Option("--out", "-o", help="Model directory to write.")],
     config: ConfigOpt = None,
     set_: SetOpt = None,
-    seed: Annotated[int | None, typer.Option(help="Root seed (default: the config's).")] = None,
+    seed: RootSeedOpt = None,
     no_rbf: Annotated[bool, typer.Option("--no-rbf", help="Skip the RBF networks.")] = False,
     force: ForceOpt = False,
     env: EnvOpt = None,
@@ -236,7 +238,7 @@ def plan(
 
 def map_show(
     model_dir: ModelDirArg,
-    out: Annotated[Path, typer.Option("--out", "-o", help="Figure to write (PNG; PDF beside).")],
+    out: FigureOutOpt,
     force: ForceOpt = False,
 ) -> None:
     """Draw the map's U-matrix with one unit's action-links and per-unit link counts; every

@@ -2,13 +2,13 @@
 
 from __future__ import annotations
 
-from pathlib import Path
 from typing import Annotated
 
 import typer
 from rich.markup import escape
 
 from subsymbolic.cli._common import (
+    FigureOutOpt,
     ForceOpt,
     ModelDirArg,
     check_seed,
@@ -43,7 +43,7 @@ def _parse_sizes(text: str) -> tuple[int, ...]:
 
 def sweep(
     model_dir: ModelDirArg,
-    out: Annotated[Path, typer.Option("--out", "-o", help="Figure (PNG; PDF and CSV beside).")],
+    out: FigureOutOpt,
     sizes: Annotated[str, typer.Option(help="Hidden-unit counts to try.")] = DEFAULT_SIZES,
     seed: Annotated[int | None, typer.Option(help="Seed (default: the model's).")] = None,
     force: ForceOpt = False,
@@ -74,7 +74,7 @@ def sweep(
 
 def curves(
     model_dir: ModelDirArg,
-    out: Annotated[Path, typer.Option("--out", "-o", help="Figure (PNG; PDF and CSV beside).")],
+    out: FigureOutOpt,
     force: ForceOpt = False,
 ) -> None:
     """Fig. 7: training and validation RMS against iteration, one panel per action."""

@@ -20,6 +20,7 @@ from subsymbolic.cli._common import (
     check_seed,
     command,
     console,
+    execution_options,
     print_smoke_note,
     progress_bar,
     progress_bars,
@@ -80,13 +81,12 @@ def study(
     Without --vary: the base configuration alone, at every seed.
     """
     from subsymbolic.presets import QUICK_SWEEP_SIZES, SWEEP_SIZES
-    from subsymbolic.studies.study import Study, check_executor
+    from subsymbolic.studies.study import Study
 
     t0 = time.perf_counter()
     check_count(seeds, "--seeds")
     check_seed(seed)
-    check_count(workers, "--workers")
-    check_executor(executor, scheduler)
+    execution = execution_options(executor, workers, scheduler)  # before any work
     design_given = (
         quick
         or bool(vary)
@@ -114,9 +114,7 @@ def study(
     )
     with progress_bars() as progress:
         made = the_study.run(
-            executor=executor,  # type: ignore[arg-type]
-            workers=workers,
-            scheduler=scheduler,
+            execution=execution,
             progress=progress_bar(progress, "cells", n_cells),
             sweep_sizes=(QUICK_SWEEP_SIZES if quick else SWEEP_SIZES) if sweep else None,
             reports=reports,
@@ -186,7 +184,6 @@ def hypothesis(
     from subsymbolic.errors import InputError
     from subsymbolic.experiment.study_files import StudyFiles
     from subsymbolic.studies.hypothesis import open_or_prepare, write_hypothesis_report
-    from subsymbolic.studies.study import check_executor
 
     if path is not None and out is not None and path != out:
         raise InputError(f"the study directory is given twice ({path} and {out}): give PATH "
@@ -195,8 +192,7 @@ def hypothesis(
     t0 = time.perf_counter()
     check_count(seeds, "--seeds")
     check_seed(seed)
-    check_count(workers, "--workers")
-    check_executor(executor, scheduler)  # the scheduler's address too, before any work
+    execution = execution_options(executor, workers, scheduler)  # before any work
     design_given = any(
         v not in (None, False, []) for v in (seeds, seed, config, set_, quick, paper_sizes)
     )
@@ -223,9 +219,7 @@ def hypothesis(
     )
     with progress_bars() as progress:
         made = study.run(
-            executor=executor,  # type: ignore[arg-type]
-            workers=workers,
-            scheduler=scheduler,
+            execution=execution,
             progress=progress_bar(progress, "cells", len(study.cells)),
             reports=reports,
         )

@@ -3,7 +3,8 @@
 * :mod:`~subsymbolic.experiment.specs` — :class:`RunSpec` and the order of runs.
 * :mod:`~subsymbolic.experiment.tasks` — the experiment's tasks (drawn, or given as poses).
 * :mod:`~subsymbolic.experiment.runner` — one run in a worker: :class:`RunContext`.
-* :mod:`~subsymbolic.experiment.executors` — :func:`run_all` (serial, local processes, Dask).
+* :mod:`~subsymbolic.experiment.executors` — :func:`run_all` (serial, local processes, Dask),
+  where runs run: :class:`Execution`.
 * :mod:`~subsymbolic.experiment.schema` — the run schema, from :class:`RunRecord`.
 * :mod:`~subsymbolic.experiment.store` — :class:`ResultsStore` (SQLite).
 * :mod:`~subsymbolic.experiment.lock` — the run directory's lock.
@@ -19,7 +20,7 @@
 * :mod:`~subsymbolic.experiment.hypothesis` — the paper's hypothesis: arena x perception.
 """
 
-from subsymbolic.experiment.executors import RunFailedError, run_all, run_pending
+from subsymbolic.experiment.executors import Execution, RunFailedError, run_all, run_pending
 from subsymbolic.experiment.specs import RunSpec, experiment_specs, pending_specs
 from subsymbolic.experiment.stats import (
     PAPER_ACTIONS,
@@ -42,6 +43,7 @@ __all__ = [
     "PAPER_ACTIONS",
     "PAPER_FAILURE_RATE",
     "DuplicateRunError",
+    "Execution",
     "ResultsStore",
     "RunDirLock",
     "RunFailedError",

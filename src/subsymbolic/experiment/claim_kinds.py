@@ -32,7 +32,12 @@ from subsymbolic.experiment.judge import (
     spread_ordering,
 )
 from subsymbolic.experiment.significance import holm, mann_whitney, t_power, welch, welch_tost
-from subsymbolic.experiment.stats import PAPER_FAILURE_RATE, Result, wilson_interval
+from subsymbolic.experiment.stats import (
+    PAPER_FAILURE_RATE,
+    Result,
+    success_actions,
+    wilson_interval,
+)
 from subsymbolic.experiment.success import Reading
 
 __all__ = [
@@ -125,7 +130,7 @@ def _rate(ctx: ClaimContext) -> Callable[[list[Result]], float]:
 
 
 def _succ(ctx: ClaimContext, runs: Sequence[Result]) -> np.ndarray:
-    return np.array([float(r["actions"]) for r in runs if ctx.reading.success(r)], dtype=float)
+    return success_actions(runs, ctx.reading)
 
 
 def _mean(ctx: ClaimContext) -> Callable[[list[Result]], float]:

@@ -13,7 +13,7 @@ from __future__ import annotations
 
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, NamedTuple
 
 from subsymbolic.experiment.claim_kinds import (
     CONVERGENCE_FROM,
@@ -36,8 +36,8 @@ from subsymbolic.experiment.stats import (
     PAPER_ACTIONS,
     PAPER_ALPHA,
     PAPER_FAILURE_RATE,
+    ReadingTable,
     Result,
-    RowTable,
     check_grid,
 )
 from subsymbolic.experiment.success import GOAL_UNIT, Reading
@@ -70,7 +70,7 @@ class ClaimRow:
     explorations: int
 
 
-class ClaimTable(RowTable[ClaimRow]):
+class ClaimTable(ReadingTable[ClaimRow]):
     """ "Did it reproduce?": the paper's claims with our verdicts under one reading.
 
     ``rule`` is :data:`CLAIM_RULE` (print it under the table); ``seeds`` the explorations.
@@ -84,8 +84,7 @@ class ClaimTable(RowTable[ClaimRow]):
         reading: Reading,
         seeds: Sequence[Any],
     ) -> None:
-        super().__init__(rows, planners, n_tasks)
-        self.reading = reading
+        super().__init__(rows, planners, n_tasks, reading)
         self.seeds = tuple(seeds)
         self.rule = CLAIM_RULE
 
@@ -138,47 +137,107 @@ def _text(words: str) -> Callable[[int], str]:
     return lambda _n: words
 
 
-_FAIL = "failure rate: Fisher per task, CMH pooled"
-_ACTS = "actions: Mann-Whitney, failures ranked last, per task and summed"
-_SPREAD = "SD of actions (complete runs): Brown-Forsythe per task, stratified rank test pooled"
+class _Ordered(NamedTuple):
+    """What an ordering claim orders (failures, actions, spread of actions): its statistic, the
+    paper's values it is checked on (Table 1's ``rate``, Table 2's ``mean`` or ``sd``) and the
+    claim engine's ordering (:func:`~subsymbolic.experiment.claim_kinds.orderings`) of "``a``
+    less than ``b``"."""
+
+    statistic: str
+    paper: str
+    less: str
+
+
+_ORDERED = {
+    "failures": _Ordered("failure rate: Fisher per task, CMH pooled", "rate", "less"),
+    "actions": _Ordered(
+        "actions: Mann-Whitney, failures ranked last, per task and summed", "mean", "fewer"
+    ),
+    "spread": _Ordered(
+        "SD of actions (complete runs): Brown-Forsythe per task, stratified rank test pooled",
+        "sd",
+        "spread",
+    ),
+}
+
+
+def _ordering_claim(
+    key: str,
+    claim: str,
+    source: str,
+    quantifier: str,
+    kind: str,
+    direction: str,
+    pairs: Sequence[tuple[str, str]],
+    *,
+    ties_ok: bool = False,
+    paper_ties_ok: bool | None = None,
+) -> _Claim:
+    """The claim that for each pair ``(a, b)`` ``a`` has ``direction`` (``more`` or ``less``)
+    ``kind`` (:data:`_ORDERED`: failures, actions, spread of actions) than ``b``, stated once:
+    the paper's check (in how many tasks its values show every pair so) and the judged
+    orderings both follow from it.
+
+    ``ties_ok``: a tie is consistent with the claim ("fails most", "the fewest actions"), in
+    the judged strata and in the paper's values; ``paper_ties_ok`` sets the latter alone.
+    """
+    statistic, what, less = _ORDERED[kind]
+    if direction not in ("more", "less"):
+        raise ValueError(f"direction must be 'more' or 'less', got {direction!r}")
+    planners = list(dict.fromkeys(p for pair in pairs for p in pair))
+    lesser = [(b, a) if direction == "more" else (a, b) for a, b in pairs]
+    ties = ties_ok if paper_ties_ok is None else paper_ties_ok
+
+    def shown(*values: float) -> bool:
+        v = dict(zip(planners, values, strict=True))
+        return all(v[lo] <= v[hi] if ties else v[lo] < v[hi] for lo, hi in lesser)
+
+    if kind == "failures":  # the engine orders failures both ways, actions and spreads one way
+        judged = orderings(direction, pairs, quantifier, ties_ok)
+    else:
+        judged = orderings(less, lesser, quantifier, ties_ok)
+    return _Claim(key, claim, source, quantifier, statistic, _paper(planners, what, shown), judged)
+
+
 ORIG, NB, RBF = "original", "neighbourhood", "rbf"
 
 CLAIMS: tuple[_Claim, ...] = (
-    _Claim(
+    _ordering_claim(
         "original_fails_most",
         "The original planner fails most, in all cases",
         "§4.3",
         "every",
-        _FAIL,
-        _paper([ORIG, NB, RBF], "rate", lambda o, n, r: o >= n and o >= r),
-        orderings("more", [(ORIG, NB), (ORIG, RBF)], "every", ties_ok=True),
+        "failures",
+        "more",
+        [(ORIG, NB), (ORIG, RBF)],
+        ties_ok=True,
     ),
-    _Claim(
+    _ordering_claim(
         "neighbourhood_fails_less",
         "The neighbourhood planner fails far less than the original",
         "§4.3, §5",
         "overall",
-        _FAIL,
-        _paper([NB, ORIG], "rate", lambda n, o: n < o),
-        orderings("less", [(NB, ORIG)], "overall"),
+        "failures",
+        "less",
+        [(NB, ORIG)],
     ),
-    _Claim(
+    _ordering_claim(
         "rbf_fails_less",
         "The RBF planner fails less than the original in most cases",
         "§4.3, §5",
         "most",
-        _FAIL,
-        _paper([RBF, ORIG], "rate", lambda r, o: r < o),
-        orderings("less", [(RBF, ORIG)], "most"),
+        "failures",
+        "less",
+        [(RBF, ORIG)],
     ),
-    _Claim(
+    _ordering_claim(
         "rbf_fails_more_than_neighbourhood",
         "The RBF planner tends to fail more than the neighbourhood planner",
         "§4.3",
         "most",
-        _FAIL,
-        _paper([RBF, NB], "rate", lambda r, n: r > n),
-        orderings("more", [(RBF, NB)], "most"),
+        "failures",
+        "more",
+        [(RBF, NB)],
     ),
     _Claim(
         "neighbourhood_failures_timeouts",
@@ -198,68 +257,71 @@ CLAIMS: tuple[_Claim, ...] = (
         _text("all (text)"),
         causes(ORIG, "no-plan", "no-plan stops"),
     ),
-    _Claim(
+    _ordering_claim(
         "original_fewest_actions",
         "The original planner takes the fewest actions, in all cases",
         "§4.3, Table 2",
         "every",
-        _ACTS,
-        _paper([ORIG, NB, RBF], "mean", lambda o, n, r: o <= n and o <= r),
-        orderings("fewer", [(ORIG, NB), (ORIG, RBF)], "every", ties_ok=True),
+        "actions",
+        "less",
+        [(ORIG, NB), (ORIG, RBF)],
+        ties_ok=True,
     ),
-    _Claim(
+    _ordering_claim(
         "original_sd_small",
         "The original planner's SD of actions is relatively small",
         "§4.3, Table 2",
         "overall",
-        _SPREAD,
-        _paper([ORIG, NB, RBF], "sd", lambda o, n, r: o < n and o < r),
-        orderings("spread", [(ORIG, NB), (ORIG, RBF)], "overall"),
+        "spread",
+        "less",
+        [(ORIG, NB), (ORIG, RBF)],
     ),
-    _Claim(
+    _ordering_claim(
         "neighbourhood_most_actions",
         "The neighbourhood planner takes the most actions, in all cases",
         "§4.3, Table 2",
         "every",
-        _ACTS,
-        _paper([NB, ORIG, RBF], "mean", lambda n, o, r: n >= o and n >= r),
-        orderings("fewer", [(ORIG, NB), (RBF, NB)], "every", ties_ok=True),
+        "actions",
+        "more",
+        [(NB, ORIG), (NB, RBF)],
+        ties_ok=True,
     ),
-    _Claim(
+    _ordering_claim(
         "neighbourhood_sd_large",
         "The neighbourhood planner's SD of actions is large",
         "§4.3, Table 2",
         "overall",
-        _SPREAD,
-        _paper([NB, ORIG, RBF], "sd", lambda n, o, r: n > o and n > r),
-        orderings("spread", [(ORIG, NB), (RBF, NB)], "overall"),
+        "spread",
+        "more",
+        [(NB, ORIG), (NB, RBF)],
     ),
-    _Claim(
+    _ordering_claim(
         "rbf_actions_between",
         "The RBF planner's actions lie between the other two planners'",
         "§4.3, Table 2",
         "overall",
-        _ACTS,
-        _paper([ORIG, RBF, NB], "mean", lambda o, r, n: o <= r <= n),
-        orderings("fewer", [(ORIG, RBF), (RBF, NB)], "overall"),
+        "actions",
+        "less",
+        [(ORIG, RBF), (RBF, NB)],
+        paper_ties_ok=True,  # "between" the paper's values reads inclusive (task 3 ties at 9.7)
     ),
-    _Claim(
+    _ordering_claim(
         "rbf_fewer_actions_than_neighbourhood",
         "The RBF planner tends to take (much) fewer actions than the neighbourhood planner",
         "§4.3",
         "most",
-        _ACTS,
-        _paper([RBF, NB], "mean", lambda r, n: r < n),
-        orderings("fewer", [(RBF, NB)], "most"),
+        "actions",
+        "less",
+        [(RBF, NB)],
     ),
-    _Claim(
+    _ordering_claim(
         "rbf_sd_smaller",
         "The RBF planner's SD of actions is much smaller than the neighbourhood planner's",
         "§4.3, Table 2",
         "overall",
-        _SPREAD,
-        _paper([RBF, NB], "sd", lambda r, n: r < n),
-        orderings("spread", [(RBF, NB)], "overall"),
+        "spread",
+        "less",
+        [(RBF, NB)],
     ),
     _Claim(
         "no_significant_difference",

@@ -1,8 +1,9 @@
 """Run many experimental runs: serially, on local processes, or on a Dask cluster.
 
 :func:`run_all` takes a run function ``fn(payload, spec) -> dict``, a payload (everything the runs
-share: configuration, trained models, tasks) and the :class:`~subsymbolic.experiment.specs.RunSpec`
-of each run, and yields ``(spec, result)`` pairs as runs finish. The payload is sent to every
+share: configuration, trained models, tasks), the :class:`~subsymbolic.experiment.specs.RunSpec`
+of each run and where to run them (an :class:`Execution`: the executor, its workers, a Dask
+scheduler), and yields ``(spec, result)`` pairs as runs finish. The payload is sent to every
 worker once, not with every run. What a run computes depends on the payload and its spec only
 (its random numbers come from :meth:`RunSpec.seed_sequence`), so the three executors give identical
 results, in whatever order runs finish.
@@ -42,6 +43,7 @@ from collections import Counter, deque
 from collections.abc import Callable, Generator, Sequence
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
+from dataclasses import dataclass
 from multiprocessing.reduction import ForkingPickler
 from typing import TYPE_CHECKING, Any, Literal
 
@@ -116,6 +118,85 @@ def _checked(result: Any, spec: RunSpec) -> dict[str, Any]:
     return result
 
 
+# -- where runs run -------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class Execution:
+    """Where the runs run and how many at once: the executor, its workers, a Dask scheduler.
+
+    Checked on construction, before any work or connection, so a command refuses a bad
+    ``--executor``, ``--workers`` or ``--scheduler`` at once (an :class:`InputError` naming the
+    option). Every layer that runs runs (:func:`run_all`, the experiment, the pipeline, the
+    studies) takes one.
+
+    Parameters
+    ----------
+    executor
+        ``"serial"`` (in this process), ``"processes"`` (local worker processes) or ``"dask"``.
+        Default: ``"dask"`` when ``scheduler`` is given, else ``"processes"`` (:attr:`name`).
+    workers
+        Local worker processes (``"processes"``, and ``"dask"`` with ``scheduler="local"``), at
+        least 1; default: the free CPU cores (:func:`subsymbolic.cores.worker_budget`). Ignored
+        for a remote scheduler.
+    scheduler
+        ``"tcp://host:8786"``-style address of a running Dask scheduler
+        (:func:`check_scheduler`), or ``"local"`` for a ``LocalCluster`` of ``workers``
+        single-threaded processes.
+
+    Raises
+    ------
+    InputError
+        Workers that are not a positive integer, an unknown executor, a scheduler with a
+        non-Dask executor, or a scheduler that is not an address.
+
+    Examples
+    --------
+    >>> Execution().name, Execution(scheduler="local").name, Execution("serial").name
+    ('processes', 'dask', 'serial')
+    >>> Execution("serial", scheduler="local")
+    Traceback (most recent call last):
+    ...
+    subsymbolic.errors.InputError: --scheduler: a Dask scheduler was given, but the executor is \
+'serial'
+    """
+
+    executor: ExecutorName | None = None
+    workers: int | None = None
+    scheduler: str | None = None
+
+    def __post_init__(self) -> None:
+        workers = self.workers
+        if workers is not None and (
+            isinstance(workers, bool) or not isinstance(workers, int) or workers < 1
+        ):
+            raise InputError(f"workers must be a positive integer, got {workers!r}", "--workers")
+        if self.executor is not None and self.executor not in EXECUTORS:
+            raise InputError(
+                f"unknown executor {self.executor!r}; choose one of {EXECUTORS}", "--executor"
+            )
+        if self.scheduler is not None and self.executor not in (None, "dask"):
+            raise InputError(
+                f"a Dask scheduler was given, but the executor is {self.executor!r}",
+                "--scheduler",
+            )
+        if self.scheduler is not None:
+            check_scheduler(self.scheduler)
+
+    @property
+    def name(self) -> ExecutorName:
+        """The executor that runs: the one given, else ``"dask"`` with a scheduler, else
+        ``"processes"``."""
+        if self.executor is not None:
+            return self.executor
+        return "dask" if self.scheduler is not None else "processes"
+
+    @property
+    def address(self) -> str:
+        """The Dask scheduler's address as checked (stripped), or ``"local"`` without one."""
+        return "local" if self.scheduler is None else check_scheduler(self.scheduler)
+
+
 # -- the public entry point -----------------------------------------------------------------------
 
 
@@ -124,9 +205,7 @@ def run_all(
     payload: Any,
     specs: Sequence[RunSpec],
     *,
-    executor: ExecutorName | None = None,
-    workers: int | None = None,
-    scheduler: str | None = None,
+    execution: Execution | None = None,
     retries: int = 2,
     progress: Progress | None = None,
     timeout_s: float = 10.0,
@@ -142,16 +221,9 @@ def run_all(
         What every run needs; pickled once and sent once to each worker.
     specs
         The runs, distinct. Results come in completion order (in spec order when serial).
-    executor
-        ``"serial"`` (in this process), ``"processes"`` (local worker processes) or ``"dask"``.
-        Default: ``"dask"`` when ``scheduler`` is given, else ``"processes"``.
-    workers
-        Local worker processes (``"processes"``, and ``"dask"`` with ``scheduler="local"``);
-        default: the free CPU cores (:func:`subsymbolic.cores.worker_budget`). Ignored for a
-        remote scheduler.
-    scheduler
-        ``"tcp://host:8786"``-style address of a running Dask scheduler, or ``"local"`` for a
-        ``LocalCluster`` of ``workers`` single-threaded processes.
+    execution
+        Where the runs run (:class:`Execution`); default ``Execution()``: local worker
+        processes, one per free core.
     retries
         How many times a failing run is tried again before :class:`RunFailedError`.
     progress
@@ -169,8 +241,9 @@ def run_all(
     Raises
     ------
     InputError
-        Unknown executor, a scheduler with a non-Dask executor, Dask not installed, or a
-        scheduler that cannot be reached within ``timeout_s`` (raised on first iteration).
+        Dask not installed, or a scheduler that cannot be reached within ``timeout_s`` (raised
+        on first iteration); a bad executor, workers or scheduler is refused by
+        :class:`Execution` itself.
     RunFailedError
         A run still failed after ``retries`` retries.
     ValueError
@@ -182,7 +255,7 @@ def run_all(
     >>> from subsymbolic.experiment.specs import experiment_specs
     >>> def fn(payload, spec):  # in real use a top-level function of a module
     ...     return {"key": spec.key, "x": payload * spec.run}
-    >>> out = run_all(fn, 10, experiment_specs(1, 2, ("rbf",)), executor="serial")
+    >>> out = run_all(fn, 10, experiment_specs(1, 2, ("rbf",)), execution=Execution("serial"))
     >>> [r["x"] for _, r in out]
     [10, 20]
     """
@@ -191,24 +264,14 @@ def run_all(
         raise ValueError("specs must be distinct")
     if isinstance(retries, bool) or not isinstance(retries, int) or retries < 0:
         raise ValueError(f"retries must be a non-negative integer, got {retries!r}")
-    if workers is not None and (
-        isinstance(workers, bool) or not isinstance(workers, int) or workers < 1
-    ):
-        raise InputError(f"workers must be a positive integer, got {workers!r}", "--workers")
     if not timeout_s > 0:
         raise ValueError(f"timeout_s must be positive, got {timeout_s!r}")
-    if executor is None:
-        executor = "dask" if scheduler is not None else "processes"
-    if executor not in EXECUTORS:
-        raise InputError(f"unknown executor {executor!r}; choose one of {EXECUTORS}", "--executor")
-    if scheduler is not None and executor != "dask":
-        raise InputError(
-            f"a Dask scheduler was given, but the executor is {executor!r}", "--scheduler"
-        )
-    if executor == "dask":
-        address = "local" if scheduler is None else check_scheduler(scheduler)
+    execution = Execution() if execution is None else execution
+    workers = execution.workers
+    if execution.name == "dask":
+        address = execution.address
         return _run_dask(fn, payload, specs, workers, address, retries, progress, timeout_s)
-    if executor == "processes":
+    if execution.name == "processes":
         return _run_processes(fn, payload, specs, workers, retries, progress)
     return _run_serial(fn, payload, specs, retries, progress)
 
@@ -300,7 +363,7 @@ def run_pending(
     store
         The results store to skip completed runs from and to commit to.
     **kwargs
-        Passed on to :func:`run_all` (``executor``, ``workers``, ``scheduler``, ...).
+        Passed on to :func:`run_all` (``execution``, ``retries``, ...).
 
     Returns
     -------
@@ -313,7 +376,7 @@ def run_pending(
     >>> from subsymbolic.experiment.store import ResultsStore
     >>> from subsymbolic.experiment.specs import experiment_specs
     >>> store = ResultsStore(tempfile.mkdtemp(), fingerprint="f")
-    >>> run_pending(lambda p, s: {}, None, [], store, executor="serial")
+    >>> run_pending(lambda p, s: {}, None, [], store, execution=Execution("serial"))
     0
     """
     todo = pending_specs(specs, store.completed_keys())

@@ -10,7 +10,6 @@ that gathers the runs is :mod:`subsymbolic.studies.hypothesis`; the page is
 from __future__ import annotations
 
 import math
-import warnings
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import asdict, dataclass
 from typing import Any, Final
@@ -31,7 +30,7 @@ from subsymbolic.experiment.judge import (
     rate_ordering,
     stratify,
 )
-from subsymbolic.experiment.stats import Result
+from subsymbolic.experiment.stats import Result, fisher_test, success_actions, welch_test
 from subsymbolic.experiment.success import arrival_reading, arrived
 
 __all__ = [
@@ -114,7 +113,9 @@ class Comparison:
 
 
 def complete_actions(runs: Sequence[Mapping[str, Any]]) -> np.ndarray:
-    return np.array([float(r["actions"]) for r in runs if r["complete"]], dtype=float)
+    """The actions of the complete runs (:func:`~subsymbolic.experiment.stats.success_actions`
+    under the paper's reading)."""
+    return success_actions(runs)
 
 
 def _far_pct(runs: Sequence[dict[str, Any]], far_m: float) -> float:
@@ -138,24 +139,16 @@ def compare(
 ) -> Comparison:
     """RBF against neighbourhood over ``runs`` (every run of one condition, all seeds).
 
-    Failures: two-sided Fisher exact test; actions of complete runs: Welch t-test; aliasing:
-    complete runs that ended farther than ``far_from_goal_m`` from the goal, in percent.
+    Failures: two-sided Fisher exact test (:func:`~subsymbolic.experiment.stats.fisher_test`);
+    actions of complete runs: Welch t-test (:func:`~subsymbolic.experiment.stats.welch_test`);
+    aliasing: complete runs that ended farther than ``far_from_goal_m`` from the goal, in
+    percent.
     """
     rbf = [r for r in runs if r["planner"] == RBF]
     nb = [r for r in runs if r["planner"] == NEIGHBOURHOOD]
-    fr = sum(1 for r in rbf if not r["complete"])
-    fn = sum(1 for r in nb if not r["complete"])
-    odds = p_f = math.nan
-    if rbf and nb:
-        res = sps.fisher_exact([[fr, len(rbf) - fr], [fn, len(nb) - fn]])
-        odds, p_f = float(res[0]), float(res[1])
+    fr, fn, odds, p_f = fisher_test(rbf, nb)
     xa, xb = complete_actions(rbf), complete_actions(nb)
-    t = p_w = math.nan
-    if xa.size >= 2 and xb.size >= 2 and (xa.var() > 0 or xb.var() > 0):
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore", RuntimeWarning)
-            res_w = sps.ttest_ind(xa, xb, equal_var=False)
-        t, p_w = float(res_w.statistic), float(res_w.pvalue)
+    t, p_w = welch_test(xa, xb)
     ma = float(xa.mean()) if xa.size else math.nan
     mb = float(xb.mean()) if xb.size else math.nan
     far_m = far_from_goal_m

@@ -13,7 +13,7 @@ same functions.
 from __future__ import annotations
 
 import math
-from collections.abc import Iterable, Mapping, Sequence
+from collections.abc import Iterable, Iterator, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -22,10 +22,11 @@ import numpy as np
 from subsymbolic.experiment.significance import (
     brown_forsythe,
     cmh_test,
+    fisher_exact,
     mann_whitney,
     stratified_mann_whitney,
 )
-from subsymbolic.experiment.stats import PAPER_ALPHA, Result, check_grid
+from subsymbolic.experiment.stats import PAPER_ALPHA, Result, check_grid, success_actions
 from subsymbolic.experiment.success import GOAL_UNIT, Reading
 
 __all__ = [
@@ -115,6 +116,24 @@ def stratum_label(key: tuple[Any, int], several: bool) -> str:
     return f"seed {seed} task {task}" if several and seed is not None else f"task {task}"
 
 
+def _paired_cells(
+    strata: Strata, a: str, b: str
+) -> Iterator[tuple[tuple[Any, int], list[Result], list[Result]]]:
+    """``(key, runs of a, runs of b)`` of every stratum where both planners ran, in order.
+
+    Examples
+    --------
+    >>> s = stratify([{"task": 1, "planner": "a"}, {"task": 2, "planner": "a"},
+    ...               {"task": 2, "planner": "b"}], ("a", "b"), 2)
+    >>> [(key, len(ra), len(rb)) for key, ra, rb in _paired_cells(s, "a", "b")]
+    [((None, 2), 1, 1)]
+    """
+    for key, cell in strata.items():
+        ra, rb = cell.get(a, []), cell.get(b, [])
+        if ra and rb:
+            yield key, ra, rb
+
+
 @dataclass(frozen=True)
 class StratumTest:
     """One stratum of an ordering: ``direction`` +1 claimed, -1 opposite, 0 tie or untestable;
@@ -187,20 +206,15 @@ def rate_ordering(
     >>> o.direction, o.strata[0].direction, round(o.strata[0].p_value, 4)
     (1, 1, 0.0055)
     """
-    from scipy import stats as sps
-
     sign = 1 if more else -1
     tests, tables = [], []
     fa_all = na_all = fb_all = nb_all = 0
-    for key, cell in strata.items():
-        ra, rb = cell.get(a, []), cell.get(b, [])
-        if not ra or not rb:
-            continue
+    for key, ra, rb in _paired_cells(strata, a, b):
         fa = sum(1 for r in ra if not reading.success(r))
         fb = sum(1 for r in rb if not reading.success(r))
         table = [[fa, len(ra) - fa], [fb, len(rb) - fb]]
         tables.append(table)
-        p = float(sps.fisher_exact(table)[1])
+        p = fisher_exact(table)[1]
         tests.append(StratumTest(key, sign * _sign(fa / len(ra) - fb / len(rb)), p))
         fa_all, na_all = fa_all + fa, na_all + len(ra)
         fb_all, nb_all = fb_all + fb, nb_all + len(rb)
@@ -269,10 +283,7 @@ def actions_ordering(
     """
     tests, pairs = [], []
     ok_a = n_a = ok_b = n_b = 0
-    for key, cell in strata.items():
-        ra, rb = cell.get(fewer, []), cell.get(more, [])
-        if not ra or not rb:
-            continue
+    for key, ra, rb in _paired_cells(strata, fewer, more):
         xa, xb = _ranked(ra, reading), _ranked(rb, reading)
         pairs.append((xa, xb))
         u = mann_whitney(xa, xb)
@@ -318,9 +329,8 @@ def spread_ordering(
     """
     tests, pairs = [], []
     with_sd = 0
-    for key, cell in strata.items():
-        xa = np.array([float(r["actions"]) for r in cell.get(smaller, []) if reading.success(r)])
-        xb = np.array([float(r["actions"]) for r in cell.get(larger, []) if reading.success(r)])
+    for key, ra, rb in _paired_cells(strata, smaller, larger):
+        xa, xb = success_actions(ra, reading), success_actions(rb, reading)
         if xa.size < 2 or xb.size < 2:
             continue
         with_sd += 1

@@ -13,7 +13,7 @@ from typing import Any
 
 from subsymbolic.agent import run_episode
 from subsymbolic.config import Config
-from subsymbolic.experiment.executors import offset_progress, run_pending
+from subsymbolic.experiment.executors import Execution, offset_progress, run_pending
 from subsymbolic.experiment.specs import RunSpec, experiment_specs, pending_specs
 from subsymbolic.experiment.store import ResultsStore
 from subsymbolic.experiment.tasks import Task
@@ -111,9 +111,7 @@ def run_experiment(
     store: ResultsStore,
     context: RunContext,
     *,
-    executor: str | None = None,
-    workers: int | None = None,
-    scheduler: str | None = None,
+    execution: Execution | None = None,
     retries: int = 2,
     progress: Callable[[int, int], None] | None = None,
 ) -> int:
@@ -121,22 +119,22 @@ def run_experiment(
 
     The resume loop is :func:`~subsymbolic.experiment.executors.run_pending`'s; this adds the
     experiment's runs, the kernels' warm-up before workers start, and progress over all runs
-    (those already stored count as done).
+    (those already stored count as done). ``execution`` says where the runs run
+    (:class:`~subsymbolic.experiment.executors.Execution`; default: local worker processes).
 
     Returns the number of runs made now (0 when the store is already complete).
     """
     specs = context.specs()
     todo = pending_specs(specs, store.completed_keys())
-    if todo and (executor != "serial" or scheduler is not None):
+    execution = Execution() if execution is None else execution
+    if todo and execution.name != "serial":
         context.warm_up()
     return run_pending(
         run_one,
         context,
         todo,
         store,
-        executor=executor,
-        workers=workers,
-        scheduler=scheduler,
+        execution=execution,
         retries=retries,
         progress=offset_progress(progress, len(specs) - len(todo), len(specs)),
     )

@@ -190,17 +190,20 @@ _INT_ONLY: Final = frozenset({int})
 _FLOAT_ONLY: Final = frozenset({float})
 
 
-def _cell(key: str, column: Column, value: Any) -> Any:
-    """``value`` checked against ``column``'s kind, as the SQL cell it is stored as."""
+def _cell(key: str, column: Column, value: Any, encode: bool = True) -> Any:
+    """``value`` checked against ``column``'s kind, as the SQL cell it is stored as (``encode``
+    false: a list checked but left a list, for rows read back, which need no JSON text)."""
     kind, name = column.kind, column.name
     if kind == "int":
         return _as_int(key, name, value, column.minimum)
     if kind == "float":
         return _as_float(key, name, value)
     if kind == "int_list":
-        return dumps(_int_list(key, name, value))
+        items = _int_list(key, name, value)
+        return dumps(items) if encode else items
     if kind == "trajectory":
-        return dumps(_trajectory(key, name, value))
+        points = _trajectory(key, name, value)
+        return dumps(points) if encode else points
     if kind == "bool":
         if not isinstance(value, bool | np.bool_):
             raise TypeError(f"run {key}: field {name!r} must be a bool")
@@ -210,8 +213,12 @@ def _cell(key: str, column: Column, value: Any) -> Any:
     return value
 
 
-def row_from_result(result: Mapping[str, Any]) -> dict[str, Any]:
-    """Validate a run result and turn it into column values (``extra``: the further fields)."""
+def row_from_result(result: Mapping[str, Any], *, encode: bool = True) -> dict[str, Any]:
+    """Validate a run result and turn it into column values (``extra``: the further fields).
+
+    ``encode`` false checks the same and leaves the lists and ``extra`` as they are (no JSON
+    text): how :func:`result_from_row` checks a row it has just decoded from JSON.
+    """
     missing = [f for f in RESULT_FIELDS if f not in result]
     label = "?"
     with contextlib.suppress(Exception):
@@ -229,7 +236,7 @@ def row_from_result(result: Mapping[str, Any]) -> dict[str, Any]:
         if column.optional and value is None:
             row[column.name] = None
         else:
-            row[column.name] = _cell(key, column, value)
+            row[column.name] = _cell(key, column, value, encode)
     if bool(row["complete"]) != (reason == EndReason.GOAL):
         raise ValueError(
             f"run {key}: complete={bool(row['complete'])} contradicts reason={reason!r}"
@@ -238,6 +245,9 @@ def row_from_result(result: Mapping[str, Any]) -> dict[str, Any]:
     if not isinstance(model_hash, str):
         raise TypeError(f"run {key}: field {MODEL_HASH_FIELD!r} must be a string")
     row[MODEL_HASH_FIELD] = model_hash
+    if not encode:  # read back from JSON text: plain and serialisable by construction
+        row["extra"] = {k: v for k, v in result.items() if k not in _OWN}
+        return row
     extra = {k: plain(v) for k, v in result.items() if k not in _OWN}
     try:
         row["extra"] = dumps(extra)
@@ -287,7 +297,7 @@ def result_from_row(row: sqlite3.Row) -> dict[str, Any]:
     out.update(extra)
     if MODEL_HASH_FIELD in present and row[MODEL_HASH_FIELD]:
         out[MODEL_HASH_FIELD] = row[MODEL_HASH_FIELD]
-    row_from_result(out)
+    row_from_result(out, encode=False)
     return out
 
 

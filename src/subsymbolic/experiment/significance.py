@@ -1,5 +1,7 @@
 """The significance tests the claim engine judges with (plain functions on numbers).
 
+* :func:`fisher_exact` -- Fisher's exact test of one 2×2 table (SciPy's, remembered: the claim
+  engine tests the same tables under several claims and both readings).
 * :func:`cmh_test` -- Cochran–Mantel–Haenszel test of 2×2 tables stratified by (seed, task),
   with the Mantel–Haenszel common odds ratio (scipy has no CMH test).
 * :func:`mann_whitney` -- Mann–Whitney U (normal approximation with the tie correction) of one
@@ -15,6 +17,7 @@ or no variation).
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -26,6 +29,7 @@ __all__ = [
     "UResult",
     "brown_forsythe",
     "cmh_test",
+    "fisher_exact",
     "holm",
     "mann_whitney",
     "stratified_mann_whitney",
@@ -33,6 +37,30 @@ __all__ = [
     "welch",
     "welch_tost",
 ]
+
+
+def fisher_exact(table: Sequence[Sequence[int]]) -> tuple[float, float]:
+    """Fisher's exact test (two-sided) of a 2×2 table of counts: ``(odds ratio, p)``.
+
+    ``scipy.stats.fisher_exact``'s numbers, remembered per table: the same few tables of small
+    counts recur across the claims, the explorations and both readings of success.
+
+    Examples
+    --------
+    >>> odds, p = fisher_exact([[8, 2], [1, 9]])
+    >>> odds, round(p, 4)
+    (36.0, 0.0055)
+    """
+    (a, b), (c, d) = table
+    return _fisher_exact(int(a), int(b), int(c), int(d))
+
+
+@functools.lru_cache(maxsize=65536)
+def _fisher_exact(a: int, b: int, c: int, d: int) -> tuple[float, float]:
+    from scipy import stats as sps
+
+    res = sps.fisher_exact([[a, b], [c, d]])
+    return float(res[0]), float(res[1])
 
 
 @dataclass(frozen=True)
@@ -143,13 +171,15 @@ def _u_parts(a: np.ndarray, b: np.ndarray) -> tuple[float, float, float]:
 
 
 def _u_result(u: float, expected: float, variance: float, na: int, nb: int) -> UResult:
-    from scipy import stats as sps
+    from scipy import special
 
     if variance <= 0 or na == 0 or nb == 0:
         effect = u / (na * nb) if na and nb else math.nan
         return UResult(u, expected, variance, math.nan, math.nan, effect, na, nb)
     z = (u - expected) / math.sqrt(variance)
-    return UResult(u, expected, variance, z, float(2 * sps.norm.sf(abs(z))), u / (na * nb), na, nb)
+    # ndtr(-|z|) is what scipy.stats.norm.sf(|z|) computes, without its per-call set-up
+    p = float(2 * special.ndtr(-abs(z)))
+    return UResult(u, expected, variance, z, p, u / (na * nb), na, nb)
 
 
 def mann_whitney(a: Sequence[float], b: Sequence[float]) -> UResult:

@@ -7,6 +7,7 @@
 * :func:`welch_tests` — Welch t-tests on the actions of successful runs between each pair of
   planners per task (the paper: "no statistically significant difference ... (t-test, p=0.05)").
 * :func:`fisher_tests` — Fisher exact tests on the failure counts between each pair of planners.
+  One pair's tests are :func:`welch_test` and :func:`fisher_test` (the hypothesis's too).
 * :func:`aliasing_summary` — complete runs that ended physically far from the goal pose: the map
   unit matched, the place did not (perceptual aliasing).
 
@@ -35,6 +36,7 @@ from typing import Any, Generic, TypeVar
 
 import numpy as np
 
+from subsymbolic.experiment.significance import fisher_exact
 from subsymbolic.experiment.success import GOAL_UNIT, Reading
 
 #: Paper, Table 1: failure rate (%) per task (from 1) and planner, out of 22 runs.
@@ -91,6 +93,17 @@ class RowTable(Sequence[Row], Generic[Row]):
     def to_records(self) -> list[dict[str, Any]]:
         """The rows as plain dicts (for JSON, pandas)."""
         return [asdict(r) for r in self.rows]  # type: ignore[call-overload]
+
+
+class ReadingTable(RowTable[Row]):
+    """A :class:`RowTable` computed under one ``reading`` of success
+    (:mod:`subsymbolic.experiment.success`)."""
+
+    def __init__(
+        self, rows: Iterable[Row], planners: Sequence[str], n_tasks: int, reading: Reading
+    ) -> None:
+        super().__init__(rows, planners, n_tasks)
+        self.reading = reading
 
 
 def check_grid(planners: Sequence[str], n_tasks: int) -> tuple[str, ...]:
@@ -186,14 +199,8 @@ class FailureRow:
     paper_pct: float | None
 
 
-class FailureTable(RowTable[FailureRow]):
+class FailureTable(ReadingTable[FailureRow]):
     """Table 1: failure rate per task and planner, ours beside the paper's, under ``reading``."""
-
-    def __init__(
-        self, rows: Iterable[FailureRow], planners: Sequence[str], n_tasks: int, reading: Reading
-    ) -> None:
-        super().__init__(rows, planners, n_tasks)
-        self.reading = reading
 
 
 def failure_table(
@@ -263,15 +270,9 @@ class ActionsRow:
     paper_sd: float | None
 
 
-class ActionsTable(RowTable[ActionsRow]):
+class ActionsTable(ReadingTable[ActionsRow]):
     """Table 2: mean and SD of actions over successful runs, ours beside the paper's, under
     ``reading``."""
-
-    def __init__(
-        self, rows: Iterable[ActionsRow], planners: Sequence[str], n_tasks: int, reading: Reading
-    ) -> None:
-        super().__init__(rows, planners, n_tasks)
-        self.reading = reading
 
 
 def actions_table(
@@ -313,6 +314,66 @@ def actions_table(
 
 
 # -- tests between planners -----------------------------------------------------------------------
+
+
+def _task_pairs(
+    results: Iterable[Result], names: tuple[str, ...], n_tasks: int
+) -> Iterator[tuple[int, str, str, list[Result], list[Result]]]:
+    """``(task, a, b, runs of a, runs of b)`` for each task and each pair of planners, pairs in
+    the order of ``names`` (``(p0, p1), (p0, p2), (p1, p2), ...``)."""
+    cells = group_cells(results, names, n_tasks)
+    for t in range(1, n_tasks + 1):
+        for a, b in itertools.combinations(names, 2):
+            yield t, a, b, cells[(t, a)], cells[(t, b)]
+
+
+def _significant(p: float, alpha: float) -> bool | None:
+    """Whether ``p < alpha``; None ("n/a") where the test could not be made (``p`` NaN)."""
+    return None if math.isnan(p) else bool(p < alpha)
+
+
+def welch_test(xa: np.ndarray, xb: np.ndarray) -> tuple[float, float]:
+    """Welch's t of ``xa`` against ``xb`` and its two-sided p-value, as the paper tested:
+    ``scipy.stats.ttest_ind(xa, xb, equal_var=False)``; ``(nan, nan)`` when either sample has
+    fewer than 2 values or both are constant.
+
+    Examples
+    --------
+    >>> t, p = welch_test(np.array([5.0, 6, 7]), np.array([9.0, 12, 15]))
+    >>> round(t, 3), round(p, 4)
+    (-3.286, 0.062)
+    """
+    from scipy import stats as sps
+
+    if xa.size < 2 or xb.size < 2 or not (xa.var() > 0 or xb.var() > 0):
+        return math.nan, math.nan
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        res = sps.ttest_ind(xa, xb, equal_var=False)
+    return float(res.statistic), float(res.pvalue)
+
+
+def fisher_test(
+    a: Sequence[Result], b: Sequence[Result], reading: Reading = GOAL_UNIT
+) -> tuple[int, int, float, float]:
+    """The failures (runs that did not succeed under ``reading``) of ``a`` and of ``b`` and the
+    two-sided Fisher exact test of ``[[failures_a, successes_a], [failures_b, successes_b]]``:
+    ``(failures_a, failures_b, odds_ratio, p_value)``, odds ratio and p NaN when either has no
+    runs.
+
+    Examples
+    --------
+    >>> fa, fb, odds, p = fisher_test([{"complete": False}] * 8 + [{"complete": True}] * 2,
+    ...                               [{"complete": False}] + [{"complete": True}] * 9)
+    >>> fa, fb, round(p, 4)
+    (8, 1, 0.0055)
+    """
+    fa = sum(1 for r in a if not reading.success(r))
+    fb = sum(1 for r in b if not reading.success(r))
+    if not a or not b:
+        return fa, fb, math.nan, math.nan
+    odds, p = fisher_exact([[fa, len(a) - fa], [fb, len(b) - fb]])
+    return fa, fb, odds, p
 
 
 @dataclass(frozen=True)
@@ -361,36 +422,26 @@ def welch_tests(
     >>> round(row.statistic, 3), row.significant
     (-3.286, False)
     """
-    from scipy import stats as sps
-
     names = check_grid(planners, n_tasks)
-    cells = group_cells(results, names, n_tasks)
     rows = []
-    for t in range(1, n_tasks + 1):
-        for a, b in itertools.combinations(names, 2):
-            xa = success_actions(cells[(t, a)], reading)
-            xb = success_actions(cells[(t, b)], reading)
-            stat = p = math.nan
-            if xa.size >= 2 and xb.size >= 2 and (xa.var() > 0 or xb.var() > 0):
-                with warnings.catch_warnings():
-                    warnings.simplefilter("ignore", RuntimeWarning)
-                    res = sps.ttest_ind(xa, xb, equal_var=False)
-                stat, p = float(res.statistic), float(res.pvalue)
-            rows.append(
-                WelchRow(
-                    task=t,
-                    planner_a=a,
-                    planner_b=b,
-                    n_a=int(xa.size),
-                    n_b=int(xb.size),
-                    mean_a=float(xa.mean()) if xa.size else math.nan,
-                    mean_b=float(xb.mean()) if xb.size else math.nan,
-                    statistic=stat,
-                    p_value=p,
-                    alpha=alpha,
-                    significant=None if math.isnan(p) else bool(p < alpha),
-                )
+    for t, a, b, ca, cb in _task_pairs(results, names, n_tasks):
+        xa, xb = success_actions(ca, reading), success_actions(cb, reading)
+        stat, p = welch_test(xa, xb)
+        rows.append(
+            WelchRow(
+                task=t,
+                planner_a=a,
+                planner_b=b,
+                n_a=int(xa.size),
+                n_b=int(xb.size),
+                mean_a=float(xa.mean()) if xa.size else math.nan,
+                mean_b=float(xb.mean()) if xb.size else math.nan,
+                statistic=stat,
+                p_value=p,
+                alpha=alpha,
+                significant=_significant(p, alpha),
             )
+        )
     return WelchTable(rows, names, n_tasks)
 
 
@@ -440,35 +491,25 @@ def fisher_tests(
     >>> row.failures_a, row.failures_b, round(row.p_value, 4), row.significant
     (8, 1, 0.0055, True)
     """
-    from scipy import stats as sps
-
     names = check_grid(planners, n_tasks)
-    cells = group_cells(results, names, n_tasks)
     rows = []
-    for t in range(1, n_tasks + 1):
-        for a, b in itertools.combinations(names, 2):
-            ca, cb = cells[(t, a)], cells[(t, b)]
-            fa = sum(1 for r in ca if not reading.success(r))
-            fb = sum(1 for r in cb if not reading.success(r))
-            odds = p = math.nan
-            if ca and cb:
-                res = sps.fisher_exact([[fa, len(ca) - fa], [fb, len(cb) - fb]])
-                odds, p = float(res[0]), float(res[1])
-            rows.append(
-                FisherRow(
-                    task=t,
-                    planner_a=a,
-                    planner_b=b,
-                    failures_a=fa,
-                    n_a=len(ca),
-                    failures_b=fb,
-                    n_b=len(cb),
-                    odds_ratio=odds,
-                    p_value=p,
-                    alpha=alpha,
-                    significant=None if math.isnan(p) else bool(p < alpha),
-                )
+    for t, a, b, ca, cb in _task_pairs(results, names, n_tasks):
+        fa, fb, odds, p = fisher_test(ca, cb, reading)
+        rows.append(
+            FisherRow(
+                task=t,
+                planner_a=a,
+                planner_b=b,
+                failures_a=fa,
+                n_a=len(ca),
+                failures_b=fb,
+                n_b=len(cb),
+                odds_ratio=odds,
+                p_value=p,
+                alpha=alpha,
+                significant=_significant(p, alpha),
             )
+        )
     return FisherTable(rows, names, n_tasks)
 
 

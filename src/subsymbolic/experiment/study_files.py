@@ -27,74 +27,38 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, ClassVar, Final
 
-from subsymbolic.errors import InputError
+from subsymbolic.errors import InputError, check_format_version
 from subsymbolic.experiment.layout import ARENA_FILE, GUARD_FILE, LOCK_FILE
 from subsymbolic.io import file_kind, load_json
+from subsymbolic.model_files import DirectoryFiles, FileName
 
 __all__ = ["StudyFiles", "StudyInfo", "file_sha256", "find_studies", "read_index"]
 
 
-@dataclass(frozen=True)
-class StudyFiles:
+@dataclass(frozen=True, init=False)
+class StudyFiles(DirectoryFiles):
     """The files of the study directory at ``root``."""
-
-    root: Path
 
     #: ``format`` and ``version`` of ``study.json``.
     FORMAT: ClassVar[str] = "subsymbolic-study"
     VERSION: ClassVar[int] = 1
-    INDEX: ClassVar[str] = "study.json"
-    CELLS_DIR: ClassVar[str] = "cells"
-    #: The hypothesis study's per-condition network-size selections (made before its index).
-    SELECTION_DIR: ClassVar[str] = "selection"
 
-    def __init__(self, root: str | os.PathLike[str]) -> None:
-        object.__setattr__(self, "root", Path(root))
-
-    @property
-    def index(self) -> Path:
-        """``study.json``."""
-        return self.root / self.INDEX
-
-    @property
-    def cells(self) -> Path:
-        """``cells/``: one run directory per condition and seed below it."""
-        return self.root / self.CELLS_DIR
-
-    @property
-    def selection(self) -> Path:
-        """``selection/``: one run directory per condition whose sweep chose its sizes."""
-        return self.root / self.SELECTION_DIR
-
-    @property
-    def csv(self) -> Path:
-        """``study.csv``: one row per condition, seed and planner."""
-        return self.root / "study.csv"
-
-    @property
-    def markdown(self) -> Path:
-        """``study.md``."""
-        return self.root / "study.md"
-
-    @property
-    def html(self) -> Path:
-        """``study.html`` (self-contained)."""
-        return self.root / "study.html"
-
-    @property
-    def summary(self) -> Path:
-        """``study_summary.json``: the report's sentences on where the paper's level is met."""
-        return self.root / "study_summary.json"
-
-    @property
-    def figures(self) -> Path:
-        """``figures/``."""
-        return self.root / "figures"
-
-    @property
-    def figure(self) -> Path:
-        """``figures/study.png`` (with its PDF and CSV)."""
-        return self.figures / "study.png"
+    index = FileName("study.json", "the design and the finished cells")
+    cells = FileName("cells", "one run directory per condition and seed below it", directory=True)
+    selection = FileName(
+        "selection",
+        "the hypothesis study's network-size selections (made before its index), one run "
+        "directory per condition whose sweep chose its sizes",
+        directory=True,
+    )
+    csv = FileName("study.csv", "one row per condition, seed and planner")
+    markdown = FileName("study.md")
+    html = FileName("study.html", "the report, self-contained")
+    summary = FileName(
+        "study_summary.json", "the report's sentences on where the paper's level is met"
+    )
+    figures = FileName("figures", directory=True)
+    figure = figures.child("study.png", "the study's figure (with its PDF and CSV)")
 
     def hypothesis(self, suffix: str) -> Path:
         """The hypothesis page's files: ``hypothesis.csv``/``.md``/``.html``, or ``.png``
@@ -106,8 +70,9 @@ class StudyFiles:
     def is_ours(self, name: str) -> bool:
         """A file a study directory may hold before its ``study.json`` exists (lock, guard,
         the index's temporary file)."""
-        return name in (LOCK_FILE, GUARD_FILE, self.SELECTION_DIR) or (
-            name.startswith(f".{self.INDEX}.") and name.endswith(".tmp")
+        cls = type(self)
+        return name in (LOCK_FILE, GUARD_FILE, cls.selection.name) or (
+            name.startswith(f".{cls.index.name}.") and name.endswith(".tmp")
         )
 
 
@@ -159,13 +124,7 @@ def read_index(path: Path) -> dict[str, Any]:
         or not isinstance(data.get("cells"), dict)
     ):
         raise InputError(f"not a study index (expected format {StudyFiles.FORMAT!r})", path)
-    version = data.get("version")
-    if type(version) is not int or version != StudyFiles.VERSION:
-        raise InputError(
-            f"unsupported study index version {version!r} (this version reads "
-            f"{StudyFiles.VERSION})",
-            path,
-        )
+    check_format_version(data.get("version"), StudyFiles.VERSION, "study index version", path)
     design = data["design"]
     if not isinstance(design.get("base"), dict):
         raise InputError("malformed study index (no base configuration)", path)

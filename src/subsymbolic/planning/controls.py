@@ -45,11 +45,10 @@ class RandomGuessPlanner(RbfPlanner):
     Examples
     --------
     >>> import numpy as np
-    >>> class Ring:
-    ...     rows, cols = 1, 6
-    ...     weights_ = np.zeros((6, 16))
+    >>> from subsymbolic.perception.som import SelfOrganisingMap
+    >>> ring = SelfOrganisingMap(rows=1, cols=6)  # the grid is all it reads
     >>> links = ActionLinks.from_units([0, 1], [0, 0], [1, 2], n_units=6)  # nothing reaches 5
-    >>> planner = RandomGuessPlanner(Ring(), links)
+    >>> planner = RandomGuessPlanner(ring, links)
     >>> a = planner.plan_units(0, 5, np.random.default_rng(3))
     >>> b = planner.plan_units(0, 5, np.random.default_rng(3))
     >>> a == b, a.used_guess

@@ -349,13 +349,26 @@ class TransitionModel:
         return out
 
     def q_values(self, values: NDArray[np.float64], unit: int) -> NDArray[np.float64]:
-        """Expected actions to the goal of each action at ``unit`` (``inf``: left out)."""
-        q = np.full(self.n_actions, np.inf)
-        for a in range(self.n_actions):
-            k = int(unit) * self.n_actions + a
-            lo, hi = int(self.indptr[k]), int(self.indptr[k + 1])
-            if hi > lo:
-                q[a] = self.step_cost[k] + float(self.prob[lo:hi] @ values[self.target[lo:hi]])
+        """Expected actions to the goal of each action at ``unit`` (``inf``: left out).
+
+        ``values`` is the value function of the goal (:func:`solve_values`), one per unit.
+
+        Examples
+        --------
+        >>> links = ActionLinks.from_units([0, 0, 1], [0, 0, 0], [1, 0, 2], n_units=3)
+        >>> model = TransitionModel(links, prior=0.0)
+        >>> values, _, _ = solve_values(model, 2)
+        >>> model.q_values(values, 0).round(6).tolist()
+        [3.0, inf, inf, inf]
+        """
+        unit = int(unit)
+        if not 0 <= unit < self.n_units:
+            raise InputError(f"unit {unit} is outside 0..{self.n_units - 1}")
+        v = np.asarray(values, dtype=np.float64)
+        if v.shape != (self.n_units,):
+            raise InputError(f"values must have shape ({self.n_units},), got {v.shape}")
+        q = np.empty(self.n_actions)
+        _q_row(unit, self.n_actions, self.indptr, self.target, self.prob, self.step_cost, v, q)
         return q
 
 
@@ -492,13 +505,12 @@ class CountedPlanner(Planner):
     Examples
     --------
     >>> import numpy as np
-    >>> class Ring:
-    ...     rows, cols = 1, 4
-    ...     weights_ = np.zeros((4, 16))
+    >>> from subsymbolic.perception.som import SelfOrganisingMap
+    >>> ring = SelfOrganisingMap(rows=1, cols=4)  # the grid is all it reads
     >>> # action 1 reaches unit 2 directly but once only; action 0 has been reliable
     >>> links = ActionLinks.from_units(
     ...     [0, 0, 0, 1, 1, 1, 0, 0], [0, 0, 0, 0, 0, 0, 1, 1], [1, 1, 1, 2, 2, 2, 2, 3], n_units=4)
-    >>> planner = CountedPlanner(Ring(), links)
+    >>> planner = CountedPlanner(ring, links)
     >>> plan = planner.plan_units(0, 2, np.random.default_rng(0))
     >>> plan.actions, [s.target for s in plan.steps]
     ((0, 0), [1, 2])
@@ -579,19 +591,15 @@ class CountedPlanner(Planner):
     def q_values(self, goal: int, unit: int) -> NDArray[np.float64]:
         """Expected actions to ``goal`` of each action at ``unit`` (``inf``: no outcome)."""
         values, _ = self.values(goal)
-        m = self.model
-        q = np.empty(m.n_actions)
-        _q_row(int(unit), m.n_actions, m.indptr, m.target, m.prob, m.step_cost, values, q)
-        return q
+        return self.model.q_values(values, unit)
 
     def _plan_units(self, start: int, goal: int, rng: np.random.Generator) -> Plan | None:
         values, reached = self.values(goal)
         if not reached[start]:
             return None
         m = self.model
-        q = np.empty(m.n_actions)
+        q = m.q_values(values, start)
         ties = np.empty(m.n_actions, dtype=np.int64)
-        _q_row(start, m.n_actions, m.indptr, m.target, m.prob, m.step_cost, values, q)
         n_ties = int(_best_actions(q, ties))
         if n_ties == 0:
             return None

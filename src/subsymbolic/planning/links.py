@@ -322,12 +322,11 @@ class ActionLinks:
         Examples
         --------
         >>> import numpy as np
-        >>> class Line:  # a 1x3 "map" whose units are the values 0, 1, 2
-        ...     rows, cols = 1, 3
-        ...     def bmu(self, x):
-        ...         return np.rint(np.asarray(x)[..., 0]).astype(np.int64)
+        >>> from subsymbolic.perception.som import SelfOrganisingMap
+        >>> weights = [[0.0], [1.0], [2.0]]  # a 1x3 map whose units are the values 0, 1, 2
+        >>> line = SelfOrganisingMap.from_arrays({"weights": weights, "grid_shape": [1, 3]})
         >>> b = np.array([[0.0], [1.1]]); a = np.array([0, 0]); f = np.array([[1.0], [1.9]])
-        >>> links = ActionLinks.from_experience(b, a, f, Line())
+        >>> links = ActionLinks.from_experience(b, a, f, line)
         >>> list(zip(links.source.tolist(), links.target.tolist()))
         [(0, 1), (1, 2)]
         """

@@ -198,16 +198,9 @@ class Planner(Estimator, ABC):
     def plan_units(self, start_unit: int, goal_unit: int, rng: np.random.Generator) -> Plan | None:
         """Plan from the start unit to the goal unit (see :meth:`plan`).
 
-        Examples
+        See Also
         --------
-        >>> import numpy as np
-        >>> class Ring:  # a 1x4 toroidal map
-        ...     rows, cols = 1, 4
-        ...     weights_ = np.zeros((4, 16))
-        >>> links = ActionLinks.from_units([0, 1], [0, 0], [1, 2], n_units=4)
-        >>> plan = OriginalPlanner(Ring(), links).plan_units(0, 2, np.random.default_rng(0))
-        >>> plan.actions, plan.steps[-1].target
-        ((0, 0), 2)
+        OriginalPlanner : its example plans between units.
         """
         start_unit, goal_unit = int(start_unit), int(goal_unit)
         for name, unit in (("start unit", start_unit), ("goal unit", goal_unit)):
@@ -263,13 +256,13 @@ class OriginalPlanner(Planner):
     Examples
     --------
     >>> import numpy as np
-    >>> class Ring:
-    ...     rows, cols = 1, 4
-    ...     weights_ = np.zeros((4, 16))
+    >>> from subsymbolic.perception.som import SelfOrganisingMap
+    >>> ring = SelfOrganisingMap(rows=1, cols=4)  # the grid is all it reads
     >>> links = ActionLinks.from_units([0, 1], [0, 3], [1, 2], n_units=4)
-    >>> planner = OriginalPlanner(Ring(), links)
-    >>> planner.plan_units(0, 2, np.random.default_rng(0)).actions
-    (0, 3)
+    >>> planner = OriginalPlanner(ring, links)
+    >>> plan = planner.plan_units(0, 2, np.random.default_rng(0))
+    >>> plan.actions, plan.steps[-1].target
+    ((0, 3), 2)
     >>> planner.plan_units(0, 3, np.random.default_rng(0)) is None
     True
     """
@@ -314,16 +307,10 @@ class NeighbourhoodPlanner(Planner):
     Examples
     --------
     >>> import numpy as np
-    >>> class Ring:  # a 1x6 toroidal map
-    ...     rows, cols = 1, 6
-    ...     weights_ = np.zeros((6, 16))
-    ...     def neighbourhood(self, unit, radius):
-    ...         return np.unique((unit + np.arange(-radius, radius + 1)) % 6)
-    ...     def grid_distance(self, a, b):
-    ...         d = np.abs(np.asarray(a) - np.asarray(b)) % 6
-    ...         return np.minimum(d, 6 - d)
+    >>> from subsymbolic.perception.som import SelfOrganisingMap
+    >>> ring = SelfOrganisingMap(rows=1, cols=6)  # the grid is all it reads
     >>> links = ActionLinks.from_units([1, 2], [0, 0], [2, 3], n_units=6)  # nothing reaches 4
-    >>> plan = NeighbourhoodPlanner(Ring(), links).plan_units(1, 4, np.random.default_rng(0))
+    >>> plan = NeighbourhoodPlanner(ring, links).plan_units(1, 4, np.random.default_rng(0))
     >>> plan.radius, plan.actions, plan.steps[0].source, plan.first_is_guess
     (1, (0,), 2, True)
     """
@@ -435,16 +422,14 @@ class RbfPlanner(Planner):
     Examples
     --------
     >>> import numpy as np
-    >>> class Line:  # 1x4 map; unit u has the weight vector (u, u, ..., u)
-    ...     rows, cols = 1, 4
-    ...     weights_ = np.repeat(np.arange(4.0)[:, None], 16, axis=1)
-    ...     def bmu(self, x):
-    ...         return np.clip(np.rint(np.asarray(x)[..., 0]), 0, 3).astype(np.int64)
+    >>> from subsymbolic.perception.som import SelfOrganisingMap
+    >>> weights = np.repeat(np.arange(4.0)[:, None], 16, axis=1)  # unit u: (u, u, ..., u)
+    >>> line = SelfOrganisingMap.from_arrays({"weights": weights, "grid_shape": [1, 4]})
     >>> class MinusOne:  # every action was taken at the unit before
     ...     def predict(self, action, perceptions):
     ...         return perceptions - 1.0
     >>> links = ActionLinks.from_units([0, 1], [0, 0], [1, 2], n_units=4)  # nothing reaches 3
-    >>> plan = RbfPlanner(Line(), links, MinusOne()).plan_units(0, 3, np.random.default_rng(0))
+    >>> plan = RbfPlanner(line, links, MinusOne()).plan_units(0, 3, np.random.default_rng(0))
     >>> [(s.source, s.target, s.guessed) for s in plan.steps], plan.guess_stages
     ([(0, 1, False), (1, 2, False), (2, 3, True)], 1)
     """

@@ -310,10 +310,10 @@ def make_planner(
 
     Examples
     --------
-    >>> class Ring:
-    ...     rows, cols = 1, 4
+    >>> from subsymbolic.perception.som import SelfOrganisingMap
+    >>> ring = SelfOrganisingMap(rows=1, cols=4)  # the grid is all it reads
     >>> links = ActionLinks.from_units([0], [0], [1], n_units=4)
-    >>> make_planner("original", Ring(), links).name
+    >>> make_planner("original", ring, links).name
     'original'
     """
     # every name, the paper's three included, goes through the registry's factories

@@ -60,7 +60,7 @@ from subsymbolic.prediction.rbf_math import (
     validation_split,
 )
 
-__all__ = ["CONFIG_PARAMETERS", "PHI_FLOOR", "RBFNetwork", "RandomState"]
+__all__ = ["CONFIG_PARAMETERS", "PHI_FLOOR", "RBFNetwork", "RandomState", "stored_array"]
 
 RandomState = np.random.Generator | np.random.SeedSequence | int | None
 
@@ -79,6 +79,31 @@ _SOLVERS: tuple[str, ...] = ("delta", "lstsq")
 
 #: The paper's RBF settings: the constructor's defaults come from here (``config.py`` owns them).
 _PAPER = RbfConfig.model_validate({})
+
+
+def stored_array(
+    arrays: Mapping[str, np.ndarray],
+    key: str,
+    path: str | os.PathLike[str] | None,
+    hint: str = "",
+) -> np.ndarray:
+    """``arrays[key]`` of an RBF file (a network's or a predictor's) as an array.
+
+    Raises :class:`~subsymbolic.errors.InputError` naming ``path`` when it is missing, the message
+    ending in ``hint`` (e.g. ``" (not an RBF predictor file?)"``).
+
+    Examples
+    --------
+    >>> stored_array({"bias": np.array(1)}, "bias", None).shape
+    ()
+    >>> stored_array({}, "bias", "rbf.npz")
+    Traceback (most recent call last):
+    ...
+    subsymbolic.errors.InputError: rbf.npz: missing array 'bias'
+    """
+    if key not in arrays:
+        raise InputError(f"missing array {key!r}{hint}", path)
+    return np.asarray(arrays[key])
 
 
 # --------------------------------------------------------------------------------------------
@@ -494,9 +519,7 @@ class RBFNetwork(Estimator):
 
         def get(name: str) -> np.ndarray:
             key = prefix + name
-            if key not in arrays:
-                raise InputError(f"missing array {key!r}", path)
-            arr = np.asarray(arrays[key])
+            arr = stored_array(arrays, key, path)
             if arr.dtype.kind not in "biuf":
                 raise InputError(f"array {key!r} must be numeric, got dtype {arr.dtype}", path)
             if not np.all(np.isfinite(arr)):

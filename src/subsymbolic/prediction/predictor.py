@@ -27,12 +27,14 @@ from subsymbolic.errors import InputError, format_validation_error
 from subsymbolic.estimator import Estimator, check_is_fitted
 from subsymbolic.io import atomic_save_npz, load_npz, parse_json
 from subsymbolic.prediction.baselines import BaselineRms, baseline_rms
-from subsymbolic.prediction.network import RandomState, RBFNetwork
+from subsymbolic.prediction.network import RandomState, RBFNetwork, stored_array
 from subsymbolic.prediction.rbf_math import as_matrix, rms, validation_split
 
 __all__ = ["PerceptionPredictor"]
 
 _FORMAT_VERSION = 1
+#: The end of the message for an array a predictor file lacks.
+_NOT_A_PREDICTOR = " (not an RBF predictor file?)"
 
 
 def _check_triples(
@@ -219,16 +221,22 @@ def _recorded_baselines(
     if len(present) != len(names):
         missing = ", ".join(repr(n) for n in names if n not in arrays)
         raise InputError(f"missing array(s) {missing} beside the other baselines", path)
-    out = []
-    for name in names[:2]:
-        v = np.asarray(arrays[name])
-        if v.shape != (n_actions,) or v.dtype.kind != "f" or not np.all(np.isfinite(v)):
-            raise InputError(f"array {name!r} must be {n_actions} finite numbers", path)
-        out.append(v.astype(np.float64))
+    no_change, knn = (_per_action_rms(arrays, name, path, n_actions) for name in names[:2])
     k = np.asarray(arrays["knn_k"])
     if k.shape != (n_actions,) or k.dtype.kind not in "iu" or np.any(k < 1):
         raise InputError(f"array 'knn_k' must be {n_actions} positive integers", path)
-    return out[0], out[1], k.astype(np.int64)
+    return no_change, knn, k.astype(np.int64)
+
+
+def _per_action_rms(
+    arrays: Mapping[str, np.ndarray], name: str, path: str | os.PathLike[str] | None,
+    n_actions: int,
+) -> np.ndarray:
+    """The array ``name`` of a predictor file: one finite RMS per action, as float64."""
+    v = stored_array(arrays, name, path, _NOT_A_PREDICTOR)
+    if v.shape != (n_actions,) or v.dtype.kind != "f" or not np.all(np.isfinite(v)):
+        raise InputError(f"array {name!r} must be {n_actions} finite numbers", path)
+    return v.astype(np.float64)
 
 
 class PerceptionPredictor(Estimator):
@@ -464,9 +472,7 @@ class PerceptionPredictor(Estimator):
         True
         """
         def need(key: str) -> np.ndarray:
-            if key not in arrays:
-                raise InputError(f"missing array {key!r} (not an RBF predictor file?)", path)
-            return np.asarray(arrays[key])
+            return stored_array(arrays, key, path, _NOT_A_PREDICTOR)
 
         version = need("rbf_format_version")
         if version.shape != () or version.dtype.kind not in "iu" or int(version) != _FORMAT_VERSION:
@@ -505,13 +511,7 @@ class PerceptionPredictor(Estimator):
         n_actions = int(split.shape[0])  # one network per action; the sonar robot's files: 4
         names = default_action_names(n_actions)
         hidden = config.hidden_units(n_actions)
-        mean_rms = need("mean_val_rms")
-        if (
-            mean_rms.shape != (n_actions,)
-            or mean_rms.dtype.kind != "f"
-            or not np.all(np.isfinite(mean_rms))
-        ):
-            raise InputError(f"array 'mean_val_rms' must be {n_actions} finite numbers", path)
+        mean_rms = _per_action_rms(arrays, "mean_val_rms", path, n_actions)
         baselines = _recorded_baselines(arrays, path, n_actions)
         if f"net{n_actions}_centres" in arrays:
             raise InputError(f"the file holds more networks than its {n_actions} actions", path)
@@ -537,7 +537,7 @@ class PerceptionPredictor(Estimator):
         pp.n_actions_ = n_actions
         pp.n_features_in_ = d
         pp.split_sizes_ = split.astype(np.int64)
-        pp.mean_val_rms_ = mean_rms.astype(np.float64)
+        pp.mean_val_rms_ = mean_rms
         pp.no_change_val_rms_, pp.knn_val_rms_, pp.knn_k_ = baselines
         return pp
 

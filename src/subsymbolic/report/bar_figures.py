@@ -155,6 +155,13 @@ def _bar_figure(
     return save_with_numbers(fig, out, *numbers)
 
 
+def _numbers(
+    table: Iterable[object], columns: tuple[str, ...]
+) -> tuple[tuple[str, ...], list[tuple[Any, ...]]]:
+    """A figure's CSV header and rows: the ``columns``, each row's fields of those names."""
+    return columns, [tuple(getattr(r, c) for c in columns) for r in table]
+
+
 def _tag(reading: Reading) -> str:
     """Nothing for the paper's reading; `` (arrived)`` for the experimenter's."""
     return "" if reading.config is None else " (arrived)"
@@ -204,13 +211,6 @@ def plot_failure_rates(
         paper[(r.task, r.planner)] = (pp, math.nan, math.nan)
     runs = sorted({r.n for r in table})
     runs_text = ", ".join(str(n) for n in runs) if len(runs) <= 3 else f"{runs[0]}-{runs[-1]}"
-    rows = [
-        (r.task, r.planner, r.n, r.failures, r.rate_pct, r.ci_low_pct, r.ci_high_pct,
-         r.paper_pct)
-        for r in table
-    ]
-    header = ("task", "planner", "n", "failures", "rate_pct", "ci_low_pct", "ci_high_pct",
-              "paper_pct")
     return _bar_figure(
         out, (table.planners, n_tasks, ours, paper, None),
         (105.0,
@@ -218,7 +218,8 @@ def plot_failure_rates(
          else "failure rate (% of runs that did not arrive)",
          f"Figure 8{_tag(reading)}: failure rate per task (ours: {runs_text} runs per bar, "
          "95 % Wilson interval; paper: Table 1, 22 runs)"),
-        (header, rows),
+        _numbers(table, ("task", "planner", "n", "failures", "rate_pct", "ci_low_pct",
+                         "ci_high_pct", "paper_pct")),
     )
 
 
@@ -261,11 +262,6 @@ def plot_mean_actions(
     tops = [h + e for h, _, e in list(ours.values()) + list(paper.values())
             if math.isfinite(h)]
     tops = [v for v in tops if math.isfinite(v)] or [1.0]
-    rows = [
-        (r.task, r.planner, r.n_complete, r.mean, r.sd, r.paper_mean, r.paper_sd)
-        for r in table
-    ]
-    header = ("task", "planner", "n_complete", "mean", "sd", "paper_mean", "paper_sd")
     return _bar_figure(
         out, (table.planners, n_tasks, ours, paper, labels),
         (1.2 * max(tops),  # room for the n labels above the bars
@@ -273,5 +269,6 @@ def plot_mean_actions(
          else "actions per run that arrived (mean ± SD)",
          f"Figure 9{_tag(reading)}: mean number of motor actions of complete runs per "
          "task (error bars: SD, cut at 0; n = complete runs; paper: Table 2)"),
-        (header, rows),
+        _numbers(table, ("task", "planner", "n_complete", "mean", "sd", "paper_mean",
+                         "paper_sd")),
     )

@@ -23,6 +23,7 @@ import html
 import math
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
+from typing import Generic, TypeVar
 
 from subsymbolic.experiment import stats
 from subsymbolic.experiment.claims import ClaimTable
@@ -30,6 +31,7 @@ from subsymbolic.experiment.diagnostics import DiagnosticsTable
 from subsymbolic.fmt import num, p_value
 
 __all__ = [
+    "Pooled",
     "Table",
     "actions_block",
     "aliasing_block",
@@ -85,20 +87,42 @@ def _interval(bounds: tuple[float, float] | None, digits: int = 1) -> str:
     return f"{num(bounds[0], digits)}–{num(bounds[1], digits)}"
 
 
+_Stat = TypeVar("_Stat", stats.FailureTable, stats.ActionsTable)
+
+
+@dataclass(frozen=True)
+class Pooled(Generic[_Stat]):
+    """A table over every exploration, with per cell its interval across the explorations.
+
+    Attributes
+    ----------
+    table
+        The same table as the root exploration's, over the runs of every exploration.
+    across
+        Per ``(task, planner)``, the 95 % interval of the mean of the explorations' values of
+        the cell (rates in %, or mean actions).
+    """
+
+    table: _Stat
+    across: Mapping[tuple[int, str], tuple[float, float]]
+
+    def interval(self, task: int, planner: str) -> tuple[float, float]:
+        """The cell's interval across explorations; NaNs for a cell :attr:`across` lacks."""
+        return self.across.get((task, planner), (math.nan, math.nan))
+
+
 def failure_block(
     table: stats.FailureTable,
     caption: str = "",
-    pooled: stats.FailureTable | None = None,
-    across: Mapping[tuple[int, str], tuple[float, float]] | None = None,
+    pooled: Pooled[stats.FailureTable] | None = None,
 ) -> Table:
     """Table 1: per task, per planner our failure rate (failures/runs), its 95 % CI, the paper's.
 
-    With ``pooled`` (the same table over every exploration) and ``across`` (per cell, the 95 %
-    interval of the mean of the explorations' rates, in %), two columns per planner more: the
-    pooled rate and that interval (clipped to 0–100 %).
+    With ``pooled``, two columns per planner more: the pooled rate and its interval across
+    explorations (in %, clipped to 0–100 %).
     """
     by_cell = {(r.task, r.planner): r for r in table}
-    pooled_cell = {(r.task, r.planner): r for r in pooled} if pooled is not None else {}
+    pooled_cell = {(r.task, r.planner): r for r in pooled.table} if pooled is not None else {}
     header = ["task"]
     for p in table.planners:
         header += [f"{p} (%)", "95 % CI (%)"]
@@ -116,7 +140,7 @@ def failure_block(
             ]
             if pooled is not None:
                 q = pooled_cell[(t, p)]
-                lo, hi = (across or {}).get((t, p), (math.nan, math.nan))
+                lo, hi = pooled.interval(t, p)
                 line += [f"{num(q.rate_pct)} ({q.failures}/{q.n})",
                          _interval((max(0.0, lo), min(100.0, hi)))]
             line.append(num(r.paper_pct, 0))
@@ -127,17 +151,15 @@ def failure_block(
 def actions_block(
     table: stats.ActionsTable,
     caption: str = "",
-    pooled: stats.ActionsTable | None = None,
-    across: Mapping[tuple[int, str], tuple[float, float]] | None = None,
+    pooled: Pooled[stats.ActionsTable] | None = None,
 ) -> Table:
     """Table 2: per task three lines (mean, SD, successful runs), ours beside the paper's.
 
-    With ``pooled`` (the same table over every exploration) and ``across`` (per cell, the 95 %
-    interval of the mean of the explorations' means), two columns per planner more: the pooled
-    value and, on the mean's line, that interval.
+    With ``pooled``, two columns per planner more: the pooled value and, on the mean's line,
+    its interval across explorations.
     """
     by_cell = {(r.task, r.planner): r for r in table}
-    pooled_cell = {(r.task, r.planner): r for r in pooled} if pooled is not None else {}
+    pooled_cell = {(r.task, r.planner): r for r in pooled.table} if pooled is not None else {}
     header = ["task", "statistic"]
     for p in table.planners:
         header.append(p)
@@ -156,7 +178,7 @@ def actions_block(
             n.append(str(r.n_complete))
             if pooled is not None:
                 q = pooled_cell[(t, p)]
-                lo, hi = (across or {}).get((t, p), (math.nan, math.nan))
+                lo, hi = pooled.interval(t, p)
                 mean += [num(q.mean), _interval((max(0.0, lo), hi))]
                 sd += [num(q.sd), ""]
                 n += [str(q.n_complete), ""]

@@ -34,7 +34,7 @@ import zlib
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -49,6 +49,9 @@ from subsymbolic.gym import (
     train_env_model,
 )
 from subsymbolic.seeding import PHASES, STUDY_SPAWN_KEY, episode_env_seed, episode_rng
+
+if TYPE_CHECKING:
+    from subsymbolic.experiment.executors import Execution
 
 __all__ = [
     "BENCHMARK_SPAWN_KEY",
@@ -266,11 +269,13 @@ def run_benchmark(
     spec: BenchmarkSpec,
     out: str | Path,
     *,
-    executor: str | None = "serial",
-    workers: int | None = None,
+    execution: Execution | None = None,
     progress: Callable[[str, int, int], None] | None = None,
 ) -> dict[str, Any]:
     """Explore, train and run every policy's episodes into ``out``; resumes what is stored.
+
+    The batches run where ``execution`` says
+    (:class:`~subsymbolic.experiment.executors.Execution`); default: serially, in this process.
 
     Returns
     -------
@@ -279,7 +284,7 @@ def run_benchmark(
         ``oracle_note`` and ``summary`` (:func:`summarise`).
     """
     from subsymbolic.config import load_config
-    from subsymbolic.experiment.executors import run_all
+    from subsymbolic.experiment.executors import Execution, run_all
     from subsymbolic.experiment.specs import RunSpec
     from subsymbolic.gym import dataset_env
     from subsymbolic.io import atomic_write_json
@@ -315,8 +320,8 @@ def run_benchmark(
     if progress is not None:
         progress("episodes", done, len(runs))
     if pending:
-        for run, result in run_all(_run_batch, payload, pending, executor=executor,  # type: ignore[arg-type]
-                                   workers=workers):
+        where = Execution("serial") if execution is None else execution
+        for run, result in run_all(_run_batch, payload, pending, execution=where):
             batches[run.key] = result
             atomic_write_json(out / EPISODES_FILE, data)
             done += 1

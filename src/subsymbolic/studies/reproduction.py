@@ -27,7 +27,7 @@ from typing import Final
 
 from subsymbolic.config import Config
 from subsymbolic.errors import InputError
-from subsymbolic.experiment.executors import ExecutorName
+from subsymbolic.experiment.executors import Execution
 from subsymbolic.pipeline import PhaseProgress, RunDirectory
 from subsymbolic.presets import EXPLORATIONS, SWEEP_SIZES
 from subsymbolic.studies.design import grid, study_seeds
@@ -99,30 +99,27 @@ class Reproduction:
         *,
         sweep_sizes: Sequence[int] | None = SWEEP_SIZES,
         report: bool = True,
-        executor: ExecutorName | None = None,
-        workers: int | None = None,
-        scheduler: str | None = None,
+        execution: Execution | None = None,
         progress: PhaseProgress | None = None,
         explorations_progress: Progress | None = None,
     ) -> int:
-        """Every phase of the root seed's run directory, then the other explorations, then the
-        report (which pools them); returns the runs and cells made now."""
+        """Every phase of the root seed's run directory, the other explorations beside its sweep
+        (:meth:`~subsymbolic.pipeline.RunDirectory.reproduce`'s ``beside``), then the report
+        (which pools them), all where ``execution`` says
+        (:class:`~subsymbolic.experiment.executors.Execution`); returns the runs and cells made
+        now."""
+        others = self.others()
         made = self.run_directory.reproduce(
             sweep_sizes=sweep_sizes,
             report=False,
-            executor=executor,
-            workers=workers,
-            scheduler=scheduler,
+            execution=execution,
             progress=progress,
+            # while the root's sweep trains (in a thread of its own): the explorations share
+            # nothing with it, and fill the cores its last networks leave idle
+            beside=None if others is None else (
+                lambda: others.run(execution=execution, progress=explorations_progress)
+            ),
         )
-        others = self.others()
-        if others is not None:
-            others.run(
-                executor=executor,
-                workers=workers,
-                scheduler=scheduler,
-                progress=explorations_progress,
-            )
         if report:
             self.run_directory.report(None if progress is None else progress.report)
         return made

@@ -35,7 +35,7 @@ Examples
 >>> [c.name for c in conds]
 ['som.rows=10, som.cols=10', 'som.rows=15, som.cols=15']
 >>> # study = Study("runs/study", Config(), conds, study_seeds(20031, 3))
->>> # study.run(executor="processes"); records = study.results()
+>>> # study.run(execution=Execution("processes")); records = study.results()
 """
 
 from __future__ import annotations
@@ -52,7 +52,7 @@ import numpy as np
 
 from subsymbolic.config import Config, config_from_dict, load_config
 from subsymbolic.errors import InputError
-from subsymbolic.experiment.executors import EXECUTORS, ExecutorName, check_scheduler, run_all
+from subsymbolic.experiment.executors import Execution, run_all
 from subsymbolic.experiment.extend import extendable
 from subsymbolic.experiment.lock import acquire_lock
 from subsymbolic.experiment.rundir import RunDirFiles
@@ -74,7 +74,7 @@ from subsymbolic.studies.design import (
 )
 from subsymbolic.world import load_arena
 
-__all__ = ["Cell", "Study", "check_executor"]
+__all__ = ["Cell", "Study"]
 
 #: Spelling of the planner field of the RunSpec that carries a cell to a worker.
 _CELL_PLANNER = "cell"
@@ -123,7 +123,9 @@ def _run_cell(payload: _Payload, spec: RunSpec) -> dict[str, Any]:
     """Run one cell's whole pipeline in its run directory (the executors' run function)."""
     path, config = payload.cells[spec]
     rd = RunDirectory(path, config)
-    made = rd.reproduce(sweep_sizes=payload.sweep_sizes, report=payload.reports, executor="serial")
+    made = rd.reproduce(
+        sweep_sizes=payload.sweep_sizes, report=payload.reports, execution=Execution("serial")
+    )
     return {"key": spec.key, "made": made, "runs": rd.count()}
 
 
@@ -375,9 +377,7 @@ class Study:
     def run(
         self,
         *,
-        executor: ExecutorName | None = None,
-        workers: int | None = None,
-        scheduler: str | None = None,
+        execution: Execution | None = None,
         progress: Progress | None = None,
         sweep_sizes: tuple[int, ...] | None = None,
         reports: bool = False,
@@ -387,7 +387,7 @@ class Study:
 
         Parameters
         ----------
-        executor, workers, scheduler, retries
+        execution, retries
             As for :func:`~subsymbolic.experiment.executors.run_all`; one cell is one unit of
             work (its runs are made serially in the worker).
         progress
@@ -397,7 +397,6 @@ class Study:
         reports
             Also write each cell's ``report.md``/``report.html`` with its figures (default: not).
         """
-        check_executor(executor, scheduler)
         self.path.mkdir(parents=True, exist_ok=True)
         with acquire_lock(self.path):
             self._check_index()
@@ -433,9 +432,7 @@ class Study:
                 _run_cell,
                 payload,
                 [c.spec for c in todo],
-                executor=executor,
-                workers=workers,
-                scheduler=scheduler,
+                execution=execution,
                 retries=retries,
                 progress=None
                 if progress is None
@@ -532,24 +529,6 @@ class Study:
         if data is None:
             data = {"design": self.design(), "cells": {}}
         return StudyInfo.from_index(self.path, data)
-
-
-def check_executor(executor: str | None, scheduler: str | None) -> None:
-    """Refuse an unknown executor, a scheduler with a non-Dask one, or a scheduler address that
-    is not one, before any work.
-
-    Examples
-    --------
-    >>> check_executor("processes", None)
-    """
-    if executor is not None and executor not in EXECUTORS:
-        raise InputError(f"unknown executor {executor!r}; choose one of {EXECUTORS}", "--executor")
-    if scheduler is not None and executor not in (None, "dask"):
-        raise InputError(
-            f"a Dask scheduler was given, but the executor is {executor!r}", "--scheduler"
-        )
-    if scheduler is not None:
-        check_scheduler(scheduler)  # before any work or connection
 
 
 def _lookup(tree: Mapping[str, Any], key: str) -> Any:

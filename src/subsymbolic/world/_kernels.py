@@ -9,10 +9,12 @@ zero thickness; the robot is a disc.
 
 All kernels are ``@numba.njit(cache=True)`` and take only float64 arrays and Python scalars, so
 each compiles once. The ray casts of the sensors' inner loops and the helpers the three sensor
-kernels share (rotation :func:`_rotate`, culling to a cone :func:`_cull_to_wedge`, noise and
-clipping :func:`_noisy_clipped`) are inlined into their callers by Numba (``inline="always"``:
-measured, the sensor kernels then compile no slower than with the code written out, and read as
-fast); the small primitives are compiled once and left to LLVM, which inlines them as well.
+kernels share (where a sensor sits :func:`_mount`, rotation :func:`_rotate`, culling to a cone
+:func:`_cull_to_wedge`, what a surface looks like :func:`_look`, noise and clipping
+:func:`_noisy_clipped`, a beam's range reading :func:`_echo_reading`) are inlined into their
+callers by Numba (``inline="always"``: measured, the sensor kernels then compile no slower than
+with the code written out, and read as fast); the small primitives are compiled once and left
+to LLVM, which inlines them as well.
 
 The robot never overlaps a surface because translations are resolved with an exact *continuous*
 collision test (:func:`free_run`: how far the disc can move along a direction before it touches
@@ -137,20 +139,33 @@ def _ray_circle(
 
 
 @numba.njit(cache=True)
-def _point_segment_distance(
+def _segment_offset(
     px: float, py: float, ax: float, ay: float, bx: float, by: float
-) -> float:
+) -> tuple[float, float]:
+    """The vector from the point of segment ``ab`` nearest to ``(px, py)`` to that point."""
     ex = bx - ax
     ey = by - ay
     ll = ex * ex + ey * ey
-    if ll == 0.0:
-        return math.hypot(px - ax, py - ay)
-    s = ((px - ax) * ex + (py - ay) * ey) / ll
+    s = 0.0 if ll == 0.0 else ((px - ax) * ex + (py - ay) * ey) / ll
     if s < 0.0:
         s = 0.0
     elif s > 1.0:
         s = 1.0
-    return math.hypot(px - ax - s * ex, py - ay - s * ey)
+    return px - ax - s * ex, py - ay - s * ey
+
+
+@numba.njit(cache=True)
+def _point_segment_distance(
+    px: float, py: float, ax: float, ay: float, bx: float, by: float
+) -> float:
+    vx, vy = _segment_offset(px, py, ax, ay, bx, by)
+    return math.hypot(vx, vy)
+
+
+@numba.njit(cache=True)
+def _point_circle_distance(px: float, py: float, cx: float, cy: float, r: float) -> float:
+    """Distance from ``(px, py)`` to the circle's surface (negative inside)."""
+    return math.hypot(px - cx, py - cy) - r
 
 
 @numba.njit(cache=True, inline="always")
@@ -166,31 +181,11 @@ def _nearest_hit(
     circ_idx: np.ndarray,
     n_circ: int,
     t_max: float,
-) -> tuple[float, float]:
-    """:func:`ray_first_hit` restricted to ``segments[seg_idx[:n_seg]]`` and
-    ``circles[circ_idx[:n_circ]]``, and to hits nearer than ``t_max`` (``(inf, 0)`` if none)."""
-    t, cos_inc, _, _ = _nearest_hit_id(
-        ox, oy, dx, dy, segments, seg_idx, n_seg, circles, circ_idx, n_circ, t_max
-    )
-    return t, cos_inc
-
-
-@numba.njit(cache=True, inline="always")
-def _nearest_hit_id(
-    ox: float,
-    oy: float,
-    dx: float,
-    dy: float,
-    segments: np.ndarray,
-    seg_idx: np.ndarray,
-    n_seg: int,
-    circles: np.ndarray,
-    circ_idx: np.ndarray,
-    n_circ: int,
-    t_max: float,
 ) -> tuple[float, float, int, int]:
-    """:func:`_nearest_hit` that also says what was hit: ``(t, cos_incidence, kind, index)``
-    with kind 0 a segment, 1 a circle, -1 nothing (then ``(inf, 0, -1, -1)``)."""
+    """:func:`ray_first_hit` restricted to ``segments[seg_idx[:n_seg]]`` and
+    ``circles[circ_idx[:n_circ]]``, and to hits nearer than ``t_max``, also saying what was hit:
+    ``(t, cos_incidence, kind, index)`` with kind 0 a segment, 1 a circle, -1 nothing (then
+    ``(inf, 0, -1, -1)``)."""
     best = t_max
     best_kind = -1
     best_idx = -1
@@ -256,13 +251,14 @@ def ray_first_hit(
     """
     m = segments.shape[0]
     k = circles.shape[0]
-    return _nearest_hit(
+    t, cos_inc, _, _ = _nearest_hit(
         ox, oy, dx, dy, segments, np.arange(m), m, circles, np.arange(k), k, np.inf
     )
+    return t, cos_inc
 
 
 # --------------------------------------------------------------------------------------------
-# What the sensor kernels share: rotation, culling to a cone, noise and clipping
+# What the sensor kernels share: mounting, rotation, culling to a cone, looks, noise, clipping
 # --------------------------------------------------------------------------------------------
 
 
@@ -318,6 +314,25 @@ def _cull_to_wedge(
 
 
 @numba.njit(cache=True, inline="always")
+def _mount(
+    x: float, y: float, radius: float, ch: float, sh: float, mount_dir: np.ndarray, i: int
+) -> tuple[float, float, float, float]:
+    """Where sensor ``i`` of a ring sits and points: ``(ca, sa, ox, oy)``, the cosine and sine
+    of its bearing ``heading + mount[i]`` (``ch``, ``sh``: of the heading) and its place on the
+    body surface of a robot of ``radius`` at ``(x, y)``."""
+    ca, sa = _rotate(ch, sh, mount_dir[i, 0], mount_dir[i, 1])
+    return ca, sa, x + radius * ca, y + radius * sa
+
+
+@numba.njit(cache=True, inline="always")
+def _look(
+    segment_look: np.ndarray, circle_look: np.ndarray, kind: int, idx: int, column: int
+) -> float:
+    """Column ``column`` (``LOOK_*``) of the appearance of what :func:`_nearest_hit` hit."""
+    return segment_look[idx, column] if kind == 0 else circle_look[idx, column]
+
+
+@numba.njit(cache=True, inline="always")
 def _noisy_clipped(
     v: float, z: np.ndarray, i: int, noisy: bool, sd: float, frac: float, lo: float, hi: float
 ) -> float:
@@ -330,6 +345,18 @@ def _noisy_clipped(
     elif v > hi:
         v = hi
     return v
+
+
+@numba.njit(cache=True, inline="always")
+def _echo_reading(
+    best: float, z: np.ndarray, i: int, noisy: bool, sd: float, frac: float, lo: float, hi: float
+) -> float:
+    """The range reading of a beam whose nearest echo is at ``best`` (``best == hi``, the
+    maximum range, when it had none): exactly ``hi`` without an echo, otherwise
+    :func:`_noisy_clipped`."""
+    if best >= hi:
+        return hi
+    return _noisy_clipped(best, z, i, noisy, sd, frac, lo, hi)
 
 
 # --------------------------------------------------------------------------------------------
@@ -386,9 +413,7 @@ def sonar_readings(
     ch = math.cos(heading)
     sh = math.sin(heading)
     for i in range(mount_dir.shape[0]):
-        ca, sa = _rotate(ch, sh, mount_dir[i, 0], mount_dir[i, 1])  # heading + mount
-        ox = x + radius * ca
-        oy = y + radius * sa
+        ca, sa, ox, oy = _mount(x, y, radius, ch, sh, mount_dir, i)
         # the cone's edges: its first and last ray
         rx, ry = _rotate(ca, sa, ray_dir[0, 0], ray_dir[0, 1])
         lx, ly = _rotate(ca, sa, ray_dir[n_rays - 1, 0], ray_dir[n_rays - 1, 1])
@@ -397,19 +422,14 @@ def sonar_readings(
         )
         # only echoes nearer than the cone's best so far (at first: the maximum range) matter
         best = rmax
-        echo = False
         for j in range(n_rays):
             dx, dy = _rotate(ca, sa, ray_dir[j, 0], ray_dir[j, 1])
-            t, cos_inc = _nearest_hit(
+            t, cos_inc, _, _ = _nearest_hit(
                 ox, oy, dx, dy, segments, seg_idx, n_seg, circles, circ_idx, n_circ, best
             )
             if t < best and cos_inc >= cos_lim:
                 best = t
-                echo = True
-        if not echo:
-            out[i] = rmax
-            continue
-        out[i] = _noisy_clipped(
+        out[i] = _echo_reading(
             best, z, i, noisy, params[SP_NOISE_SD_M], params[SP_NOISE_FRAC], rmin, rmax
         )
 
@@ -476,37 +496,29 @@ def ir_readings(
             n_seg += 1
     n_circ = 0
     for c in range(kc):
-        d = math.hypot(x - circles[c, 0], y - circles[c, 1]) - circles[c, 2]
+        d = _point_circle_distance(x, y, circles[c, 0], circles[c, 1], circles[c, 2])
         if d <= reach:
             circ_idx[n_circ] = c
             n_circ += 1
     ch = math.cos(heading)
     sh = math.sin(heading)
     for i in range(mount_dir.shape[0]):
-        ca, sa = _rotate(ch, sh, mount_dir[i, 0], mount_dir[i, 1])
-        ox = x + radius * ca
-        oy = y + radius * sa
+        ca, sa, ox, oy = _mount(x, y, radius, ch, sh, mount_dir, i)
         best = rmax
-        echo = False
         for j in range(n_rays):
             dx, dy = _rotate(ca, sa, ray_dir[j, 0], ray_dir[j, 1])
-            t, cos_inc, kind, idx = _nearest_hit_id(
+            t, cos_inc, kind, idx = _nearest_hit(
                 ox, oy, dx, dy, segments, seg_idx, n_seg, circles, circ_idx, n_circ, best
             )
             if kind < 0:
                 continue
-            rho = segment_look[idx, LOOK_IR] if kind == 0 else circle_look[idx, LOOK_IR]
-            signal = rho * cos_inc
+            signal = _look(segment_look, circle_look, kind, idx, LOOK_IR) * cos_inc
             if signal <= 0.0:
                 continue
             d = t / math.sqrt(signal)
             if d < best:
                 best = d
-                echo = True
-        if not echo:
-            out[i] = rmax * scale
-            continue
-        r = _noisy_clipped(
+        r = _echo_reading(
             best, z, i, noisy, params[IP_NOISE_SD_M], params[IP_NOISE_FRAC], rmin, rmax
         )
         out[i] = r * scale
@@ -578,15 +590,15 @@ def camera_readings(
         n_seg, n_circ = m, kc
     for k in range(n_col):
         dx, dy = _rotate(ch, sh, column_dir[k, 0], column_dir[k, 1])
-        t, _, kind, idx = _nearest_hit_id(
+        t, _, kind, idx = _nearest_hit(
             ox, oy, dx, dy, segments, seg_idx, n_seg, circles, circ_idx, n_circ, tmax
         )
         for c in range(3):
             if kind < 0:
                 out[3 * k + c] = 0.0
                 continue
-            v = segment_look[idx, c] if kind == 0 else circle_look[idx, c]
-            v = _noisy_clipped(v / (1.0 + t / shading), z, 3 * k + c, noisy, sd, 0.0, 0.0, 1.0)
+            v = _look(segment_look, circle_look, kind, idx, c) / (1.0 + t / shading)
+            v = _noisy_clipped(v, z, 3 * k + c, noisy, sd, 0.0, 0.0, 1.0)
             out[3 * k + c] = v * scale
 
 
@@ -674,7 +686,7 @@ def clearance(x: float, y: float, segments: np.ndarray, circles: np.ndarray) -> 
         if d < best:
             best = d
     for k in range(circles.shape[0]):
-        d = math.hypot(x - circles[k, 0], y - circles[k, 1]) - circles[k, 2]
+        d = _point_circle_distance(x, y, circles[k, 0], circles[k, 1], circles[k, 2])
         if d < best:
             best = d
     return best
@@ -781,17 +793,8 @@ def free_run(
         ay = segments[i, 1]
         bx = segments[i, 2]
         by = segments[i, 3]
-        ex = bx - ax
-        ey = by - ay
-        ll = ex * ex + ey * ey
-        # closest point of the segment to the centre
-        s = 0.0 if ll == 0.0 else ((x - ax) * ex + (y - ay) * ey) / ll
-        if s < 0.0:
-            s = 0.0
-        elif s > 1.0:
-            s = 1.0
-        vx = x - ax - s * ex
-        vy = y - ay - s * ey
+        # from the closest point of the segment to the centre
+        vx, vy = _segment_offset(x, y, ax, ay, bx, by)
         dist = math.hypot(vx, vy)
         if dist <= radius:
             # in contact: blocked only when moving towards the segment
@@ -801,6 +804,9 @@ def free_run(
         if dist - radius >= best:
             continue  # cannot be nearer than what we have
         t = np.inf
+        ex = bx - ax
+        ey = by - ay
+        ll = ex * ex + ey * ey
         if ll > 0.0:
             inv = 1.0 / math.sqrt(ll)
             nx = -ey * inv * radius
@@ -882,42 +888,38 @@ _wrap = numba.njit(cache=True)(wrap_angle)
 
 
 @numba.njit(cache=True)
+def _take_rows(a: np.ndarray, idx: np.ndarray, n: int) -> np.ndarray:
+    """The rows ``a[idx[:n]]`` as a new array."""
+    out = np.empty((n, a.shape[1]))
+    # element by element: a row slice assignment would compile NumPy's shape-mismatch error
+    # message (string formatting), which costs more compile time than the rest of the kernel
+    for j in range(n):
+        for c in range(a.shape[1]):
+            out[j, c] = a[idx[j], c]
+    return out
+
+
+@numba.njit(cache=True)
 def _near_primitives(
     x: float, y: float, dist: float, segments: np.ndarray, circles: np.ndarray
 ) -> tuple[np.ndarray, np.ndarray]:
     """The segments and circles closer than ``dist`` to ``(x, y)``, as new arrays."""
-    keep_s = np.zeros(segments.shape[0], dtype=np.bool_)
+    seg_idx = np.empty(segments.shape[0], dtype=np.int64)
     n_s = 0
     for i in range(segments.shape[0]):
         d = _point_segment_distance(
             x, y, segments[i, 0], segments[i, 1], segments[i, 2], segments[i, 3]
         )
         if d < dist:
-            keep_s[i] = True
+            seg_idx[n_s] = i
             n_s += 1
-    keep_c = np.zeros(circles.shape[0], dtype=np.bool_)
+    circ_idx = np.empty(circles.shape[0], dtype=np.int64)
     n_c = 0
     for k in range(circles.shape[0]):
-        if math.hypot(x - circles[k, 0], y - circles[k, 1]) - circles[k, 2] < dist:
-            keep_c[k] = True
+        if _point_circle_distance(x, y, circles[k, 0], circles[k, 1], circles[k, 2]) < dist:
+            circ_idx[n_c] = k
             n_c += 1
-    # element by element: a row slice assignment would compile NumPy's shape-mismatch error
-    # message (string formatting), which costs more compile time than the rest of this kernel
-    segs = np.empty((n_s, 4))
-    j = 0
-    for i in range(segments.shape[0]):
-        if keep_s[i]:
-            for c in range(4):
-                segs[j, c] = segments[i, c]
-            j += 1
-    circs = np.empty((n_c, 3))
-    j = 0
-    for k in range(circles.shape[0]):
-        if keep_c[k]:
-            for c in range(3):
-                circs[j, c] = circles[k, c]
-            j += 1
-    return segs, circs
+    return _take_rows(segments, seg_idx, n_s), _take_rows(circles, circ_idx, n_c)
 
 
 @numba.njit(cache=True)

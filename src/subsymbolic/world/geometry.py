@@ -68,6 +68,12 @@ class ArenaGeometry:
     segment_look: np.ndarray
     circle_look: np.ndarray
 
+    @property
+    def looks(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """What the camera and the infrared sensors cast against, in their kernels' argument
+        order: ``(look_segments, circles, segment_look, circle_look)``."""
+        return self.look_segments, self.circles, self.segment_look, self.circle_look
+
 
 def join_collinear(segments: np.ndarray) -> np.ndarray:
     """Join each run of consecutive segments of one polyline that continue in exactly the same

@@ -222,14 +222,19 @@ class World:
         return self.sensors.read(self.geometry, self._pose, rng)
 
     def true_perception(self) -> np.ndarray:
-        """The noise-free perception at the current pose, ``(n_sensors,)`` float64.
+        """The noise-free perception at the current pose, ``(n_sensors,)`` float64: every
+        modality of the suite, where :meth:`true_ranges` is the sonar ring's alone.
 
         Examples
         --------
-        >>> world = World("lab")
-        >>> world.set_pose((3.5, 1.0, 0.0))
+        >>> world = World("lab")  # the default suite: the sonar ring alone
         >>> bool(np.array_equal(world.true_perception(), world.true_ranges()))
         True
+        >>> from subsymbolic.config import load_config
+        >>> cfg = load_config(overrides=['robot.sensors.modalities=["sonar", "ir"]'])
+        >>> wide = World.from_config(cfg)
+        >>> wide.true_perception().shape, wide.true_ranges().shape
+        ((32,), (16,))
         """
         return self.sensors.read(self.geometry, self._pose, None)
 

@@ -26,13 +26,9 @@ import numpy as np
 from subsymbolic.config import RobotConfig
 from subsymbolic.world import _kernels as kernels
 from subsymbolic.world.geometry import ArenaGeometry
-from subsymbolic.world.sonar import SonarRing
+from subsymbolic.world.sonar import Sensor, SensorRing, SonarRing, ring_angles, unit_vectors
 
 __all__ = ["Camera", "InfraredRing", "Modality", "SensorSuite"]
-
-
-def _unit_vectors(angles: np.ndarray) -> np.ndarray:
-    return np.ascontiguousarray(np.column_stack([np.cos(angles), np.sin(angles)]))
 
 
 @dataclass(frozen=True)
@@ -94,7 +90,7 @@ class Modality:
 
 
 @dataclass(frozen=True)
-class InfraredRing:
+class InfraredRing(SensorRing):
     """Precomputed geometry and parameters of the infrared ring for :func:`_kernels.ir_readings`.
 
     Sensor ``i`` sits on the body surface at bearing ``heading + i * 2*pi / count`` (0 straight
@@ -115,11 +111,7 @@ class InfraredRing:
     def from_config(cls, robot: RobotConfig) -> InfraredRing:
         """Build the ring from ``robot.sensors.ir``."""
         c = robot.sensors.ir
-        mount = np.arange(c.count, dtype=np.float64) * (2.0 * math.pi / c.count)
-        half = math.radians(c.beam_width_deg) / 2.0
-        offsets = (
-            np.zeros(1) if c.rays_per_beam == 1 else np.linspace(-half, half, c.rays_per_beam)
-        )
+        mount, offsets = ring_angles(c.count, c.beam_width_deg, c.rays_per_beam)
         params = np.zeros(kernels.IP_SIZE, dtype=np.float64)
         params[kernels.IP_RADIUS_M] = robot.radius_m
         params[kernels.IP_MIN_M] = c.min_range_m
@@ -127,12 +119,7 @@ class InfraredRing:
         params[kernels.IP_NOISE_SD_M] = c.range_noise_sd_m
         params[kernels.IP_NOISE_FRAC] = c.range_noise_fraction
         params[kernels.IP_SCALE] = c.scale
-        return cls(_unit_vectors(mount), _unit_vectors(offsets), params)
-
-    @property
-    def count(self) -> int:
-        """Number of sensors."""
-        return int(self.mount_dir.shape[0])
+        return cls(unit_vectors(mount), unit_vectors(offsets), params)
 
     def read_into(
         self, geometry: ArenaGeometry, pose: np.ndarray, z: np.ndarray, out: np.ndarray
@@ -140,14 +127,12 @@ class InfraredRing:
         """Write the (scaled) readings into ``out``; ``z`` empty for noise-free readings."""
         kernels.ir_readings(
             float(pose[0]), float(pose[1]), float(pose[2]), self.mount_dir, self.ray_dir,
-            geometry.look_segments, geometry.circles, geometry.segment_look,
-            geometry.circle_look,
-            self.params, z, out,
+            *geometry.looks, self.params, z, out,
         )
 
 
 @dataclass(frozen=True)
-class Camera:
+class Camera(Sensor):
     """Precomputed column directions and parameters for :func:`_kernels.camera_readings`.
 
     Column ``k`` (0 = leftmost) looks along ``heading + fov/2 - (k + 1/2) * fov / columns``.
@@ -174,29 +159,29 @@ class Camera:
         params[kernels.CP_SHADING_M] = c.shading_m
         params[kernels.CP_NOISE_SD] = c.noise_sd
         params[kernels.CP_SCALE] = c.scale
-        return cls(_unit_vectors(angles), params)
+        return cls(unit_vectors(angles), params)
 
     @property
     def columns(self) -> int:
         """Number of columns."""
         return int(self.column_dir.shape[0])
 
+    @property
+    def size(self) -> int:
+        """Number of readings (three per column)."""
+        return 3 * self.columns
+
     def read_into(
         self, geometry: ArenaGeometry, pose: np.ndarray, z: np.ndarray, out: np.ndarray
     ) -> None:
         """Write the (scaled) ``r, g, b`` of every column into ``out``."""
         kernels.camera_readings(
-            float(pose[0]), float(pose[1]), float(pose[2]), self.column_dir,
-            geometry.look_segments, geometry.circles, geometry.segment_look,
-            geometry.circle_look,
+            float(pose[0]), float(pose[1]), float(pose[2]), self.column_dir, *geometry.looks,
             self.params, z, out,
         )
 
 
-_EMPTY = np.zeros(0, dtype=np.float64)
-
-
-class SensorSuite:
+class SensorSuite(Sensor):
     """The configured modalities, read together into one perception vector.
 
     Parameters
@@ -208,8 +193,6 @@ class SensorSuite:
     ----------
     modalities : tuple of Modality
         In perception order.
-    size : int
-        Length of a perception.
     sonar : SonarRing
         The sonar ring (built even when the suite leaves it out, for :meth:`World.true_ranges`).
     ir : InfraredRing or None
@@ -244,12 +227,12 @@ class SensorSuite:
                                      c.min_range_m * c.scale, c.max_range_m * c.scale))
             else:
                 self.camera = Camera.from_config(robot)
-                n = 3 * self.camera.columns
+                n = self.camera.size
                 mods.append(Modality("camera", at, at + n, "intensity", cfg.camera.scale, 0.0,
                                      cfg.camera.scale))
             at += n
         self.modalities: tuple[Modality, ...] = tuple(mods)
-        self.size: int = at
+        self._size = at
         self._sonar_only = cfg.modalities == ("sonar",)
         # the arguments of _kernels.suite_readings (zero rows for a modality that is off)
         none2 = np.zeros((0, 2), dtype=np.float64)
@@ -280,16 +263,16 @@ class SensorSuite:
         """The name of every reading (``r0..``, ``ir0..``, ``cam0_r..``), in perception order."""
         return [c for m in self.modalities for c in m.column_names()]
 
-    def read(
-        self,
-        geometry: ArenaGeometry,
-        pose: np.ndarray,
-        rng: np.random.Generator | None = None,
-    ) -> np.ndarray:
-        """One perception ``(size,)`` at ``pose``: noisy when ``rng`` is given.
+    @property
+    def size(self) -> int:
+        """Length of a perception."""
+        return self._size
 
-        Draws one block of standard normals (sonar, IR, camera noise, in that order) and nothing
-        for a modality that is off.
+    def read_into(
+        self, geometry: ArenaGeometry, pose: np.ndarray, z: np.ndarray, out: np.ndarray
+    ) -> None:
+        """Write one perception into ``out``; ``z``: the noise of every reading (sonar, IR,
+        camera, in that order; nothing for a modality that is off) or empty.
 
         Examples
         --------
@@ -301,12 +284,9 @@ class SensorSuite:
         (16,)
         """
         if self._sonar_only:  # the paper's perception, exactly as the sonar ring reads it
-            return self.sonar.read(geometry, pose, rng)
-        out = np.empty(self.size, dtype=np.float64)
-        z = _EMPTY if rng is None else rng.standard_normal(self.size)
+            self.sonar.read_into(geometry, pose, z, out)
+            return
         kernels.suite_readings(
             float(pose[0]), float(pose[1]), float(pose[2]), *self._args, geometry.segments,
-            geometry.look_segments, geometry.circles, geometry.segment_look, geometry.circle_look,
-            z, out,
+            *geometry.looks, z, out,
         )
-        return out

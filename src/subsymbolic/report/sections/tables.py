@@ -6,8 +6,9 @@ from __future__ import annotations
 import functools
 import math
 from collections.abc import Callable, Iterable, Mapping, Sequence
+from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, TypeVar
+from typing import Any, Generic, TypeVar
 
 import numpy as np
 from scipy import stats as sps
@@ -21,6 +22,7 @@ from subsymbolic.report.blocks import FigureJob, Heading, Image, Paragraph, Repo
 from subsymbolic.report.sections import ReportInputs, rel
 from subsymbolic.report.sections.front import TITLE
 from subsymbolic.report.tables import (
+    Pooled,
     Table,
     actions_block,
     aliasing_block,
@@ -56,19 +58,18 @@ def _reading_tables(
     reading: Reading,
     table_of: Callable[[Iterable[dict[str, Any]], Sequence[str], int, Reading], _Table],
     value: Callable[[Any], float],
-) -> tuple[_Table, _Table | None, dict[tuple[int, str], tuple[float, float]] | None]:
-    """One table under ``reading``: the root exploration's, the pooled one and, per cell, the
-    95 % interval across explorations of the row's ``value`` (both ``None`` with one
-    exploration)."""
+) -> tuple[_Table, Pooled[_Table] | None]:
+    """One table under ``reading``: the root exploration's and the pooled one, with per cell the
+    95 % interval across explorations of the row's ``value`` (``None`` with one exploration)."""
     planners, n_tasks = inputs.planners, inputs.n_tasks
     table = table_of(inputs.results, planners, n_tasks, reading)
     if len(inputs.seeds) <= 1:
-        return table, None, None
+        return table, None
     pooled = table_of(inputs.pooled, planners, n_tasks, reading)
     per_seed = [table_of(runs, planners, n_tasks, reading) for runs in _by_seed(inputs)]
     across = {(r.task, r.planner): _across([value(t[i]) for t in per_seed])
               for i, r in enumerate(table)}
-    return table, pooled, across
+    return table, Pooled(pooled, across)
 
 
 def _queue_figure(
@@ -156,66 +157,118 @@ def summary(inputs: ReportInputs) -> Report:
     return part
 
 
+@dataclass(frozen=True)
+class _PaperTable(Generic[_Table]):
+    """What makes one of the paper's tables with its figure a section (:func:`_paper_table`).
+
+    Attributes
+    ----------
+    heading
+        The section's heading.
+    table_of, value
+        The statistic (:func:`_reading_tables`): its table of runs, and the row's value whose
+        interval across explorations is shown.
+    figure
+        The bar figure's file stem, job step and plot function (:func:`_queue_figure`).
+    block
+        The table as a report table (:mod:`subsymbolic.report.tables`).
+    pooled
+        Which runs the pooled columns pool and which of their values the interval across
+        explorations is of (:func:`_pooled_text`).
+    captions
+        The table's and the figure's captions under a reading, given the sentence on the
+        pooled columns (empty with one exploration).
+    """
+
+    heading: str
+    table_of: Callable[[Iterable[dict[str, Any]], Sequence[str], int, Reading], _Table]
+    value: Callable[[Any], float]
+    figure: tuple[str, str, Callable[..., Any]]
+    block: Callable[[_Table, str, Pooled[_Table] | None], Table]
+    pooled: tuple[str, str]
+    captions: Callable[[Reading, str], tuple[str, str]]
+
+
+def _paper_table(inputs: ReportInputs, kind: _PaperTable[_Table]) -> Report:
+    """The section of one of the paper's tables: under each reading the table and its figure."""
+    part = Report(TITLE)
+    part.add(Heading(kind.heading))
+    for reading in inputs.readings:
+        table, pooled = _reading_tables(inputs, reading, kind.table_of, kind.value)
+        out = _queue_figure(part, inputs, reading, kind.figure)
+        table_caption, figure_caption = kind.captions(reading, _pooled_text(inputs, kind.pooled))
+        part.add(
+            Heading(_reading_heading(reading), 3),
+            kind.block(table, table_caption, pooled),
+            Image(rel(out), figure_caption),
+        )
+    return part
+
+
+def _pooled_text(inputs: ReportInputs, pooled: tuple[str, str]) -> str:
+    """The caption's sentence on the pooled columns of ``pooled = (runs, values)``; empty with
+    one exploration."""
+    if len(inputs.seeds) <= 1:
+        return ""
+    runs, values = pooled
+    return (f" Pooled: all {runs} of the {len(inputs.seeds)} explorations, with the 95 % Student "
+            f"t interval of the mean of the explorations' {values} (task k of each exploration "
+            "is its own k-th random task).")
+
+
+def _failure_captions(reading: Reading, pooled_text: str) -> tuple[str, str]:
+    what = ("incomplete runs" if reading.config is None
+            else "runs that did not arrive (incomplete, or complete away from the goal pose)")
+    return (f"Failure rate = {what} / runs (failures/runs in brackets) of the root exploration, "
+            "with the 95 % Wilson score interval." + pooled_text
+            + " Paper: Table 1 (22 runs per cell; the goal unit reached).",
+            f"Figure 8{'' if reading.config is None else ' (arrived)'}: failure rate per task and "
+            "planner of the root exploration; ours solid with 95 % Wilson intervals, the paper's "
+            "hatched beside.")
+
+
+def _actions_captions(reading: Reading, pooled_text: str) -> tuple[str, str]:
+    runs = "complete runs" if reading.config is None else "runs that arrived"
+    return (f"Mean and sample SD (ddof = 1) of the number of motor actions over the {runs} only "
+            "(the paper's Table 2: complete runs), of the root exploration." + pooled_text,
+            f"Figure 9{'' if reading.config is None else ' (arrived)'}: mean number of actions of "
+            f"the {runs} of the root exploration (error bars: SD, cut at 0 actions; n per bar); "
+            "the paper's Table 2 hatched beside.")
+
+
+_FAILURE = _PaperTable(
+    "Table 1 and Figure 8: failure rate",
+    stats.failure_table, lambda row: row.rate_pct,
+    ("fig8_failure", "failure rate", plot_failure_rates),
+    failure_block, ("runs", "rates"), _failure_captions,
+)
+_ACTIONS = _PaperTable(
+    "Table 2 and Figure 9: number of actions",
+    stats.actions_table, lambda row: row.mean,
+    ("fig9_actions", "actions", plot_mean_actions),
+    actions_block, ("such runs", "means"), _actions_captions,
+)
+
+
 def failure(inputs: ReportInputs) -> Report:
     """Table 1 and Figure 8 under each reading: the failure rate per task and planner, with
     Wilson intervals; with several explorations the pooled rate beside the root seed's, with
     its 95 % interval across explorations."""
-    several = len(inputs.seeds) > 1
-    part = Report(TITLE)
-    part.add(Heading("Table 1 and Figure 8: failure rate"))
-    for reading in inputs.readings:
-        table, pooled, across = _reading_tables(
-            inputs, reading, stats.failure_table, lambda row: row.rate_pct)
-        out = _queue_figure(part, inputs, reading,
-                            ("fig8_failure", "failure rate", plot_failure_rates))
-        what = ("incomplete runs" if reading.config is None
-                else "runs that did not arrive (incomplete, or complete away from the goal pose)")
-        pooled_text = (f" Pooled: all runs of the {len(inputs.seeds)} explorations, with the 95 % "
-                       "Student t interval of the mean of the explorations' rates (task k of each "
-                       "exploration is its own k-th random task)." if several else "")
-        part.add(
-            Heading(_reading_heading(reading), 3),
-            failure_block(table,
-                  f"Failure rate = {what} / runs (failures/runs in brackets) of the root "
-                  "exploration, with the 95 % Wilson score interval." + pooled_text
-                  + " Paper: Table 1 (22 runs per cell; the goal unit reached).",
-                  pooled, across),
-            Image(rel(out),
-                  f"Figure 8{'' if reading.config is None else ' (arrived)'}: failure rate per "
-                  "task and planner of the root exploration; ours solid with 95 % Wilson "
-                  "intervals, the paper's hatched beside."),
-        )
-    return part
+    return _paper_table(inputs, _FAILURE)
 
 
 def actions(inputs: ReportInputs) -> Report:
     """Table 2 and Figure 9 under each reading: the number of actions of the successful runs;
     with several explorations the pooled values beside the root seed's, with the 95 % interval
     of the mean across explorations."""
-    several = len(inputs.seeds) > 1
-    part = Report(TITLE)
-    part.add(Heading("Table 2 and Figure 9: number of actions"))
-    for reading in inputs.readings:
-        table, pooled, across = _reading_tables(
-            inputs, reading, stats.actions_table, lambda row: row.mean)
-        out = _queue_figure(part, inputs, reading,
-                            ("fig9_actions", "actions", plot_mean_actions))
-        runs = "complete runs" if reading.config is None else "runs that arrived"
-        pooled_text = (f" Pooled: all such runs of the {len(inputs.seeds)} explorations, with "
-                       "the 95 % Student t interval of the mean of the explorations' means (task k "
-                       "of each exploration is its own k-th random task)." if several else "")
-        part.add(
-            Heading(_reading_heading(reading), 3),
-            actions_block(table,
-                  f"Mean and sample SD (ddof = 1) of the number of motor actions over the {runs} "
-                  "only (the paper's Table 2: complete runs), of the root exploration."
-                  + pooled_text, pooled, across),
-            Image(rel(out),
-                  f"Figure 9{'' if reading.config is None else ' (arrived)'}: mean number of "
-                  f"actions of the {runs} of the root exploration (error bars: SD, cut at 0 "
-                  "actions; n per bar); the paper's Table 2 hatched beside."),
-        )
-    return part
+    return _paper_table(inputs, _ACTIONS)
+
+
+def _significant(table: stats.WelchTable | stats.FisherTable) -> tuple[int, int]:
+    """How many of the tests of ``table`` found a significant difference, and how many could be
+    made."""
+    return (sum(1 for r in table if r.significant),
+            sum(1 for r in table if r.significant is not None))
 
 
 def tests(inputs: ReportInputs) -> Report:
@@ -228,8 +281,7 @@ def tests(inputs: ReportInputs) -> Report:
         return part
     welch = stats.welch_tests(results, planners, n_tasks)
     alpha = welch[0].alpha if len(welch) else stats.PAPER_ALPHA
-    n_sig = sum(1 for r in welch if r.significant)
-    n_tested = sum(1 for r in welch if r.significant is not None)
+    n_sig, n_tested = _significant(welch)
     part.add(
         Paragraph(
             f"**Welch t-tests** on the number of actions of complete runs: {n_sig} of "
@@ -239,8 +291,7 @@ def tests(inputs: ReportInputs) -> Report:
         welch_block(welch, alpha),
     )
     fisher = stats.fisher_tests(results, planners, n_tasks)
-    n_sig = sum(1 for r in fisher if r.significant)
-    n_tested = sum(1 for r in fisher if r.significant is not None)
+    n_sig, n_tested = _significant(fisher)
     part.add(
         Paragraph(
             f"**Fisher exact tests** on the failure counts: {n_sig} of {n_tested} comparisons "

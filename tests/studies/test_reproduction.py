@@ -1,0 +1,108 @@
+"""``subsymbolic reproduce`` over several explorations: killed with SIGKILL, started again.
+
+The root seed's run directory and the other explorations (a study under ``explorations/``) are
+made by one command; a SIGKILL while an exploration beyond the root's commits its runs must lose
+nothing that was committed and repeat nothing: started again, the command makes only the runs
+still missing, and every store ends equal to that of a reproduction never interrupted.
+"""
+
+from __future__ import annotations
+
+import json
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+import pytest
+
+from store_helpers import kill_after_frames
+from subsymbolic.config import load_config
+from subsymbolic.experiment.store import ResultsStore
+from tiny_setup import TINY_OVERRIDES
+
+SEEDS = 3
+OVERRIDES = [*TINY_OVERRIDES, "experiment.runs=6"]  # 2 tasks x 6 runs x 3 planners: 36 a seed
+
+
+def _argv(out: Path) -> list[str]:
+    args = [sys.executable, "-m", "subsymbolic", "reproduce", "--out", str(out),
+            "--seeds", str(SEEDS), "--no-sweep", "--executor", "serial"]
+    for item in OVERRIDES:
+        args += ["--set", item]
+    return args
+
+
+def _stores(run: Path) -> dict[str, Path]:
+    """Every results store of a reproduction: the root's, then one per other exploration."""
+    out = {"root": run / "results.sqlite"}
+    for store in sorted((run / "explorations" / "cells").glob("*/*/results.sqlite")):
+        out[store.parent.name] = store
+    return out
+
+
+def _runs(store: Path) -> list[dict[str, Any]]:
+    """The stored runs without their wall-clock times (and commit times)."""
+    with ResultsStore.open_readonly(store) as s:
+        rows = s.results()
+    return [{k: v for k, v in r.items() if k != "wall_s"} for r in rows]
+
+
+def _count(store: Path) -> int:
+    if not store.exists():
+        return 0
+    with ResultsStore.open_readonly(store) as s:
+        return s.count()
+
+
+@pytest.mark.slow
+def test_reproduce_killed_in_an_exploration_resumes_losing_and_repeating_nothing(
+    tmp_path: Path,
+) -> None:
+    per_seed = load_config(overrides=OVERRIDES).experiment
+    total = per_seed.tasks * per_seed.runs * len(per_seed.planners)
+    reference = tmp_path / "reference"
+    done = subprocess.run(_argv(reference), capture_output=True, timeout=600)
+    assert done.returncode == 0, done.stderr.decode()
+    expected = {name: _runs(store) for name, store in _stores(reference).items()}
+    assert len(expected) == SEEDS and all(len(r) == total for r in expected.values())
+
+    target = tmp_path / "killed"
+    child = subprocess.Popen(_argv(target), stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    # serial: the root's runs first, then the explorations one after another; kill while the
+    # first exploration beyond the root's commits its runs
+    cells_dir = target / "explorations" / "cells"
+    deadline = time.monotonic() + 300  # a guard against hanging, not a timing assertion
+    while not list(cells_dir.glob("*/*/results.sqlite")) and child.poll() is None:
+        assert time.monotonic() < deadline, "no exploration beyond the root's began its runs"
+        time.sleep(0.002)
+    store = next(iter(cells_dir.glob("*/*/results.sqlite")))
+    first = store.parent.name
+    kill_after_frames(child, store, frames=4)
+    assert child.returncode == -signal.SIGKILL, "the reproduction ended before it was killed"
+    before = {name: _count(s) for name, s in _stores(target).items()}
+    assert before["root"] == total, before
+    assert 0 < before[first] < total, f"not killed midway through an exploration: {before}"
+    assert not (target / "report.md").exists()
+
+    again = subprocess.run(_argv(target), capture_output=True, timeout=600)
+    assert again.returncode == 0, again.stderr.decode()
+    got = {name: _runs(s) for name, s in _stores(target).items()}
+    assert got == expected  # nothing lost, nothing repeated, the same runs as uninterrupted
+    cells = json.loads((target / "explorations" / "study.json").read_text())["cells"]
+    made = {key.rsplit("/", 1)[1]: status["made"] for key, status in cells.items()}
+    # the killed exploration made only what it lacked, and the ones not begun made everything
+    assert made[first] == total - before[first], made
+    assert all(made[n] == total for n in made if n != first), made
+    report = (target / "report.md").read_text()
+    assert f"rests on {SEEDS} explorations" in report
+    reference_report = (reference / "report.md").read_text()
+    assert _claim_lines(report) == _claim_lines(reference_report)
+
+
+def _claim_lines(report: str) -> list[str]:
+    """The lines of the report that state a verdict (no timings, no paths)."""
+    return [line for line in report.splitlines()
+            if "holds" in line or "not shown" in line or "does not hold" in line]
