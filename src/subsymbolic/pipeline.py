@@ -292,6 +292,7 @@ class RunDirectory(RunDirFiles):
             self.manifest.record(*written)
         data = self.timings()
         data.update(values)
+        self.manifest.begin(TIMINGS_FILE)
         atomic_write_json(self.timings_path, data)
         self.manifest.record(TIMINGS_FILE)
 
@@ -332,6 +333,7 @@ class RunDirectory(RunDirFiles):
             config=cfg.exploration,
             progress=advance,
         )
+        self.manifest.begin(DATASET_FILE)
         experience.save(self.dataset_path)
         self._record(DATASET_FILE, explore_s=time.perf_counter() - t0)
         return experience
@@ -363,6 +365,7 @@ class RunDirectory(RunDirFiles):
                 progress(name)
 
         model = train_model(experience, self.config, progress=stage)
+        self.manifest.begin(MODEL_DIR)
         model.save(self.model_dir)
         self._record(MODEL_DIR, train_s=time.perf_counter() - t0)
         return model
@@ -394,6 +397,7 @@ class RunDirectory(RunDirFiles):
             on_row=finished,
         )
         # the table only: the report draws Fig. 6 from it (drawing it here too was work twice)
+        self.manifest.begin(SWEEP_FILE)
         atomic_write_text(self.sweep_path, sweep_csv_text(table))
         self.sweep_partial_path.unlink(missing_ok=True)
         self._record(SWEEP_FILE, sweep_s=time.perf_counter() - t0)
@@ -415,6 +419,7 @@ class RunDirectory(RunDirFiles):
                     return drawn
             return tasks
         tasks = self._draw_tasks()
+        self.manifest.begin(TASKS_FILE)
         atomic_write_json(self.tasks_path, [t.to_dict() for t in tasks])
         self.manifest.record(TASKS_FILE)
         return tasks
@@ -518,24 +523,33 @@ class RunDirectory(RunDirFiles):
         once, not after it explored, trained and swept. Returns the runs made now.
 
         ``beside`` is further work that shares nothing with this directory's phases (the other
-        explorations of a :class:`~subsymbolic.studies.reproduction.Reproduction`): it runs in
-        this thread while the sweep trains its networks in another, so the cores the sweep
-        leaves idle (its last networks, each on one core) do that work; without a sweep it runs
-        after the experiment. Neither changes the other's results.
+        explorations of a :class:`~subsymbolic.studies.reproduction.Reproduction`), run after
+        the experiment. With both a sweep and ``beside``, the tasks, the experiment and then
+        ``beside`` run in this thread while the sweep trains its networks in another: each
+        fills the cores the other leaves idle (the sweep's last networks, each on one core; the
+        start and the end of a pool of worker processes). Nothing computed depends on that
+        order: every phase draws from its own random stream.
         """
         p = progress or PhaseProgress()
-        with self.locked():
-            self.explore(p.explore)
-            self.train(p.train)
-            if sweep_sizes is not None and beside is not None:
-                self._sweep_beside(tuple(sweep_sizes), p.sweep, beside)
-                beside = None
-            elif sweep_sizes is not None:
-                self.sweep(tuple(sweep_sizes), p.sweep)
+        made = 0
+
+        def tasks_and_runs() -> None:
+            nonlocal made
             self.tasks()
             made = self.experiment(execution=execution, progress=p.experiment)
             if beside is not None:
                 beside()
+
+        with self.locked():
+            self.explore(p.explore)
+            self.train(p.train)
+            if sweep_sizes is not None and beside is not None:
+                # the runs and the further work in this thread, the sweep in another
+                self._sweep_beside(tuple(sweep_sizes), p.sweep, tasks_and_runs)
+            else:
+                if sweep_sizes is not None:
+                    self.sweep(tuple(sweep_sizes), p.sweep)
+                tasks_and_runs()
         if report:
             self.report(p.report)
         return made

@@ -376,13 +376,16 @@ def extend_run_directory(
     # each file is recorded in the manifest as soon as it is written (a stopped extension
     # is finished by running it again)
     if model_text is not None and new_hash != current_hash:
+        files.manifest.begin(MODEL_DIR)
         atomic_write_text(model_dir / "model.json", model_text)
         files.manifest.record(MODEL_DIR)
     if tasks is not None:
         entries = [t.to_dict() for t in tasks]
         if load_json(files.tasks_path) != entries:
+            files.manifest.begin(TASKS_FILE)
             atomic_write_json(files.tasks_path, entries)
             files.manifest.record(TASKS_FILE)
+    files.manifest.begin(CONFIG_FILE)
     atomic_write_text(files.config_path, config_to_toml(wanted))
     files.manifest.record(CONFIG_FILE)
     return Extension(tuple(diffs), kept)

@@ -185,15 +185,25 @@ class RunManifest:
         InputError
             Naming ``manifest.json``: not a file, not JSON, another format, a bad entry.
         """
+        return self._read()[0]
+
+    def writing(self) -> frozenset[str]:
+        """The names a phase announced (:meth:`begin`) and has not recorded yet."""
+        return self._read()[1]
+
+    def _read(self) -> tuple[dict[str, str], frozenset[str]]:
         if not self.exists():
-            return {}
+            return {}, frozenset()
         data = load_json(self.path)
         files = data.get("files") if isinstance(data, dict) else None
+        writing = data.get("writing", []) if isinstance(data, dict) else None
         if (
             not isinstance(data, dict)
             or data.get("format") != MANIFEST_FORMAT
             or not isinstance(files, dict)
             or not all(k in RECORDED and isinstance(v, str) for k, v in files.items())
+            or not isinstance(writing, list)
+            or not all(isinstance(k, str) and k in RECORDED for k in writing)
         ):
             raise InputError(
                 f"not a run-directory manifest of this version (format {MANIFEST_FORMAT!r} "
@@ -201,7 +211,27 @@ class RunManifest:
                 "directory",
                 self.path,
             )
-        return dict(files)
+        return dict(files), frozenset(writing)
+
+    def _write(self, files: Mapping[str, str], writing: frozenset[str]) -> None:
+        data: dict[str, object] = {"format": MANIFEST_FORMAT, "files": dict(files)}
+        if writing:
+            data["writing"] = sorted(writing)
+        atomic_write_json(self.path, data)
+
+    def begin(self, *names: str) -> None:
+        """Announce that a phase is about to write ``names`` (one atomic write of the manifest).
+
+        Every file is written atomically and then recorded (:meth:`record`); a process killed
+        between the two leaves a complete file that the manifest does not record yet. An
+        announced name is accepted so (:meth:`verify`) until it is recorded, so the directory
+        resumes instead of refusing its own file.
+        """
+        for name in names:
+            if name not in RECORDED:
+                raise ValueError(f"{name!r} is not a file the manifest records")
+        files, writing = self._read()
+        self._write(files, writing | frozenset(names))
 
     def hash_of(self, name: str) -> str:
         """The content hash of ``name`` as it is now (cached while the file is unchanged)."""
@@ -220,7 +250,7 @@ class RunManifest:
 
         A name whose file is missing is dropped from the manifest.
         """
-        files = self.entries()
+        files, writing = self._read()
         for name in names:
             if name not in RECORDED:
                 raise ValueError(f"{name!r} is not a file the manifest records")
@@ -228,7 +258,7 @@ class RunManifest:
                 files.pop(name, None)
             else:
                 files[name] = self.hash_of(name)
-        atomic_write_json(self.path, {"format": MANIFEST_FORMAT, "files": files})
+        self._write(files, writing - frozenset(names))
 
     def adopt(self) -> None:
         """Give a directory without a manifest one that records its files as they are."""
@@ -236,7 +266,8 @@ class RunManifest:
             self.record(*RECORDED)
 
     def verify(self, name: str) -> None:
-        """Refuse ``name`` if it changed since recorded, or if the manifest does not record it.
+        """Refuse ``name`` if it changed since recorded, or if the manifest does not record it
+        (a name a phase announced with :meth:`begin` and has not recorded yet is accepted).
 
         Without a manifest (a directory made before manifests, not yet adopted) and for a
         missing file nothing is checked: the reader reports a missing file in its own words.
@@ -249,7 +280,10 @@ class RunManifest:
         path = self.run_dir / name
         if file_kind(path) == "missing" or not self.exists():
             return
-        recorded = self.entries().get(name)
+        files, writing = self._read()
+        if name in writing:  # its phase was stopped between writing it and recording it
+            return
+        recorded = files.get(name)
         if recorded is None:
             raise InputError(f"{name} is not in this run directory's {MANIFEST_FILE}: "
                              f"{_HOW_FOREIGN}", path)
