@@ -13,7 +13,6 @@ from dataclasses import dataclass
 from typing import Any, Final
 
 import numpy as np
-from scipy import stats as sst
 
 from subsymbolic.config import ExperimentConfig
 from subsymbolic.experiment.stats import PAPER_ACTIONS, PAPER_FAILURE_RATE, Z_95, wilson_interval
@@ -60,7 +59,7 @@ def summarise(records: Iterable[Mapping[str, Any]]) -> list[dict[str, Any]]:
         )
         k = len(rates)
         if k >= 2:
-            half = float(sst.t.ppf(0.975, k - 1) * rates.std(ddof=1) / math.sqrt(k))
+            half = float(_t_quantile(0.975, k - 1) * rates.std(ddof=1) / math.sqrt(k))
             rate_mean = float(rates.mean())
             low, high = max(0.0, rate_mean - half), min(100.0, rate_mean + half)
         elif k == 1:
@@ -71,7 +70,7 @@ def summarise(records: Iterable[Mapping[str, Any]]) -> list[dict[str, Any]]:
             rate_mean = low = high = math.nan
         if len(acts) >= 2:
             a_mean = float(acts.mean())
-            t = float(sst.t.ppf(0.975, len(acts) - 1))
+            t = float(_t_quantile(0.975, len(acts) - 1))
             a_half = t * float(acts.std(ddof=1)) / math.sqrt(len(acts))
         elif len(acts) == 1:
             only = next(r for r in with_runs if int(r["n_complete"]) > 0)
@@ -151,3 +150,10 @@ def paper_levels() -> dict[str, PaperLevel]:
             p, 100.0 * sum(fails) / n, 100.0 * lo, 100.0 * hi, mean, mean - half, mean + half, n
         )
     return out
+
+
+def _t_quantile(q: float, df: int) -> float:
+    """Student's t quantile (SciPy's; imported when a summary needs it, not at every start)."""
+    from scipy import stats
+
+    return float(stats.t.ppf(q, df))

@@ -28,8 +28,6 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, NamedTuple, Protocol
 
-from matplotlib.figure import Figure
-
 from subsymbolic.config import Config
 from subsymbolic.errors import InputError
 from subsymbolic.experiment.claims import ClaimTable, claim_table
@@ -166,6 +164,8 @@ def plot_study(
     )
     paper = paper_levels()
     n_seeds = len(study.seeds)
+    from matplotlib.figure import Figure  # only a study's page draws: not at every start
+
     fig = Figure(figsize=(max(7.5, 3.6 * len(planners)), 6.6), layout="constrained")
     axes = fig.subplots(2, len(planners), squeeze=False, sharex=True)
     n_series = len(layout.series)

@@ -46,7 +46,7 @@ import os
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -62,7 +62,6 @@ from subsymbolic.experiment.study_files import StudyFiles, StudyInfo, file_sha25
 from subsymbolic.io import atomic_write_json, file_kind
 from subsymbolic.pipeline import RunDirectory
 from subsymbolic.presets import QUICK_OVERRIDES
-from subsymbolic.report.study_report import StudyReportFiles, write_study_report
 from subsymbolic.studies.design import (
     MAX_CELLS,
     Condition,
@@ -73,6 +72,9 @@ from subsymbolic.studies.design import (
     study_seeds,
 )
 from subsymbolic.world import load_arena
+
+if TYPE_CHECKING:
+    from subsymbolic.report.study_report import StudyReportFiles
 
 __all__ = ["Cell", "Study"]
 
@@ -521,6 +523,10 @@ class Study:
     def write_report(self) -> StudyReportFiles:
         """Write ``study.csv``, ``study.md``, ``study.html`` and the study's figure
         (:func:`subsymbolic.report.study_report.write_study_report`)."""
+        # the report package (Matplotlib with it) only when a page is written, not whenever a
+        # study, or a reproduction's explorations, merely runs
+        from subsymbolic.report.study_report import write_study_report
+
         return write_study_report(self)
 
     def info(self) -> StudyInfo:
