@@ -10,7 +10,7 @@ from typing import Any
 
 import pytest
 
-from store_helpers import kill_after_frames
+from store_helpers import kill_after_runs
 from subsymbolic.config import Config, load_config
 from subsymbolic.errors import InputError
 from subsymbolic.experiment.executors import Execution
@@ -88,7 +88,7 @@ def test_sigkill_midway_then_resume_gives_every_run_once(
     for item in TINY_OVERRIDES:
         args += ["--set", item]
     child = subprocess.Popen(args, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    kill_after_frames(child, rd.store_path, frames=6)
+    kill_after_runs(child, rd.store_path, runs=3)
     with ResultsStore(rd.store_path, tiny_config.fingerprint()) as store:
         killed_at = store.count()  # what the restarted experiment will find
     assert 0 < killed_at < 12, f"the child was killed after {killed_at} runs; expected midway"
@@ -123,7 +123,7 @@ def test_paper_experiment_killed_midway_ends_with_exactly_330_runs(
     ]
     child = subprocess.Popen(args, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     store = killed_dir / "results.sqlite"
-    kill_after_frames(child, store, frames=150)
+    kill_after_runs(child, store, runs=60)
     with ResultsStore(store, paper.fingerprint()) as s:
         killed_at = s.count()
     assert 0 < killed_at < 330, f"killed after {killed_at} of 330 runs; expected midway"

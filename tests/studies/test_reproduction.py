@@ -18,7 +18,7 @@ from typing import Any
 
 import pytest
 
-from store_helpers import kill_after_frames
+from store_helpers import kill_after_runs
 from subsymbolic.config import load_config
 from subsymbolic.experiment.store import ResultsStore
 from tiny_setup import TINY_OVERRIDES
@@ -80,7 +80,7 @@ def test_reproduce_killed_in_an_exploration_resumes_losing_and_repeating_nothing
         time.sleep(0.002)
     store = next(iter(cells_dir.glob("*/*/results.sqlite")))
     first = store.parent.name
-    kill_after_frames(child, store, frames=4)
+    kill_after_runs(child, store, runs=3)
     assert child.returncode == -signal.SIGKILL, "the reproduction ended before it was killed"
     before = {name: _count(s) for name, s in _stores(target).items()}
     assert before["root"] == total, before

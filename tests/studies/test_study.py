@@ -13,7 +13,7 @@ from typing import Any
 
 import pytest
 
-from store_helpers import kill_after_frames
+from store_helpers import kill_after_runs
 from subsymbolic.config import Config, data_path, load_config
 from subsymbolic.errors import InputError
 from subsymbolic.experiment.executors import Execution
@@ -324,7 +324,7 @@ def test_sigkill_midway_then_resume_loses_and_repeats_nothing(tmp_path: Path) ->
     # cells run in order when serial: kill while the second cell commits its runs
     store = reference.cells[1].path.relative_to(reference.path)
     store = target / store / "results.sqlite"
-    kill_after_frames(child, store, frames=4)
+    kill_after_runs(child, store, runs=3)
     assert child.returncode == -signal.SIGKILL
     study = _study(target, vary, base=base)
     finished = study.done()
