@@ -42,3 +42,8 @@ def main() -> None:
         run()
     except KeyboardInterrupt:  # between the command line's own handlers (e.g. at its exit)
         _interrupted()
+    finally:
+        # The command has ended (its output written, its exit code set): a Ctrl-C during the
+        # interpreter's own exit has nothing left to stop. Left to the default handler, it would
+        # end the process by SIGINT, without a line and with the signal's status, not the code.
+        signal.signal(signal.SIGINT, signal.SIG_IGN)

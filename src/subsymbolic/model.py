@@ -244,6 +244,7 @@ def train_model(
     *,
     seed: int | None = None,
     with_rbf: bool = True,
+    training_curve: bool = True,
     progress: Callable[[str], None] | None = None,
 ) -> Model:
     """Train the map, build the action-links and train one RBF network per action.
@@ -261,6 +262,10 @@ def train_model(
         Root seed (default ``config.seed``); the map and the networks draw from their own phases.
     with_rbf
         Train the RBF predictors (needed by the RBF planner).
+    training_curve
+        Record every epoch's training RMS of the networks (Fig. 7's curves); False computes it
+        for the kept weights only, a third less RBF training work for the same model otherwise
+        (:class:`~subsymbolic.prediction.PerceptionPredictor`).
     progress
         Optional callback told the name of each phase as it starts, in the calling thread:
         ``"map"`` (the map, then the action-links from it), then ``"rbf"`` (the networks). The
@@ -306,7 +311,10 @@ def train_model(
             # a thread per network: their epoch counts are known only once trained, so with a
             # thread per core one core would idle while the other finishes the last network
             predictor = PerceptionPredictor.from_config(
-                cfg.rbf, random_state=phase_rng(root, "rbf"), n_jobs=experience.n_actions
+                cfg.rbf,
+                random_state=phase_rng(root, "rbf"),
+                n_jobs=experience.n_actions,
+                training_curve=training_curve,
             )
             predictor.fit(experience.before, experience.action, experience.after,
                           n_actions=experience.n_actions)

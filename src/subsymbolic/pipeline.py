@@ -32,6 +32,7 @@ Examples
 from __future__ import annotations
 
 import contextlib
+import importlib
 import json
 import os
 import threading
@@ -193,12 +194,24 @@ class RunDirectory(RunDirFiles):
         :mod:`subsymbolic.experiment.extend`): the directory is made ``config``'s at once, under
         its lock, keeping every run made; :attr:`extension` says what changed. A difference
         that is not sound to extend is still refused, naming the key and why.
+    training_curves
+        Record every epoch's training RMS of the RBF networks when this directory trains its
+        model (Fig. 7's curves, :func:`~subsymbolic.model.train_model`). False, for a directory
+        whose own Fig. 7 nobody draws (a reproduction's further explorations), computes it for
+        the kept weights only: a third less RBF training, and the same model otherwise (the
+        same weights, validation curves, runs and results).
     """
 
     def __init__(
-        self, path: str | os.PathLike[str], config: Config | None = None, *, extend: bool = False
+        self,
+        path: str | os.PathLike[str],
+        config: Config | None = None,
+        *,
+        extend: bool = False,
+        training_curves: bool = True,
     ) -> None:
         self.path = Path(path)
+        self.training_curves = training_curves
         if file_kind(self.path) not in ("missing", "directory"):
             raise InputError("run directory is a file, not a directory", self.path)
         saved = self._saved_config()
@@ -364,7 +377,9 @@ class RunDirectory(RunDirFiles):
             if progress:
                 progress(name)
 
-        model = train_model(experience, self.config, progress=stage)
+        model = train_model(
+            experience, self.config, training_curve=self.training_curves, progress=stage
+        )
         self.manifest.begin(MODEL_DIR)
         model.save(self.model_dir)
         self._record(MODEL_DIR, train_s=time.perf_counter() - t0)
@@ -524,11 +539,12 @@ class RunDirectory(RunDirFiles):
 
         ``beside`` is further work that shares nothing with this directory's phases (the other
         explorations of a :class:`~subsymbolic.studies.reproduction.Reproduction`), run after
-        the experiment. With both a sweep and ``beside``, the tasks, the experiment and then
-        ``beside`` run in this thread while the sweep trains its networks in another: each
-        fills the cores the other leaves idle (the sweep's last networks, each on one core; the
-        start and the end of a pool of worker processes). Nothing computed depends on that
-        order: every phase draws from its own random stream.
+        the experiment. With a sweep, the tasks, the experiment and then ``beside`` run in this
+        thread while the sweep trains its networks in another: each fills the cores the other
+        leaves idle (the sweep's last networks, each on one core; the start and the end of a
+        pool of worker processes), and the report's modules (Matplotlib, SciPy's statistics)
+        are imported meanwhile, not after. Nothing computed depends on that order: every phase
+        draws from its own random stream.
         """
         p = progress or PhaseProgress()
         made = 0
@@ -543,27 +559,38 @@ class RunDirectory(RunDirFiles):
         with self.locked():
             self.explore(p.explore)
             self.train(p.train)
-            if sweep_sizes is not None and beside is not None:
+            if sweep_sizes is not None:
                 # the runs and the further work in this thread, the sweep in another
-                self._sweep_beside(tuple(sweep_sizes), p.sweep, tasks_and_runs)
+                self._sweep_beside(tuple(sweep_sizes), p.sweep, tasks_and_runs,
+                                   report_next=report)
             else:
-                if sweep_sizes is not None:
-                    self.sweep(tuple(sweep_sizes), p.sweep)
                 tasks_and_runs()
         if report:
             self.report(p.report)
         return made
 
     def _sweep_beside(
-        self, sizes: tuple[int, ...], progress: Progress | None, work: Callable[[], object]
+        self,
+        sizes: tuple[int, ...],
+        progress: Progress | None,
+        work: Callable[[], object],
+        *,
+        report_next: bool = False,
     ) -> None:
         """:meth:`sweep` in a thread of its own while ``work`` runs in this one.
 
         When ``work`` fails or is interrupted (Ctrl-C reaches this thread only), the sweep stops
         at its next finished network -- every finished one is kept, as for a killed sweep -- and
         the error goes on once it has; an error of the sweep goes on once ``work`` is done.
+        With ``report_next``, a third thread imports the report's modules meanwhile (a second
+        of imports that would otherwise stand alone between the runs and the report).
         """
         stop = threading.Event()
+        importing = None
+        if report_next:
+            importing = threading.Thread(target=_import_report_modules,
+                                         name="subsymbolic-report-imports")
+            importing.start()
 
         def watched(done: int, total: int) -> None:
             if stop.is_set():
@@ -584,6 +611,16 @@ class RunDirectory(RunDirFiles):
                 with contextlib.suppress(BaseException):
                     wait([swept])
                 raise
+            finally:
+                if importing is not None:
+                    importing.join()
+
+
+def _import_report_modules() -> None:
+    """Import what :meth:`RunDirectory.report` needs (its failure, if any, is the report's to
+    tell, when it imports them itself)."""
+    with contextlib.suppress(Exception):
+        importlib.import_module("subsymbolic.report.report")
 
 
 class _Stopped(Exception):

@@ -121,6 +121,20 @@ def test_ctrl_c_while_the_program_loads_is_one_line(delay_s: float) -> None:
     count("11 interrupts: truthful line, nothing left")
 
 
+def test_ctrl_c_after_the_command_finished_leaves_its_exit_code() -> None:
+    """A Ctrl-C while the interpreter exits, the command's output all written: exit code 0,
+    nothing on stderr (not an end by SIGINT, with no line, that the timed cases above hit
+    when the machine is slow)."""
+    code = ("import atexit, os, signal, sys; "
+            "atexit.register(lambda: os.kill(os.getpid(), signal.SIGINT)); "
+            "sys.argv = ['subsymbolic', 'config', 'show']; "
+            "from subsymbolic._entry import main; main()")
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, timeout=60)
+    assert proc.returncode == 0, (proc.returncode, proc.stderr)
+    assert proc.stderr == b""
+    assert b"[som]" in proc.stdout
+
+
 def test_the_line_before_a_command_is_the_commands_line() -> None:
     from subsymbolic._entry import INTERRUPTED as before_loading
     from subsymbolic.cli._common import INTERRUPTED as of_a_command

@@ -119,7 +119,9 @@ def test_get_and_set_params_follow_scikit_learn() -> None:
 def test_the_predictor_params_round_trip() -> None:
     cfg = RbfConfig(hidden_forward=4, hidden_backward=4, hidden_left=3, hidden_right=3)
     pp = PerceptionPredictor(cfg, random_state=7, n_jobs=1)
-    assert pp.get_params() == {"config": cfg, "random_state": 7, "n_jobs": 1}
+    assert pp.get_params() == {
+        "config": cfg, "random_state": 7, "n_jobs": 1, "training_curve": True
+    }
     assert PerceptionPredictor(**pp.get_params()).get_params() == pp.get_params()
     assert pp.set_params(n_jobs=2).n_jobs == 2
     with pytest.raises(InputError, match="invalid parameter 'networks_' for PerceptionPredictor"):

@@ -77,6 +77,18 @@ def test_plot_curves_marks_the_kept_iteration(data: Triples, tmp_path: Path) -> 
         np.testing.assert_allclose([float(r["val_rms"]) for r in mine], h["val_rms"], rtol=1e-12)
 
 
+def test_plot_curves_of_networks_trained_without_the_curve_draws_what_was_computed(
+    data: Triples, tmp_path: Path
+) -> None:
+    pp = PerceptionPredictor(CFG, random_state=0, training_curve=False).fit(*data)
+    rows = read_csv(plot_curves(pp, tmp_path / "fig7")[2])
+    for h in pp.histories():
+        mine = [r for r in rows if r["action"] == h["action"]]
+        recorded = [int(r["iteration"]) for r in mine if r["train_rms"] != ""]
+        assert recorded == sorted({0, h["best_iteration"]})  # the rest: empty, not invented
+        assert all(r["val_rms"] != "" for r in mine)
+
+
 def test_plot_curves_accepts_plain_histories(tmp_path: Path) -> None:
     hist = [{"train_rms": [1.0, 0.5, 0.4, 0.35], "val_rms": [1.0, 0.6, 0.55, 0.7]}]
     paths = plot_curves(hist, tmp_path / "one")

@@ -406,3 +406,48 @@ def test_a_failed_fit_cancels_the_networks_not_started() -> None:
     # took at most one more before the queue was cancelled; both wait on ``release``.
     release.set()
     assert set(started) <= {0, 1, 2} and 0 in started  # the queued networks were cancelled
+
+
+def test_a_predictor_without_training_curves_is_the_same_model_and_says_so(
+    triples: Triples,
+) -> None:
+    b, a, p = triples
+    cfg = small_config(max_iterations=80)
+    full = PerceptionPredictor(cfg, random_state=5).fit(b, a, p)
+    lean = PerceptionPredictor(cfg, random_state=5, training_curve=False).fit(b, a, p)
+    assert lean.get_params()["training_curve"] is False
+    for nf, nl in zip(full.networks_, lean.networks_, strict=True):
+        np.testing.assert_array_equal(nf.weights_, nl.weights_)
+        np.testing.assert_array_equal(nf.history_["val_rms"], nl.history_["val_rms"])
+        best = nl.best_iteration_
+        assert nl.history_["train_rms"][best] == nf.history_["train_rms"][best]
+        assert np.isnan(nl.history_["train_rms"]).any()
+        assert not np.isnan(nf.history_["train_rms"]).any()
+    np.testing.assert_array_equal(full.predict_all(p[0]), lean.predict_all(p[0]))
+    assert full.report() == lean.report()
+    # a file of it reads back as what it is: NaN where an epoch's training RMS was not computed
+    back = PerceptionPredictor.from_arrays(lean.to_arrays())
+    assert back.training_curve is False
+    assert PerceptionPredictor.from_arrays(full.to_arrays()).training_curve is True
+    for nl, nb in zip(lean.networks_, back.networks_, strict=True):
+        np.testing.assert_array_equal(nl.history_["train_rms"], nb.history_["train_rms"])
+
+
+@pytest.mark.parametrize(
+    ("value", "match"),
+    [(np.inf, "non-finite"), (np.nan, "no value for the kept iteration")],
+)
+def test_an_unrecorded_training_rms_is_accepted_but_not_at_the_kept_epoch_nor_infinite(
+    fitted: PerceptionPredictor, value: float, match: str
+) -> None:
+    arrays = fitted.to_arrays()
+    train = arrays["net0_train_rms"].copy()
+    best = int(arrays["net0_best_iteration"])
+    train[best] = value
+    with pytest.raises(InputError, match=match):
+        PerceptionPredictor.from_arrays(_corrupt(arrays, "net0_train_rms", train), "rbf.npz")
+    other = 0 if best != 0 else 1
+    train = arrays["net0_train_rms"].copy()
+    train[other] = np.nan
+    read = PerceptionPredictor.from_arrays(_corrupt(arrays, "net0_train_rms", train))
+    assert read.networks_[0].training_curve is False and read.training_curve is False

@@ -16,6 +16,7 @@ import time
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import pytest
 
 from store_helpers import kill_after_runs
@@ -55,6 +56,40 @@ def _count(store: Path) -> int:
         return 0
     with ResultsStore.open_readonly(store) as s:
         return s.count()
+
+
+def test_the_other_explorations_train_without_training_curves_and_make_the_same_runs(
+    tmp_path: Path,
+) -> None:
+    """Only the root's report draws Fig. 7, so only the root's networks record every epoch's
+    training RMS; an exploration's model is otherwise the one a plain run of its seed trains,
+    and its runs are the same."""
+    from subsymbolic.experiment.executors import Execution
+    from subsymbolic.model import Model
+    from subsymbolic.pipeline import RunDirectory
+    from subsymbolic.studies.reproduction import Reproduction
+
+    config = load_config(overrides=TINY_OVERRIDES)
+    r = Reproduction(tmp_path / "run", config, explorations=2)
+    r.run(sweep_sizes=None, report=False, execution=Execution("serial"))
+    (cell,) = sorted((tmp_path / "run" / "explorations" / "cells").glob("*/*/"))
+    root_model = Model.load(tmp_path / "run" / "model")
+    cell_model = Model.load(cell / "model")
+    assert root_model.predictor is not None and cell_model.predictor is not None
+    assert root_model.predictor.training_curve and not cell_model.predictor.training_curve
+    plain = RunDirectory(tmp_path / "plain", RunDirectory(cell).config)
+    plain.reproduce(sweep_sizes=None, report=False, execution=Execution("serial"))
+    plain_model = Model.load(tmp_path / "plain" / "model")
+    assert plain_model.predictor is not None and plain_model.predictor.training_curve
+    for mine, theirs in zip(cell_model.predictor.networks_, plain_model.predictor.networks_,
+                            strict=True):
+        np.testing.assert_array_equal(mine.weights_, theirs.weights_)
+        np.testing.assert_array_equal(mine.history_["val_rms"], theirs.history_["val_rms"])
+
+    def runs(store: Path) -> list[dict[str, Any]]:  # the model's hash names its files' bytes
+        return [{k: v for k, v in row.items() if k != "model_hash"} for row in _runs(store)]
+
+    assert runs(cell / "results.sqlite") == runs(tmp_path / "plain" / "results.sqlite")
 
 
 @pytest.mark.slow

@@ -165,7 +165,8 @@ class RBFNetwork(Estimator):
         The kept (lowest validation RMS) output weights; with ``bias`` the last row is the bias.
     history_ : dict
         ``"train_rms"`` and ``"val_rms"``: arrays of length ``n_iterations_ + 1``; entry 0 is the
-        error of the initial weights, entry ``e`` the error after epoch ``e``.
+        error of the initial weights, entry ``e`` the error after epoch ``e`` (without
+        ``training_curve``, ``"train_rms"`` is NaN but at 0 and at the kept epoch).
     best_iteration_ : int
         Epoch whose weights were kept (0: the initial weights).
     n_iterations_ : int
@@ -517,12 +518,13 @@ class RBFNetwork(Estimator):
         array, and when the input size differs from ``n_features`` (if given).
         """
 
-        def get(name: str) -> np.ndarray:
+        def get(name: str, *, unrecorded: bool = False) -> np.ndarray:
+            """The array ``name``, finite (``unrecorded``: NaN allowed, +-inf not)."""
             key = prefix + name
             arr = stored_array(arrays, key, path)
             if arr.dtype.kind not in "biuf":
                 raise InputError(f"array {key!r} must be numeric, got dtype {arr.dtype}", path)
-            if not np.all(np.isfinite(arr)):
+            if not np.all(np.isfinite(arr) | (unrecorded & np.isnan(arr))):
                 raise InputError(f"array {key!r} holds non-finite values", path)
             return arr
 
@@ -553,7 +555,8 @@ class RBFNetwork(Estimator):
             )
         if n_features is not None and d != n_features:
             raise InputError(f"the network takes {d} inputs but {n_features} are expected", path)
-        train_rms = get("train_rms").astype(np.float64)
+        # NaN: an epoch whose training RMS was not computed (training_curve=False)
+        train_rms = get("train_rms", unrecorded=True).astype(np.float64)
         val_rms = get("val_rms").astype(np.float64)
         n_iter = scalar("n_iterations")
         best = scalar("best_iteration")
@@ -564,6 +567,10 @@ class RBFNetwork(Estimator):
             )
         if not 0 <= best <= n_iter:
             raise InputError(f"array {prefix}best_iteration {best} outside 0..{n_iter}", path)
+        if np.isnan(train_rms[best]):
+            raise InputError(
+                f"array {prefix}train_rms has no value for the kept iteration {best}", path
+            )
         if code not in _STOP_NAMES:
             raise InputError(f"array {prefix}stop_code has unknown value {code}", path)
         net = cls.from_config(k, config)
@@ -576,6 +583,7 @@ class RBFNetwork(Estimator):
         net.n_features_in_ = d
         net.n_outputs_ = weights.shape[1]
         net.history_ = {"train_rms": train_rms, "val_rms": val_rms}
+        net.training_curve = not bool(np.isnan(train_rms).any())
         net.n_iterations_ = n_iter
         net.best_iteration_ = best
         net.stop_reason_ = _STOP_NAMES[code]

@@ -244,7 +244,7 @@ class PerceptionPredictor(Estimator):
 
     :meth:`get_params` and :meth:`set_params` follow scikit-learn
     (:class:`~subsymbolic.estimator.Estimator`): the parameters are ``config``,
-    ``random_state`` and ``n_jobs``.
+    ``random_state``, ``n_jobs`` and ``training_curve``.
 
     Parameters
     ----------
@@ -257,6 +257,10 @@ class PerceptionPredictor(Estimator):
     n_jobs
         Networks trained at the same time, in threads (the Numba kernels release the GIL);
         ``None`` uses the free cores. Results do not depend on it.
+    training_curve
+        Record every epoch's training RMS (:meth:`histories`, Fig. 7). False computes it only
+        for the kept weights: about a third less training work, and the same networks, the same
+        validation curves and the same predictions (:class:`RBFNetwork`'s ``training_curve``).
 
     Attributes
     ----------
@@ -298,19 +302,25 @@ class PerceptionPredictor(Estimator):
         config: RbfConfig | None = None,
         random_state: RandomState = None,
         n_jobs: int | None = None,
+        training_curve: bool = True,
     ) -> None:
         self.config = config
         self.random_state = random_state
         self.n_jobs = n_jobs
+        self.training_curve = training_curve
 
     @classmethod
     def from_config(
-        cls, config: RbfConfig, random_state: RandomState = None, n_jobs: int | None = None
+        cls,
+        config: RbfConfig,
+        random_state: RandomState = None,
+        n_jobs: int | None = None,
+        training_curve: bool = True,
     ) -> PerceptionPredictor:
         """The predictor of an :class:`~subsymbolic.config.RbfConfig` (as the map's and the
         network's ``from_config``); the predictor keeps the whole section, whose per-action
         sizes and direction it needs besides the networks' training parameters."""
-        return cls(config, random_state=random_state, n_jobs=n_jobs)
+        return cls(config, random_state=random_state, n_jobs=n_jobs, training_curve=training_curve)
 
     @property
     def _config(self) -> RbfConfig:
@@ -343,7 +353,11 @@ class PerceptionPredictor(Estimator):
         for sub in subsets:
             sub.require_hidden(hidden[sub.action])
         jobs = [
-            (RBFNetwork.from_config(hidden[sub.action], cfg, random_state=rng), sub)
+            (
+                RBFNetwork.from_config(hidden[sub.action], cfg, random_state=rng)
+                .set_training_curve(self.training_curve),
+                sub,
+            )
             for sub, rng in zip(subsets, net_rngs, strict=True)
         ]
         self.networks_ = list(_fit_all(jobs, self.n_jobs))
@@ -532,7 +546,7 @@ class PerceptionPredictor(Estimator):
                     path,
                 )
             networks.append(net)
-        pp = cls(config)
+        pp = cls(config, training_curve=all(net.training_curve for net in networks))
         pp.networks_ = networks
         pp.n_actions_ = n_actions
         pp.n_features_in_ = d

@@ -269,7 +269,11 @@ def plot_curves(histories: Any, out_path: str | os.PathLike[str]) -> list[Path]:
     for c, ax in zip(curves, axes, strict=True):
         it = np.arange(len(c["val_rms"]))
         best = c["best"]
-        ax.plot(it, c["train_rms"], color="C1", label="training")
+        recorded = np.isfinite(c["train_rms"])
+        if recorded.sum() > 2:  # else trained without the curve: only its ends were computed
+            ax.plot(it[recorded], c["train_rms"][recorded], color="C1", label="training")
+        else:
+            ax.plot([], [], color="C1", label="training: not recorded")
         ax.plot(it, c["val_rms"], color="C0", label="validation")
         ax.axvline(best, color="0.3", ls="--", lw=1)
         ax.plot(

@@ -6,7 +6,8 @@ whole protocol for the root seed in the run directory itself (its report, figure
 sweep, exactly as a single run) and for ``explorations - 1`` more seeds derived from it
 (:func:`~subsymbolic.studies.design.study_seeds`), each a run directory of its own under
 ``explorations/`` -- a study of one condition, run by the study engine on the same executors,
-resumably, without sweeps or figures of their own. The root report then judges every claim
+resumably, without sweeps or figures of their own (so without the RBF networks' training
+curves, which only Fig. 7 draws). The root report then judges every claim
 pooled over all explorations and counts in how many of them it holds.
 
 Examples
@@ -109,17 +110,17 @@ class Reproduction:
         (:class:`~subsymbolic.experiment.executors.Execution`); returns the runs and cells made
         now."""
         others = self.others()
-        made = self.run_directory.reproduce(
+        return self.run_directory.reproduce(
             sweep_sizes=sweep_sizes,
-            report=False,
+            report=report,
             execution=execution,
             progress=progress,
             # while the root's sweep trains (in a thread of its own): the explorations share
             # nothing with it, and fill the cores its last networks leave idle
             beside=None if others is None else (
-                lambda: others.run(execution=execution, progress=explorations_progress)
+                # no Fig. 7 of their own: their networks' training curves are not recorded
+                lambda: others.run(
+                    execution=execution, progress=explorations_progress, training_curves=False
+                )
             ),
         )
-        if report:
-            self.run_directory.report(None if progress is None else progress.report)
-        return made

@@ -119,12 +119,13 @@ class _Payload:
     cells: dict[RunSpec, tuple[str, Config]]
     sweep_sizes: tuple[int, ...] | None
     reports: bool
+    training_curves: bool = True
 
 
 def _run_cell(payload: _Payload, spec: RunSpec) -> dict[str, Any]:
     """Run one cell's whole pipeline in its run directory (the executors' run function)."""
     path, config = payload.cells[spec]
-    rd = RunDirectory(path, config)
+    rd = RunDirectory(path, config, training_curves=payload.training_curves)
     made = rd.reproduce(
         sweep_sizes=payload.sweep_sizes, report=payload.reports, execution=Execution("serial")
     )
@@ -383,6 +384,7 @@ class Study:
         progress: Progress | None = None,
         sweep_sizes: tuple[int, ...] | None = None,
         reports: bool = False,
+        training_curves: bool = True,
         retries: int = 2,
     ) -> int:
         """Run every cell not yet finished; returns how many cells were finished now.
@@ -398,6 +400,10 @@ class Study:
             Also make each cell's Fig. 6 sweep with these hidden-unit counts (default: not).
         reports
             Also write each cell's ``report.md``/``report.html`` with its figures (default: not).
+        training_curves
+            Record every epoch's training RMS in each cell's RBF networks (Fig. 7's curves;
+            :class:`~subsymbolic.pipeline.RunDirectory`). False: a third less RBF training, the
+            same models, runs and results otherwise.
         """
         self.path.mkdir(parents=True, exist_ok=True)
         with acquire_lock(self.path):
@@ -426,7 +432,10 @@ class Study:
             if not todo:
                 return 0
             payload = _Payload(
-                {c.spec: (str(c.path.resolve()), c.config) for c in todo}, sweep_sizes, reports
+                {c.spec: (str(c.path.resolve()), c.config) for c in todo},
+                sweep_sizes,
+                reports,
+                training_curves,
             )
             by_spec = {c.spec: c for c in todo}
             made = 0
