@@ -125,7 +125,7 @@ class ModelFiles(DirectoryFiles):
     dataset = FileName("dataset.npz", "the exploration the model was trained on")
     som = FileName("som.npz", "the map")
     links = FileName("links.npz", "the action-links with their counts")
-    rbf = FileName("rbf.npz", "the four networks and their training curves")
+    rbf = FileName("rbf.npz", "the networks and their training curves (NaN: not recorded)")
 
     #: Every file a model directory may hold (``rbf.npz`` only for a model with its predictor).
     NAMES: ClassVar[tuple[str, ...]] = tuple(f.name for f in (manifest, dataset, som, links, rbf))

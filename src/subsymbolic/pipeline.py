@@ -543,16 +543,26 @@ class RunDirectory(RunDirFiles):
         thread while the sweep trains its networks in another: each fills the cores the other
         leaves idle (the sweep's last networks, each on one core; the start and the end of a
         pool of worker processes), and the report's modules (Matplotlib, SciPy's statistics)
-        are imported meanwhile, not after. Nothing computed depends on that order: every phase
-        draws from its own random stream.
+        are imported meanwhile, not after. Where ``execution`` chooses nothing
+        (:attr:`~subsymbolic.experiment.executors.Execution.chosen`), the experiment beside the
+        sweep runs in this process (``beside`` still gets ``execution``): the sweep's threads
+        keep the cores busy, and a pool's start would cost more than its workers gain. Nothing
+        computed depends on where or in which order: every phase draws from its own random
+        stream.
         """
         p = progress or PhaseProgress()
         made = 0
+        sweeping = sweep_sizes is not None and not self.sweep_path.exists()
+        runs_execution = execution
+        if sweeping and (execution is None or not execution.chosen):
+            # beside the sweep, whose threads fill the cores: a pool of worker processes would
+            # cost more CPU starting (its fork server, the workers' kernels) than it gains
+            runs_execution = Execution("serial")
 
         def tasks_and_runs() -> None:
             nonlocal made
             self.tasks()
-            made = self.experiment(execution=execution, progress=p.experiment)
+            made = self.experiment(execution=runs_execution, progress=p.experiment)
             if beside is not None:
                 beside()
 

@@ -184,6 +184,16 @@ class Execution:
             check_scheduler(self.scheduler)
 
     @property
+    def chosen(self) -> bool:
+        """Whether the caller chose anything (an executor, workers or a scheduler); if not, the
+        pipeline may run work beside other work of its own in this process.
+
+        >>> Execution().chosen, Execution(workers=2).chosen
+        (False, True)
+        """
+        return not (self.executor is None and self.workers is None and self.scheduler is None)
+
+    @property
     def name(self) -> ExecutorName:
         """The executor that runs: the one given, else ``"dask"`` with a scheduler, else
         ``"processes"``."""
