@@ -310,7 +310,7 @@ def train_model(
                 progress("rbf")
             # a thread per network: their epoch counts are known only once trained, so with a
             # thread per core one core would idle while the other finishes the last network
-            predictor = PerceptionPredictor.from_config(
+            predictor = PerceptionPredictor(
                 cfg.rbf,
                 random_state=phase_rng(root, "rbf"),
                 n_jobs=experience.n_actions,

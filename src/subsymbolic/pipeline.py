@@ -32,7 +32,6 @@ Examples
 from __future__ import annotations
 
 import contextlib
-import importlib
 import json
 import os
 import threading
@@ -542,8 +541,7 @@ class RunDirectory(RunDirFiles):
         the experiment. With a sweep, the tasks, the experiment and then ``beside`` run in this
         thread while the sweep trains its networks in another: each fills the cores the other
         leaves idle (the sweep's last networks, each on one core; the start and the end of a
-        pool of worker processes), and the report's modules (Matplotlib, SciPy's statistics)
-        are imported meanwhile, not after. Where ``execution`` chooses nothing
+        pool of worker processes). Where ``execution`` chooses nothing
         (:attr:`~subsymbolic.experiment.executors.Execution.chosen`), the experiment beside the
         sweep runs in this process (``beside`` still gets ``execution``): the sweep's threads
         keep the cores busy, and a pool's start would cost more than its workers gain. Nothing
@@ -571,8 +569,7 @@ class RunDirectory(RunDirFiles):
             self.train(p.train)
             if sweep_sizes is not None:
                 # the runs and the further work in this thread, the sweep in another
-                self._sweep_beside(tuple(sweep_sizes), p.sweep, tasks_and_runs,
-                                   report_next=report)
+                self._sweep_beside(tuple(sweep_sizes), p.sweep, tasks_and_runs)
             else:
                 tasks_and_runs()
         if report:
@@ -580,27 +577,15 @@ class RunDirectory(RunDirFiles):
         return made
 
     def _sweep_beside(
-        self,
-        sizes: tuple[int, ...],
-        progress: Progress | None,
-        work: Callable[[], object],
-        *,
-        report_next: bool = False,
+        self, sizes: tuple[int, ...], progress: Progress | None, work: Callable[[], object]
     ) -> None:
         """:meth:`sweep` in a thread of its own while ``work`` runs in this one.
 
         When ``work`` fails or is interrupted (Ctrl-C reaches this thread only), the sweep stops
         at its next finished network -- every finished one is kept, as for a killed sweep -- and
         the error goes on once it has; an error of the sweep goes on once ``work`` is done.
-        With ``report_next``, a third thread imports the report's modules meanwhile (a second
-        of imports that would otherwise stand alone between the runs and the report).
         """
         stop = threading.Event()
-        importing = None
-        if report_next:
-            importing = threading.Thread(target=_import_report_modules,
-                                         name="subsymbolic-report-imports")
-            importing.start()
 
         def watched(done: int, total: int) -> None:
             if stop.is_set():
@@ -621,16 +606,6 @@ class RunDirectory(RunDirFiles):
                 with contextlib.suppress(BaseException):
                     wait([swept])
                 raise
-            finally:
-                if importing is not None:
-                    importing.join()
-
-
-def _import_report_modules() -> None:
-    """Import what :meth:`RunDirectory.report` needs (its failure, if any, is the report's to
-    tell, when it imports them itself)."""
-    with contextlib.suppress(Exception):
-        importlib.import_module("subsymbolic.report.report")
 
 
 class _Stopped(Exception):

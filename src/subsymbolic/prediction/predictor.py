@@ -311,16 +311,12 @@ class PerceptionPredictor(Estimator):
 
     @classmethod
     def from_config(
-        cls,
-        config: RbfConfig,
-        random_state: RandomState = None,
-        n_jobs: int | None = None,
-        training_curve: bool = True,
+        cls, config: RbfConfig, random_state: RandomState = None, n_jobs: int | None = None
     ) -> PerceptionPredictor:
         """The predictor of an :class:`~subsymbolic.config.RbfConfig` (as the map's and the
         network's ``from_config``); the predictor keeps the whole section, whose per-action
         sizes and direction it needs besides the networks' training parameters."""
-        return cls(config, random_state=random_state, n_jobs=n_jobs, training_curve=training_curve)
+        return cls(config, random_state=random_state, n_jobs=n_jobs)
 
     @property
     def _config(self) -> RbfConfig:
