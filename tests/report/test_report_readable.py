@@ -181,3 +181,15 @@ def test_a_run_title_fits_the_figure_whole(tmp_path: Path, complete: bool) -> No
     band = pixels[: pixels.shape[0] // 10]  # the title's two lines
     inked = np.flatnonzero((band < 128).any(axis=0))
     assert inked.size and inked[0] > 0 and inked[-1] < band.shape[1] - 1  # no letter cut off
+
+
+def test_a_wide_table_scrolls_in_its_own_box_not_the_page(tmp_path: Path) -> None:
+    from subsymbolic.report.blocks import Paragraph, Table
+
+    report = Report("t")
+    report.add(Paragraph("before"),
+               Table([f"column {i}" for i in range(16)], [[str(i) for i in range(16)]]))
+    page = render_html(report, tmp_path)
+    assert '<div class="table"><table>' in page and "</table></div>" in page
+    assert ".table { overflow-x: auto; }" in page
+    assert page.count("<table>") == page.count('<div class="table"><table>') == 1

@@ -54,6 +54,7 @@ body { font-family: -apple-system, 'Segoe UI', Helvetica, Arial, sans-serif; max
        margin: 2em auto; padding: 0 1em; color: #222; line-height: 1.45; }
 h1 { border-bottom: 2px solid #444; padding-bottom: .2em; }
 h2 { border-bottom: 1px solid #bbb; padding-bottom: .15em; margin-top: 2em; }
+.table { overflow-x: auto; }
 table { border-collapse: collapse; margin: .8em 0; font-size: .9em; }
 th, td { border: 1px solid #ccc; padding: .25em .6em; text-align: right; }
 th { background: #f0f0f0; }
@@ -119,7 +120,8 @@ def render_html(report: Report, base: str | os.PathLike[str]) -> str:
             items = "".join(f"<li>{_html_inline(i)}</li>" for i in block.items)
             body.append(f"<ul>{items}</ul>")
         elif isinstance(block, Table):
-            body.append(html_table(block, _html_inline))
+            # a table wider than the page (Table 1: 16 columns) scrolls in its own box
+            body.append(f'<div class="table">{html_table(block, _html_inline)}</div>')
         elif isinstance(block, Image):
             body.append(figure(block))
         elif isinstance(block, Gallery):
