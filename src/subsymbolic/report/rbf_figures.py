@@ -269,9 +269,8 @@ def plot_curves(histories: Any, out_path: str | os.PathLike[str]) -> list[Path]:
     for c, ax in zip(curves, axes, strict=True):
         it = np.arange(len(c["val_rms"]))
         best = c["best"]
-        recorded = np.isfinite(c["train_rms"])
-        if recorded.sum() > 2:  # else trained without the curve: only its ends were computed
-            ax.plot(it[recorded], c["train_rms"][recorded], color="C1", label="training")
+        if np.isfinite(c["train_rms"]).all():  # NaN: trained without the curve
+            ax.plot(it, c["train_rms"], color="C1", label="training")
         else:
             ax.plot([], [], color="C1", label="training: not recorded")
         ax.plot(it, c["val_rms"], color="C0", label="validation")

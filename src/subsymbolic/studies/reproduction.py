@@ -7,8 +7,8 @@ sweep, exactly as a single run) and for ``explorations - 1`` more seeds derived 
 (:func:`~subsymbolic.studies.design.study_seeds`), each a run directory of its own under
 ``explorations/`` -- a study of one condition, run by the study engine on the same executors,
 resumably, without sweeps or figures of their own (so without the RBF networks' training
-curves, which only Fig. 7 draws). The root report then judges every claim
-pooled over all explorations and counts in how many of them it holds.
+curves, which only Fig. 7 draws). The root report then judges every claim pooled over all
+explorations and counts in how many of them it holds.
 
 Examples
 --------
