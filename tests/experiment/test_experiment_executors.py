@@ -137,6 +137,39 @@ def test_dead_worker_process_is_replaced(tmp_path: Path, serial_results: list[An
     assert (tmp_path / victim.key).exists()
 
 
+@pytest.mark.parametrize("broken_at", [0, 1])
+def test_a_pool_found_broken_while_handing_over_runs_is_replaced(
+    monkeypatch: pytest.MonkeyPatch, serial_results: list[Any], broken_at: int
+) -> None:
+    """A worker can die between the wait that saw its run fail and the next hand-over: the pool
+    then refuses the hand-over itself (BrokenProcessPool from ``submit``), with runs still in
+    flight (``broken_at`` 1) or none (0). The run not handed over is made, once, in a new pool."""
+    from concurrent.futures import ProcessPoolExecutor
+    from concurrent.futures.process import BrokenProcessPool
+
+    from subsymbolic.experiment import executors
+
+    pools: list[int] = []
+
+    class FirstPoolBreaks(ProcessPoolExecutor):
+        def __init__(self, *args: Any, **kwargs: Any) -> None:
+            super().__init__(*args, **kwargs)
+            self.index = len(pools)
+            pools.append(0)
+
+        def submit(self, *args: Any, **kwargs: Any) -> Any:
+            pools[self.index] += 1
+            if self.index == 0 and pools[0] == broken_at + 1:
+                raise BrokenProcessPool("a child process terminated abruptly")
+            return super().submit(*args, **kwargs)
+
+    monkeypatch.setattr(executors, "ProcessPoolExecutor", FirstPoolBreaks)
+    payload = experiment_payload(N_TASKS, N_RUNS)
+    got = by_key(run_all(fake_run, payload, SPECS, execution=Execution("processes", 2)))
+    assert got == serial_results
+    assert len(pools) == (2 if broken_at == 0 else 1)  # with runs in flight: the same pool goes on
+
+
 def test_non_dict_result_is_a_failure() -> None:
     with pytest.raises(RunFailedError, match="not dict"):
         list(run_all(not_a_dict_run, {}, SPECS[:1], execution=Execution("processes"), retries=0))

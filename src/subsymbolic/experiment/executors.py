@@ -482,7 +482,17 @@ def _run_processes(
         while queue or inflight:
             while queue and len(inflight) < max_inflight:
                 spec = queue.popleft()
-                inflight[pool.submit(_call_in_worker, fn, spec)] = spec
+                try:
+                    inflight[pool.submit(_call_in_worker, fn, spec)] = spec
+                except BrokenProcessPool:
+                    # a worker died since the last wait: this run was never handed over; the
+                    # runs in flight fail with the pool below, and it is replaced
+                    queue.appendleft(spec)
+                    if not inflight:  # nothing left to tell of it: replace it now
+                        pool.shutdown(wait=True, cancel_futures=True)
+                        pool = new_pool()
+                        continue
+                    break
             finished, _ = wait(list(inflight), return_when=FIRST_COMPLETED)
             broken = False
             for fut in finished:
