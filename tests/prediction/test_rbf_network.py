@@ -147,8 +147,8 @@ def test_competitive_learning_matches_numpy(seed: int, n: int, k: int, d: int, i
 @given(
     seed=st.integers(0, 2**32 - 1),
     n=st.integers(1, 25),
-    k=st.integers(1, 12),
-    m=st.integers(1, 4),
+    k=st.integers(1, 40),  # from 16 units the rows are updated in pairs
+    m=st.integers(1, 5),
     epochs=st.integers(1, 5),
 )
 def test_delta_rule_matches_numpy(seed: int, n: int, k: int, m: int, epochs: int) -> None:
@@ -172,6 +172,34 @@ def test_delta_rule_matches_numpy(seed: int, n: int, k: int, m: int, epochs: int
         assert tr[e] == pytest.approx(ref_rms(phi, Y, W), abs=1e-9)
         assert va[e] == pytest.approx(ref_rms(phiv, Yv, W), abs=1e-9)
     np.testing.assert_allclose(WT.T, W, rtol=0, atol=1e-9)
+
+
+@settings(max_examples=20, deadline=None)
+@given(
+    seed=st.integers(0, 2**32 - 1),
+    k=st.sampled_from([1, 7, 10, 15, 16, 17, 25, 50, 199, 250, 300]),
+    m=st.integers(1, 17),
+)
+def test_each_output_row_trains_bit_for_bit_as_it_would_alone(seed: int, k: int, m: int) -> None:
+    """The epoch updates the weight rows in pairs (from 16 units); an output's row only ever
+    meets its own error, so training all rows must give, row by row, exactly the weights of
+    training that row alone (the one-row path), not merely close ones."""
+    rng = np.random.default_rng(seed)
+    n = 40
+    phi = rng.uniform(0, 1, (n, k))
+    Y = rng.normal(size=(n, m))
+    W0 = rng.uniform(-0.1, 0.1, (m, k))
+    orders = np.stack([rng.permutation(n) for _ in range(3)])
+    together = W0.copy()
+    err = np.empty(m)
+    for order in orders:
+        kern._delta_epoch(phi, Y, together, order, 0.05, err)
+    for j in range(m):
+        alone = W0[j : j + 1].copy()
+        one = np.empty(1)
+        for order in orders:
+            kern._delta_epoch(phi, np.ascontiguousarray(Y[:, j : j + 1]), alone, order, 0.05, one)
+        assert np.array_equal(alone[0], together[j]), f"row {j} of {m}, {k} units"
 
 
 @pytest.mark.parametrize(
