@@ -23,9 +23,18 @@ shared between processes (the Python, NumPy, LLVM libraries) once per process, s
 bound; the summed PSS (each shared page divided among its sharers, sampled every 200 ms) is shown
 beside it as the better estimate of what the job really occupies. The target is checked on RSS.
 
-Targets: cold ``reproduce`` at most 20 s and warm at most 12 s on the project's 2-core machine
-(issue 13; it was 60 s), its report phase at most 3 s, at least 1000 simulated robot-seconds per
-wall-second in the experiment phase, peak memory of the tree under 1 GiB.
+Targets: one exploration (``--seeds 1``): cold ``reproduce`` at most 20 s and warm at most 12 s
+on the project's 2-core machine (issue 13; it was 60 s); the default five explorations: cold at
+most 60 s, warm at most 45 s, each exploration beyond the first at most 6 s warm (issue 19). When
+ours makes more than one exploration, a warm ``reproduce --seeds 1`` of ours runs too (after the
+warm run of the earlier tree, before ours), and the extra explorations' cost is
+``(warm - warm --seeds 1) / (explorations - 1)``. Also: the report phase at most 3 s, at least
+1000 simulated robot-seconds per wall-second in the experiment phase, peak memory of the tree
+under 1 GiB. With ``--base`` an earlier tree that makes one exploration, ours with one
+exploration must be no slower than it (warm; and cold when ours runs ``--seeds 1``): checked
+strictly, so the machine's noise can fail it -- run the benchmark more than once. The header
+names the CPU: the machine's speed differs between sessions, so compare figures only within one
+run of the benchmark, or across runs on the same CPU.
 
 With ``--base DIR`` (a checkout of an earlier commit, e.g. ``/tmp/base``) the same cold and warm
 jobs run the earlier code too (``PYTHONPATH=DIR/src``, its own Numba cache), interleaved with
@@ -73,6 +82,11 @@ TARGET_WARM_S = 12.0
 TARGET_REPORT_S = 3.0
 TARGET_SIM_RATE = 1000.0
 TARGET_PEAK_BYTES = 1 << 30
+#: Issue 19's targets for the default five explorations (the root's protocol and 4 more)
+TARGET_FIVE_COLD_S = 60.0
+TARGET_FIVE_WARM_S = 45.0
+#: ... and for each exploration beyond the first, warm (against ``--seeds 1`` in the same run)
+TARGET_EXTRA_WARM_S = 6.0
 SAMPLE_INTERVAL_S = 0.05
 PHASES: tuple[str, ...] = ("explore_s", "train_s", "sweep_s", "experiment_s", "report_s")
 MIB = float(1 << 20)
@@ -377,6 +391,37 @@ class BusyLoad:
             proc.wait()
 
 
+def explorations_in(run_dir: Path) -> int:
+    """How many explorations a ``reproduce`` run directory holds: the root's and, where its
+    ``explorations/study.json`` exists (trees with ``--seeds``), one per cell of that study."""
+    study = run_dir / "explorations" / "study.json"
+    if not study.is_file():
+        return 1
+    cells = load_json(study).get("cells", {})
+    return 1 + (len(cells) if isinstance(cells, dict) else 0)
+
+
+def cpu_model() -> str:
+    """The CPU's name as ``/proc/cpuinfo`` gives it (with its family and model numbers), or
+    :func:`platform.processor` elsewhere."""
+    try:
+        text = Path("/proc/cpuinfo").read_text(encoding="utf-8", errors="replace")
+    except OSError:
+        return platform.processor() or "unknown CPU"
+    fields: dict[str, str] = {}
+    for line in text.splitlines():
+        key, sep, value = line.partition(":")
+        if not sep:
+            if fields:
+                break  # the first processor's block is enough
+            continue
+        fields.setdefault(key.strip(), value.strip())
+    name = fields.get("model name", platform.processor() or "unknown CPU")
+    if "cpu family" in fields and "model" in fields:
+        name += f" (family {fields['cpu family']}, model {fields['model']})"
+    return name
+
+
 def _fmt(value: float | None, spec: str) -> str:
     return "n/a" if value is None else format(value, spec)
 
@@ -436,8 +481,8 @@ def _bench(args: argparse.Namespace) -> int:
     print(
         f"reproduce ({mode} configuration{', no sweep' if args.no_sweep else ''}"
         f"{'' if args.seeds is None else f'; ours with --seeds {args.seeds}'}); "
-        f"{os.cpu_count()} CPUs, {args.load} busy process(es) beside it, load average "
-        f"{load_start[0]:.2f} {load_start[1]:.2f} {load_start[2]:.2f}"
+        f"{os.cpu_count()} CPUs ({cpu_model()}), {args.load} busy process(es) beside it, "
+        f"load average {load_start[0]:.2f} {load_start[1]:.2f} {load_start[2]:.2f}"
     )
 
     with tempfile.TemporaryDirectory(prefix="bench_reproduce_") as tmp:
@@ -456,29 +501,40 @@ def _bench(args: argparse.Namespace) -> int:
         for src in sources:  # byte-code of both trees, as an installed package has it
             subprocess.run([sys.executable, "-m", "compileall", "-q", str(src)], check=False,
                            env=_job_env(), stdout=subprocess.DEVNULL)
-        for name in ("cold", "warm"):
-            for tree, env_extra in trees:
-                run_dir = work / f"run_{tree}_{name}"
-                log = work / f"{tree}_{name}.log"
-                tree_cache = cache if tree == "ours" else work / "numba_cache_base"
-                tree_cache.mkdir(exist_ok=True)
-                loads[f"{tree}_{name}"] = os.getloadavg()[0]
-                print(f"  {name} reproduce ({tree}), load average {os.getloadavg()[0]:.2f} ...",
-                      flush=True)
-                job = run_cli(
-                    f"reproduce ({name}, {tree})",
-                    ["reproduce", "--out", str(run_dir), *extra,
-                     *(ours_extra if tree == "ours" else [])],
-                    run_dir,
-                    tree_cache,
-                    log,
-                    args.timeout,
-                    env_extra,
-                )
-                if not job.ok:
-                    _fail(job, log)
-                    return 1
-                (jobs if tree == "ours" else base_jobs)[name] = job
+        plan = [(name, tree, env) for name in ("cold", "warm") for tree, env in trees]
+        while plan:
+            name, tree, env_extra = plan.pop(0)
+            if (name, tree) == ("warm", "ours") and explorations_in(
+                Path(jobs["cold"].run_dir)
+            ) > 1 and "warm1" not in jobs:
+                # ours with one exploration, warm: the cost of the others is the difference
+                plan[:0] = [("warm1", tree, env_extra), (name, tree, env_extra)]
+                continue
+            run_dir = work / f"run_{tree}_{name}"
+            log = work / f"{tree}_{name}.log"
+            tree_cache = cache if tree == "ours" else work / "numba_cache_base"
+            tree_cache.mkdir(exist_ok=True)
+            loads[f"{tree}_{name}"] = os.getloadavg()[0]
+            label = "warm --seeds 1" if name == "warm1" else name
+            print(f"  {label} reproduce ({tree}), load average {os.getloadavg()[0]:.2f} ...",
+                  flush=True)
+            tree_args = (["--seeds", "1"] if name == "warm1" else ours_extra) if tree == "ours" \
+                else []
+            job = run_cli(
+                f"reproduce ({label}, {tree})",
+                ["reproduce", "--out", str(run_dir), *extra, *tree_args],
+                run_dir,
+                tree_cache,
+                log,
+                args.timeout,
+                env_extra,
+            )
+            if not job.ok:
+                _fail(job, log)
+                return 1
+            (jobs if tree == "ours" else base_jobs)[name] = job
+        n_ours = explorations_in(Path(jobs["cold"].run_dir))
+        n_base = explorations_in(Path(base_jobs["cold"].run_dir)) if base_jobs else None
         scaling: dict[str, dict[str, Any]] = {}
         for workers in () if args.no_scaling else ("serial", "1", "2"):
             print(
@@ -498,9 +554,30 @@ def _bench(args: argparse.Namespace) -> int:
         else None
     )
     peak = max(cold["peak_rss_bytes"], warm["peak_rss_bytes"])
+    # the wall-clock targets for ours' number of explorations (none for other numbers)
+    target_cold, target_warm = {1: (TARGET_COLD_S, TARGET_WARM_S),
+                                5: (TARGET_FIVE_COLD_S, TARGET_FIVE_WARM_S)}.get(
+                                    n_ours, (None, None))
+    warm1 = jobs["warm1"].summary() if "warm1" in jobs else (warm if n_ours == 1 else None)
+    extra_s = (
+        (warm["wall_s"] - warm1["wall_s"]) / (n_ours - 1)
+        if warm1 is not None and n_ours > 1
+        else None
+    )
+    bases = (base_jobs["cold"].summary(), base_jobs["warm"].summary()) if base_jobs else None
+    cold_key = "cold_s" if target_cold is None else f"cold_s<={target_cold:g}"
+    warm_key = "warm_s" if target_warm is None else f"warm_s<={target_warm:g}"
     checks: dict[str, bool | None] = {
-        "cold_s<=20": cold["wall_s"] <= TARGET_COLD_S,
-        "warm_s<=12": warm["wall_s"] <= TARGET_WARM_S,
+        cold_key: None if target_cold is None else cold["wall_s"] <= target_cold,
+        warm_key: None if target_warm is None else warm["wall_s"] <= target_warm,
+        f"extra_exploration_warm_s<={TARGET_EXTRA_WARM_S:g}": None if extra_s is None
+        else extra_s <= TARGET_EXTRA_WARM_S,
+        "one_exploration_warm_s<=base": None
+        if bases is None or n_base != 1 or warm1 is None
+        else warm1["wall_s"] <= bases[1]["wall_s"],
+        "one_exploration_cold_s<=base": None
+        if bases is None or n_base != 1 or n_ours != 1
+        else cold["wall_s"] <= bases[0]["wall_s"],
         "report_s<=3": None
         if "report_s" not in warm["phases"]
         else warm["phases"]["report_s"] <= TARGET_REPORT_S,
@@ -524,19 +601,47 @@ def _bench(args: argparse.Namespace) -> int:
         )
     cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
     cores = max(int(cores or 1), 1)
+    n_label = f"{n_ours} exploration{'s' if n_ours != 1 else ''}"
     rows: list[tuple[str, str, str, str]] = [
         (
-            "reproduce cold (empty Numba cache), s",
+            f"reproduce cold (empty Numba cache), {n_label}, s",
             f"{cold['wall_s']:.1f}",
-            f"<= {TARGET_COLD_S:g}",
-            _verdict(checks["cold_s<=20"]),
+            "-" if target_cold is None else f"<= {target_cold:g}",
+            _verdict(checks[cold_key]),
         ),
         (
-            "reproduce warm (Numba cache filled), s",
+            f"reproduce warm (Numba cache filled), {n_label}, s",
             f"{warm['wall_s']:.1f}",
-            f"<= {TARGET_WARM_S:g}",
-            _verdict(checks["warm_s<=12"]),
+            "-" if target_warm is None else f"<= {target_warm:g}",
+            _verdict(checks[warm_key]),
         ),
+    ]
+    if "warm1" in jobs and warm1 is not None:
+        rows += [
+            ("reproduce warm --seeds 1 (1 exploration), s", f"{warm1['wall_s']:.1f}", "-",
+             "info"),
+            (
+                "  each exploration beyond the first (warm), s",
+                _fmt(extra_s, ".1f"),
+                f"<= {TARGET_EXTRA_WARM_S:g}",
+                _verdict(checks[f"extra_exploration_warm_s<={TARGET_EXTRA_WARM_S:g}"]),
+            ),
+        ]
+    if bases is not None and n_base == 1 and warm1 is not None:
+        rows.append((
+            "1 exploration warm, ours / base",
+            f"{warm1['wall_s'] / bases[1]['wall_s']:.2f}",
+            "<= 1",
+            _verdict(checks["one_exploration_warm_s<=base"]),
+        ))
+        if n_ours == 1:
+            rows.append((
+                "1 exploration cold, ours / base",
+                f"{cold['wall_s'] / bases[0]['wall_s']:.2f}",
+                "<= 1",
+                _verdict(checks["one_exploration_cold_s<=base"]),
+            ))
+    rows += [
         (
             "report phase (warm), s",
             _fmt(warm["phases"].get("report_s"), ".1f"),
@@ -608,20 +713,26 @@ def _bench(args: argparse.Namespace) -> int:
     base_summary: dict[str, Any] = {}
     if base_jobs:
         bc, bw = base_jobs["cold"].summary(), base_jobs["warm"].summary()
-        base_summary = {"cold": bc, "warm": bw, "path": str(args.base)}
-        print(f"\nside by side, the same run (earlier code: {args.base}); seconds")
-        print(f"{'phase':<14}{'base cold':>11}{'ours cold':>11}{'base warm':>11}"
-              f"{'ours warm':>11}")
+        base_summary = {"cold": bc, "warm": bw, "path": str(args.base), "explorations": n_base}
+        print(f"\nside by side, the same run (earlier code: {args.base}, {n_base} "
+              f"exploration{'s' if n_base != 1 else ''}; ours: {n_ours}); seconds")
+        columns = [("base cold", bc, "base_cold"), ("ours cold", cold, "ours_cold"),
+                   ("base warm", bw, "base_warm")]
+        if "warm1" in jobs:
+            columns.append(("ours warm1", jobs["warm1"].summary(), "ours_warm1"))
+        columns.append(("ours warm", warm, "ours_warm"))
+        print(f"{'phase':<14}" + "".join(f"{c[0]:>11}" for c in columns))
         for phase in (*PHASES, "other_s"):
-            vals = [d["phases"].get(phase) for d in (bc, cold, bw, warm)]
+            vals = [d["phases"].get(phase) for _, d, _ in columns]
             print(f"{phase.removesuffix('_s'):<14}" + "".join(_fmt(v, "11.1f") for v in vals))
-        vals = [d["wall_s"] for d in (bc, cold, bw, warm)]
+        vals = [d["wall_s"] for _, d, _ in columns]
         print(f"{'total (wall)':<14}" + "".join(_fmt(v, "11.1f") for v in vals))
-        vals = [d.get("cpu_s") for d in (bc, cold, bw, warm)]
+        vals = [d.get("cpu_s") for _, d, _ in columns]
         print(f"{'CPU (tree)':<14}" + "".join(_fmt(v, "11.1f") for v in vals))
         print(f"{'load at start':<14}" + "".join(
-            _fmt(loads.get(k), "11.2f") for k in ("base_cold", "ours_cold", "base_warm",
-                                                   "ours_warm")))
+            _fmt(loads.get(k), "11.2f") for _, _, k in columns))
+        if "warm1" in jobs:
+            print("(ours warm1: ours with --seeds 1, warm)")
         print(f"speed-up: cold {bc['wall_s'] / cold['wall_s']:.2f}x, "
               f"warm {bw['wall_s'] / warm['wall_s']:.2f}x")
 
@@ -639,8 +750,11 @@ def _bench(args: argparse.Namespace) -> int:
                 "sweep": not args.no_sweep,
                 "busy_processes": args.load,
                 "seeds_ours": args.seeds,
+                "explorations_ours": n_ours,
                 "cold": cold,
                 "warm": warm,
+                "warm_one_exploration": jobs["warm1"].summary() if "warm1" in jobs else None,
+                "extra_exploration_warm_s": extra_s,
                 "base": base_summary,
                 "load_average_at_job_start": loads,
                 "workers": scaling,
@@ -648,8 +762,9 @@ def _bench(args: argparse.Namespace) -> int:
                 "peak_rss_bytes": peak,
                 "slowest_phase": dominant,
                 "targets": {
-                    "cold_s": TARGET_COLD_S,
-                    "warm_s": TARGET_WARM_S,
+                    "cold_s": target_cold,
+                    "warm_s": target_warm,
+                    "extra_exploration_warm_s": TARGET_EXTRA_WARM_S,
                     "report_s": TARGET_REPORT_S,
                     "sim_rate_experiment": TARGET_SIM_RATE,
                     "peak_rss_bytes": TARGET_PEAK_BYTES,
@@ -662,6 +777,7 @@ def _bench(args: argparse.Namespace) -> int:
                 "numpy": np.__version__,
                 "numba": numba.__version__,
                 "machine": platform.machine(),
+                "cpu": cpu_model(),
             },
         )
         print(f"wrote {args.json}")

@@ -30,6 +30,27 @@ def test_the_budget_is_the_free_cores_rounded(
     assert worker_budget(limit=2) == min(expected, 2)
 
 
+@pytest.mark.parametrize(
+    ("readings", "expected"),
+    [
+        ([0.0], 2),  # nothing else: measured once
+        ([0.3], 2),  # too little to take a core: measured once
+        ([1.0, 0.0], 2),  # a burst, gone in the next window: not a job of someone else's
+        ([1.0, 0.9], 1),  # still there: a core less
+        ([2.0, 1.0], 1),
+        ([0.6, 2.0], 1),  # the smaller reading counts
+    ],
+)
+def test_other_work_takes_a_core_only_when_seen_twice(
+    monkeypatch: pytest.MonkeyPatch, readings: list[float], expected: int
+) -> None:
+    monkeypatch.setattr(cores, "usable_cores", lambda: 2)
+    left = list(readings)
+    monkeypatch.setattr(cores, "busy_cores", lambda window_s: left.pop(0))
+    assert worker_budget() == expected
+    assert left == []  # every reading was taken, none more
+
+
 def test_one_core_is_a_budget_of_one_without_measuring(monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.setattr(cores, "usable_cores", lambda: 1)
     monkeypatch.setattr(cores, "busy_cores", lambda window_s: pytest.fail("measured"))

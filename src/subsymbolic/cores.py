@@ -12,10 +12,13 @@ The rule
 least 1.** The usable cores are those of this process's CPU affinity mask (a batch scheduler's
 allocation), not the machine's (:func:`usable_cores`). The other work is measured, not guessed:
 over a short window (:data:`WINDOW_S`) the busy time of the usable cores, less this process
-tree's own CPU time in the same window (:func:`busy_cores`). So on an idle 2-core machine the
-budget is 2, beside one CPU-bound job of someone else's 1, and never more than the cores: a
-thread or process beyond the free cores only takes turns with the others (and with their
-caches) and holds memory. The price is paid on a busy machine: the operating system shares the
+tree's own CPU time in the same window (:func:`busy_cores`). Other work takes a core only when
+it is seen in two windows one after the other (the second is measured only when the first would
+take a core): a burst of a tenth of a second elsewhere would otherwise cost a whole phase a core
+(seen on an idle 2-core machine, once in six runs: the Fig. 6 sweep on one thread, 7 s instead
+of 4; what ran there was not found). So on an idle 2-core machine the budget is 2, beside one
+CPU-bound job of someone else's 1, and never more than the cores: a thread or process beyond
+the free cores only takes turns with the others (and with their caches) and holds memory. The price is paid on a busy machine: the operating system shares the
 cores per thread, so fewer threads get this process a smaller share, and its phases take longer
 than with a thread per core (the other work, in turn, is not slowed). The 1-minute load average
 is not used: it lags a minute behind and counts this process's own threads.
@@ -129,7 +132,8 @@ def worker_budget(limit: int | None = None, window_s: float = WINDOW_S) -> int:
     -------
     int
         The usable cores less those other work keeps busy, rounded to the nearest core, at
-        least 1 and at most ``limit``.
+        least 1 and at most ``limit``. The other work is the smaller of two readings, one
+        window after the other, where the first leaves a core busy (a burst is not a job).
 
     Examples
     --------
@@ -137,6 +141,10 @@ def worker_budget(limit: int | None = None, window_s: float = WINDOW_S) -> int:
     True
     """
     cores = usable_cores()
-    free = cores - busy_cores(window_s) if cores > 1 else 1.0
-    budget = max(1, min(cores, int(free + 0.5)))
+    if cores == 1:
+        return 1
+    busy = busy_cores(window_s)
+    if int(cores - busy + 0.5) < cores:  # would take a core: see that the work is still there
+        busy = min(busy, busy_cores(window_s))
+    budget = max(1, min(cores, int(cores - busy + 0.5)))
     return budget if limit is None else max(1, min(budget, limit))
