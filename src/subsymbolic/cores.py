@@ -18,10 +18,11 @@ take a core): a burst of a tenth of a second elsewhere would otherwise cost a wh
 (seen on an idle 2-core machine, once in six runs: the Fig. 6 sweep on one thread, 7 s instead
 of 4; what ran there was not found). So on an idle 2-core machine the budget is 2, beside one
 CPU-bound job of someone else's 1, and never more than the cores: a thread or process beyond
-the free cores only takes turns with the others (and with their caches) and holds memory. The price is paid on a busy machine: the operating system shares the
-cores per thread, so fewer threads get this process a smaller share, and its phases take longer
-than with a thread per core (the other work, in turn, is not slowed). The 1-minute load average
-is not used: it lags a minute behind and counts this process's own threads.
+the free cores only takes turns with the others (and with their caches) and holds memory. The
+price is paid on a busy machine: the operating system shares the cores per thread, so fewer
+threads get this process a smaller share, and its phases take longer than with a thread per core
+(the other work, in turn, is not slowed). The 1-minute load average is not used: it lags a
+minute behind and counts this process's own threads.
 
 Examples
 --------
