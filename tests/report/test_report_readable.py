@@ -193,3 +193,32 @@ def test_a_wide_table_scrolls_in_its_own_box_not_the_page(tmp_path: Path) -> Non
     assert '<div class="table"><table>' in page and "</table></div>" in page
     assert ".table { overflow-x: auto; }" in page
     assert page.count("<table>") == page.count('<div class="table"><table>') == 1
+
+
+def test_prose_columns_read_left_and_figures_right(tmp_path: Path) -> None:
+    from subsymbolic.report.blocks import Table
+    from subsymbolic.report.tables import prose_columns
+
+    claims = Table(
+        ("claim", "ours", "failure %", "95 % CI (%)", "verdict", "why (n)"),
+        [
+            ("The RBF planner fails less", "rbf 78 % (429/550)", "88.2 (97/110)", "61.5–92.7",
+             "holds", "CMH p < 0.001"),
+            ("The original fails most", "original 90 % (496/550)", "n/a", "–", "not shown",
+             "too few runs"),
+            ("Table 1 agrees", "1 of 15 inside", "0.0 (0/22)", "0.0–14.9", "does not hold",
+             "p = 0.0193"),
+        ],
+    )
+    assert prose_columns(claims) == (True, True, False, False, True, True)
+    report = Report("t")
+    report.add(claims)
+    page = render_html(report, tmp_path)
+    assert '<td class="text">rbf 78 % (429/550)</td>' in page
+    assert "<td>88.2 (97/110)</td>" in page and "<td>61.5–92.7</td>" in page
+    assert '<th class="text">why (n)</th>' in page and "<th>failure %</th>" in page
+    assert "td.text, th.text { text-align: left; }" in page
+    # a column of numbers with a word in only one cell of three stays a column of figures
+    mixed = Table(("n",), [("12",), ("n/a",), ("none",)])
+    assert prose_columns(mixed) == (False,)
+    assert prose_columns(Table(("empty",), [("",), ("",)])) == (False,)

@@ -58,7 +58,7 @@ h2 { border-bottom: 1px solid #bbb; padding-bottom: .15em; margin-top: 2em; }
 table { border-collapse: collapse; margin: .8em 0; font-size: .9em; }
 th, td { border: 1px solid #ccc; padding: .25em .6em; text-align: right; }
 th { background: #f0f0f0; }
-td:first-child, th:first-child { text-align: left; }
+td:first-child, th:first-child, td.text, th.text { text-align: left; }
 caption { caption-side: bottom; text-align: left; font-size: .85em; color: #555;
           padding-top: .3em; }
 figure { margin: 1em 0; }

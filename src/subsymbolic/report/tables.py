@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import html
 import math
+import re
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Generic, TypeVar
@@ -276,11 +277,48 @@ def markdown_table(table: Table) -> str:
     return text
 
 
+#: A word of three letters or more: a cell that has one is prose, not a figure (``n/a``, ``–``,
+#: ``88.2 (97/110)``, ``61.5–92.7`` and ``p < 0.001`` are figures)
+_WORD = re.compile(r"[^\W\d_]{3,}")
+
+
+def prose_columns(table: Table) -> tuple[bool, ...]:
+    """Per column: is it prose (most of its filled cells have a word), to be read left-aligned?
+    Figures stay right-aligned, so that their digits line up.
+
+    Examples
+    --------
+    >>> prose_columns(Table(("claim", "n", "why"), (("a claim", "12", "CMH p < 0.001"),
+    ...                                            ("another", "n/a", "too few runs"))))
+    (True, False, True)
+    """
+    flags = []
+    for k in range(len(table.header)):
+        cells = [row[k] for row in table.rows if k < len(row) and row[k].strip()]
+        worded = sum(bool(_WORD.search(c)) for c in cells)
+        flags.append(bool(cells) and 2 * worded > len(cells))
+    return tuple(flags)
+
+
 def html_table(table: Table, inline: Callable[[str], str] = html.escape) -> str:
-    """The table as an HTML ``<table>``; ``inline`` renders each cell's text (escaping it)."""
-    head = "".join(f"<th>{inline(h)}</th>" for h in table.header)
+    """The table as an HTML ``<table>``; ``inline`` renders each cell's text (escaping it).
+    Prose columns (:func:`prose_columns`) have ``class="text"`` on their cells.
+
+    Examples
+    --------
+    >>> html_table(Table(("planner", "failure %"), (("original", "88.2"),)))[:78]
+    '<table><thead><tr><th class="text">planner</th><th>failure %</th></tr></thead>'
+    """
+    prose = prose_columns(table)
+
+    def cell(tag: str, k: int, text: str) -> str:
+        css = ' class="text"' if k < len(prose) and prose[k] else ""
+        return f"<{tag}{css}>{inline(text)}</{tag}>"
+
+    head = "".join(cell("th", k, h) for k, h in enumerate(table.header))
     rows = "".join(
-        "<tr>" + "".join(f"<td>{inline(c)}</td>" for c in row) + "</tr>" for row in table.rows
+        "<tr>" + "".join(cell("td", k, c) for k, c in enumerate(row)) + "</tr>"
+        for row in table.rows
     )
     caption = f"<caption>{inline(table.caption)}</caption>" if table.caption else ""
     return f"<table>{caption}<thead><tr>{head}</tr></thead><tbody>{rows}</tbody></table>"
