@@ -40,3 +40,18 @@ def test_the_render_pool_ends_the_fork_server_before_it_forks() -> None:
     with background_rendering(2) as pool:
         assert pool.forking
         assert _server_pid() is None
+
+
+@pytest.mark.skipif(worker_context().get_start_method() != "forkserver", reason="no fork server")
+def test_the_render_pool_ends_the_fork_server_when_it_draws_alone_too() -> None:
+    # a budget of one (a busy machine): no renderers, but the idle server is ended all the same
+    from subsymbolic.report.render_pool import background_rendering
+
+    start_forkserver(worker_context(), ["json"])
+    pid = _server_pid()
+    assert pid is not None
+    with background_rendering(1) as pool:
+        assert not pool.forking
+        assert _server_pid() is None
+    with pytest.raises(ProcessLookupError):
+        os.kill(pid, 0)  # ended and reaped by this process

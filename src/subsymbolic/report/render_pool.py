@@ -230,6 +230,11 @@ def background_rendering(workers: int | None = None, *,
         return
     n = worker_budget() if workers is None else int(workers)
     pool = RenderPool(n, held=hold, fork=n > 1)
+    # the experiment's fork server is idle by now: ended (and reaped) whether or not renderers
+    # are forked, so as not to hold its 150-200 MB beside them or beside the drawing, and so
+    # that its CPU time and its workers' reach this process's own accounting (a server left to
+    # end after this process does is no child of anyone's that waits for it)
+    stop_forkserver()
     if pool.forking:
         # the renderers load no module (the fork rule): the backends before the first fork,
         # the codec the PDF backend writes its texts with and the Pillow plugins it embeds
@@ -240,9 +245,6 @@ def background_rendering(workers: int | None = None, *,
 
         codecs.lookup("utf-16-be")
         Image.preinit()
-        # the renderers are copies of this process: the experiment's fork server, idle by now,
-        # is ended first, so as not to hold its 150-200 MB beside them
-        stop_forkserver()
         sys.stdout.flush()
         sys.stderr.flush()
     token = _ACTIVE.set(pool)
