@@ -147,7 +147,7 @@ def test_competitive_learning_matches_numpy(seed: int, n: int, k: int, d: int, i
 @given(
     seed=st.integers(0, 2**32 - 1),
     n=st.integers(1, 25),
-    k=st.integers(1, 40),  # from 16 units the rows are updated in pairs
+    k=st.integers(1, 40),  # past the vector widths (AVX2: 4 doubles, AVX-512: 8) and unrolling
     m=st.integers(1, 5),
     epochs=st.integers(1, 5),
 )
@@ -181,9 +181,12 @@ def test_delta_rule_matches_numpy(seed: int, n: int, k: int, m: int, epochs: int
     m=st.integers(1, 17),
 )
 def test_each_output_row_trains_bit_for_bit_as_it_would_alone(seed: int, k: int, m: int) -> None:
-    """The epoch updates the weight rows in pairs (from 16 units); an output's row only ever
-    meets its own error, so training all rows must give, row by row, exactly the weights of
-    training that row alone (the one-row path), not merely close ones."""
+    """An output's row of the weights only ever meets its own error, so training all rows must
+    give, row by row, exactly the weights of training that row alone, not merely close ones:
+    a kernel that treats rows together (a pass over the units for two rows at once was tried)
+    may sum in another order than a lone row's (with reassociation the compiler picks the order
+    per loop and per processor: two rows per pass agreed on AVX2 from 16 units, not on AVX-512
+    at 16), and then an output's weights would depend on how many outputs the network has."""
     rng = np.random.default_rng(seed)
     n = 40
     phi = rng.uniform(0, 1, (n, k))
