@@ -28,6 +28,9 @@ STOP_MAX_ITERATIONS = 4
 #: several accumulators) and fused multiply-add. No "nnan"/"ninf": divergence must stay detectable.
 _FASTMATH = {"reassoc", "contract"}
 
+#: The fewest hidden units for which :func:`_delta_epoch` updates two weight rows per pass.
+_PAIRED_FROM = 16
+
 #: Indices into the integer state vector of :func:`delta_rule_epochs`.
 I_RISING, I_SINCE_BEST, I_CODE, I_BEST_ITER, I_EPOCH = 0, 1, 2, 3, 4
 #: Indices into the float state vector of :func:`delta_rule_epochs`.
@@ -136,6 +139,20 @@ def _delta_epoch(
     ``WT += outer(err, phi[order[s]])``. To read the weights once per sample, the update of
     sample ``s`` and the output of sample ``s + 1`` are done in the same pass over ``WT``; the
     arithmetic is the same as doing them one after the other.
+
+    Each output's row of ``WT`` only ever meets its own error, so two rows share one pass over
+    ``k`` (:func:`_update_two_rows`): the same operations on each row, while the two rows' sums
+    are independent chains the processor overlaps (a lone row's sum waits on its own additions),
+    and the samples' two rows of ``phi`` are read once for both: an epoch (620 samples, 16
+    outputs) 10-20 % faster than one row at a time from 50 units on AVX2, 19-28 % on AVX-512.
+    With reassociation the compiler picks each loop's
+    order of additions (by vector width and unrolling), so a pair's sums need not be a lone
+    row's: on AVX2 they were, bit for bit, for 1-400 units and 1-17 outputs; on AVX-512 (AMD
+    EPYC, family 26) not from 16 units -- the weights of the paper's model moved by at most
+    3e-15 against one row at a time, and not one of the 1,650 runs of ``reproduce`` changed.
+    Either order is as exact (``test_delta_rule_matches_numpy``); the weights are the same on
+    every run on one machine, whatever the executor, and a row paired or alone agrees to
+    rounding (``test_each_output_row_trains_as_it_would_alone``).
     """
     m, n_hidden = WT.shape
     n = order.shape[0]
@@ -147,10 +164,15 @@ def _delta_epoch(
         for k in range(n_hidden):
             acc += phi[i, k] * WT[j, k]
         err[j] = eta_o * (Y[i, j] - acc)
+    # rows one at a time below _PAIRED_FROM units: there a pair is no faster (and, on AVX2,
+    # its order of additions differed from a lone row's)
+    paired = m - m % 2 if n_hidden >= _PAIRED_FROM else 0
     for s in range(1, n):
         prev = i
         i = order[s]
-        for j in range(m):
+        for j in range(0, paired, 2):
+            _update_two_rows(phi, Y, WT, prev, i, j, eta_o, err)
+        for j in range(paired, m):
             ej = err[j]
             acc = 0.0
             for k in range(n_hidden):
@@ -162,6 +184,36 @@ def _delta_epoch(
         ej = err[j]
         for k in range(n_hidden):
             WT[j, k] += ej * phi[i, k]
+
+
+@numba.njit(cache=True, nogil=True, fastmath=_FASTMATH, inline="always")
+def _update_two_rows(
+    phi: np.ndarray,
+    Y: np.ndarray,
+    WT: np.ndarray,
+    prev: int,
+    i: int,
+    j: int,
+    eta_o: float,
+    err: np.ndarray,
+) -> None:
+    """Rows ``j`` and ``j + 1`` of :func:`_delta_epoch`'s pass: sample ``prev``'s update, then
+    sample ``i``'s errors."""
+    e0 = err[j]
+    e1 = err[j + 1]
+    a0 = 0.0
+    a1 = 0.0
+    for k in range(WT.shape[1]):
+        p = phi[prev, k]
+        q = phi[i, k]
+        w0 = WT[j, k] + e0 * p
+        w1 = WT[j + 1, k] + e1 * p
+        WT[j, k] = w0
+        WT[j + 1, k] = w1
+        a0 += q * w0
+        a1 += q * w1
+    err[j] = eta_o * (Y[i, j] - a0)
+    err[j + 1] = eta_o * (Y[i, j + 1] - a1)
 
 
 @numba.njit(cache=True, nogil=True, fastmath=_FASTMATH)
