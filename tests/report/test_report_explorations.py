@@ -195,6 +195,24 @@ def test_the_first_line_on_constructed_data() -> None:
                            "82 %)")
 
 
+def test_the_first_line_counts_the_paper_planners_runs_only_beside_a_control() -> None:
+    # the random-guess control beside the paper's planners: 20 runs, all complete, 12 of them
+    # 2 m from the goal -- neither its failures nor its complete runs enter the line's counts
+    runs = (_runs("original", 1, 1, 20, 18, 0) + _runs("neighbourhood", 1, 1, 20, 2, 3)
+            + _runs("rbf_random", 1, 1, 20, 0, 12))
+    planners = ("original", "neighbourhood", "rbf_random")
+    arrive = arrival_reading(ExperimentConfig())
+    tables = [claim_table(runs, planners, 1, r) for r in (GOAL_UNIT, arrive)]
+    line = first_screen(tables, runs, planners, 1, arrive)
+    assert ("Failures 50 % of 40 runs of the paper's planners (goal unit reached; arrived: 58 %) "
+            "against the paper's 22 %") in line
+    assert "3 of 20 complete runs (15 %) did not arrive" in line
+    # without a planner of the paper's, the line counts every planner's runs
+    line = first_screen([claim_table(runs[40:], ("rbf_random",), 1, r)
+                         for r in (GOAL_UNIT, arrive)], runs[40:], ("rbf_random",), 1, arrive)
+    assert "Failures 0 % of 20 runs (goal unit reached; arrived: 60 %). 12 of 20" in line
+
+
 def test_the_rule_is_the_same_on_the_report_the_study_and_the_hypothesis_page(
         two: dict[str, Any], tmp_path: Path) -> None:
     assert CLAIM_RULE in two["md_text"]

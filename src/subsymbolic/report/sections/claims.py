@@ -89,7 +89,12 @@ def first_screen(
         ("only for the runs that arrived", [c for c in held_arrived if c not in both]))
         if claims]
     holds = ". ".join(parts) if parts else "None of the paper's orderings holds"
-    runs = [r for r in results if str(r["planner"]) in paper_names
+    # the failure level and the share that did not arrive over the same runs: those of the
+    # paper's planners (where the experiment has any; a control or a plug-in beside them has its
+    # own rows in the tables)
+    shown = paper_names or list(planners)
+    whose = " of the paper's planners" if paper_names and len(paper_names) < len(planners) else ""
+    runs = [r for r in results if str(r["planner"]) in shown
             and 1 <= int(r["task"]) <= n_tasks]
     failed_goal = sum(1 for r in runs if not GOAL_UNIT.success(r))
     failed_arrived = sum(1 for r in runs if not arrival.success(r))
@@ -97,13 +102,13 @@ def first_screen(
              for p in paper_names]
     paper_text = (f" against the paper's {sum(paper) / len(paper):.0f} % (Table 1, same tasks "
                   "and planners)" if paper else "")
-    complete = [r for r in results if GOAL_UNIT.success(r) and 1 <= int(r["task"]) <= n_tasks
-                and str(r["planner"]) in planners]
+    complete = [r for r in runs if GOAL_UNIT.success(r)]
     not_arrived = sum(1 for r in complete if not arrival.success(r))
     seeds = len(goal.seeds)
     return (
         f"{holds}. "
-        f"Failures {_fmt_pct(failed_goal, len(runs))} of {len(runs)} runs (goal unit reached; "
+        f"Failures {_fmt_pct(failed_goal, len(runs))} of {len(runs)} runs{whose} (goal unit "
+        "reached; "
         f"arrived: {_fmt_pct(failed_arrived, len(runs))}){paper_text}. "
         f"{not_arrived} of {len(complete)} complete runs ({_fmt_pct(not_arrived, len(complete))})"
         f" did not arrive. The verdict rests on {_explorations_text(seeds)}."
