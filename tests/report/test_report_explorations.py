@@ -213,6 +213,29 @@ def test_the_first_line_counts_the_paper_planners_runs_only_beside_a_control() -
     assert "Failures 0 % of 20 runs (goal unit reached; arrived: 60 %). 12 of 20" in line
 
 
+def test_the_rbf_planners_place_is_read_against_the_papers_two_other_planners() -> None:
+    from types import SimpleNamespace
+    from typing import cast
+
+    from subsymbolic.report.sections import ReportInputs
+    from subsymbolic.report.sections.front import _pattern_sentence
+
+    # failure rates: original 90 %, neighbourhood 10 %, rbf 50 %, the control 40 %
+    runs = (_runs("original", 1, 1, 20, 18, 0) + _runs("neighbourhood", 1, 1, 20, 2, 0)
+            + _runs("rbf", 1, 1, 20, 10, 0) + _runs("rbf_random", 1, 1, 20, 8, 0))
+    planners = ("original", "neighbourhood", "rbf", "rbf_random")
+    inputs = cast(ReportInputs, SimpleNamespace(results=runs, planners=planners, n_tasks=1))
+    text = _pattern_sentence(inputs)
+    assert text.startswith("In this run the RBF planner's failure rate, 50.0 %, lies between "
+                           "original's 90.0 % and neighbourhood's 10.0 %;")
+    assert "rbf_random" not in text
+    # without the paper's two others, the planners that ran are the others
+    inputs = cast(ReportInputs, SimpleNamespace(results=runs[40:], planners=planners[2:],
+                                                n_tasks=1))
+    assert _pattern_sentence(inputs).startswith(
+        "In this run the RBF planner's failure rate, 50.0 %, is at or above rbf_random's 40.0 %")
+
+
 def test_the_rule_is_the_same_on_the_report_the_study_and_the_hypothesis_page(
         two: dict[str, Any], tmp_path: Path) -> None:
     assert CLAIM_RULE in two["md_text"]

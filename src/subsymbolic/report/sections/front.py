@@ -10,6 +10,7 @@ from subsymbolic._version import __version__
 from subsymbolic.actions import ACTION_NAMES
 from subsymbolic.config import Config
 from subsymbolic.experiment import stats
+from subsymbolic.experiment.claim_kinds import PAPER_PLANNERS
 from subsymbolic.presets import smoke_run_kind
 from subsymbolic.report.blocks import Heading, Paragraph, Report
 from subsymbolic.report.sections import ReportInputs
@@ -182,8 +183,13 @@ def _pattern_sentence(inputs: ReportInputs) -> str:
         rate[p] = 100.0 * sum(r.failures for r in cells) / n if n else math.nan
         means = [r.mean for r in acts if r.planner == p and math.isfinite(r.mean)]
         mean[p] = sum(means) / len(means) if means else math.nan
-    others_rate = {p: v for p, v in rate.items() if p != "rbf"}
-    others_mean = {p: v for p, v in mean.items() if p != "rbf"}
+    # against the paper's other two planners where both ran (the paper's pattern: RBF between
+    # them), a control or a plug-in beside them has its own rows in the Summary
+    against = [p for p in PAPER_PLANNERS if p != "rbf" and p in planners]
+    if len(against) < 2:
+        against = [p for p in planners if p != "rbf"]
+    others_rate = {p: rate[p] for p in against}
+    others_mean = {p: mean[p] for p in against}
     parts = [x for x in (_position("failure rate", rate["rbf"], others_rate, " %"),
                          _position("mean of task means of actions", mean["rbf"], others_mean,
                                    "")) if x]
