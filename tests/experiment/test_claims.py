@@ -465,7 +465,8 @@ def test_educated_guesses_need_the_random_control() -> None:
     base = failure_runs()
     planners = (*PLANNERS, RANDOM_CONTROL)
     row = verdicts(base)["educated_guesses"]
-    assert row.verdict == NOT_SHOWN and "no random-guess control in this run" in row.why
+    assert row.verdict == NOT_SHOWN
+    assert "no random-guess control in this run: add rbf_random" in row.why
     better = base + grid({RANDOM_CONTROL: [17] * 5})
     assert verdicts(better, planners)["educated_guesses"].verdict == HOLDS
     worse = base + grid({RANDOM_CONTROL: [0] * 5})

@@ -450,6 +450,8 @@ def educated_claim(ctx: ClaimContext) -> tuple[Judgement, str]:
     """ "the RBF-planner attempts only educated guesses": RBF against its random-guess control."""
     if _missing(ctx, [RANDOM_CONTROL]):
         return Judgement(
-            NOT_SHOWN, f"no random-guess control in this run (planner {RANDOM_CONTROL})"
+            NOT_SHOWN,
+            f"no random-guess control in this run: add {RANDOM_CONTROL} to "
+            "experiment.planners (configs/extended.toml runs it)",
         ), ""
     return orderings("less", [("rbf", RANDOM_CONTROL)], "overall")(ctx)
