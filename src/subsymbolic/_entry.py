@@ -25,6 +25,17 @@ def _interrupted() -> NoReturn:
     sys.exit(130)
 
 
+def _reap_worker_server() -> None:
+    """After a command that succeeded: end the experiment's fork server, if one runs, and wait
+    for it. Left alone it ends just after this process, waited for by no one this process
+    reports to, so its CPU time and its workers' (reaped by it) would be missing from ``time``
+    and from a batch scheduler's accounting of the command. Not after a failure or a Ctrl-C:
+    a server still importing would hold up the exit."""
+    from subsymbolic.processes import stop_forkserver
+
+    stop_forkserver()
+
+
 def main() -> None:
     """Run the command line (:func:`subsymbolic.cli.main`); a Ctrl-C while it loads, or at any
     moment its own handlers do not cover, prints the one line and exits 130."""
@@ -42,6 +53,12 @@ def main() -> None:
         run()
     except KeyboardInterrupt:  # between the command line's own handlers (e.g. at its exit)
         _interrupted()
+    except SystemExit as end:
+        if end.code in (None, 0):
+            _reap_worker_server()
+        raise
+    else:
+        _reap_worker_server()
     finally:
         # The command has ended (its output written, its exit code set): a Ctrl-C during the
         # interpreter's own exit has nothing left to stop. Left to the default handler, it would

@@ -209,3 +209,56 @@ def test_a_ctrl_c_during_the_loading_arrives_once_it_is_loaded() -> None:
     assert done.stdout == "sent\n"  # the import went on after the signal
     assert done.returncode == 130, done.stderr
     assert done.stderr == "interrupted; nothing was written\n"
+
+
+@pytest.mark.parametrize(("code", "reaped"), [(0, True), (None, True), (2, False), (1, False)])
+def test_the_fork_server_is_reaped_after_a_command_that_succeeded(
+        monkeypatch: pytest.MonkeyPatch, code: int | None, reaped: bool) -> None:
+    import subsymbolic.cli
+    import subsymbolic.processes
+    from subsymbolic import _entry
+
+    calls: list[str] = []
+
+    def command() -> None:
+        raise SystemExit(code)
+
+    monkeypatch.setattr(subsymbolic.cli, "main", command)
+    monkeypatch.setattr(subsymbolic.processes, "stop_forkserver", lambda: calls.append("stop"))
+    previous = signal.getsignal(signal.SIGINT)
+    try:
+        with pytest.raises(SystemExit) as end:
+            _entry.main()
+    finally:
+        signal.signal(signal.SIGINT, previous)  # main() ignores SIGINT once a command ended
+    assert end.value.code == code
+    assert calls == (["stop"] if reaped else [])
+
+
+def test_a_command_using_worker_processes_leaves_no_fork_server_behind() -> None:
+    # the fork server is a child of the command: ended and waited for before the exit (at exit,
+    # waitpid finds no such child of ours), so its CPU reaches whoever waits for the command
+    script = (
+        "import atexit, os\n"
+        "from multiprocessing import forkserver\n"
+        "import subsymbolic.cli\n"
+        "from subsymbolic.processes import start_forkserver, worker_context\n"
+        "def command():\n"
+        "    start_forkserver(worker_context(), ['json'])\n"
+        "    pid = forkserver._forkserver._forkserver_pid\n"
+        "    def check():\n"
+        "        try:\n"
+        "            os.waitpid(pid, os.WNOHANG)\n"
+        "            print('not reaped', flush=True)\n"
+        "        except ChildProcessError:\n"
+        "            print('reaped', flush=True)\n"
+        "    atexit.register(check)\n"
+        "    raise SystemExit(0)\n"
+        "subsymbolic.cli.main = command\n"
+        "from subsymbolic._entry import main\n"
+        "main()\n"
+    )
+    done = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True,
+                          timeout=120)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout == "reaped\n"
