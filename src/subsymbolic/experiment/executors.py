@@ -49,6 +49,7 @@ from typing import TYPE_CHECKING, Any, Literal
 
 from subsymbolic.cores import worker_budget
 from subsymbolic.errors import InputError, SubsymbolicError
+from subsymbolic.experiment.dask_quirks import quiet_unassigned_future
 from subsymbolic.experiment.specs import RunSpec, pending_specs
 from subsymbolic.processes import (
     become_worker,
@@ -551,6 +552,7 @@ def _run_dask(
             f"the Dask executor needs dask.distributed, not installed: {_INSTALL_DASK}"
         ) from None
 
+    quiet_unassigned_future()  # a Ctrl-C at the wrong moment: distributed's own traceback
     cluster: Any = None
     client: Any = None
     futures: dict[Any, RunSpec] = {}
